@@ -1,0 +1,35 @@
+cmake_minimum_required(VERSION 3.25)
+project(touchshell VERSION 0.1.0 DESCRIPTION "Touch sensing for rear-projection shells" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
+include(TouchshellOptions)   # warnings, sanitizers, hardware backend switches
+include(TouchshellLayers)    # the layer table of DESIGN.md §3, checked at configure time
+include(TouchshellDependencies)
+
+# Test data that nobody here made (../shared/data): tests that need it fail in CI when
+# it is missing, and skip with a message elsewhere.
+set(TOUCHSHELL_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
+    "Folder with data/meshes (igea.obj, suzanne.obj)")
+
+add_subdirectory(firmware/core)
+add_subdirectory(firmware/app)
+add_subdirectory(firmware/cli)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()
+option(TOUCHSHELL_BENCHMARKS "Build the Google Benchmark programs" ON)
+if(TOUCHSHELL_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+
+touchshell_print_summary()

@@ -1,0 +1,4 @@
+find_package(benchmark REQUIRED)
+add_executable(core_bench core/ray_caster_bench.cpp)
+target_link_libraries(core_bench PRIVATE touchshell_core benchmark::benchmark touchshell_warnings)
+target_compile_definitions(core_bench PRIVATE TOUCHSHELL_SHARED_DIR="${TOUCHSHELL_SHARED_DIR}")

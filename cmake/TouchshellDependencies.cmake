@@ -1,0 +1,10 @@
+# Third-party libraries, all from Debian 12 packages (toolchain/debian-packages.txt).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d imgcodecs)
+find_package(embree 3 REQUIRED)
+find_package(tinyobjloader REQUIRED)  # Debian 12: 2.0.0rc10, whose version string CMake cannot compare
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 2 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(Threads REQUIRED)

@@ -1,0 +1,112 @@
+#include "touchshell/app/device_probe.h"
+
+#include <fmt/format.h>
+
+#include "touchshell/core/build_info.h"
+
+namespace touchshell::app {
+namespace {
+
+// The simulated rig and the real capture/output backends arrive in later issues; until then
+// the probe says so instead of pretending to open them.
+constexpr const char* kSimNotYet = "the simulated rig is not built yet (issue: simulated rig)";
+
+DeviceProbe probe_node(std::string kind, std::string name, std::string backend,
+                       std::string_view build_name, const std::filesystem::path& node,
+                       const std::function<bool(const std::filesystem::path&)>& exists) {
+  DeviceProbe p{std::move(kind), std::move(name), std::move(backend), ProbeStatus::missing, ""};
+  if (!backend_built(build_name)) {
+    p.status = ProbeStatus::backend_not_built;
+    p.detail = fmt::format("this build has no {} backend; install its library "
+                           "(toolchain/setup-host.sh) and rebuild",
+                           build_name);
+  } else if (node.empty()) {
+    p.detail = "no device given on the board";
+  } else if (exists(node)) {
+    p.status = ProbeStatus::available;
+    p.detail = node.string();
+  } else {
+    p.detail = fmt::format("{} is not there; check the cable and the board file", node.string());
+  }
+  return p;
+}
+
+std::filesystem::path gpio_chip_node(const std::string& chip) {
+  if (chip.empty() || chip.front() == '/') return chip;
+  return std::filesystem::path("/dev") / chip;
+}
+
+}  // namespace
+
+const char* to_string(ProbeStatus status) {
+  switch (status) {
+    case ProbeStatus::available: return "available";
+    case ProbeStatus::missing: return "missing";
+    case ProbeStatus::backend_not_built: return "backend not built";
+    case ProbeStatus::not_implemented: return "not implemented yet";
+  }
+  return "?";
+}
+
+std::vector<DeviceProbe> probe_devices(
+    const Board& board, const std::function<bool(const std::filesystem::path&)>& exists) {
+  std::vector<DeviceProbe> probes;
+  for (const auto& c : board.cameras) {
+    switch (c.backend) {
+      case CameraBackend::sim:
+      case CameraBackend::replay:
+        probes.push_back({"camera", c.name, to_string(c.backend), ProbeStatus::not_implemented,
+                          c.backend == CameraBackend::sim ? kSimNotYet
+                                                          : "the replay backend is not built yet"});
+        break;
+      case CameraBackend::v4l2:
+        probes.push_back(probe_node("camera", c.name, "v4l2", "v4l2", c.device, exists));
+        break;
+      case CameraBackend::libcamera:
+        // libcamera names cameras by id, not by device node; only the build can be checked.
+        probes.push_back({"camera", c.name, "libcamera",
+                          backend_built("libcamera") ? ProbeStatus::not_implemented
+                                                     : ProbeStatus::backend_not_built,
+                          "the libcamera capture backend is not written yet"});
+        break;
+    }
+  }
+  for (const auto& p : board.projectors) {
+    switch (p.backend) {
+      case ProjectorBackend::sim:
+        probes.push_back({"projector", p.name, "sim", ProbeStatus::not_implemented, kSimNotYet});
+        break;
+      case ProjectorBackend::offscreen:
+        probes.push_back({"projector", p.name, "offscreen", ProbeStatus::not_implemented,
+                          "the renderer is not built yet (issue: rendering)"});
+        break;
+      case ProjectorBackend::kms:
+        probes.push_back(probe_node("projector", p.name, "kms", "kms", p.device, exists));
+        break;
+    }
+  }
+  for (const auto& g : board.gpio) {
+    if (g.chip == "sim") {
+      probes.push_back({"gpio", g.role, "sim", ProbeStatus::not_implemented, kSimNotYet});
+    } else {
+      probes.push_back(probe_node("gpio", g.role, "gpiod", "gpiod", gpio_chip_node(g.chip), exists));
+    }
+  }
+  switch (board.audio.backend) {
+    case AudioBackend::none:
+      break;
+    case AudioBackend::wav:
+      probes.push_back({"audio", "speaker", "wav", ProbeStatus::not_implemented,
+                        "speech is not built yet (issue: the patient)"});
+      break;
+    case AudioBackend::alsa:
+      probes.push_back({"audio", "speaker", "alsa",
+                        backend_built("alsa") ? ProbeStatus::not_implemented
+                                              : ProbeStatus::backend_not_built,
+                        "the ALSA output is not written yet"});
+      break;
+  }
+  return probes;
+}
+
+}  // namespace touchshell::app

@@ -1,0 +1,37 @@
+// touchshelld: the appliance daemon.
+#include <CLI/CLI.hpp>
+
+#include "touchshell/app/daemon.h"
+#include "touchshell/core/build_info.h"
+#include "touchshell/core/log.h"
+
+int main(int argc, char** argv) {
+  // Before any thread exists, so that every thread inherits the mask (see run_daemon).
+  touchshell::app::block_stop_signals();
+
+  touchshell::app::DaemonOptions options;
+  std::string categories;
+  for (auto c : touchshell::log::known_categories()) categories += (categories.empty() ? "" : ", ") + std::string(c);
+
+  CLI::App cli{"touchshelld: the touchshell appliance daemon. Loads a board, opens its "
+               "devices and runs until SIGTERM or SIGINT."};
+  cli.set_version_flag("--version", std::string(touchshell::version()));
+  cli.add_option("--board", options.board,
+                 "Board file (board.json) or board folder to run on")
+      ->capture_default_str();
+  cli.add_option("--log", options.log_levels,
+                 "Log levels, e.g. 'debug' or 'board:debug,daemon:trace'. Levels: trace, debug, "
+                 "info, warn, error, critical, off. Categories: " + categories +
+                 ". TOUCHSHELL_LOG sets the same; this flag wins.");
+  cli.add_option("--run-for", options.run_for_s,
+                 "Stop by itself after this many seconds (0: run until a signal)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  try {
+    cli.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = cli.exit(e);
+    return code == 0 ? 0 : touchshell::app::kExitConfig;
+  }
+  return touchshell::app::run_daemon(options);
+}

@@ -1,0 +1,3 @@
+# firmware/cli: the touchshell command-line tool (git-style subcommands).
+add_executable(touchshell touchshell.cpp board_command.cpp mesh_command.cpp)
+target_link_libraries(touchshell PRIVATE touchshell_core CLI11::CLI11 touchshell_warnings)

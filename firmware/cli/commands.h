@@ -1,0 +1,16 @@
+#pragma once
+// Each subcommand group registers itself on the CLI11 app and returns its exit code through
+// the callback's `result`.
+
+#include <CLI/CLI.hpp>
+
+namespace touchshell::cli {
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitFailure = 1;  // the command ran and found a problem
+inline constexpr int kExitUsage = 2;    // bad flags or arguments
+
+void add_board_commands(CLI::App& app, int& result);
+void add_mesh_commands(CLI::App& app, int& result);
+
+}  // namespace touchshell::cli

@@ -1,0 +1,162 @@
+#pragma once
+// Board descriptions: what hardware a box has, and on the simulated board, what the
+// simulated rig looks like. The file format is documented in board/README.md; keep the two
+// in step.
+
+#include <nlohmann/json_fwd.hpp>
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "touchshell/core/camera_model.h"
+#include "touchshell/core/result.h"
+
+namespace touchshell {
+
+enum class CameraBackend { sim, v4l2, libcamera, replay };
+enum class ProjectorBackend { sim, kms, offscreen };
+enum class AudioBackend { none, wav, alsa };
+enum class ShellKind { procedural_head, cartoon_head, plane, mesh };
+
+const char* to_string(CameraBackend backend);
+const char* to_string(ProjectorBackend backend);
+const char* to_string(AudioBackend backend);
+const char* to_string(ShellKind kind);
+
+struct CameraConfig {
+  std::string name;
+  CameraBackend backend = CameraBackend::sim;
+  std::string device;  // /dev/videoN, a libcamera id, or a replay folder; empty for sim
+  ImageSize resolution;
+  double fps = 60;
+};
+
+struct ProjectorConfig {
+  std::string name;
+  ProjectorBackend backend = ProjectorBackend::sim;
+  std::string device;     // kms: /dev/dri/cardN
+  std::string connector;  // kms: e.g. HDMI-A-1; empty: the first connected one
+  ImageSize resolution;
+  double refresh_hz = 60;
+};
+
+struct GpioLineConfig {
+  std::string role;  // ir_illuminator_N, ir_filter_N, recalibrate_button, status_led
+  std::string chip;  // gpiochipN, /dev/gpiochipN, a chip label, or "sim"
+  int line = 0;
+  bool active_low = false;
+};
+
+struct AudioConfig {
+  AudioBackend backend = AudioBackend::none;
+  std::string device;  // alsa: PCM name; wav: folder for the files
+};
+
+struct WebConfig {
+  std::string bind = "127.0.0.1";
+  int port = 8080;
+};
+
+struct StorageConfig {
+  std::filesystem::path directory;  // absolute, or resolved against the board's folder
+};
+
+// Where a simulated device sits, in the rig frame (millimetres): the shell's frame, +y up,
+// the face looking toward +z.
+struct SimPose {
+  Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();
+  Eigen::Vector3d look_at_mm = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d up = Eigen::Vector3d::UnitY();
+};
+
+struct SimLens {
+  Eigen::Vector2d focal_px = Eigen::Vector2d::Zero();
+  // Empty in the file means the image centre.
+  Eigen::Vector2d principal_point_px = Eigen::Vector2d::Zero();
+  Distortion distortion;
+};
+
+struct SimCameraConfig {
+  SimLens lens;
+  SimPose pose;
+  double vignetting = 0.3;  // relative fall-off of brightness at the image corners
+  double exposure_ms = 8.0;
+  double gain = 1.0;
+};
+
+struct SimProjectorConfig {
+  SimLens lens;
+  SimPose pose;
+  double gamma = 2.2;
+  double black_level = 0.02;  // fraction of white shown for a black pixel
+  double blur_px = 0.8;       // sigma of the lens blur, projector pixels
+  int latency_frames = 2;     // frames between show() and the light on the shell
+};
+
+struct SimIlluminatorConfig {
+  SimPose pose;
+  double beam_deg = 60;  // full width at half maximum
+  double power = 1.0;    // relative
+  double hot_spot = 0.4; // extra relative brightness at the beam's centre
+};
+
+struct SimShellConfig {
+  ShellKind kind = ShellKind::procedural_head;
+  std::filesystem::path mesh;  // kind == mesh: resolved against the board's folder
+  double scale = 1.0;          // mesh units -> millimetres
+  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();  // applied x, then y, then z
+  Eigen::Vector3d translation_mm = Eigen::Vector3d::Zero();
+};
+
+struct SimMaterialConfig {
+  double transmittance = 0.6;   // fraction of light through the shell
+  double scatter_mm = 1.5;      // sigma of the subsurface blur
+  double background_distance_mm = 350;  // stray projector light lands on a wall this far
+  double background_albedo = 0.3;
+};
+
+struct SimNoiseConfig {
+  double read_noise_dn = 1.2;  // sigma, digital numbers of 255
+  double shot_noise = 0.04;    // sigma of shot noise at full scale, relative (sqrt law)
+};
+
+struct SimConfig {
+  uint64_t seed = 1;
+  SimShellConfig shell;
+  std::vector<SimCameraConfig> cameras;  // one per board camera, same order
+  SimProjectorConfig projector;
+  std::vector<SimIlluminatorConfig> ir_illuminators;
+  SimMaterialConfig material;
+  SimNoiseConfig noise;
+};
+
+struct Board {
+  std::filesystem::path source_file;  // as given to load_board
+  std::string name;
+  std::string description;
+  std::vector<CameraConfig> cameras;
+  std::vector<ProjectorConfig> projectors;
+  std::vector<GpioLineConfig> gpio;
+  AudioConfig audio;
+  WebConfig web;
+  StorageConfig storage;
+  std::optional<SimConfig> sim;  // present on sim boards (any camera or projector is sim)
+
+  const GpioLineConfig* gpio_line(std::string_view role) const;
+};
+
+inline constexpr int kBoardFormatVersion = 1;
+
+// Reads and validates `path`: a board.json, or a board folder that holds one. Every problem
+// found is reported, one per line, as "<file>: <field>: <what is wrong>", for example
+//   board/sim/board.json: cameras[2].resolution: expected [width, height], got "640x480"
+Result<Board> load_board(const std::filesystem::path& path);
+
+// Validates parsed JSON. Relative paths resolve against source_file's folder. Checks that
+// referenced files (the shell mesh) exist; otherwise pure.
+Result<Board> parse_board(const nlohmann::json& document, const std::filesystem::path& source_file);
+
+}  // namespace touchshell

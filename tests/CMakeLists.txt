@@ -1,0 +1,50 @@
+# Tests mirror the code: tests/core/x_test.cpp tests firmware/core/src/x.cpp.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(touchshell_test_support STATIC support/test_support.cpp)
+target_include_directories(touchshell_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/support")
+target_link_libraries(touchshell_test_support PUBLIC GTest::gtest touchshell_warnings)
+target_compile_definitions(touchshell_test_support PRIVATE
+  TOUCHSHELL_SHARED_DIR="${TOUCHSHELL_SHARED_DIR}"
+  TOUCHSHELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# touchshell_test(<name> SOURCES ... LIBS ...): one gtest program, each test case its own
+# ctest test.
+function(touchshell_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} touchshell_test_support GTest::gtest_main
+                        GTest::gmock touchshell_warnings)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+touchshell_test(core_tests
+  SOURCES
+    core/board_test.cpp
+    core/camera_model_test.cpp
+    core/log_test.cpp
+    core/mesh_test.cpp
+    core/mesh_io_test.cpp
+    core/ray_caster_test.cpp
+    core/rigid_transform_test.cpp
+  LIBS touchshell_core ${OpenCV_LIBS})
+
+touchshell_test(app_tests
+  SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp
+  LIBS touchshell_app)
+target_compile_definitions(app_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:touchshelld>")
+add_dependencies(app_tests touchshelld)
+
+touchshell_test(cli_tests
+  SOURCES cli/touchshell_test.cpp
+  LIBS touchshell_core)
+target_compile_definitions(cli_tests PRIVATE TOUCHSHELL_TOOL_PATH="$<TARGET_FILE:touchshell>")
+add_dependencies(cli_tests touchshell)
+
+# The layer rules of cmake/TouchshellLayers.cmake are enforced at configure time; this test
+# configures a small project that breaks one and checks that CMake refuses it.
+add_test(NAME layers.forbidden_link_is_rejected
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/layer_check
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_forbidden_link.cmake)

@@ -1,0 +1,63 @@
+// The touchshell tool as a user runs it.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+namespace touchshell {
+namespace {
+
+using testing::run_program;
+
+TEST(BoardCheck, PassesOnTheSimBoard) {
+  auto result = run_program({TOUCHSHELL_TOOL_PATH, "board", "check",
+                             (testing::source_dir() / "board/sim/board.json").string()});
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.out.find("ok: board 'sim'"), std::string::npos) << result.out;
+  EXPECT_NE(result.out.find("camera cam3: sim - 640x480 @ 60 fps"), std::string::npos) << result.out;
+}
+
+TEST(BoardCheck, FailsOnABrokenCopyWithTheFieldNamed) {
+  testing::TempDir dir;
+  auto doc = nlohmann::json::parse(testing::read_file(testing::source_dir() / "board/sim/board.json"));
+  doc["gpio"][0]["line"] = -3;
+  testing::write_file(dir / "board.json", doc.dump());
+  auto result = run_program({TOUCHSHELL_TOOL_PATH, "board", "check", (dir / "board.json").string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_NE(result.err.find("board.json: gpio[0].line: -3 is out of range"), std::string::npos) << result.err;
+}
+
+TEST(BoardCheck, MissingArgumentIsAUsageError) {
+  auto result = run_program({TOUCHSHELL_TOOL_PATH, "board", "check"});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_NE(result.err.find("PATH"), std::string::npos) << result.err;
+}
+
+TEST(MeshInfo, PrintsCountsOfSuzanne) {
+  TOUCHSHELL_REQUIRE_SHARED_MESH(path, "suzanne.obj");
+  auto result = run_program({TOUCHSHELL_TOOL_PATH, "mesh", "info", path.string()});
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.out.find("507 vertices"), std::string::npos) << result.out;
+  EXPECT_NE(result.out.find("0 inconsistently wound"), std::string::npos) << result.out;
+}
+
+TEST(MeshConvert, WritesAPlyThatReadsBack) {
+  TOUCHSHELL_REQUIRE_SHARED_MESH(path, "suzanne.obj");
+  testing::TempDir dir;
+  auto convert = run_program({TOUCHSHELL_TOOL_PATH, "mesh", "convert", path.string(), (dir / "s.ply").string()});
+  ASSERT_EQ(convert.exit_code, 0) << convert.err;
+  auto info = run_program({TOUCHSHELL_TOOL_PATH, "mesh", "info", (dir / "s.ply").string()});
+  EXPECT_EQ(info.exit_code, 0) << info.err;
+  EXPECT_NE(info.out.find("507 vertices"), std::string::npos) << info.out;
+}
+
+TEST(Touchshell, HelpListsTheCommands) {
+  auto result = run_program({TOUCHSHELL_TOOL_PATH, "--help"});
+  EXPECT_EQ(result.exit_code, 0);
+  EXPECT_NE(result.out.find("board"), std::string::npos);
+  EXPECT_NE(result.out.find("mesh"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace touchshell

@@ -1,0 +1,216 @@
+#include "touchshell/core/board.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+
+namespace touchshell {
+namespace {
+
+using nlohmann::json;
+using testing::TempDir;
+using testing::write_file;
+
+std::filesystem::path sim_board() { return testing::source_dir() / "board" / "sim" / "board.json"; }
+
+json sim_board_json() { return json::parse(testing::read_file(sim_board())); }
+
+// Writes `document` as <dir>/board.json and loads it.
+Result<Board> load_copy(const TempDir& dir, const json& document) {
+  write_file(dir / "board.json", document.dump(2));
+  return load_board(dir / "board.json");
+}
+
+// The error must name the file and the field, and say what is wrong.
+void expect_problem(const Result<Board>& result, const std::string& field_and_message) {
+  ASSERT_FALSE(result) << "the broken board was accepted";
+  EXPECT_NE(result.error().message.find("board.json: " + field_and_message), std::string::npos)
+      << "got:\n" << result.error().message;
+}
+
+TEST(LoadBoard, TheSimBoardIsValid) {
+  auto board = load_board(sim_board());
+  ASSERT_TRUE(board) << board.error().message;
+  EXPECT_EQ(board->name, "sim");
+  ASSERT_EQ(board->cameras.size(), 4u);
+  for (const auto& c : board->cameras) {
+    EXPECT_EQ(c.backend, CameraBackend::sim);
+    EXPECT_EQ(c.resolution, (ImageSize{640, 480}));
+    EXPECT_EQ(c.fps, 60);
+  }
+  ASSERT_EQ(board->projectors.size(), 1u);
+  EXPECT_EQ(board->projectors[0].resolution, (ImageSize{1920, 1080}));
+  EXPECT_EQ(board->projectors[0].refresh_hz, 60);
+  for (const char* role : {"ir_illuminator_0", "ir_illuminator_1", "ir_filter_0", "ir_filter_1",
+                           "ir_filter_2", "ir_filter_3", "recalibrate_button", "status_led"}) {
+    EXPECT_NE(board->gpio_line(role), nullptr) << role;
+  }
+  EXPECT_TRUE(board->gpio_line("recalibrate_button")->active_low);
+  EXPECT_EQ(board->web.bind, "127.0.0.1");
+  EXPECT_EQ(board->web.port, 8080);
+  ASSERT_TRUE(board->sim);
+  EXPECT_EQ(board->sim->shell.kind, ShellKind::procedural_head);
+  EXPECT_EQ(board->sim->cameras.size(), 4u);
+  EXPECT_EQ(board->sim->ir_illuminators.size(), 2u);
+  EXPECT_EQ(board->sim->projector.latency_frames, 2);
+  // Relative paths resolve against the board's folder.
+  EXPECT_EQ(board->storage.directory, (testing::source_dir() / "var" / "sim").lexically_normal());
+}
+
+TEST(LoadBoard, AcceptsTheBoardFolder) {
+  auto board = load_board(sim_board().parent_path());
+  ASSERT_TRUE(board) << board.error().message;
+  EXPECT_EQ(board->source_file.filename(), "board.json");
+}
+
+// The eight mistakes the foundation issue names, and a few more.
+
+TEST(LoadBoard, MissingFieldIsNamed) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["cameras"][1].erase("fps");
+  expect_problem(load_copy(dir, doc), "cameras[1].fps: missing; expected frames per second");
+}
+
+TEST(LoadBoard, WrongTypeShowsWhatWasExpectedAndWhatWasThere) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["cameras"][2]["resolution"] = "640x480";
+  expect_problem(load_copy(dir, doc),
+                 "cameras[2].resolution: expected [width, height] in pixels, got \"640x480\"");
+}
+
+TEST(LoadBoard, NegativeSizeIsRejected) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["projectors"][0]["resolution"] = json::array({-1920, 1080});
+  expect_problem(load_copy(dir, doc), "projectors[0].resolution: [-1920,1080] is not a valid size");
+}
+
+TEST(LoadBoard, UnknownBackendListsTheKnownOnes) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["cameras"][0]["backend"] = "usb";
+  expect_problem(load_copy(dir, doc),
+                 "cameras[0].backend: unknown camera backend \"usb\" (use sim, v4l2, libcamera or replay)");
+}
+
+TEST(LoadBoard, DuplicateGpioLineNamesBothUses) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["gpio"][3]["line"] = 2;  // ir_filter_1 on ir_filter_0's line
+  expect_problem(load_copy(dir, doc), "gpio[3].line: sim line 2 is already used by gpio[2] (ir_filter_0)");
+}
+
+TEST(LoadBoard, MissingMeshFileIsNamed) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["sim"]["shell"] = {{"kind", "mesh"}, {"mesh", "heads/nobody.obj"}, {"scale", 1000}};
+  expect_problem(load_copy(dir, doc), "sim.shell.mesh: no such file " + (dir / "heads/nobody.obj").string());
+}
+
+TEST(LoadBoard, MeshPathResolvesAgainstTheBoardFolder) {
+  TempDir dir;
+  std::filesystem::create_directory(dir / "heads");
+  write_file(dir / "heads/h.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  json doc = sim_board_json();
+  doc["sim"]["shell"] = {{"kind", "mesh"}, {"mesh", "heads/h.obj"}, {"scale", 1000},
+                         {"rotation_deg", {0, 180, 0}}, {"translation_mm", {0, 0, 10}}};
+  auto board = load_copy(dir, doc);
+  ASSERT_TRUE(board) << board.error().message;
+  EXPECT_EQ(board->sim->shell.mesh, dir / "heads/h.obj");
+  EXPECT_EQ(board->sim->shell.scale, 1000);
+  EXPECT_EQ(board->sim->shell.rotation_deg.y(), 180);
+}
+
+TEST(LoadBoard, UnreadableFileSaysSo) {
+  TempDir dir;
+  // A folder where the file should be: unreadable for every user, root included (a chmod
+  // would not stop root, and the tests run as root in CI).
+  std::filesystem::create_directories(dir / "b" / "board.json");
+  auto result = load_board(dir / "b");
+  ASSERT_FALSE(result);
+  EXPECT_NE(result.error().message.find("board.json: cannot read the board file: it is a folder"),
+            std::string::npos)
+      << result.error().message;
+  auto missing = load_board(dir / "none.json");
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("none.json: no such board file"), std::string::npos);
+}
+
+TEST(LoadBoard, InvalidJsonGivesLineAndColumn) {
+  TempDir dir;
+  write_file(dir / "board.json", "{\n  \"name\": \"x\",\n  \"cameras\": [,]\n}\n");
+  auto result = load_board(dir / "board.json");
+  ASSERT_FALSE(result);
+  EXPECT_NE(result.error().message.find("board.json:3:15: invalid JSON"), std::string::npos)
+      << result.error().message;
+}
+
+TEST(LoadBoard, UnknownFieldSuggestsTheClosestKnownOne) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["cameras"][0]["fsp"] = 60;
+  expect_problem(load_copy(dir, doc), "cameras[0].fsp: unknown field (did you mean 'fps'?)");
+}
+
+TEST(LoadBoard, DuplicateRoleAndFilterOfAMissingCamera) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["gpio"][1]["role"] = "ir_illuminator_0";
+  doc["gpio"][5]["role"] = "ir_filter_7";
+  auto result = load_copy(dir, doc);
+  expect_problem(result, "gpio[1].role: \"ir_illuminator_0\" is already the role of gpio[0]");
+  expect_problem(result, "gpio[5].role: \"ir_filter_7\" names camera 7, but the board has 4 camera(s)");
+}
+
+TEST(LoadBoard, OutOfRangeNumbersAndBadAddress) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["cameras"][3]["fps"] = 0;
+  doc["web"]["port"] = 70000;
+  doc["web"]["bind"] = "localhost:80";
+  auto result = load_copy(dir, doc);
+  expect_problem(result, "cameras[3].fps: 0 is out of range");
+  expect_problem(result, "web.port: 70000 is out of range");
+  expect_problem(result, "web.bind: \"localhost:80\" is not an IPv4 or IPv6 address");
+}
+
+TEST(LoadBoard, SimSectionMustMatchTheCameras) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["sim"]["cameras"].erase(3);
+  expect_problem(load_copy(dir, doc), "sim.cameras: has 3 entries but the board has 4 cameras");
+}
+
+TEST(LoadBoard, EveryProblemIsReportedNotJustTheFirst) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["cameras"][0]["backend"] = "usb";
+  doc["projectors"][0]["refresh_hz"] = "fast";
+  doc.erase("storage");
+  auto result = load_copy(dir, doc);
+  ASSERT_FALSE(result);
+  const std::string& message = result.error().message;
+  EXPECT_EQ(std::count(message.begin(), message.end(), '\n'), 2) << message;
+}
+
+TEST(LoadBoard, RealBoardNeedsNoSimSection) {
+  TempDir dir;
+  json doc = {{"name", "bench"},
+              {"cameras", {{{"backend", "v4l2"}, {"device", "/dev/video0"}, {"resolution", {640, 480}}, {"fps", 60}}}},
+              {"projectors", {{{"backend", "kms"}, {"connector", "HDMI-A-1"}, {"resolution", {1920, 1080}}}}},
+              {"gpio", {{{"role", "status_led"}, {"chip", "gpiochip0"}, {"line", 17}}}},
+              {"storage", {{"directory", "/var/lib/touchshell"}}}};
+  auto board = load_copy(dir, doc);
+  ASSERT_TRUE(board) << board.error().message;
+  EXPECT_FALSE(board->sim);
+  EXPECT_EQ(board->projectors[0].device, "/dev/dri/card0");  // the documented default
+  doc["sim"] = sim_board_json()["sim"];
+  expect_problem(load_copy(dir, doc), "sim: only allowed when a camera or projector uses the sim backend");
+}
+
+}  // namespace
+}  // namespace touchshell

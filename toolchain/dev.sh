@@ -1,0 +1,54 @@
+#!/usr/bin/env bash
+# The developer's entry point: installs what is missing, configures, builds, then runs.
+#
+#   toolchain/dev.sh run   [daemon options]   the appliance on the simulated board
+#   toolchain/dev.sh test  [ctest options]    the whole test suite
+#   toolchain/dev.sh build                    only install and build
+#   toolchain/dev.sh bench [benchmark args]   the core benchmarks, as JSON
+#
+# Environment:
+#   TOUCHSHELL_BUILD_DIR   build folder (default: build/ in the checkout)
+#   TOUCHSHELL_BUILD_TYPE  CMake build type (default: RelWithDebInfo)
+#   TOUCHSHELL_SANITIZE    "address,undefined" or a subset: builds with the sanitizers
+#   CI=true                warnings become errors, and tests that cannot run fail
+set -euo pipefail
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+command=${1:-}
+[ $# -gt 0 ] && shift
+
+case "$command" in
+  run|test|build|bench) ;;
+  *)
+    sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
+    exit 2
+    ;;
+esac
+
+"$root/toolchain/setup-host.sh"
+
+build=${TOUCHSHELL_BUILD_DIR:-$root/build}
+config=(-G Ninja -DCMAKE_BUILD_TYPE="${TOUCHSHELL_BUILD_TYPE:-RelWithDebInfo}")
+[ "${CI:-}" = "true" ] && config+=(-DTOUCHSHELL_WERROR=ON)
+if [ -n "${TOUCHSHELL_SANITIZE:-}" ]; then
+  config+=(-DTOUCHSHELL_SANITIZE="${TOUCHSHELL_SANITIZE}")
+fi
+
+cmake -S "$root" -B "$build" "${config[@]}" >/dev/null
+cmake --build "$build"
+
+case "$command" in
+  run)
+    echo "dev: running touchshelld on board/sim (Ctrl-C stops it)"
+    exec "$build/firmware/app/touchshelld" --board "$root/board/sim/board.json" "$@"
+    ;;
+  test)
+    # Sharing the two cores between test processes; each test is single-threaded or
+    # sizes its own threads.
+    exec ctest --test-dir "$build" --output-on-failure -j "$(nproc)" "$@"
+    ;;
+  bench)
+    exec "$build/bench/core/core_bench" --benchmark_format=json "$@"
+    ;;
+  build) ;;
+esac

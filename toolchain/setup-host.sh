@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Installs every build and test dependency of touchshell from Debian's packages.
+# Idempotent: when everything in debian-packages.txt is already installed it only asks
+# dpkg (well under a second) and touches nothing. Uses sudo only when not root.
+#
+# usage: toolchain/setup-host.sh [--list]
+#   --list   print the packages that would be installed, install nothing
+set -euo pipefail
+
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+list_file="$here/debian-packages.txt"
+
+mapfile -t wanted < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "$list_file" | grep -v '^$')
+
+# One dpkg-query for the whole list keeps the all-present case fast.
+declare -A installed=()
+while read -r name state; do
+  [ "$state" = "installed" ] && installed["${name%%:*}"]=1
+done < <(dpkg-query -W -f='${Package} ${db:Status-Status}\n' "${wanted[@]}" 2>/dev/null || true)
+missing=()
+for pkg in "${wanted[@]}"; do
+  [ -n "${installed[$pkg]:-}" ] || missing+=("$pkg")
+done
+
+if [ "${1:-}" = "--list" ]; then
+  printf '%s\n' "${missing[@]}"
+  exit 0
+fi
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup-host: all ${#wanted[@]} Debian packages present"
+  exit 0
+fi
+
+if [ "$(id -u)" -eq 0 ]; then
+  as_root=()
+elif command -v sudo >/dev/null 2>&1; then
+  as_root=(sudo)
+else
+  echo "setup-host: need root to install ${missing[*]}, and sudo is not installed" >&2
+  exit 1
+fi
+
+echo "setup-host: installing ${#missing[@]} Debian packages: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+"${as_root[@]}" apt-get update -q
+"${as_root[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
+echo "setup-host: done"
