@@ -4,11 +4,12 @@ option(TOUCHSHELL_WERROR "Treat compiler warnings as errors (on in CI)" OFF)
 set(TOUCHSHELL_SANITIZE "" CACHE STRING
     "Comma-separated sanitizers: address, undefined (empty: none)")
 
-# Compiler flags for every touchshell target (not for third-party code).
+# Compiler flags for every touchshell target (not for third-party code). Not
+# -Wnull-dereference: GCC 12 reports false positives from libstdc++ inlined into CLI11.
 add_library(touchshell_warnings INTERFACE)
 target_compile_options(touchshell_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align
-  -Woverloaded-virtual -Wnull-dereference -Wimplicit-fallthrough -Wformat=2
+  -Woverloaded-virtual -Wimplicit-fallthrough -Wformat=2
   $<$<BOOL:${TOUCHSHELL_WERROR}>:-Werror>)
 
 if(TOUCHSHELL_SANITIZE)

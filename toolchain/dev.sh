@@ -48,7 +48,7 @@ case "$command" in
     exec ctest --test-dir "$build" --output-on-failure -j "$(nproc)" "$@"
     ;;
   bench)
-    exec "$build/bench/core/core_bench" --benchmark_format=json "$@"
+    exec "$build/bench/core_bench" --benchmark_format=json "$@"
     ;;
   build) ;;
 esac

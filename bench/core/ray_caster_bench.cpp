@@ -1,5 +1,5 @@
 // Ray-casting throughput on igea for 2 million camera-like rays:
-//   build/bench/core/core_bench --benchmark_format=json --benchmark_filter=RayCast
+//   build/bench/core_bench --benchmark_format=json --benchmark_filter=RayCast
 // Each benchmark reports rays_per_second (median over repetitions with
 // --benchmark_repetitions=N --benchmark_report_aggregates_only=true).
 #include <benchmark/benchmark.h>
@@ -22,7 +22,8 @@ struct Scene {
 };
 
 // igea scaled to a life-size head (~200 mm tall) and a 1632 x 1225 (2.0 Mpx) camera 400 mm
-// in front of the face, looking at it: every pixel's ray, in row order as a camera makes them.
+// in front of the face, framed so that the head fills the image (most rays hit, as on a
+// rig): every pixel's ray, in row order as a camera makes them.
 Scene& scene() {
   static Scene* instance = [] {
     const std::filesystem::path path = std::filesystem::path(TOUCHSHELL_SHARED_DIR) / "data/meshes/igea.obj";
@@ -40,7 +41,7 @@ Scene& scene() {
       std::fprintf(stderr, "%s\n", caster.error().message.c_str());
       std::exit(1);
     }
-    const CameraModel camera({1632, 1225}, {1400, 1400, 815.5, 612.0}, {-0.1, 0.05, 0, 0, 0});
+    const CameraModel camera({1632, 1225}, {2400, 2400, 815.5, 612.0}, {-0.1, 0.05, 0, 0, 0});
     const Rigid3d world_from_camera =
         camera_from_world_look_at({0, 0, 400}, {0, 0, 0}, {0, 1, 0}).inverse();
     auto* s = new Scene{std::move(*caster), {}, 0};

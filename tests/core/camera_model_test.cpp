@@ -14,6 +14,8 @@ struct Lens {
   const char* name;
   CameraModel model;
 };
+// Names the parameter in test listings instead of dumping its bytes.
+void PrintTo(const Lens& lens, std::ostream* os) { *os << lens.name; }
 
 // The lenses the rig uses, plus extremes: no distortion, a sim camera, the projector, and a
 // strong wide-angle lens with tangential terms.

@@ -148,19 +148,24 @@ std::string binary_ply(bool strips) {
   return s;
 }
 
-class PlyFlavour : public ::testing::TestWithParam<std::pair<const char*, std::string>> {};
+struct PlyCase {
+  const char* name;
+  std::string bytes;
+};
+void PrintTo(const PlyCase& c, std::ostream* os) { *os << c.name; }
+
+class PlyFlavour : public ::testing::TestWithParam<PlyCase> {};
 
 INSTANTIATE_TEST_SUITE_P(
     Flavours, PlyFlavour,
-    ::testing::Values(std::pair{"ascii_faces", ascii_ply(false)},
-                      std::pair{"ascii_strips", ascii_ply(true)},
-                      std::pair{"binary_faces", binary_ply(false)},
-                      std::pair{"binary_strips", binary_ply(true)}),
-    [](const auto& test_info) { return std::string(test_info.param.first); });
+    ::testing::Values(PlyCase{"ascii_faces", ascii_ply(false)}, PlyCase{"ascii_strips", ascii_ply(true)},
+                      PlyCase{"binary_faces", binary_ply(false)},
+                      PlyCase{"binary_strips", binary_ply(true)}),
+    [](const auto& test_info) { return std::string(test_info.param.name); });
 
 TEST_P(PlyFlavour, ReadsTheSquareWithUpwardNormals) {
   TempDir dir;
-  write_file(dir / "square.ply", GetParam().second);
+  write_file(dir / "square.ply", GetParam().bytes);
   auto mesh = read_mesh(dir / "square.ply");
   ASSERT_TRUE(mesh) << mesh.error().message;
   EXPECT_EQ(mesh->positions.size(), 4u);
