@@ -20,6 +20,8 @@ set(TOUCHSHELL_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
     "Folder with data/meshes (igea.obj, suzanne.obj)")
 
 add_subdirectory(firmware/core)
+add_subdirectory(firmware/devices)
+add_subdirectory(firmware/sim)
 add_subdirectory(firmware/app)
 add_subdirectory(firmware/cli)
 

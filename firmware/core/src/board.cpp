@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -459,6 +460,9 @@ SimConfig read_sim(const json& value, const Board& board, const std::filesystem:
       sim.shell.scale = s.number("scale", 1.0, 1e-6, 1e6, "mesh units to millimetres");
       sim.shell.rotation_deg = s.vec3("rotation_deg", Eigen::Vector3d::Zero(), "rotation in degrees");
       sim.shell.translation_mm = s.vec3("translation_mm", Eigen::Vector3d::Zero(), "translation in mm");
+      if (s.has("cut_z_mm")) {
+        sim.shell.cut_z_mm = s.number("cut_z_mm", std::nullopt, -1e4, 1e4, "the cut plane's z in mm");
+      }
     }
   }
 
@@ -527,6 +531,22 @@ SimConfig read_sim(const json& value, const Board& board, const std::filesystem:
     if (n.ok()) {
       sim.noise.read_noise_dn = n.number("read_noise_dn", sim.noise.read_noise_dn, 0, 50, "read noise");
       sim.noise.shot_noise = n.number("shot_noise", sim.noise.shot_noise, 0, 1, "shot noise");
+    }
+  }
+  if (const json* jig = r.member("jig", false, "the checkerboard jig")) {
+    ObjectReader j(*jig, "sim.jig", problems);
+    if (j.ok()) {
+      if (auto squares = j.numbers("squares", 2, false, "[squares across, squares down], each 3 to 40")) {
+        const auto sx = (*squares)[0], sy = (*squares)[1];
+        if (sx != std::floor(sx) || sy != std::floor(sy) || sx < 3 || sy < 3 || sx > 40 || sy > 40) {
+          problems.add(j.field("squares"), "expected whole numbers from 3 to 40");
+        } else {
+          sim.jig.squares_x = static_cast<int>(sx);
+          sim.jig.squares_y = static_cast<int>(sy);
+        }
+      }
+      sim.jig.square_mm = j.number("square_mm", sim.jig.square_mm, 1, 200, "square size in mm");
+      sim.jig.views = j.integer("views", sim.jig.views, 1, 500, "number of board poses");
     }
   }
   return sim;

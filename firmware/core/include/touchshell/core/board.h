@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -109,6 +110,17 @@ struct SimShellConfig {
   double scale = 1.0;          // mesh units -> millimetres
   Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();  // applied x, then y, then z
   Eigen::Vector3d translation_mm = Eigen::Vector3d::Zero();
+  // Keep only triangles whose centroid lies in front of this plane (rig z, after the
+  // transform): turns a closed head scan into a face shell open at the back. NaN: keep all.
+  double cut_z_mm = std::numeric_limits<double>::quiet_NaN();
+};
+
+// The printed checkerboard of factory camera calibration, shown to the cameras with the
+// shell removed.
+struct SimJigConfig {
+  int squares_x = 10, squares_y = 7;  // squares; the inner corners are one fewer each way
+  double square_mm = 12.0;
+  int views = 24;                    // board poses, generated from the seed
 };
 
 struct SimMaterialConfig {
@@ -131,6 +143,7 @@ struct SimConfig {
   std::vector<SimIlluminatorConfig> ir_illuminators;
   SimMaterialConfig material;
   SimNoiseConfig noise;
+  SimJigConfig jig;
 };
 
 struct Board {
