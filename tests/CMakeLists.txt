@@ -30,6 +30,10 @@ touchshell_test(core_tests
     core/rigid_transform_test.cpp
   LIBS touchshell_core ${OpenCV_LIBS})
 
+touchshell_test(sim_tests
+  SOURCES sim/rig_test.cpp sim/scenario_test.cpp sim/shells_test.cpp
+  LIBS touchshell_sim touchshell_core opencv_calib3d opencv_imgproc)
+
 touchshell_test(app_tests
   SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp
   LIBS touchshell_app)
@@ -48,3 +52,7 @@ add_test(NAME layers.forbidden_link_is_rejected
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/layer_check
           -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_forbidden_link.cmake)
+
+add_test(NAME layers.truth_is_unreachable_from_calib_and_sense
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_truth_isolation.cmake)

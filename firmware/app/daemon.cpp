@@ -8,7 +8,13 @@
 #include <cstring>
 #include <ctime>
 
+#include <atomic>
+#include <memory>
+#include <thread>
+#include <vector>
+
 #include "touchshell/app/device_probe.h"
+#include "touchshell/sim/rig.h"
 #include "touchshell/core/board.h"
 #include "touchshell/core/build_info.h"
 #include "touchshell/core/log.h"
@@ -28,6 +34,88 @@ sigset_t stop_signals() {
   sigaddset(&set, SIGINT);
   return set;
 }
+
+// Frames per camera since the last report. Written by the capture threads, read by the main
+// loop.
+struct CaptureCounters {
+  std::vector<std::atomic<uint64_t>> frames;
+  std::vector<std::atomic<uint64_t>> dropped;
+  explicit CaptureCounters(size_t n) : frames(n), dropped(n) {}
+};
+
+// Runs the simulated rig's cameras at their real rate, one capture thread per camera (the
+// threads DESIGN.md §5 asks for), until stopped. Sensing will consume these frames.
+class SimulatedDevices {
+ public:
+  static Result<std::unique_ptr<SimulatedDevices>> open(const Board& board) {
+    auto devices = std::unique_ptr<SimulatedDevices>(new SimulatedDevices());
+    auto rig = sim::Rig::create(board, devices->clock_);
+    if (!rig) return rig.error();
+    devices->rig_ = std::move(*rig);
+    return devices;
+  }
+
+  void start() {
+    // Training mode: IR-pass filters in, IR light on.
+    set_ir(true);
+    counters_ = std::make_unique<CaptureCounters>(rig_->camera_count());
+    for (size_t i = 0; i < rig_->camera_count(); ++i) {
+      threads_.emplace_back([this, i] { capture(i); });
+    }
+  }
+
+  // Called from the main loop every few seconds.
+  void report(double seconds) {
+    for (size_t i = 0; i < rig_->camera_count(); ++i) {
+      const uint64_t frames = counters_->frames[i].exchange(0);
+      const uint64_t dropped = counters_->dropped[i].exchange(0);
+      logger().info("camera {}: {:.1f} fps, {} dropped", rig_->camera(i).name(), frames / seconds, dropped);
+    }
+  }
+
+  ~SimulatedDevices() {
+    stop_ = true;
+    for (auto& t : threads_) t.join();
+    set_ir(false);  // safe levels: light off, filters out
+  }
+
+ private:
+  SimulatedDevices() = default;
+
+  void set_ir(bool on) {
+    for (size_t i = 0; i < rig_->camera_count(); ++i) {
+      if (auto* line = rig_->gpio(fmt::format("ir_filter_{}", i))) (void)line->set_active(on);
+    }
+    for (int i = 0; auto* line = rig_->gpio(fmt::format("ir_illuminator_{}", i)); ++i) (void)line->set_active(on);
+  }
+
+  // The capture thread of camera i.
+  void capture(size_t i) {
+    CameraSource& camera = rig_->camera(i);
+    if (auto status = camera.start(); !status) {
+      logger().error("{}", status.error().message);
+      return;
+    }
+    uint64_t expected = 0;
+    while (!stop_) {
+      auto frame = camera.next_frame();
+      if (!frame) {
+        logger().error("{}", frame.error().message);
+        return;
+      }
+      counters_->frames[i]++;
+      if (frame->sequence > expected) counters_->dropped[i] += frame->sequence - expected;
+      expected = frame->sequence + 1;
+    }
+    camera.stop();
+  }
+
+  SteadyClock clock_;
+  std::unique_ptr<sim::Rig> rig_;
+  std::unique_ptr<CaptureCounters> counters_;
+  std::vector<std::thread> threads_;
+  std::atomic<bool> stop_{false};
+};
 
 }  // namespace
 
@@ -67,13 +155,24 @@ int run_daemon(const DaemonOptions& options) {
     logger().log(ok ? spdlog::level::info : spdlog::level::warn, "{} {} ({}): {}: {}", p.kind,
                  p.name, p.backend, to_string(p.status), p.detail);
   }
-  logger().info("{} of {} devices available; not there yet in this build: the simulated rig, "
-                "calibration, touch sensing, rendering, the patient and the web panel. "
-                "Waiting for SIGTERM or SIGINT.",
+  std::unique_ptr<SimulatedDevices> simulated;
+  if (board->sim) {
+    auto opened = SimulatedDevices::open(*board);
+    if (!opened) {
+      logger().error("the simulated rig cannot start: {}", opened.error().message);
+      return kExitConfig;
+    }
+    simulated = std::move(*opened);
+    simulated->start();
+    logger().info("simulated rig running at real-time pacing");
+  }
+  logger().info("{} of {} devices available; not there yet in this build: calibration, touch "
+                "sensing, rendering, the patient and the web panel. Waiting for SIGTERM or SIGINT.",
                 available, probes.size());
 
   const sigset_t set = stop_signals();
   const auto started = std::chrono::steady_clock::now();
+  auto last_report = started;
   for (;;) {
     // The main loop wakes once a second; later work (watchdog pings, health) hangs here.
     timespec tick{1, 0};
@@ -87,6 +186,11 @@ int run_daemon(const DaemonOptions& options) {
       if (left < 1.0) tick = {0, static_cast<long>(left * 1e9)};
     }
     const int signal = sigtimedwait(&set, nullptr, &tick);
+    const auto now = std::chrono::steady_clock::now();
+    if (simulated && now - last_report >= std::chrono::seconds(5)) {
+      simulated->report(std::chrono::duration<double>(now - last_report).count());
+      last_report = now;
+    }
     if (signal == SIGTERM || signal == SIGINT) {
       logger().info("{} received; stopping", signal == SIGTERM ? "SIGTERM" : "SIGINT");
       break;

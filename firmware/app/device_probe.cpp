@@ -7,9 +7,9 @@
 namespace touchshell::app {
 namespace {
 
-// The simulated rig and the real capture/output backends arrive in later issues; until then
-// the probe says so instead of pretending to open them.
-constexpr const char* kSimNotYet = "the simulated rig is not built yet (issue: simulated rig)";
+// The real capture/output backends arrive in a later issue; until then the probe says so
+// instead of pretending to open them.
+constexpr const char* kSimulated = "simulated rig";
 
 DeviceProbe probe_node(std::string kind, std::string name, std::string backend,
                        std::string_view build_name, const std::filesystem::path& node,
@@ -54,10 +54,11 @@ std::vector<DeviceProbe> probe_devices(
   for (const auto& c : board.cameras) {
     switch (c.backend) {
       case CameraBackend::sim:
+        probes.push_back({"camera", c.name, "sim", ProbeStatus::available, kSimulated});
+        break;
       case CameraBackend::replay:
-        probes.push_back({"camera", c.name, to_string(c.backend), ProbeStatus::not_implemented,
-                          c.backend == CameraBackend::sim ? kSimNotYet
-                                                          : "the replay backend is not built yet"});
+        probes.push_back({"camera", c.name, "replay", ProbeStatus::not_implemented,
+                          "the replay backend is not built yet"});
         break;
       case CameraBackend::v4l2:
         probes.push_back(probe_node("camera", c.name, "v4l2", "v4l2", c.device, exists));
@@ -74,7 +75,7 @@ std::vector<DeviceProbe> probe_devices(
   for (const auto& p : board.projectors) {
     switch (p.backend) {
       case ProjectorBackend::sim:
-        probes.push_back({"projector", p.name, "sim", ProbeStatus::not_implemented, kSimNotYet});
+        probes.push_back({"projector", p.name, "sim", ProbeStatus::available, kSimulated});
         break;
       case ProjectorBackend::offscreen:
         probes.push_back({"projector", p.name, "offscreen", ProbeStatus::not_implemented,
@@ -87,7 +88,7 @@ std::vector<DeviceProbe> probe_devices(
   }
   for (const auto& g : board.gpio) {
     if (g.chip == "sim") {
-      probes.push_back({"gpio", g.role, "sim", ProbeStatus::not_implemented, kSimNotYet});
+      probes.push_back({"gpio", g.role, "sim", ProbeStatus::available, kSimulated});
     } else {
       probes.push_back(probe_node("gpio", g.role, "gpiod", "gpiod", gpio_chip_node(g.chip), exists));
     }

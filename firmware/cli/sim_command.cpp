@@ -22,6 +22,7 @@ struct SnapshotOptions {
   std::string scenario;
   int frame = -1;
   int view = 0;
+  int sheet_width = 0;
   std::string out;
 };
 
@@ -135,9 +136,8 @@ int snapshot(const SnapshotOptions& o) {
       fmt::print(stderr, "{}: cannot write\n", (std::filesystem::path(o.out) / file).string());
       return kExitFailure;
     }
-    cv::Mat tile;
-    cv::cvtColor(image, tile, cv::COLOR_GRAY2BGR);
-    cv::putText(tile, r.camera(i).name(), {8, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.7, {60, 200, 255}, 2);
+    cv::Mat tile = image.clone();
+    cv::putText(tile, r.camera(i).name(), {8, 24}, cv::FONT_HERSHEY_SIMPLEX, 0.7, cv::Scalar(255), 2);
     tiles.push_back(tile);
     const auto& c = truth.cameras()[i];
     doc["cameras"].push_back({{"name", c.name}, {"image", file}, {"model", to_json(c.model)},
@@ -156,6 +156,9 @@ int snapshot(const SnapshotOptions& o) {
     }
     cv::Mat sheet;
     cv::vconcat(rows, sheet);
+    if (o.sheet_width > 0 && o.sheet_width < sheet.cols) {
+      cv::resize(sheet, sheet, cv::Size(o.sheet_width, sheet.rows * o.sheet_width / sheet.cols), 0, 0, cv::INTER_AREA);
+    }
     cv::imwrite((std::filesystem::path(o.out) / "cameras.png").string(), sheet);
   }
   doc["projector"] = {{"model", to_json(truth.projector().model)},
@@ -204,6 +207,8 @@ void add_sim_commands(CLI::App& app, int& result) {
                    "camera frame number to capture (time = frame / fps). Default: the first frame "
                    "after the projector's latency");
   snap->add_option("--view", options->view, "jig mode: which checkerboard pose")->capture_default_str();
+  snap->add_option("--sheet-width", options->sheet_width,
+                   "scale cameras.png, the picture of all cameras, to this width (0: full size)");
   snap->add_option("--out", options->out, "folder to write into (created if needed)")->required();
   snap->callback([options, &result] { result = snapshot(*options); });
 }

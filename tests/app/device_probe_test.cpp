@@ -45,7 +45,7 @@ TEST(ProbeDevices, ReportsPresentAndMissingNodes) {
   }
 }
 
-TEST(ProbeDevices, SimDevicesSayTheSimulatorIsNotBuiltYet) {
+TEST(ProbeDevices, SimDevicesAreTheSimulatedRig) {
   Board b;
   b.cameras = {{"cam0", CameraBackend::sim, "", {640, 480}, 60}};
   b.projectors = {{"proj0", ProjectorBackend::sim, "", "", {1920, 1080}, 60}};
@@ -53,8 +53,8 @@ TEST(ProbeDevices, SimDevicesSayTheSimulatorIsNotBuiltYet) {
   const auto probes = probe_devices(b, [](const auto&) { return false; });
   ASSERT_EQ(probes.size(), 3u);
   for (const auto& p : probes) {
-    EXPECT_EQ(p.status, ProbeStatus::not_implemented);
-    EXPECT_NE(p.detail.find("simulated rig"), std::string::npos);
+    EXPECT_EQ(p.status, ProbeStatus::available);
+    EXPECT_EQ(p.detail, "simulated rig");
   }
 }
 

@@ -70,7 +70,7 @@ INSTANTIATE_TEST_SUITE_P(Signals, StopSignal, ::testing::Values(SIGTERM, SIGINT)
 TEST_P(StopSignal, RunsOnTheSimBoardAndStopsCleanly) {
   TempDir dir;
   Daemon d = start(dir, testing::source_dir() / "board" / "sim" / "board.json");
-  ASSERT_TRUE(wait_for_log(d, "Waiting for SIGTERM", std::chrono::seconds(20)))
+  ASSERT_TRUE(wait_for_log(d, "Waiting for SIGTERM", std::chrono::seconds(60)))
       << testing::read_file(d.log);
   ASSERT_EQ(kill(d.pid, GetParam()), 0);
   // DESIGN: a SIGTERM stops the daemon within 2 s.

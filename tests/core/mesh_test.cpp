@@ -53,6 +53,20 @@ TEST(CheckOrientation, FindsAFlippedTriangle) {
   EXPECT_EQ(check_orientation(m).inconsistent_edges, 3u);
 }
 
+TEST(WithoutUnusedVertices, RenumbersAndKeepsTheRest) {
+  TriangleMesh m = cube();
+  m.triangles.resize(2);  // the bottom face: vertices 0 to 3
+  m.positions.insert(m.positions.begin(), Eigen::Vector3f(9, 9, 9));  // unused, first
+  for (auto& t : m.triangles) for (auto& v : t) ++v;
+  m.normals = vertex_normals(m.positions, m.triangles);
+  const TriangleMesh compact = without_unused_vertices(m);
+  ASSERT_EQ(compact.positions.size(), 4u);
+  EXPECT_EQ(compact.normals.size(), 4u);
+  EXPECT_EQ(compact.positions[0], Eigen::Vector3f(0, 0, 0));
+  EXPECT_EQ(compact.triangles[0], (Triangle{0, 2, 1}));
+  EXPECT_TRUE(validate_mesh(compact));
+}
+
 TEST(Transformed, ScalesRotatesAndTranslates) {
   const TriangleMesh m = cube();
   const Rigid3d world_from_mesh(

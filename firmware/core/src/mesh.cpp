@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <limits>
 #include <utility>
 
 namespace touchshell {
@@ -51,6 +52,26 @@ Eigen::AlignedBox3f bounding_box(const TriangleMesh& mesh) {
   Eigen::AlignedBox3f box;
   for (const auto& p : mesh.positions) box.extend(p);
   return box;
+}
+
+TriangleMesh without_unused_vertices(const TriangleMesh& mesh) {
+  constexpr uint32_t kUnused = std::numeric_limits<uint32_t>::max();
+  std::vector<uint32_t> new_index(mesh.positions.size(), kUnused);
+  for (const Triangle& t : mesh.triangles) {
+    for (uint32_t v : t) new_index[v] = 0;
+  }
+  TriangleMesh out;
+  for (size_t i = 0; i < mesh.positions.size(); ++i) {
+    if (new_index[i] == kUnused) continue;
+    new_index[i] = static_cast<uint32_t>(out.positions.size());
+    out.positions.push_back(mesh.positions[i]);
+    if (mesh.normals.size() == mesh.positions.size()) out.normals.push_back(mesh.normals[i]);
+  }
+  out.triangles.reserve(mesh.triangles.size());
+  for (const Triangle& t : mesh.triangles) {
+    out.triangles.push_back({new_index[t[0]], new_index[t[1]], new_index[t[2]]});
+  }
+  return out;
 }
 
 TriangleMesh transformed(const TriangleMesh& mesh, double scale, const Rigid3d& world_from_mesh) {

@@ -32,7 +32,7 @@ constexpr float kVisibleWhiteDn = 210;     // full white, face-on, 400 mm from t
 constexpr double kProjectorReferenceMm = 400;
 constexpr float kIrBackgroundDn = 30;      // one illuminator's back-scatter, on axis, 250 mm away
 constexpr double kIrReferenceMm = 250;
-constexpr float kContactDn = 150;          // a bare finger in contact, lit like that reference
+constexpr float kContactDn = 110;          // a bare finger in contact, lit like that reference
 constexpr float kVisibleLeak = 0.02f;      // projector light through the IR-pass filter
 constexpr float kJigWhiteDn = 200;         // the checkerboard's white under bench light
 constexpr double kCameraBlurPx = 0.6;      // sigma of the camera lens's blur
@@ -194,7 +194,7 @@ class RigImpl final : public Rig, public Truth {
 
   // For the devices.
   Status accept_image(const cv::Mat& image);
-  double projector_period_ns() const { return 1e9 / board_.projectors[0].refresh_hz; }
+  Nanoseconds projector_period() const { return period_of(board_.projectors[0].refresh_hz); }
 
  private:
   struct ActorState {
@@ -290,7 +290,7 @@ Status RigImpl::accept_image(const cv::Mat& image) {
     for (int x = 0; x < grey.cols; ++x) out[x] = gamma_lut_[in[x]];
   }
   if (pattern_blur_px_ > 0) cv::GaussianBlur(*light, *light, cv::Size(0, 0), pattern_blur_px_);
-  const auto latency = static_cast<Nanoseconds>(sim_.projector.latency_frames * projector_period_ns());
+  const Nanoseconds latency = sim_.projector.latency_frames * projector_period();
   const Nanoseconds now = clock_.now();
   std::lock_guard lock(mutex_);
   displayed_.push_back({now + latency, std::move(light)});

@@ -148,6 +148,7 @@ Result<TriangleMesh> make_shell(const SimShellConfig& config) {
                                     config.mesh.string(), config.cut_z_mm));
     }
     placed.triangles = std::move(kept);
+    placed = without_unused_vertices(placed);
   }
   placed.normals = vertex_normals(placed.positions, placed.triangles);
   return placed;

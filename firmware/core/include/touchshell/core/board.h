@@ -119,7 +119,7 @@ struct SimShellConfig {
 // shell removed.
 struct SimJigConfig {
   int squares_x = 10, squares_y = 7;  // squares; the inner corners are one fewer each way
-  double square_mm = 12.0;
+  double square_mm = 15.0;
   int views = 24;                    // board poses, generated from the seed
 };
 

@@ -31,6 +31,10 @@ Status validate_mesh(const TriangleMesh& mesh);
 
 Eigen::AlignedBox3f bounding_box(const TriangleMesh& mesh);
 
+// Drops the vertices no triangle uses (after cutting triangles away), keeping the order of
+// the rest and renumbering the triangles.
+TriangleMesh without_unused_vertices(const TriangleMesh& mesh);
+
 // x_out = world_from_mesh * (scale * x). Normals are rotated (and flipped when scale < 0,
 // which also reverses the winding so that it keeps agreeing with the normals).
 TriangleMesh transformed(const TriangleMesh& mesh, double scale, const Rigid3d& world_from_mesh);

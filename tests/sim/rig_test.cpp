@@ -1,0 +1,339 @@
+#include "touchshell/sim/rig.h"
+
+#include <gtest/gtest.h>
+
+#include <numeric>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "test_support.h"
+#include "touchshell/core/ray_caster.h"
+
+namespace touchshell::sim {
+namespace {
+
+Board sim_board() {
+  auto board = load_board(testing::source_dir() / "board" / "sim" / "board.json");
+  EXPECT_TRUE(board) << board.error().message;
+  return *board;
+}
+
+std::unique_ptr<Rig> make_rig(const Board& board, Clock& clock) {
+  auto rig = Rig::create(board, clock);
+  EXPECT_TRUE(rig) << rig.error().message;
+  return std::move(*rig);
+}
+
+void set_ir_mode(Rig& rig, bool ir) {
+  for (size_t i = 0; i < rig.camera_count(); ++i) ASSERT_TRUE(rig.gpio("ir_filter_" + std::to_string(i))->set_active(ir));
+  for (const char* role : {"ir_illuminator_0", "ir_illuminator_1"}) ASSERT_TRUE(rig.gpio(role)->set_active(ir));
+}
+
+Scenario one_finger(Target at, double height_mm, ActorKind kind = ActorKind::finger) {
+  Scenario s;
+  s.actors.push_back({"f", kind, false, {{0.0, at, height_mm}, {1.0, std::nullopt, std::nullopt}}});
+  return s;
+}
+
+// The camera sees the point: it projects into the image and nothing of the shell is nearer.
+std::optional<Eigen::Vector2d> seen_at(const Truth& truth, const RayCaster& surface, size_t camera,
+                                       const Eigen::Vector3d& point_rig) {
+  const CameraTruth& c = truth.cameras()[camera];
+  auto pixel = c.model.project(c.camera_from_rig * point_rig);
+  if (!pixel || !c.model.contains(*pixel)) return std::nullopt;
+  const Eigen::Vector3d centre = c.camera_from_rig.inverse().translation;
+  const Eigen::Vector3d v = point_rig - centre;
+  const RayHit hit = surface.cast(Ray{centre.cast<float>(), v.normalized().cast<float>()});
+  if (!hit.hit || hit.distance < v.norm() - 0.5) return std::nullopt;
+  return pixel;
+}
+
+// Frame with the scenario minus the same frame without it: the actor's light alone. The
+// noise is a function of (seed, camera, sequence), so it cancels but for rounding.
+cv::Mat actor_light(Rig& rig, const Scenario& scenario, size_t camera, Nanoseconds t, uint64_t sequence) {
+  EXPECT_TRUE(rig.set_scenario(scenario, 0));
+  cv::Mat with = rig.render(camera, t, sequence);
+  EXPECT_TRUE(rig.set_scenario(Scenario{}, 0));
+  cv::Mat without = rig.render(camera, t, sequence);
+  cv::Mat diff;
+  cv::subtract(with, without, diff, cv::noArray(), CV_32F);
+  return diff;
+}
+
+TEST(Rig, ContactBlobCentroidLiesOnTheTrueContactPoint) {
+  SteppedClock clock;
+  const Board board = sim_board();
+  auto rig = make_rig(board, clock);
+  set_ir_mode(*rig, true);
+  auto surface = RayCaster::create(rig->truth().surface_rig());
+  ASSERT_TRUE(surface);
+  size_t checked = 0;
+  // Smooth parts of the face. On the lips the blob wraps around a 4 mm ridge and part of it
+  // hides behind the ridge from some cameras, which moves the centroid by about 2 px: a real
+  // effect that sensing meets, not an error of the simulator.
+  for (const char* spot : {"left_cheek", "right_cheek", "forehead", "chin", "left_temple", "right_temple"}) {
+    const Scenario scenario = one_finger(SpotTarget{spot}, 0.0);
+    ASSERT_TRUE(rig->set_scenario(scenario, 0));
+    const auto actors = rig->truth().actors_at(100'000'000);
+    ASSERT_EQ(actors.size(), 1u);
+    const Eigen::Vector3d contact = actors[0].contact_rig;
+    for (size_t cam = 0; cam < rig->camera_count(); ++cam) {
+      auto expected = seen_at(rig->truth(), *surface, cam, contact);
+      if (!expected) continue;
+      const cv::Mat light = actor_light(*rig, scenario, cam, 100'000'000, 6);
+      double sum = 0, sx = 0, sy = 0;
+      const int r = 30;
+      for (int y = std::max(0, int(expected->y()) - r); y <= std::min(light.rows - 1, int(expected->y()) + r); ++y) {
+        for (int x = std::max(0, int(expected->x()) - r); x <= std::min(light.cols - 1, int(expected->x()) + r); ++x) {
+          const float v = light.at<float>(y, x);
+          if (v > 2) sum += v, sx += v * x, sy += v * y;  // above the rounding noise
+        }
+      }
+      ASSERT_GT(sum, 0) << spot << " in camera " << cam;
+      const Eigen::Vector2d centroid(sx / sum, sy / sum);
+      // Comparing in the image is the same as unprojecting the centroid: within 1 px of the
+      // true point's projection means its ray passes within 1 px of the point.
+      EXPECT_LT((centroid - *expected).norm(), 1.0) << spot << " in camera " << cam
+                                                    << ": centroid " << centroid.transpose()
+                                                    << ", truth " << expected->transpose();
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 18u);  // most spots are seen by most cameras
+}
+
+// The peak of the actor's light: the mean of the 9 brightest pixels, which averages the
+// rounding of the 8-bit frames.
+double peak(const cv::Mat& light) {
+  std::vector<float> values(light.begin<float>(), light.end<float>());
+  std::partial_sort(values.begin(), values.begin() + 9, values.end(), std::greater<>());
+  return std::accumulate(values.begin(), values.begin() + 9, 0.0) / 9;
+}
+
+TEST(Rig, HoveringFingerIsFainterAndWiderTheHigherItIs) {
+  SteppedClock clock;
+  auto rig = make_rig(sim_board(), clock);
+  set_ir_mode(*rig, true);
+  std::vector<double> peaks;
+  std::vector<int> areas;
+  for (double h : {0.0, 2.0, 4.0, 6.0, 8.0, 10.0, 14.0, 20.0}) {
+    const cv::Mat light = actor_light(*rig, one_finger(SpotTarget{"left_cheek"}, h), 0, 100'000'000, 3);
+    peaks.push_back(peak(light));
+    // Width: the area above half the peak grows as the spot spreads.
+    areas.push_back(cv::countNonZero(light > peaks.back() / 2));
+  }
+  EXPECT_GT(peaks[0], 60);  // a clear, bright contact ...
+  EXPECT_LT(peaks[0], 200);  // ... that does not saturate over the IR background
+  EXPECT_LE(peaks[5], peaks[0] / 3) << "10 mm hover against contact";
+  for (size_t i = 1; i < peaks.size(); ++i) {
+    EXPECT_LT(peaks[i], peaks[i - 1]) << "height step " << i;
+    EXPECT_GE(areas[i], areas[i - 1]) << "height step " << i;
+  }
+  EXPECT_GT(areas[5], 2 * areas[0]);
+}
+
+TEST(Rig, PalmAndGloveAreFainterThanABareFingertip) {
+  SteppedClock clock;
+  auto rig = make_rig(sim_board(), clock);
+  set_ir_mode(*rig, true);
+  const double finger = peak(actor_light(*rig, one_finger(SpotTarget{"forehead"}, 0), 0, 1000, 1));
+  Scenario glove = one_finger(SpotTarget{"forehead"}, 0);
+  glove.actors[0].glove = true;
+  const double gloved = peak(actor_light(*rig, glove, 0, 1000, 1));
+  const cv::Mat palm = actor_light(*rig, one_finger(SpotTarget{"forehead"}, 20, ActorKind::palm), 0, 1000, 1);
+  EXPECT_LT(gloved, 0.6 * finger);
+  EXPECT_LT(peak(palm), finger / 3);  // faint ...
+  EXPECT_GT(cv::countNonZero(palm > 3), 20 * cv::countNonZero(actor_light(*rig, one_finger(SpotTarget{"forehead"}, 0), 0, 1000, 1) > finger / 2));  // ... and large
+}
+
+class DisplayLatency : public ::testing::TestWithParam<int> {};
+INSTANTIATE_TEST_SUITE_P(Frames, DisplayLatency, ::testing::Values(1, 2, 4));
+
+TEST_P(DisplayLatency, PatternAppearsExactlyThatManyFramesLater) {
+  Board board = sim_board();
+  board.sim->projector.latency_frames = GetParam();
+  SteppedClock clock;
+  auto rig = make_rig(board, clock);
+  set_ir_mode(*rig, false);
+  CameraSource& camera = rig->camera(0);
+  ASSERT_TRUE(camera.start());
+  const cv::Mat white(1080, 1920, CV_8UC1, cv::Scalar(255));
+  auto mean_of = [](const cv::Mat& m) { return cv::mean(m)[0]; };
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(camera.next_frame());
+  ASSERT_TRUE(rig->projector().show(white));  // right after frame 2
+  for (int k = 1; k <= GetParam() + 2; ++k) {
+    auto frame = camera.next_frame();
+    ASSERT_TRUE(frame);
+    EXPECT_EQ(frame->sequence, static_cast<uint64_t>(2 + k));
+    if (k < GetParam()) {
+      EXPECT_LT(mean_of(frame->image), 10) << "frame " << k << " after show()";
+    } else {
+      EXPECT_GT(mean_of(frame->image), 40) << "frame " << k << " after show()";
+    }
+  }
+}
+
+TEST(Rig, IrFilterLineChangesWhatTheCameraSees) {
+  SteppedClock clock;
+  auto rig = make_rig(sim_board(), clock);
+  set_ir_mode(*rig, false);
+  ASSERT_TRUE(rig->projector().show(cv::Mat(1080, 1920, CV_8UC1, cv::Scalar(255))));
+  clock.advance(1'000'000'000);
+  const double open = cv::mean(rig->render(0, clock.now(), 1))[0];
+  const double other_open = cv::mean(rig->render(1, clock.now(), 1))[0];
+  ASSERT_TRUE(rig->gpio("ir_filter_0")->set_active(true));
+  const double filtered = cv::mean(rig->render(0, clock.now(), 1))[0];
+  EXPECT_LT(filtered, open / 10) << "the IR-pass filter blocks the projector's visible light";
+  EXPECT_EQ(cv::mean(rig->render(1, clock.now(), 1))[0], other_open) << "camera 1's filter did not move";
+}
+
+TEST(Rig, IlluminatorsLightTheShellUnevenly) {
+  SteppedClock clock;
+  auto rig = make_rig(sim_board(), clock);
+  set_ir_mode(*rig, true);
+  cv::Mat frame = rig->render(0, 0, 0);
+  cv::Mat smooth;
+  cv::GaussianBlur(frame, smooth, cv::Size(0, 0), 4);
+  double lo = 255, hi = 0;
+  for (int y = 140; y < 340; ++y) {
+    for (int x = 220; x < 420; ++x) {  // the middle of the face
+      lo = std::min(lo, double(smooth.at<uint8_t>(y, x)));
+      hi = std::max(hi, double(smooth.at<uint8_t>(y, x)));
+    }
+  }
+  EXPECT_GT(hi, 1.3 * lo) << "hot spots make the IR background non-uniform";
+  set_ir_mode(*rig, false);
+  EXPECT_LT(cv::mean(rig->render(0, 0, 0))[0], 3) << "lights off, nothing projected: dark";
+}
+
+TEST(Rig, SameSeedGivesIdenticalBytesAndAnotherSeedDoesNot) {
+  Board board = sim_board();
+  SteppedClock clock_a, clock_b;
+  auto a = make_rig(board, clock_a), b = make_rig(board, clock_b);
+  board.sim->seed = 99;
+  SteppedClock clock_c;
+  auto c = make_rig(board, clock_c);
+  Scenario scenario;
+  scenario.actors.push_back({"f", ActorKind::finger, false,
+                             {{0, SpotTarget{"chin"}, 0.0}, {0.5, SpotTarget{"left_cheek"}, 3.0}}});
+  for (Rig* rig : {a.get(), b.get(), c.get()}) {
+    set_ir_mode(*rig, true);
+    ASSERT_TRUE(rig->set_scenario(scenario, 0));
+  }
+  for (size_t cam = 0; cam < a->camera_count(); ++cam) {
+    const cv::Mat fa = a->render(cam, 200'000'000, 12), fb = b->render(cam, 200'000'000, 12);
+    EXPECT_EQ(cv::norm(fa, fb, cv::NORM_INF), 0) << "camera " << cam;
+    EXPECT_GT(cv::norm(fa, c->render(cam, 200'000'000, 12), cv::NORM_L1), 0) << "camera " << cam;
+    EXPECT_GT(cv::norm(fa, a->render(cam, 200'000'000, 13), cv::NORM_L1), 0) << "frames differ in noise";
+  }
+}
+
+TEST(Rig, MostOfTheFaceIsSeenByAtLeastTwoCameras) {
+  SteppedClock clock;
+  auto rig = make_rig(sim_board(), clock);
+  const TriangleMesh& shell = rig->truth().surface_rig();
+  auto surface = RayCaster::create(shell);
+  ASSERT_TRUE(surface);
+  size_t face = 0, twice = 0;
+  for (size_t v = 0; v < shell.positions.size(); v += 7) {
+    const Eigen::Vector3d p = shell.positions[v].cast<double>();
+    if (p.z() < 40) continue;  // the face, not the rim that curves back toward the rig
+    ++face;
+    int seen = 0;
+    for (size_t cam = 0; cam < rig->camera_count(); ++cam) seen += seen_at(rig->truth(), *surface, cam, p) ? 1 : 0;
+    twice += seen >= 2 ? 1 : 0;
+  }
+  EXPECT_GT(double(twice) / face, 0.9) << twice << " of " << face;
+}
+
+TEST(Rig, CamerasDeliverFramesAtTheirRateWithTimestamps) {
+  SteppedClock clock(123);
+  auto rig = make_rig(sim_board(), clock);
+  CameraSource& camera = rig->camera(2);
+  EXPECT_FALSE(camera.next_frame()) << "not started";
+  ASSERT_TRUE(camera.start());
+  auto first = camera.next_frame();
+  auto second = camera.next_frame();
+  ASSERT_TRUE(first && second);
+  EXPECT_EQ(second->timestamp - first->timestamp, period_of(60));
+  EXPECT_EQ(second->sequence, first->sequence + 1);
+  EXPECT_EQ(first->image.type(), CV_8UC1);
+  EXPECT_EQ(first->image.size(), cv::Size(640, 480));
+}
+
+TEST(Rig, ProjectorRejectsAnImageOfTheWrongSize) {
+  SteppedClock clock;
+  auto rig = make_rig(sim_board(), clock);
+  auto status = rig->projector().show(cv::Mat(480, 640, CV_8UC1, cv::Scalar(0)));
+  ASSERT_FALSE(status);
+  EXPECT_NE(status.error().message.find("projector proj0: image is 640x480, expected 1920x1080"), std::string::npos);
+}
+
+TEST(Rig, ScenarioWithAnUnknownSpotIsRefused) {
+  SteppedClock clock;
+  auto rig = make_rig(sim_board(), clock);
+  auto status = rig->set_scenario(one_finger(SpotTarget{"elbow"}, 0), 0);
+  ASSERT_FALSE(status);
+  EXPECT_NE(status.error().message.find("unknown spot \"elbow\""), std::string::npos) << status.error().message;
+}
+
+TEST(Rig, JigCornersAreFoundWhereTheTruthPutsThem) {
+  SteppedClock clock;
+  auto rig = make_rig(sim_board(), clock);
+  const JigTruth& jig = rig->truth().jig();
+  const cv::Size pattern(jig.squares_x - 1, jig.squares_y - 1);
+  size_t views_checked = 0;
+  double worst = 0, sum2 = 0;
+  size_t count = 0;
+  for (int view = 0; view < 6; ++view) {
+    ASSERT_TRUE(rig->show_jig(view));
+    for (size_t cam = 0; cam < rig->camera_count(); ++cam) {
+      const cv::Mat image = rig->render(cam, 0, static_cast<uint64_t>(view));
+      std::vector<cv::Point2f> found;
+      if (!cv::findChessboardCorners(image, pattern, found)) continue;
+      cv::cornerSubPix(image, found, cv::Size(5, 5), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::EPS | cv::TermCriteria::COUNT, 50, 1e-4));
+      const CameraTruth& c = rig->truth().cameras()[cam];
+      const auto corners = jig.corners_board();
+      // OpenCV may list the corners from either end.
+      std::vector<double> forward, backward;
+      for (size_t k = 0; k < corners.size(); ++k) {
+        auto p = c.model.project(c.camera_from_rig * (jig.rig_from_board[view] * corners[k]));
+        ASSERT_TRUE(p);
+        forward.push_back((Eigen::Vector2d(found[k].x, found[k].y) - *p).norm());
+        const auto& q = found[corners.size() - 1 - k];
+        backward.push_back((Eigen::Vector2d(q.x, q.y) - *p).norm());
+      }
+      const auto& errors = std::accumulate(forward.begin(), forward.end(), 0.0) <
+                                   std::accumulate(backward.begin(), backward.end(), 0.0)
+                               ? forward
+                               : backward;
+      for (double e : errors) {
+        worst = std::max(worst, e);
+        sum2 += e * e;
+        ++count;
+      }
+      ++views_checked;
+    }
+  }
+  EXPECT_GE(views_checked, 12u);
+  // Sub-pixel corners on the 4x4-supersampled, noisy board land within a fraction of a pixel
+  // of the truth: the RMS well below calibration's 0.3 px target, so that target measures
+  // the calibration and not the simulator.
+  EXPECT_LT(std::sqrt(sum2 / count), 0.12);
+  EXPECT_LT(worst, 0.4);
+  ASSERT_TRUE(rig->show_jig(std::nullopt));
+  EXPECT_FALSE(rig->show_jig(999));
+}
+
+TEST(Rig, NeedsASimBoard) {
+  Board board = sim_board();
+  board.sim.reset();
+  SteppedClock clock;
+  auto rig = Rig::create(board, clock);
+  ASSERT_FALSE(rig);
+  EXPECT_NE(rig.error().message.find("not a simulated board"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace touchshell::sim
