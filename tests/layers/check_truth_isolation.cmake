@@ -3,6 +3,7 @@
 #     the truth), so touchshell_library() refuses such a link at configure time;
 #  2. no source under calib/ or firmware/sense/ includes a simulator header (their include
 #     paths do not contain it either, so such an include could not compile).
+cmake_policy(SET CMP0057 NEW)  # IN_LIST in script mode
 include("${SOURCE_DIR}/cmake/TouchshellLayers.cmake")
 foreach(layer calib sense)
   foreach(forbidden sim eval)
