@@ -59,6 +59,19 @@ TEST(LoadBoard, TheSimBoardIsValid) {
   EXPECT_EQ(board->storage.directory, (testing::source_dir() / "var" / "sim").lexically_normal());
 }
 
+TEST(LoadBoard, EveryShippedBoardIsValid) {
+  // The mesh boards point into ../shared/data; without it they cannot be valid.
+  TOUCHSHELL_REQUIRE_SHARED_MESH(igea, "igea.obj");
+  size_t boards = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(testing::source_dir() / "board")) {
+    if (!std::filesystem::exists(entry.path() / "board.json")) continue;
+    auto board = load_board(entry.path());
+    EXPECT_TRUE(board) << board.error().message;
+    ++boards;
+  }
+  EXPECT_GE(boards, 5u);
+}
+
 TEST(LoadBoard, AcceptsTheBoardFolder) {
   auto board = load_board(sim_board().parent_path());
   ASSERT_TRUE(board) << board.error().message;
