@@ -22,6 +22,8 @@ set(TOUCHSHELL_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
 add_subdirectory(firmware/core)
 add_subdirectory(firmware/devices)
 add_subdirectory(firmware/sim)
+add_subdirectory(calib)
+add_subdirectory(firmware/eval)
 add_subdirectory(firmware/app)
 add_subdirectory(firmware/cli)
 
@@ -34,4 +36,5 @@ if(TOUCHSHELL_BENCHMARKS)
   add_subdirectory(bench)
 endif()
 
+touchshell_check_layers()
 touchshell_print_summary()

@@ -34,6 +34,10 @@ touchshell_test(sim_tests
   SOURCES sim/rig_test.cpp sim/scenario_test.cpp sim/shells_test.cpp
   LIBS touchshell_sim touchshell_core opencv_calib3d opencv_imgproc)
 
+touchshell_test(calib_tests
+  SOURCES calib/camera_calibration_test.cpp
+  LIBS touchshell_calib)
+
 touchshell_test(app_tests
   SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp
   LIBS touchshell_app)
@@ -41,8 +45,8 @@ target_compile_definitions(app_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:tou
 add_dependencies(app_tests touchshelld)
 
 touchshell_test(cli_tests
-  SOURCES cli/touchshell_test.cpp
-  LIBS touchshell_core)
+  SOURCES cli/touchshell_test.cpp cli/calibrate_test.cpp cli/sim_snapshot_test.cpp
+  LIBS touchshell_core opencv_imgcodecs)
 target_compile_definitions(cli_tests PRIVATE TOUCHSHELL_TOOL_PATH="$<TARGET_FILE:touchshell>")
 add_dependencies(cli_tests touchshell)
 

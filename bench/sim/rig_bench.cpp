@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "touchshell/core/board.h"
+#include "touchshell/devices/ir_mode.h"
 #include "touchshell/sim/rig.h"
 
 namespace touchshell::sim {
@@ -43,11 +44,7 @@ Fixture& fixture() {
   return *f;
 }
 
-void set_mode(Rig& rig, bool ir) {
-  for (size_t i = 0; i < rig.camera_count(); ++i) (void)rig.gpio("ir_filter_" + std::to_string(i))->set_active(ir);
-  (void)rig.gpio("ir_illuminator_0")->set_active(ir);
-  (void)rig.gpio("ir_illuminator_1")->set_active(ir);
-}
+void set_mode(Rig& rig, bool ir) { (void)set_ir_mode(rig.gpio_lines(), ir); }
 
 void BM_IrFrameSetThreeFingers(benchmark::State& state) {
   Fixture& f = fixture();

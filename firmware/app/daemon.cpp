@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "touchshell/app/device_probe.h"
+#include "touchshell/devices/ir_mode.h"
 #include "touchshell/sim/rig.h"
 #include "touchshell/core/board.h"
 #include "touchshell/core/build_info.h"
@@ -83,10 +84,7 @@ class SimulatedDevices {
   SimulatedDevices() = default;
 
   void set_ir(bool on) {
-    for (size_t i = 0; i < rig_->camera_count(); ++i) {
-      if (auto* line = rig_->gpio(fmt::format("ir_filter_{}", i))) (void)line->set_active(on);
-    }
-    for (int i = 0; auto* line = rig_->gpio(fmt::format("ir_illuminator_{}", i)); ++i) (void)line->set_active(on);
+    if (auto status = set_ir_mode(rig_->gpio_lines(), on); !status) logger().error("{}", status.error().message);
   }
 
   // The capture thread of camera i.

@@ -13,5 +13,6 @@ inline constexpr int kExitUsage = 2;    // bad flags or arguments
 void add_board_commands(CLI::App& app, int& result);
 void add_mesh_commands(CLI::App& app, int& result);
 void add_sim_commands(CLI::App& app, int& result);
+void add_calibrate_commands(CLI::App& app, int& result);
 
 }  // namespace touchshell::cli

@@ -1,6 +1,7 @@
 // touchshell sim snapshot: what the simulated cameras see, with the ground truth beside it.
 #include <fmt/format.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -10,6 +11,7 @@
 #include "commands.h"
 #include "touchshell/core/atomic_file.h"
 #include "touchshell/core/board.h"
+#include "touchshell/devices/ir_mode.h"
 #include "touchshell/sim/rig.h"
 
 namespace touchshell::cli {
@@ -69,11 +71,10 @@ int snapshot(const SnapshotOptions& o) {
     return kExitFailure;
   }
   sim::Rig& r = **rig;
-  const bool ir = o.mode == "ir";
-  for (size_t i = 0; i < r.camera_count(); ++i) {
-    if (auto* line = r.gpio(fmt::format("ir_filter_{}", i))) (void)line->set_active(ir);
+  if (auto status = set_ir_mode(r.gpio_lines(), o.mode == "ir"); !status) {
+    fmt::print(stderr, "{}\n", status.error().message);
+    return kExitFailure;
   }
-  for (int i = 0; auto* line = r.gpio(fmt::format("ir_illuminator_{}", i)); ++i) (void)line->set_active(ir);
 
   cv::Mat pattern;
   if (o.mode == "visible") {
@@ -112,9 +113,10 @@ int snapshot(const SnapshotOptions& o) {
       return kExitFailure;
     }
   }
-  // By default, the first frame after the pattern's light has reached the shell.
-  const int latency = board->sim->projector.latency_frames;
-  const int frame = o.frame >= 0 ? o.frame : latency + 1;
+  // By default, the first camera frame after the pattern's light has reached the shell (the
+  // latency counts projector frames).
+  const double latency_s = board->sim->projector.latency_frames / board->projectors[0].refresh_hz;
+  const int frame = o.frame >= 0 ? o.frame : static_cast<int>(std::ceil(latency_s * board->cameras[0].fps)) + 1;
   const Nanoseconds t = static_cast<Nanoseconds>(frame) * period_of(board->cameras[0].fps);
   clock.sleep_until(t);
 

@@ -92,6 +92,20 @@ TEST(Touchshelld, RefusesAMalformedBoardNamingTheField) {
       << testing::read_file(d.log);
 }
 
+TEST(Touchshelld, DeliversSimulatedFramesInRealTime) {
+  // --run-for past the first frame-rate report (every 5 s).
+  auto result = testing::run_program({TOUCHSHELLD_PATH, "--run-for", "7", "--board",
+                                      (testing::source_dir() / "board/sim").string()});
+  EXPECT_EQ(result.exit_code, app::kExitOk) << result.err;
+  const auto at = result.err.find("camera cam0: ");
+  ASSERT_NE(at, std::string::npos) << result.err;
+  // "camera cam0: 59.9 fps, 0 dropped": the rate is near 60 on any machine that keeps up;
+  // a loaded CI machine may drop a few frames, so only the rate is bounded, loosely.
+  const double fps = std::stod(result.err.substr(at + 13));
+  EXPECT_GT(fps, 40.0) << result.err.substr(at, 40);
+  EXPECT_LT(fps, 61.0) << result.err.substr(at, 40);
+}
+
 TEST(Touchshelld, HelpExplainsEveryOption) {
   auto result = testing::run_program({TOUCHSHELLD_PATH, "--help"});
   EXPECT_EQ(result.exit_code, 0);

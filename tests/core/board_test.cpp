@@ -191,6 +191,16 @@ TEST(LoadBoard, OutOfRangeNumbersAndBadAddress) {
   expect_problem(result, "web.bind: \"localhost:80\" is not an IPv4 or IPv6 address");
 }
 
+TEST(LoadBoard, RoleNumbersMustNameARealCameraOrLight) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["gpio"][5]["role"] = "ir_filter_99999999999999999999";  // does not fit any integer
+  doc["gpio"][1]["role"] = "ir_illuminator_2";                // the board has two lights
+  auto result = load_copy(dir, doc);
+  expect_problem(result, "gpio[5].role: \"ir_filter_99999999999999999999\" names camera");
+  expect_problem(result, "gpio[1].role: \"ir_illuminator_2\" names an IR illuminator, but sim.ir_illuminators has 2");
+}
+
 TEST(LoadBoard, SimSectionMustMatchTheCameras) {
   TempDir dir;
   json doc = sim_board_json();

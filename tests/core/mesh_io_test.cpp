@@ -246,10 +246,39 @@ TEST(ReadMesh, ErrorsNameTheFileAndTheProblem) {
   ASSERT_FALSE(wrong_ext);
   EXPECT_NE(wrong_ext.error().message.find("unsupported mesh format '.stl'"), std::string::npos);
 
-  write_file(dir / "garbage.ply", "ply\nformat ascii 1.0\nelement vertex 3\nend_header\nthis is not a mesh\n");
+  const std::string header = ply_header("ascii") + "element face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  write_file(dir / "garbage.ply", header + "0 0 0\n1 0 0\nthis is not a mesh\n");
   auto garbage = read_mesh(dir / "garbage.ply");
   ASSERT_FALSE(garbage);
-  EXPECT_NE(garbage.error().message.find("garbage.ply"), std::string::npos);
+  EXPECT_NE(garbage.error().message.find("garbage.ply: vertex 2 of 4: 'this' is not a number"), std::string::npos)
+      << garbage.error().message;
+
+  write_file(dir / "short.ply", header + "0 0 0\n1 0 0\n0 1 0\n");
+  auto truncated = read_mesh(dir / "short.ply");
+  ASSERT_FALSE(truncated);
+  EXPECT_NE(truncated.error().message.find("vertex 3 of 4: the file ends early"), std::string::npos)
+      << truncated.error().message;
+
+  write_file(dir / "index.ply", header + "0 0 0\n1 0 0\n0 1 0\n1 1 0\n3 0 1 9\n");
+  auto bad_index = read_mesh(dir / "index.ply");
+  ASSERT_FALSE(bad_index);
+  EXPECT_NE(bad_index.error().message.find("triangle 0 uses vertex 9, but there are only 4"), std::string::npos)
+      << bad_index.error().message;
+
+  write_file(dir / "frac.ply", header + "0 0 0\n1 0 0\n0 1 0\n1 1 0\n3 0 1 2.5\n");
+  EXPECT_FALSE(read_mesh(dir / "frac.ply"));
+
+  write_file(dir / "count.ply", "ply\nformat ascii 1.0\nelement vertex abc\nend_header\n");
+  auto bad_count = read_mesh(dir / "count.ply");
+  ASSERT_FALSE(bad_count);
+  EXPECT_NE(bad_count.error().message.find("header line 3: expected 'element NAME COUNT'"), std::string::npos)
+      << bad_count.error().message;
+
+  write_file(dir / "lying.ply", ply_header("ascii") + "element face 1000000000000\nproperty list uchar int "
+                                "vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n");
+  auto lying = read_mesh(dir / "lying.ply");
+  ASSERT_FALSE(lying);
+  EXPECT_NE(lying.error().message.find("claims 1000000000000 records"), std::string::npos) << lying.error().message;
 }
 
 TEST(MeshFormatFor, PicksByExtension) {

@@ -8,8 +8,11 @@ cmake_minimum_required(VERSION 3.25)
 project(layer_check LANGUAGES CXX)
 add_library(touchshell_warnings INTERFACE)
 include(\"${SOURCE_DIR}/cmake/TouchshellLayers.cmake\")
+touchshell_library(fake_calib LAYER calib SOURCES a.cpp)
 touchshell_library(fake_sim LAYER sim SOURCES a.cpp)
-touchshell_library(fake_calib LAYER calib SOURCES a.cpp PRIVATE_DEPS fake_sim)
+# A plain link, to a target defined after: only the final check can see it.
+target_link_libraries(fake_calib PRIVATE fake_sim)
+touchshell_check_layers()
 ")
 execute_process(
   COMMAND ${CMAKE_COMMAND} -S "${WORK_DIR}/src" -B "${WORK_DIR}/build"

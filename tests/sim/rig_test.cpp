@@ -8,26 +8,25 @@
 
 #include "test_support.h"
 #include "touchshell/core/ray_caster.h"
+#include "touchshell/devices/ir_mode.h"
 
 namespace touchshell::sim {
 namespace {
 
+// These throw on failure: gtest reports the exception as the test's failure.
 Board sim_board() {
   auto board = load_board(testing::source_dir() / "board" / "sim" / "board.json");
-  EXPECT_TRUE(board) << board.error().message;
+  if (!board) throw std::runtime_error(board.error().message);
   return *board;
 }
 
 std::unique_ptr<Rig> make_rig(const Board& board, Clock& clock) {
   auto rig = Rig::create(board, clock);
-  EXPECT_TRUE(rig) << rig.error().message;
+  if (!rig) throw std::runtime_error(rig.error().message);
   return std::move(*rig);
 }
 
-void set_ir_mode(Rig& rig, bool ir) {
-  for (size_t i = 0; i < rig.camera_count(); ++i) ASSERT_TRUE(rig.gpio("ir_filter_" + std::to_string(i))->set_active(ir));
-  for (const char* role : {"ir_illuminator_0", "ir_illuminator_1"}) ASSERT_TRUE(rig.gpio(role)->set_active(ir));
-}
+void set_ir_mode(Rig& rig, bool ir) { ASSERT_TRUE(touchshell::set_ir_mode(rig.gpio_lines(), ir)); }
 
 Scenario one_finger(Target at, double height_mm, ActorKind kind = ActorKind::finger) {
   Scenario s;
@@ -259,6 +258,37 @@ TEST(Rig, CamerasDeliverFramesAtTheirRateWithTimestamps) {
   EXPECT_EQ(second->sequence, first->sequence + 1);
   EXPECT_EQ(first->image.type(), CV_8UC1);
   EXPECT_EQ(first->image.size(), cv::Size(640, 480));
+}
+
+TEST(Rig, ASlowReaderLosesFramesAsWithARealCamera) {
+  SteppedClock clock;
+  auto rig = make_rig(sim_board(), clock);
+  CameraSource& camera = rig->camera(0);
+  ASSERT_TRUE(camera.start());
+  auto first = camera.next_frame();
+  ASSERT_TRUE(first);
+  clock.advance(5 * period_of(60));  // the reader was busy for five frame periods
+  auto next = camera.next_frame();
+  ASSERT_TRUE(next);
+  EXPECT_EQ(next->sequence, first->sequence + 5);
+  EXPECT_EQ(next->timestamp, first->timestamp + 5 * period_of(60));
+}
+
+TEST(Rig, CheckerboardJigIsADeviceLikeAnyOther) {
+  SteppedClock clock;
+  const Board board = sim_board();
+  auto rig = make_rig(board, clock);
+  CheckerboardJig& jig = rig->checkerboard_jig();
+  EXPECT_EQ(jig.pose_count(), board.sim->jig.views);
+  EXPECT_EQ(jig.spec().squares_x, board.sim->jig.squares_x);
+  EXPECT_EQ(jig.spec().square_mm, board.sim->jig.square_mm);
+  const double shell = cv::mean(rig->render(0, 0, 0))[0];
+  ASSERT_TRUE(jig.present(0));
+  const double bench = cv::mean(rig->render(0, 0, 0))[0];
+  EXPECT_GT(bench, shell + 5) << "the lit board replaces the dark shell";
+  ASSERT_TRUE(jig.remove());
+  EXPECT_EQ(cv::mean(rig->render(0, 0, 0))[0], shell);
+  EXPECT_FALSE(jig.present(jig.pose_count()));
 }
 
 TEST(Rig, ProjectorRejectsAnImageOfTheWrongSize) {

@@ -43,6 +43,9 @@ TEST(ParseScenario, ErrorsNameTheField) {
   expect_error(R"({"actors": [{"keys": [{"t": 0, "at": {"spot": "chin"}, "height_mm": -1}]}]})",
                "actors[0].keys[0].height_mm");
   expect_error(R"({"actor": []})", "s.json: actor: unknown field");
+  expect_error(R"({"actors": [{"name": 5, "keys": [{"t": 0, "at": {"spot": "chin"}}]}]})",
+               "actors[0].name: expected a string, got 5");
+  expect_error(R"({"actors": [{"keys": [{"t": 1e300, "at": {"spot": "chin"}}]}]})", "actors[0].keys[0].t");
 }
 
 TEST(LoadScenario, TheShippedScenariosParse) {

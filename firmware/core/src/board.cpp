@@ -5,6 +5,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
+#include <cstdint>
 #include <cmath>
 #include <cerrno>
 #include <cstring>
@@ -266,6 +268,13 @@ class ObjectReader {
   bool ok_ = true;
 };
 
+// The N of a role like ir_filter_N; SIZE_MAX when it does not fit.
+size_t index_of(const std::string& digits) {
+  size_t value = 0;
+  const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+  return ec == std::errc() && end == digits.data() + digits.size() ? value : SIZE_MAX;
+}
+
 std::string item(std::string_view array, size_t index) {
   return fmt::format("{}[{}]", array, index);
 }
@@ -375,7 +384,7 @@ std::vector<GpioLineConfig> read_gpio(ObjectReader& root, size_t camera_count, P
                        fmt::format("unknown role \"{}\" (use ir_illuminator_N, ir_filter_N, "
                                    "recalibrate_button or status_led)",
                                    g.role));
-        } else if (match[1] == "ir_filter" && std::stoul(match[2]) >= camera_count) {
+        } else if (match[1] == "ir_filter" && index_of(match[2].str()) >= camera_count) {
           problems.add(r.field("role"),
                        fmt::format("\"{}\" names camera {}, but the board has {} camera(s); "
                                    "ir_filter_N switches the filter of camera N",
@@ -413,15 +422,16 @@ SimLens read_lens(ObjectReader& r, ImageSize size) {
   return lens;
 }
 
-SimPose read_pose(ObjectReader& r, Problems& problems) {
+// `with_up`: cameras and projectors have an image whose up matters; lights do not.
+SimPose read_pose(ObjectReader& r, Problems& problems, bool with_up = true) {
   SimPose pose;
   pose.position_mm = r.vec3("position_mm", std::nullopt, "position in mm");
   pose.look_at_mm = r.vec3("look_at_mm", std::nullopt, "the point looked at, in mm");
-  pose.up = r.vec3("up", Eigen::Vector3d::UnitY(), "the up direction");
+  if (with_up) pose.up = r.vec3("up", Eigen::Vector3d::UnitY(), "the up direction");
   const Eigen::Vector3d view = pose.look_at_mm - pose.position_mm;
   if (view.norm() < 1e-6) {
     problems.add(r.field("look_at_mm"), "must differ from position_mm");
-  } else if (pose.up.norm() < 1e-9 || view.normalized().cross(pose.up.normalized()).norm() < 1e-3) {
+  } else if (with_up && (pose.up.norm() < 1e-9 || view.normalized().cross(pose.up.normalized()).norm() < 1e-3)) {
     problems.add(r.field("up"), "must not be zero or parallel to the view direction");
   }
   return pose;
@@ -507,7 +517,7 @@ SimConfig read_sim(const json& value, const Board& board, const std::filesystem:
     ObjectReader l(lights[i], item("sim.ir_illuminators", i), problems);
     SimIlluminatorConfig light;
     if (l.ok()) {
-      light.pose = read_pose(l, problems);
+      light.pose = read_pose(l, problems, false);
       light.beam_deg = l.number("beam_deg", light.beam_deg, 1, 180, "beam width in degrees");
       light.power = l.number("power", light.power, 0, 100, "relative power");
       light.hot_spot = l.number("hot_spot", light.hot_spot, 0, 10, "relative hot-spot brightness");
@@ -635,6 +645,17 @@ Result<Board> parse_board(const json& document, const std::filesystem::path& sou
         problems.add("sim", "only allowed when a camera or projector uses the sim backend");
       } else {
         board.sim = read_sim(*sim, board, base_dir, problems);
+      }
+    }
+    if (board.sim) {
+      for (size_t i = 0; i < board.gpio.size(); ++i) {
+        const std::string& role = board.gpio[i].role;
+        if (role.rfind("ir_illuminator_", 0) == 0 &&
+            index_of(role.substr(15)) >= board.sim->ir_illuminators.size()) {
+          problems.add(fmt::format("gpio[{}].role", i),
+                       fmt::format("\"{}\" names an IR illuminator, but sim.ir_illuminators has {}", role,
+                                   board.sim->ir_illuminators.size()));
+        }
       }
     }
     for (size_t i = 0; i < board.gpio.size(); ++i) {

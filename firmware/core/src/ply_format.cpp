@@ -6,6 +6,8 @@
 #include <bit>
 #include <cctype>
 #include <charconv>
+#include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <optional>
 #include <sstream>
@@ -157,7 +159,7 @@ Result<Header> parse_header(std::string_view bytes, const std::string& name) {
       Element e;
       long long count = -1;
       words >> e.name >> count;
-      if (e.name.empty() || count < 0) return error("expected 'element NAME COUNT'");
+      if (words.fail() || e.name.empty() || count < 0) return error("expected 'element NAME COUNT'");
       e.count = static_cast<size_t>(count);
       header.elements.push_back(std::move(e));
     } else if (keyword == "property") {
@@ -238,6 +240,13 @@ Result<TriangleMesh> parse(std::string_view bytes, const std::string& name) {
       // Each record takes at least one byte: this caps what a lying count can allocate.
       mesh.positions.reserve(std::min(element.count, bytes.size()));
     }
+    // Records without properties take no bytes: nothing to read however many there are.
+    if (element.properties.empty()) continue;
+    // Every record with a property takes at least a byte: a larger count is a lie.
+    if (element.count > bytes.size()) {
+      return make_error(fmt::format("{}: element {} claims {} records, more than the file's {} bytes", name,
+                                    element.name, element.count, bytes.size()));
+    }
     std::vector<double> values(element.properties.size());
     std::vector<int64_t> list;
     for (size_t record = 0; record < element.count; ++record) {
@@ -254,7 +263,12 @@ Result<TriangleMesh> parse(std::string_view bytes, const std::string& name) {
           if (keep) list.clear();
           for (size_t k = 0; k < static_cast<size_t>(count); ++k) {
             const double v = reader.read(p.type);
-            if (keep) list.push_back(static_cast<int64_t>(v));
+            if (!keep) continue;
+            // -1 restarts a strip; anything else must be a vertex number.
+            if (!(v == std::floor(v) && v >= -1 && v <= static_cast<double>(UINT32_MAX) - 1)) {
+              throw std::runtime_error(fmt::format("vertex index {} is not a whole number in range", v));
+            }
+            list.push_back(static_cast<int64_t>(v));
           }
         }
       } catch (const std::runtime_error& e) {

@@ -83,6 +83,20 @@ uint64_t splitmix64(uint64_t x) {
 
 class RigImpl;
 
+class SimJig final : public CheckerboardJig {
+ public:
+  SimJig(Rig& rig, CheckerboardSpec spec, int poses) : rig_(rig), spec_(spec), poses_(poses) {}
+  CheckerboardSpec spec() const override { return spec_; }
+  int pose_count() const override { return poses_; }
+  Status present(int index) override { return rig_.show_jig(index); }
+  Status remove() override { return rig_.show_jig(std::nullopt); }
+
+ private:
+  Rig& rig_;
+  CheckerboardSpec spec_;
+  int poses_;
+};
+
 class SimCamera final : public CameraSource {
  public:
   SimCamera(RigImpl& rig, size_t index, std::string name, ImageSize size, double fps)
@@ -179,9 +193,15 @@ class RigImpl final : public Rig, public Truth {
     auto it = gpio_.find(role);
     return it == gpio_.end() ? nullptr : it->second.get();
   }
+  std::vector<GpioLine*> gpio_lines() override {
+    std::vector<GpioLine*> lines;
+    for (const auto& g : board_.gpio) lines.push_back(gpio_.at(g.role).get());
+    return lines;
+  }
   Clock& clock() override { return clock_; }
   Status set_scenario(const Scenario& scenario, Nanoseconds start) override;
   Status show_jig(std::optional<int> view) override;
+  CheckerboardJig& checkerboard_jig() override { return *sim_jig_; }
   cv::Mat render(size_t index, Nanoseconds t, uint64_t sequence) const override;
   const Truth& truth() const override { return *this; }
 
@@ -197,8 +217,10 @@ class RigImpl final : public Rig, public Truth {
   Nanoseconds projector_period() const { return period_of(board_.projectors[0].refresh_hz); }
 
  private:
+  // A copy, so that rendering never points into an actor list that set_scenario() replaces.
   struct ActorState {
-    const PlacedActor* actor;
+    ActorKind kind;
+    bool glove;
     Eigen::Vector3d contact, normal;
     double height;
   };
@@ -231,6 +253,7 @@ class RigImpl final : public Rig, public Truth {
   std::vector<float> gamma_lut_;    // 8-bit pattern value -> linear light
   double pattern_blur_px_ = 0;
   JigTruth jig_;
+  std::unique_ptr<SimJig> sim_jig_;
 
   mutable std::mutex mutex_;  // guards what follows
   std::deque<Displayed> displayed_;
@@ -381,7 +404,8 @@ std::optional<RigImpl::ActorState> RigImpl::state_of(const PlacedActor& a, Nanos
   // Straight lines between keys cut under a curved shell: follow the surface by casting from
   // the projector through the interpolated point.
   const Eigen::Vector3d dir = (between - projector_center_rig_).normalized();
-  ActorState state{&a, between, Eigen::Vector3d::UnitZ(), (1 - s) * k0.height_mm + s * k1.height_mm};
+  ActorState state{a.actor.kind, a.actor.glove, between, Eigen::Vector3d::UnitZ(),
+                   (1 - s) * k0.height_mm + s * k1.height_mm};
   if (auto hit = surface_along(projector_center_rig_, dir)) {
     state.contact = projector_center_rig_ + hit->distance * dir;
     state.normal = hit->normal.cast<double>();
@@ -408,6 +432,8 @@ std::vector<ActorTruth> RigImpl::actors_at(Nanoseconds t) const {
   return out;
 }
 
+// Light i is on while the line ir_illuminator_i is active; a light without a line stays off
+// (the board check rejects lines without a light).
 std::vector<bool> RigImpl::lights_on() const {
   std::vector<bool> on(illuminators_.size(), false);
   for (size_t i = 0; i < on.size(); ++i) {
@@ -586,6 +612,8 @@ Status RigImpl::build() {
     const Eigen::Vector3d centre(unit(jig_rng) * 30, unit(jig_rng) * 25, 45 + unit(jig_rng) * 30);
     jig_.rig_from_board.emplace_back(tilt, centre - tilt * pattern_centre);
   }
+  sim_jig_ = std::make_unique<SimJig>(*this, CheckerboardSpec{jig_.squares_x, jig_.squares_y, jig_.square_mm},
+                                      sim_.jig.views);
 
   // Nothing shown yet: the projector shows black.
   displayed_.push_back({std::numeric_limits<Nanoseconds>::min(),
@@ -605,7 +633,7 @@ void RigImpl::add_actor(const CameraView& view, const ActorState& state, double,
     if (on[l]) irradiance += ir_irradiance(illuminators_[l], state.contact, state.normal);
   }
   if (irradiance <= 0) return;
-  const ActorOptics optics = optics_of(state.actor->actor.kind, state.actor->actor.glove);
+  const ActorOptics optics = optics_of(state.kind, state.glove);
   const double scatter2 = std::pow(sim_.material.scatter_mm, 2);
   const double spread2 = std::pow(optics.sigma0_mm, 2) + std::pow(kSpreadPerMm * state.height, 2);
   const double sigma2 = spread2 + scatter2;

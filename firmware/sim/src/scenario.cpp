@@ -83,6 +83,11 @@ Result<Scenario> parse_scenario(const json& document, const std::string& source)
       }
     }
     Actor actor;
+    for (const char* text_field : {"name", "kind"}) {
+      if (a.contains(text_field) && !a[text_field].is_string()) {
+        return error(where + "." + text_field, fmt::format("expected a string, got {}", shown(a[text_field])));
+      }
+    }
     actor.name = a.value("name", fmt::format("actor{}", i));
     const std::string kind = a.value("kind", "finger");
     if (kind == "finger") actor.kind = ActorKind::finger;
@@ -104,8 +109,9 @@ Result<Scenario> parse_scenario(const json& document, const std::string& source)
         if (name != "t" && name != "at" && name != "height_mm") return error(kw + "." + name, "unknown field");
       }
       Key parsed;
-      if (!key.contains("t") || !key["t"].is_number() || key["t"].get<double>() < 0) {
-        return error(kw + ".t", "missing; expected the time in seconds, >= 0");
+      if (!key.contains("t") || !key["t"].is_number() || !(key["t"].get<double>() >= 0) ||
+          key["t"].get<double>() > 1e6) {
+        return error(kw + ".t", "missing; expected the time in seconds, 0 to 1e6");
       }
       parsed.t_s = key["t"].get<double>();
       if (!actor.keys.empty() && parsed.t_s <= actor.keys.back().t_s) {

@@ -9,10 +9,12 @@
 #include <memory>
 #include <optional>
 #include <string_view>
+#include <vector>
 
 #include "touchshell/core/board.h"
 #include "touchshell/core/result.h"
 #include "touchshell/devices/camera_source.h"
+#include "touchshell/devices/checkerboard_jig.h"
 #include "touchshell/devices/clock.h"
 #include "touchshell/devices/gpio_line.h"
 #include "touchshell/devices/projector_output.h"
@@ -33,6 +35,8 @@ class Rig {
   virtual ProjectorOutput& projector() = 0;
   // The line with this role, or null when the board has none.
   virtual GpioLine* gpio(std::string_view role) = 0;
+  // Every line, in the board's order.
+  virtual std::vector<GpioLine*> gpio_lines() = 0;
   virtual Clock& clock() = 0;
 
   // Plays a scenario with its time 0 at `start`. Places every key on the surface now, so an
@@ -41,6 +45,8 @@ class Rig {
   // Removes the shell and shows the checkerboard at pose `view` (0 .. jig views - 1), or
   // puts the shell back (nullopt), as a technician does on the bench.
   virtual Status show_jig(std::optional<int> view) = 0;
+  // The same, as the device interface calibration uses.
+  virtual CheckerboardJig& checkerboard_jig() = 0;
 
   // The frame camera `index` captures at time t: what next_frame() returns, without waiting
   // (for tests and benchmarks). Deterministic in (seed, camera, sequence).

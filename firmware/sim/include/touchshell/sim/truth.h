@@ -1,7 +1,8 @@
 #pragma once
 // The simulator's ground truth: what a real rig would never tell. For evaluation code and
 // tests only. calib/ and firmware/sense cannot see this header or link the simulator
-// (cmake/TouchshellLayers.cmake enforces it; tests/sim/truth_isolation_test checks it).
+// (cmake/TouchshellLayers.cmake enforces it; tests/layers/check_truth_isolation.cmake checks
+// it).
 
 #include <Eigen/Core>
 #include <optional>

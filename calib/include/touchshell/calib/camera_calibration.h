@@ -1,0 +1,97 @@
+#pragma once
+// Camera calibration from checkerboard views: intrinsics per camera, then the poses of all
+// cameras in GFX3 (camera 0's frame), from stereo pairs chained over the cameras and refined
+// jointly. Pure functions over corner observations; no I/O.
+
+#include <opencv2/core.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "touchshell/core/camera_model.h"
+#include "touchshell/core/result.h"
+#include "touchshell/core/rigid_transform.h"
+#include "touchshell/devices/checkerboard_jig.h"
+
+namespace touchshell::calib {
+
+// The inner corners of the board in one image, in OpenCV's order.
+struct CornerView {
+  int view = 0;  // which board pose; views with the same number are the same pose in every camera
+  std::vector<cv::Point2f> corners;
+};
+
+struct CameraObservations {
+  std::string name;
+  ImageSize size;
+  std::vector<CornerView> views;  // only the views where the whole board was found
+};
+
+struct CameraCalibrationOptions {
+  // A view whose RMS after the first solve exceeds both this and 3x the median is dropped,
+  // and the camera solved again without it (a blurred or misdetected board).
+  double max_view_rms_px = 0.5;
+  int min_views = 5;               // fewer usable views: the camera fails
+  bool fix_k3 = false;             // k3 over-fits narrow lenses; free by default
+  int min_common_views = 3;        // a camera pair needs this many shared views
+  int max_iterations = 100;        // of the joint refinement
+  Status check() const;
+};
+
+struct ViewReport {
+  int view = 0;
+  double rms_px = 0;
+  bool used = true;
+  std::string reason;  // why it was dropped
+};
+
+struct PairReport {
+  size_t camera_a = 0, camera_b = 0;
+  int common_views = 0;
+  double rms_px = 0;  // stereo reprojection RMS
+};
+
+struct CalibratedCamera {
+  std::string name;
+  CameraModel model;
+  double rms_px = 0;               // of its own intrinsic calibration
+  std::vector<ViewReport> views;
+  Rigid3d camera_from_gfx3;        // camera 0: identity
+  double joint_rms_px = 0;         // its observations' RMS after the joint refinement
+};
+
+struct CameraRigCalibration {
+  std::vector<CalibratedCamera> cameras;
+  std::vector<PairReport> pairs;
+  double joint_rms_px = 0;  // every observation of every camera after the joint refinement
+  std::vector<std::string> failures;  // empty when every camera was calibrated and placed
+  bool ok() const { return failures.empty(); }
+};
+
+// The board's inner corners in board coordinates (z = 0), in OpenCV's order.
+std::vector<cv::Point3f> board_points(const CheckerboardSpec& spec);
+
+// Finds the board's inner corners with sub-pixel refinement; empty when the whole board is
+// not visible.
+std::optional<std::vector<cv::Point2f>> detect_corners(const cv::Mat& grey, const CheckerboardSpec& spec);
+
+// Intrinsics of one camera (with view rejection), and the board pose of each used view.
+struct IntrinsicsResult {
+  CameraModel model;
+  double rms_px = 0;
+  std::vector<ViewReport> views;
+  std::vector<std::pair<int, Rigid3d>> camera_from_board;  // per used view
+};
+Result<IntrinsicsResult> calibrate_intrinsics(const CameraObservations& observations,
+                                              const CheckerboardSpec& spec,
+                                              const CameraCalibrationOptions& options);
+
+// Everything: intrinsics, pairs, global poses with camera 0 as the origin, joint refinement.
+// A camera that cannot be calibrated or placed is reported in `failures`, not as an error;
+// the error is for inputs that make no sense (no cameras, bad options).
+Result<CameraRigCalibration> calibrate_cameras(const std::vector<CameraObservations>& cameras,
+                                               const CheckerboardSpec& spec,
+                                               const CameraCalibrationOptions& options);
+
+}  // namespace touchshell::calib

@@ -1,0 +1,31 @@
+#pragma once
+// The files camera calibration writes: cameras.json (all cameras, read back by later
+// calibration steps and by other engines), one OpenCV YAML file per camera, and the
+// camera part of report.json. The format is in docs/calibration.md.
+
+#include <nlohmann/json_fwd.hpp>
+
+#include <filesystem>
+#include <vector>
+
+#include "touchshell/calib/camera_calibration.h"
+
+namespace touchshell::calib {
+
+struct CameraFileEntry {
+  std::string name;
+  CameraModel model;
+  Rigid3d camera_from_gfx3;
+};
+
+// cameras.json and camera_<name>.yml into `dir` (created if needed), each written whole.
+Status write_camera_files(const CameraRigCalibration& calibration, const std::filesystem::path& dir);
+Result<std::vector<CameraFileEntry>> read_cameras_json(const std::filesystem::path& file);
+
+// The report's camera keys: ok, failures, cameras [{name, rms_px, ...}], pairs.
+nlohmann::json camera_report(const CameraRigCalibration& calibration);
+
+nlohmann::json to_json(const CameraModel& model);
+nlohmann::json to_json(const Rigid3d& transform);
+
+}  // namespace touchshell::calib

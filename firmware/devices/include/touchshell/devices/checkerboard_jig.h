@@ -1,0 +1,28 @@
+#pragma once
+// The printed checkerboard of factory camera calibration, put in front of the cameras one
+// pose at a time: by a technician on a real bench (prompted, confirming each pose), by the
+// simulated rig's jig in the simulator.
+
+#include "touchshell/core/result.h"
+
+namespace touchshell {
+
+struct CheckerboardSpec {
+  int squares_x = 0, squares_y = 0;  // squares; the inner corners are one fewer each way
+  double square_mm = 0;
+  int inner_x() const { return squares_x - 1; }
+  int inner_y() const { return squares_y - 1; }
+};
+
+class CheckerboardJig {
+ public:
+  virtual ~CheckerboardJig() = default;
+  virtual CheckerboardSpec spec() const = 0;
+  virtual int pose_count() const = 0;
+  // Returns when the board is at pose `index` (0 .. pose_count() - 1) and still.
+  virtual Status present(int index) = 0;
+  // Takes the board away (and puts the shell back).
+  virtual Status remove() = 0;
+};
+
+}  // namespace touchshell

@@ -1,0 +1,5 @@
+# firmware/eval: evaluation against the simulator's truth. The only code besides tests that
+# may read it.
+touchshell_library(touchshell_eval LAYER eval
+  SOURCES src/calibration_eval.cpp
+  PUBLIC_DEPS touchshell_calib touchshell_sim)

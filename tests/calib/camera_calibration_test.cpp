@@ -1,0 +1,121 @@
+#include "touchshell/calib/camera_calibration.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace touchshell::calib {
+namespace {
+
+// A synthetic scene (no simulator): three cameras around a board that takes many poses;
+// the corners are the true projections plus Gaussian noise.
+struct Scene {
+  CheckerboardSpec spec{10, 7, 15.0};
+  std::vector<CameraModel> models;
+  std::vector<Rigid3d> camera_from_gfx3;
+  std::vector<CameraObservations> observations;
+};
+
+Scene make_scene(double noise_px, uint32_t seed) {
+  Scene s;
+  s.models = {CameraModel({640, 480}, {600, 601, 322, 238}, {-0.12, 0.08, 0.0005, -0.0003, -0.02}),
+              CameraModel({640, 480}, {594, 595, 317, 242}, {-0.11, 0.07, -0.0004, 0.0002, -0.015}),
+              CameraModel({640, 480}, {606, 605, 320, 239}, {-0.13, 0.09, 0.0003, 0.0004, -0.025})};
+  const Eigen::Vector3d target(0, 0, 250);
+  s.camera_from_gfx3 = {Rigid3d(),
+                        camera_from_world_look_at({120, 0, 0}, target, {0, -1, 0}),
+                        camera_from_world_look_at({0, 100, -20}, target, {0, -1, 0})};
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  std::normal_distribution<double> noise(0, noise_px);
+  const auto object = board_points(s.spec);
+  for (size_t c = 0; c < s.models.size(); ++c) s.observations.push_back({"cam" + std::to_string(c), {640, 480}, {}});
+  for (int view = 0; view < 20; ++view) {
+    const Eigen::Matrix3d tilt = (Eigen::AngleAxisd(unit(rng) * 0.5, Eigen::Vector3d::UnitX()) *
+                                  Eigen::AngleAxisd(unit(rng) * 0.5, Eigen::Vector3d::UnitY()) *
+                                  Eigen::AngleAxisd(unit(rng) * 0.3, Eigen::Vector3d::UnitZ()))
+                                     .toRotationMatrix();
+    const Eigen::Vector3d centre(unit(rng) * 30, unit(rng) * 30, 250 + unit(rng) * 40);
+    const Rigid3d gfx3_from_board(tilt, centre - tilt * Eigen::Vector3d(60, 37.5, 0));
+    for (size_t c = 0; c < s.models.size(); ++c) {
+      CornerView v{view, {}};
+      bool all_in = true;
+      for (const auto& p : object) {
+        auto pixel = s.models[c].project(s.camera_from_gfx3[c] * (gfx3_from_board * Eigen::Vector3d(p.x, p.y, p.z)));
+        if (!pixel || !s.models[c].contains(*pixel)) all_in = false;
+        if (pixel) v.corners.emplace_back(pixel->x() + noise(rng), pixel->y() + noise(rng));
+      }
+      if (all_in) s.observations[c].views.push_back(std::move(v));
+    }
+  }
+  return s;
+}
+
+TEST(CalibrateCameras, RecoversASyntheticRig) {
+  const Scene scene = make_scene(0.1, 1);
+  auto result = calibrate_cameras(scene.observations, scene.spec, {});
+  ASSERT_TRUE(result) << result.error().message;
+  ASSERT_TRUE(result->ok()) << result->failures.front();
+  for (size_t c = 0; c < scene.models.size(); ++c) {
+    const auto& est = result->cameras[c];
+    const auto& k = est.model.intrinsics();
+    const auto& kt = scene.models[c].intrinsics();
+    // 0.1 px of corner noise over ~1,000 corners per camera: the focal length is known to
+    // well under 0.2 % and the principal point to about a pixel; the poses are held to the
+    // acceptance bounds of the calibration issue (0.1 deg, 0.5 mm), which this small scene
+    // (20 poses, 120 mm baseline) meets with a margin of about two.
+    EXPECT_NEAR(k.fx / kt.fx, 1.0, 2e-3) << est.name;
+    EXPECT_NEAR(k.cx, kt.cx, 1.5) << est.name;
+    EXPECT_NEAR(k.cy, kt.cy, 1.5) << est.name;
+    EXPECT_LT(est.rms_px, 0.2) << est.name;  // the noise's RMS, 0.1 * sqrt(2), plus fit
+    EXPECT_LT(rotation_difference_deg(est.camera_from_gfx3.rotation, scene.camera_from_gfx3[c].rotation), 0.1) << est.name;
+    EXPECT_LT((est.camera_from_gfx3.inverse().translation - scene.camera_from_gfx3[c].inverse().translation).norm(), 0.5)
+        << est.name;
+  }
+  EXPECT_EQ(result->pairs.size(), 3u);
+  EXPECT_LT(result->joint_rms_px, 0.2);
+}
+
+TEST(CalibrateCameras, DropsAMisdetectedView) {
+  Scene scene = make_scene(0.1, 2);
+  auto& bad = scene.observations[1].views[3];
+  std::reverse(bad.corners.begin(), bad.corners.begin() + 9);  // a row read backwards
+  auto result = calibrate_cameras(scene.observations, scene.spec, {});
+  ASSERT_TRUE(result && result->ok());
+  const auto& views = result->cameras[1].views;
+  const auto it = std::find_if(views.begin(), views.end(), [&](const ViewReport& v) { return v.view == bad.view; });
+  ASSERT_NE(it, views.end());
+  EXPECT_FALSE(it->used);
+  EXPECT_NE(it->reason.find("over the limit"), std::string::npos) << it->reason;
+  EXPECT_LT(result->cameras[1].rms_px, 0.2);
+}
+
+TEST(CalibrateCameras, ReportsACameraThatSharesNoViews) {
+  Scene scene = make_scene(0.1, 3);
+  for (auto& v : scene.observations[2].views) v.view += 1000;  // poses nobody else saw
+  auto result = calibrate_cameras(scene.observations, scene.spec, {});
+  ASSERT_TRUE(result);
+  EXPECT_FALSE(result->ok());
+  ASSERT_EQ(result->failures.size(), 1u);
+  EXPECT_NE(result->failures[0].find("camera cam2: shares fewer than 3 board views"), std::string::npos)
+      << result->failures[0];
+}
+
+TEST(CalibrateCameras, TooFewViewsNamesTheCamera) {
+  Scene scene = make_scene(0.1, 4);
+  scene.observations[0].views.resize(3);
+  auto result = calibrate_cameras(scene.observations, scene.spec, {});
+  ASSERT_TRUE(result);
+  ASSERT_FALSE(result->ok());
+  EXPECT_NE(result->failures[0].find("camera cam0: the board was found in 3 usable view(s)"), std::string::npos);
+}
+
+TEST(CalibrateCameras, RejectsBadOptions) {
+  CameraCalibrationOptions options;
+  options.min_views = 1;
+  EXPECT_FALSE(calibrate_cameras(make_scene(0.1, 5).observations, CheckerboardSpec{10, 7, 15}, options));
+  EXPECT_FALSE(calibrate_cameras({}, CheckerboardSpec{10, 7, 15}, {}));
+}
+
+}  // namespace
+}  // namespace touchshell::calib
