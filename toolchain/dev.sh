@@ -4,7 +4,7 @@
 #   toolchain/dev.sh run   [daemon options]   the appliance on the simulated board
 #   toolchain/dev.sh test  [ctest options]    the whole test suite
 #   toolchain/dev.sh build                    only install and build
-#   toolchain/dev.sh bench [benchmark args]   the core benchmarks, as JSON
+#   toolchain/dev.sh bench core|sim [args]    a benchmark program, printing JSON
 #
 # Environment:
 #   TOUCHSHELL_BUILD_DIR   build folder (default: build/ in the checkout)
@@ -48,7 +48,12 @@ case "$command" in
     exec ctest --test-dir "$build" --output-on-failure -j "$(nproc)" "$@"
     ;;
   bench)
-    exec "$build/bench/core_bench" --benchmark_format=json "$@"
+    which=${1:-}
+    case "$which" in
+      core|sim) shift ;;
+      *) echo "dev: bench needs a program: core (ray casting) or sim (simulated frames)" >&2; exit 2 ;;
+    esac
+    exec "$build/bench/${which}_bench" --benchmark_format=json "$@"
     ;;
   build) ;;
 esac
