@@ -23,6 +23,9 @@ struct Fixture {
 
 Fixture& fixture() {
   static Fixture* f = [] {
+    // One core, as the question is: OpenCV would otherwise spread blur and remap over a
+    // thread pool, which on a shared two-core machine mostly adds noise.
+    cv::setNumThreads(1);
     auto* fx = new Fixture;
     auto board = load_board(std::filesystem::path(TOUCHSHELL_SOURCE_DIR) / "board/sim/board.json");
     if (!board) {

@@ -205,6 +205,28 @@ TEST(Rig, IlluminatorsLightTheShellUnevenly) {
   EXPECT_LT(cv::mean(rig->render(0, 0, 0))[0], 3) << "lights off, nothing projected: dark";
 }
 
+TEST(Rig, NoiseHasTheBoardsReadAndShotNoise) {
+  SteppedClock clock;
+  const Board board = sim_board();
+  auto rig = make_rig(board, clock);
+  set_ir_mode(*rig, true);
+  const cv::Mat a = rig->render(0, 0, 1), b = rig->render(0, 0, 2);
+  // Two frames of the same still scene differ by noise alone: per pixel, sqrt(2) sigma(s).
+  double sum2 = 0, expected2 = 0;
+  size_t n = 0;
+  for (int y = 200; y < 280; ++y) {
+    for (int x = 280; x < 360; ++x) {
+      const double s = (a.at<uint8_t>(y, x) + b.at<uint8_t>(y, x)) / 2.0;
+      const double d = double(a.at<uint8_t>(y, x)) - b.at<uint8_t>(y, x);
+      sum2 += d * d;
+      // read^2 + shot^2 * 255 * s, plus the rounding to 8 bits (1/12 per frame).
+      expected2 += 2 * (std::pow(board.sim->noise.read_noise_dn, 2) + std::pow(board.sim->noise.shot_noise, 2) * 255 * s + 1.0 / 12);
+      ++n;
+    }
+  }
+  EXPECT_NEAR(std::sqrt(sum2 / n) / std::sqrt(expected2 / n), 1.0, 0.1);
+}
+
 TEST(Rig, SameSeedGivesIdenticalBytesAndAnotherSeedDoesNot) {
   Board board = sim_board();
   SteppedClock clock_a, clock_b;

@@ -74,6 +74,19 @@ double ir_irradiance(const Illuminator& l, const Eigen::Vector3d& x, const Eigen
   return l.power * beam * std::abs(n.dot(dir)) * d_ref * d_ref;
 }
 
+// Inverse of erf: Winitzki's approximation (a = 0.147), then Newton's method. Neither the
+// C++ library nor OpenCV has it.
+double inverse_erf(double y) {
+  constexpr double a = 0.147;
+  const double w = -std::log((1 - y) * (1 + y));
+  const double t = 2 / (std::numbers::pi * a) - w / 2;
+  double x = std::copysign(std::sqrt(std::sqrt(t * t + w / a) - t), y);
+  for (int i = 0; i < 4; ++i) {
+    x -= (std::erf(x) - y) / (2 / std::sqrt(std::numbers::pi) * std::exp(-x * x));
+  }
+  return x;
+}
+
 uint64_t splitmix64(uint64_t x) {
   x += 0x9E3779B97F4A7C15ull;
   x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
@@ -228,8 +241,7 @@ class RigImpl final : public Rig, public Truth {
   std::optional<RayHit> surface_along(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) const;
   Result<Eigen::Vector3d> place(const Target& target, const std::string& where) const;
   void build_camera_view(CameraView& view) const;
-  void add_actor(const CameraView& view, const ActorState& state, double ir_on_total_unused,
-                 cv::Mat& signal) const;
+  void add_actor(const CameraView& view, const ActorState& state, cv::Mat& signal) const;
   void render_jig(const CameraView& view, int pose, cv::Mat& signal) const;
   std::vector<bool> lights_on() const;
   bool filter_in(size_t camera) const;
@@ -248,7 +260,7 @@ class RigImpl final : public Rig, public Truth {
   std::vector<std::unique_ptr<SimCamera>> cameras_;
   std::unique_ptr<SimProjector> projector_;
   std::map<std::string, std::unique_ptr<SimGpio>, std::less<>> gpio_;
-  std::vector<float> noise_table_;  // standard normal samples
+  std::vector<float> normal_quantiles_;  // 65,536 quantiles of the standard normal
   std::vector<float> sigma_lut_;    // noise sigma by signal, 0.25 DN steps
   std::vector<float> gamma_lut_;    // 8-bit pattern value -> linear light
   double pattern_blur_px_ = 0;
@@ -531,6 +543,8 @@ void RigImpl::build_camera_view(CameraView& view) const {
     view.visible_gain.at<float>(y, x) = static_cast<float>(
         kVisibleWhiteDn * albedo * cosine * std::pow(kProjectorReferenceMm / d, 2)) * vignetting;
   }
+  // Stored through the camera's lens blur (see render()).
+  for (auto& background : view.ir_background) cv::GaussianBlur(background, background, cv::Size(0, 0), kCameraBlurPx);
 }
 
 Status RigImpl::build() {
@@ -573,10 +587,14 @@ Status RigImpl::build() {
   for (int v = 0; v < 256; ++v) {
     gamma_lut_[v] = static_cast<float>(p.black_level + (1 - p.black_level) * std::pow(v / 255.0, p.gamma));
   }
-  std::mt19937_64 rng(sim_.seed);
-  std::normal_distribution<float> normal(0.0f, 1.0f);
-  noise_table_.resize(1 << 20);
-  for (float& z : noise_table_) z = normal(rng);
+  // A uniform 16-bit index into the normal's quantiles is a normal sample (to 1/65,536 in
+  // probability, tails to 4.3 sigma); the table fits in cache, so noise costs a random number
+  // and a lookup per pixel.
+  normal_quantiles_.resize(1 << 16);
+  for (size_t i = 0; i < normal_quantiles_.size(); ++i) {
+    const double probability = (static_cast<double>(i) + 0.5) / static_cast<double>(normal_quantiles_.size());
+    normal_quantiles_[i] = static_cast<float>(std::sqrt(2.0) * inverse_erf(2 * probability - 1));
+  }
   sigma_lut_.resize(4 * 400);
   for (size_t i = 0; i < sigma_lut_.size(); ++i) {
     const double signal = i / 4.0;
@@ -625,8 +643,7 @@ Status RigImpl::build() {
   return {};
 }
 
-void RigImpl::add_actor(const CameraView& view, const ActorState& state, double,
-                        cv::Mat& signal) const {
+void RigImpl::add_actor(const CameraView& view, const ActorState& state, cv::Mat& signal) const {
   const std::vector<bool> on = lights_on();
   double irradiance = 0;
   for (size_t l = 0; l < illuminators_.size(); ++l) {
@@ -634,16 +651,21 @@ void RigImpl::add_actor(const CameraView& view, const ActorState& state, double,
   }
   if (irradiance <= 0) return;
   const ActorOptics optics = optics_of(state.kind, state.glove);
+  const Eigen::Vector3d in_camera = view.truth.camera_from_rig * state.contact;
   const double scatter2 = std::pow(sim_.material.scatter_mm, 2);
   const double spread2 = std::pow(optics.sigma0_mm, 2) + std::pow(kSpreadPerMm * state.height, 2);
-  const double sigma2 = spread2 + scatter2;
-  const double flux_ratio = (std::pow(optics.sigma0_mm, 2) + scatter2) / sigma2;
+  // The camera's lens blur, as millimetres on the shell at this distance: the spot is added
+  // already blurred, so that IR frames need no per-frame blur (render()).
+  const double lens2 = std::pow(kCameraBlurPx * in_camera.z() / view.truth.model.intrinsics().fx, 2);
+  const double sigma2 = spread2 + scatter2 + lens2;
+  const double flux_ratio = (std::pow(optics.sigma0_mm, 2) + scatter2 + lens2) / sigma2;
   const double coupling = 1 + kCouplingGain * std::exp(-state.height / kCouplingMm);
   const double transmit2 = std::pow(sim_.material.transmittance, 2) / std::pow(0.6, 2);
+  // A contact spot's peak, before the lens blur, is kContactDn (times lighting and albedo).
+  const double lens_peak = (std::pow(optics.sigma0_mm, 2) + scatter2) / (std::pow(optics.sigma0_mm, 2) + scatter2 + lens2);
   const double amplitude = kContactDn / (1 + kCouplingGain) * irradiance * optics.albedo *
-                           coupling * flux_ratio * transmit2;
+                           coupling * flux_ratio * lens_peak * transmit2;
 
-  const Eigen::Vector3d in_camera = view.truth.camera_from_rig * state.contact;
   auto centre = view.truth.model.project(in_camera);
   if (!centre) return;
   const double radius_px = 3.5 * std::sqrt(sigma2) * view.truth.model.intrinsics().fx / in_camera.z() + 3;
@@ -726,40 +748,54 @@ cv::Mat RigImpl::render(size_t index, Nanoseconds t, uint64_t sequence) const {
       if (auto state = state_of(a, t)) actors.push_back(*state);
     }
   }
+  // The camera's lens blur: applied here to the checkerboard and the projected light; the IR
+  // background maps are stored blurred and the IR spots are added blurred, so that IR frames
+  // (training, real time) skip this pass. Light leaking through the IR-pass filter (2 %) is
+  // left unblurred for the same reason.
   if (jig_view) {
     render_jig(view, *jig_view, signal);
+    cv::GaussianBlur(signal, signal, cv::Size(0, 0), kCameraBlurPx);
   } else {
     if (light) {
       cv::remap(*light, signal, view.map_u, view.map_v, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
-      signal = signal.mul(view.visible_gain, filter_in(index) ? kVisibleLeak : 1.0);
+      const bool filtered = filter_in(index);
+      signal = signal.mul(view.visible_gain, filtered ? kVisibleLeak : 1.0);
+      if (!filtered) cv::GaussianBlur(signal, signal, cv::Size(0, 0), kCameraBlurPx);
     }
     const std::vector<bool> on = lights_on();
     for (size_t l = 0; l < on.size(); ++l) {
       if (on[l]) signal += view.ir_background[l];
     }
-    for (const auto& a : actors) add_actor(view, a, 0, signal);
+    for (const auto& a : actors) add_actor(view, a, signal);
   }
   const double exposure = view.config.exposure_ms / kReferenceExposureMs * view.config.gain;
   if (exposure != 1.0) signal *= exposure;
-  cv::GaussianBlur(signal, signal, cv::Size(0, 0), kCameraBlurPx);
 
-  // Read and shot noise from the seeded table, walked with a per-frame offset and stride so
-  // that frames differ but repeat exactly for the same seed.
-  const uint64_t h = splitmix64(sim_.seed ^ splitmix64(index * 0x1000193ull + sequence));
-  const size_t mask = noise_table_.size() - 1;
-  size_t position = h & mask;
-  const size_t stride = ((h >> 32) & mask) | 1;
+  // Read and shot noise from a generator seeded by (seed, camera, sequence): frames differ
+  // from each other and repeat exactly for the same seed. xorshift64* gives four 16-bit
+  // quantile indices per step.
+  uint64_t state = splitmix64(sim_.seed ^ splitmix64(index * 0x1000193ull + sequence)) | 1;
+  uint64_t bits = 0;
+  int left = 0;
   cv::Mat image(signal.size(), CV_8UC1);
   const float max_index = static_cast<float>(sigma_lut_.size() - 1);
   for (int y = 0; y < signal.rows; ++y) {
     const float* in = signal.ptr<float>(y);
     uint8_t* out = image.ptr<uint8_t>(y);
     for (int x = 0; x < signal.cols; ++x) {
+      if (left == 0) {
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        bits = state * 0x2545F4914F6CDD1Dull;
+        left = 4;
+      }
+      const float z = normal_quantiles_[bits & 0xFFFF];
+      bits >>= 16;
+      --left;
       const float s = std::max(in[x], 0.0f);
       const float sigma = sigma_lut_[static_cast<size_t>(std::min(s * 4.0f, max_index))];
-      const float noisy = s + sigma * noise_table_[position];
-      position = (position + stride) & mask;
-      out[x] = static_cast<uint8_t>(std::clamp(std::lrint(noisy), 0l, 255l));
+      out[x] = static_cast<uint8_t>(std::clamp(std::lrint(s + sigma * z), 0l, 255l));
     }
   }
   return image;
