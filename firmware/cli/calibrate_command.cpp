@@ -2,11 +2,16 @@
 #include <fmt/format.h>
 
 #include <chrono>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
 #include "touchshell/calib/camera_capture.h"
 #include "touchshell/calib/camera_files.h"
+#include "touchshell/calib/scan.h"
+#include "touchshell/calib/scan_capture.h"
+#include "touchshell/core/mesh_io.h"
 #include "touchshell/core/atomic_file.h"
 #include "touchshell/core/board.h"
 #include "touchshell/eval/calibration_eval.h"
@@ -120,6 +125,140 @@ int calibrate_cameras(const CameraOptions& o) {
   return calibration->ok() ? kExitOk : kExitFailure;
 }
 
+nlohmann::json read_json_or_empty(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) return nlohmann::json::object();
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception&) {
+    return nlohmann::json::object();
+  }
+}
+
+int calibrate_scan(const std::string& board_path, const std::string& dir_name) {
+  const std::filesystem::path dir(dir_name);
+  auto board = load_board(board_path);
+  if (!board) {
+    fmt::print(stderr, "{}\n", board.error().message);
+    return kExitFailure;
+  }
+  if (!board->sim) {
+    fmt::print(stderr, "calibrate scan: live scanning needs a sim board here (the real camera and projector "
+                       "backends are not built yet)\n");
+    return kExitUsage;
+  }
+  auto cameras = calib::read_cameras_json(dir / "cameras.json");
+  if (!cameras) {
+    fmt::print(stderr, "{} (run 'touchshell calibrate cameras --out {}' first)\n", cameras.error().message, dir_name);
+    return kExitFailure;
+  }
+  SteppedClock clock;
+  auto rig = sim::Rig::create(*board, clock);
+  if (!rig) {
+    fmt::print(stderr, "{}\n", rig.error().message);
+    return kExitFailure;
+  }
+  std::vector<CameraSource*> sources;
+  for (size_t i = 0; i < (*rig)->camera_count(); ++i) {
+    sources.push_back(&(*rig)->camera(i));
+    if (auto s = sources.back()->start(); !s) {
+      fmt::print(stderr, "{}\n", s.error().message);
+      return kExitFailure;
+    }
+  }
+  if (cameras->size() != sources.size()) {
+    fmt::print(stderr, "{}: {} cameras calibrated, but the board has {}\n", dir_name, cameras->size(), sources.size());
+    return kExitFailure;
+  }
+  calib::CirclePatternOptions pattern_options;
+  pattern_options.projector = (*rig)->projector().size();
+  const calib::CircleGrid grid(pattern_options);
+  const auto patterns = grid.patterns();
+
+  auto start = std::chrono::steady_clock::now();
+  auto capture = calib::capture_patterns(sources, (*rig)->projector(), (*rig)->gpio_lines(), patterns, {},
+                                         terminal_progress());
+  if (!capture) {
+    fmt::print(stderr, "{}\n", capture.error().message);
+    return kExitFailure;
+  }
+  const double capture_s = seconds_since(start);
+  start = std::chrono::steady_clock::now();
+  std::vector<calib::CameraDecoding> decodings;
+  for (size_t c = 0; c < sources.size(); ++c) {
+    std::map<std::string, cv::Mat> images;
+    for (const auto& [name, per_camera] : capture->images) images[name] = per_camera[c];
+    auto decoded = calib::decode_circles(grid, images, {});
+    if (!decoded) {
+      fmt::print(stderr, "{}\n", decoded.error().message);
+      return kExitFailure;
+    }
+    decodings.push_back(std::move(*decoded));
+  }
+  const double decode_s = seconds_since(start);
+  start = std::chrono::steady_clock::now();
+  auto scan = calib::reconstruct_surface(grid, decodings, *cameras, {}, {});
+  const double surface_s = seconds_since(start);
+  nlohmann::json report = read_json_or_empty(dir / "report.json");
+  std::vector<std::string> failures = report.value("failures", std::vector<std::string>{});
+  if (!scan) {
+    failures.push_back(scan.error().message);
+  } else {
+    if (auto s = write_mesh(scan->surface.mesh, dir / "surface.ply", MeshFormat::ply_binary); !s) failures.push_back(s.error().message);
+    if (auto s = write_mesh(scan->surface.mesh, dir / "surface.obj", MeshFormat::obj); !s) failures.push_back(s.error().message);
+    nlohmann::json circles = nlohmann::json::array();
+    for (const auto& [id, p] : scan->points) {
+      const auto* c = grid.circle(id);
+      circles.push_back({{"id", id}, {"pro2", {c->centre.x, c->centre.y}}, {"gfx3_mm", {p.x(), p.y(), p.z()}}});
+    }
+    if (auto s = write_file_atomically(dir / "circles.json",
+                                       nlohmann::json{{"format", 1}, {"pitch_px", grid.options().pitch_px}, {"circles", circles}}.dump() + "\n");
+        !s) {
+      failures.push_back(s.error().message);
+    }
+    std::filesystem::create_directories(dir / "pictures");
+    for (size_t c = 0; c < sources.size(); ++c) {
+      cv::imwrite((dir / "pictures" / fmt::format("decoded_{}.png", sources[c]->name())).string(),
+                  calib::decoded_circles_picture(capture->images.at("shift0_full")[c], decodings[c], scan->surface.reliable_ids));
+    }
+    cv::imwrite((dir / "pictures" / "surface.png").string(), calib::surface_picture(scan->surface.mesh, cameras->front()));
+    // Quality gates of the scan.
+    const int seen_twice_or_more = scan->circles_triangulated;
+    if (scan->circles_reliable < 200) {
+      failures.push_back(fmt::format("scan: only {} reliable circles (at least 200 are needed)", scan->circles_reliable));
+    }
+    if (scan->triangulation_rms_px > 0.5) {
+      failures.push_back(fmt::format("scan: triangulation RMS {:.2f} px is over 0.5 px", scan->triangulation_rms_px));
+    }
+    report["scan"] = {{"circles_projected", scan->circles_projected},
+                      {"circles_detected", scan->circles_detected},
+                      {"circles_triangulated", seen_twice_or_more},
+                      {"circles_reliable", scan->circles_reliable},
+                      {"triangulation_rms_px", scan->triangulation_rms_px},
+                      {"display_latency_frames", capture->latency_frames},
+                      {"images", patterns.size()},
+                      {"surface_vertices", scan->surface.mesh.positions.size()}};
+  }
+  report["failures"] = failures;
+  report["ok"] = failures.empty();
+  report["timings_s"]["scan_capture"] = capture_s;
+  report["timings_s"]["decode"] = decode_s;
+  report["timings_s"]["triangulation_and_surface"] = surface_s;
+  if (auto s = write_file_atomically(dir / "report.json", report.dump(2) + "\n"); !s) {
+    fmt::print(stderr, "{}\n", s.error().message);
+    return kExitFailure;
+  }
+  if (scan) {
+    fmt::print("scan: {} circles projected, detected per camera {}, {} reliable, triangulation RMS {:.3f} px\n",
+               scan->circles_projected, nlohmann::json(scan->circles_detected).dump(), scan->circles_reliable,
+               scan->triangulation_rms_px);
+  }
+  for (const auto& f : failures) fmt::print(stderr, "failed: {}\n", f);
+  fmt::print("{}: surface.ply, surface.obj, circles.json, pictures/ and report.json ({})\n", dir_name,
+             failures.empty() ? "ok" : "FAILED");
+  return failures.empty() ? kExitOk : kExitFailure;
+}
+
 int eval_calibration(const std::string& board_path, const std::string& dir) {
   auto board = load_board(board_path);
   if (!board) {
@@ -147,6 +286,35 @@ int eval_calibration(const std::string& board_path, const std::string& dir) {
     return kExitFailure;
   }
   nlohmann::json doc = {{"board", board->name}, {"cameras", nlohmann::json::array()}};
+  // The scan, when there is one.
+  const std::filesystem::path folder(dir);
+  const nlohmann::json circles = read_json_or_empty(folder / "circles.json");
+  if (circles.contains("circles") && std::filesystem::exists(folder / "surface.ply")) {
+    auto surface = read_mesh(folder / "surface.ply");
+    if (!surface) {
+      fmt::print(stderr, "{}\n", surface.error().message);
+      return kExitFailure;
+    }
+    calib::CirclePatternOptions pattern_options;
+    pattern_options.projector = board->projectors[0].resolution;
+    pattern_options.pitch_px = circles.value("pitch_px", pattern_options.pitch_px);
+    const calib::CircleGrid grid(pattern_options);
+    std::map<int, Eigen::Vector3d> points;
+    for (const auto& c : circles["circles"]) {
+      const auto& p = c.at("gfx3_mm");
+      points[c.at("id").get<int>()] = {p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>()};
+    }
+    const eval::ScanError scan = eval::scan_errors(grid, points, *surface, (*rig)->truth());
+    doc["scan"] = {{"circles_on_shell_seen_by_2", scan.circles_on_shell_seen_by_2},
+                   {"circles_reliable_of_those", scan.circles_reliable_of_those},
+                   {"wrong_ids", scan.wrong_ids}};
+    doc["surface_mm"] = {{"mean", scan.surface_mean_mm}, {"p95", scan.surface_p95_mm}};
+    fmt::print("scan: {} of {} circles on the shell seen by 2+ cameras reliably decoded ({:.1f} %), {} wrong IDs; "
+               "surface to the true shell: mean {:.3f} mm, p95 {:.3f} mm\n",
+               scan.circles_reliable_of_those, scan.circles_on_shell_seen_by_2,
+               100.0 * scan.circles_reliable_of_those / std::max(1, scan.circles_on_shell_seen_by_2), scan.wrong_ids,
+               scan.surface_mean_mm, scan.surface_p95_mm);
+  }
   for (const auto& e : *errors) {
     doc["cameras"].push_back({{"name", e.name}, {"focal_error_pct", e.focal_error_pct},
                               {"principal_point_error_px", e.principal_point_error_px},
@@ -180,6 +348,16 @@ void add_calibrate_commands(CLI::App& app, int& result) {
   cameras->add_option("--square-mm", o->square_mm, "the side of one square in mm");
   cameras->add_option("--out", o->out, "folder for cameras.json, camera_<name>.yml and report.json")->required();
   cameras->callback([o, &result] { result = calibrate_cameras(*o); });
+
+  auto scan_board = std::make_shared<std::string>();
+  auto scan_dir = std::make_shared<std::string>();
+  CLI::App* scan = calibrate->add_subcommand(
+      "scan", "Structured light: project the circle patterns, decode them in every camera, triangulate, and "
+              "build the dense surface (needs cameras.json from 'calibrate cameras' in the same folder)");
+  scan->add_option("--board", *scan_board, "the board (a sim board scans its simulated shell)")->required();
+  scan->add_option("--calibration", *scan_dir, "the calibration folder: reads cameras.json, writes surface.ply, "
+                                               "surface.obj, circles.json, pictures/ and report.json")->required();
+  scan->callback([scan_board, scan_dir, &result] { result = calibrate_scan(*scan_board, *scan_dir); });
 
   CLI::App* eval = app.add_subcommand("eval", "Evaluate against the simulator's truth (sim boards only)");
   eval->require_subcommand(1);

@@ -5,6 +5,10 @@
 #include <vector>
 
 #include "touchshell/calib/camera_files.h"
+#include "touchshell/calib/patterns.h"
+#include "touchshell/core/mesh.h"
+
+#include <map>
 #include "touchshell/sim/truth.h"
 
 namespace touchshell::eval {
@@ -17,6 +21,19 @@ struct CameraError {
   double rotation_error_deg = 0;
   double translation_error_mm = 0;
 };
+
+struct ScanError {
+  int circles_on_shell_seen_by_2 = 0;  // circles whose centre lands on the shell, seen by >= 2 cameras
+  int circles_reliable_of_those = 0;
+  // Reliable circles whose point, seen through the true projector, lies more than half a
+  // pitch from the circle it was named for: it belongs to another circle.
+  int wrong_ids = 0;
+  double surface_mean_mm = 0, surface_p95_mm = 0;  // dense surface to the true shell
+};
+
+// `points`: reliable circle ID -> GFX3; `surface`: the dense surface in GFX3.
+ScanError scan_errors(const calib::CircleGrid& grid, const std::map<int, Eigen::Vector3d>& points,
+                      const TriangleMesh& surface, const sim::Truth& truth);
 
 // Matches cameras by name. An estimated camera with no true counterpart is an error.
 Result<std::vector<CameraError>> camera_errors(const std::vector<calib::CameraFileEntry>& estimated,
