@@ -12,6 +12,8 @@ namespace {
 using nlohmann::json;
 using testing::run_program;
 
+// The whole of calibration stage I on the default head: cameras from the jig, then the scan
+// on those cameras, both against the truth.
 TEST(CalibrateCameras, SimBenchMeetsTheBoundsAgainstTheTruth) {
   testing::TempDir dir;
   const std::string board = (testing::source_dir() / "board/sim").string();
@@ -40,6 +42,22 @@ TEST(CalibrateCameras, SimBenchMeetsTheBoundsAgainstTheTruth) {
     EXPECT_LE(c.at("rotation_error_deg").get<double>(), 0.1);
     EXPECT_LE(c.at("translation_error_mm").get<double>(), 0.5);
   }
+
+  auto scan = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "scan", "--board", board, "--calibration", dir.path().string()});
+  ASSERT_EQ(scan.exit_code, 0) << scan.err;
+  auto scan_eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "calibration", "--board", board, "--calibration", dir.path().string()});
+  ASSERT_EQ(scan_eval.exit_code, 0) << scan_eval.err;
+  const json scan_truth = json::parse(testing::read_file(dir / "truth.json"));
+  const auto& t = scan_truth.at("scan");
+  // The bounds for the default head.
+  EXPECT_GE(t.at("circles_reliable_of_those").get<double>(), 0.9 * t.at("circles_on_shell_seen_by_2").get<double>())
+      << scan_eval.out;
+  EXPECT_EQ(t.at("wrong_ids").get<int>(), 0) << scan_eval.out;
+  EXPECT_LE(scan_truth.at("surface_mm").at("mean").get<double>(), 0.3) << scan_eval.out;
+  EXPECT_LE(scan_truth.at("surface_mm").at("p95").get<double>(), 1.0) << scan_eval.out;
+  const json scan_report = json::parse(testing::read_file(dir / "report.json"));
+  EXPECT_TRUE(scan_report.at("ok").get<bool>());
+  EXPECT_EQ(scan_report.at("cameras").size(), 4u);  // the camera part is kept
 }
 
 TEST(CalibrateCameras, WithoutABoardNeedsTheCheckerboardSize) {

@@ -1,0 +1,96 @@
+// touchshell calibrate scan and its evaluation on the simulated shells.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "test_support.h"
+#include "touchshell/calib/camera_files.h"
+#include "touchshell/sim/rig.h"
+
+namespace touchshell {
+namespace {
+
+using nlohmann::json;
+using testing::run_program;
+
+struct ScanBounds {
+  const char* board;
+  double min_reliable_fraction;  // of the circles on the shell seen by two or more cameras
+  double max_mean_mm, max_p95_mm;
+};
+void PrintTo(const ScanBounds& b, std::ostream* os) { *os << b.board; }
+
+// cameras.json from the simulator's true cameras: isolates the scan from camera calibration,
+// whose own test (calibrate_test) holds it to hundredths of a degree on this rig.
+void write_true_cameras(const std::string& board_name, const std::filesystem::path& dir) {
+  auto board = load_board(testing::source_dir() / "board" / board_name);
+  ASSERT_TRUE(board) << board.error().message;
+  SteppedClock clock;
+  auto rig = sim::Rig::create(*board, clock);
+  ASSERT_TRUE(rig) << rig.error().message;
+  calib::CameraRigCalibration cameras;
+  const Rigid3d rig_from_gfx3 = (*rig)->truth().gfx3_from_rig().inverse();
+  for (const auto& c : (*rig)->truth().cameras()) {
+    calib::CalibratedCamera cam;
+    cam.name = c.name;
+    cam.model = c.model;
+    cam.camera_from_gfx3 = c.camera_from_rig * rig_from_gfx3;
+    cameras.cameras.push_back(cam);
+  }
+  ASSERT_TRUE(calib::write_camera_files(cameras, dir));
+}
+
+class Scan : public ::testing::TestWithParam<ScanBounds> {};
+
+// The bounds: >= 90 % reliable, no wrong ID, mean <= 0.3 mm, p95 <= 1 mm. The
+// procedural heads and the plane meet them. The scanned Igea head (hair, ears) and the coarse,
+// faceted Suzanne do not yet: they are held to what they reach now, so that they cannot get
+// worse unnoticed (see docs/calibration.md).
+INSTANTIATE_TEST_SUITE_P(Shells, Scan,
+                         ::testing::Values(ScanBounds{"sim-cartoon", 0.9, 0.3, 1.0}, ScanBounds{"sim-plane", 0.9, 0.3, 1.0},
+                                           ScanBounds{"sim-igea", 0.8, 0.3, 1.0}, ScanBounds{"sim-suzanne", 0.55, 0.5, 1.6}),
+                         [](const auto& test_info) { return std::string(test_info.param.board).substr(4); });
+
+TEST_P(Scan, MeetsItsBoundsAgainstTheTruth) {
+  if (std::string(GetParam().board).find("igea") != std::string::npos ||
+      std::string(GetParam().board).find("suzanne") != std::string::npos) {
+    TOUCHSHELL_REQUIRE_SHARED_MESH(mesh, std::string(GetParam().board).substr(4) + ".obj");
+  }
+  testing::TempDir dir;
+  write_true_cameras(GetParam().board, dir.path());
+  const std::string board = (testing::source_dir() / "board" / GetParam().board).string();
+  auto scan = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "scan", "--board", board, "--calibration", dir.path().string()});
+  ASSERT_EQ(scan.exit_code, 0) << scan.err;
+  for (const char* file : {"surface.ply", "surface.obj", "circles.json", "pictures/surface.png", "pictures/decoded_cam0.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / file)) << file;
+  }
+  const json report = json::parse(testing::read_file(dir / "report.json"));
+  const auto& s = report.at("scan");
+  EXPECT_EQ(s.at("circles_projected").get<int>(), 4410);
+  EXPECT_EQ(s.at("circles_detected").size(), 4u);
+  EXPECT_LE(s.at("triangulation_rms_px").get<double>(), 0.3);
+  for (const char* key : {"scan_capture", "decode", "triangulation_and_surface"}) {
+    EXPECT_TRUE(report.at("timings_s").contains(key)) << key;
+  }
+
+  auto eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "calibration", "--board", board, "--calibration", dir.path().string()});
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  const json truth = json::parse(testing::read_file(dir / "truth.json"));
+  const auto& t = truth.at("scan");
+  const double fraction = t.at("circles_reliable_of_those").get<double>() / t.at("circles_on_shell_seen_by_2").get<double>();
+  EXPECT_GE(fraction, GetParam().min_reliable_fraction) << eval.out;
+  EXPECT_EQ(t.at("wrong_ids").get<int>(), 0) << eval.out;
+  EXPECT_LE(truth.at("surface_mm").at("mean").get<double>(), GetParam().max_mean_mm) << eval.out;
+  EXPECT_LE(truth.at("surface_mm").at("p95").get<double>(), GetParam().max_p95_mm) << eval.out;
+}
+
+TEST(Scan, NeedsCalibratedCamerasFirst) {
+  testing::TempDir dir;
+  auto scan = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "scan", "--board",
+                           (testing::source_dir() / "board/sim").string(), "--calibration", dir.path().string()});
+  EXPECT_EQ(scan.exit_code, 1);
+  EXPECT_NE(scan.err.find("run 'touchshell calibrate cameras"), std::string::npos) << scan.err;
+}
+
+}  // namespace
+}  // namespace touchshell
