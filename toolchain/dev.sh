@@ -4,7 +4,7 @@
 #   toolchain/dev.sh run   [daemon options]   the appliance on the simulated board
 #   toolchain/dev.sh test  [ctest options]    the whole test suite
 #   toolchain/dev.sh build                    only install and build
-#   toolchain/dev.sh bench core|sim [args]    a benchmark program, printing JSON
+#   toolchain/dev.sh bench core|sim|calib [args]  a benchmark program, printing JSON
 #
 # Environment:
 #   TOUCHSHELL_BUILD_DIR   build folder (default: build/ in the checkout)
@@ -50,8 +50,8 @@ case "$command" in
   bench)
     which=${1:-}
     case "$which" in
-      core|sim) shift ;;
-      *) echo "dev: bench needs a program: core (ray casting) or sim (simulated frames)" >&2; exit 2 ;;
+      core|sim|calib) shift ;;
+      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames) or calib (scan compute)" >&2; exit 2 ;;
     esac
     exec "$build/bench/${which}_bench" --benchmark_format=json "$@"
     ;;
