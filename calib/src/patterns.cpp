@@ -26,8 +26,8 @@ CircleGrid::CircleGrid(const CirclePatternOptions& options) : options_(options) 
   // Room for a whole circle at every shift, with a radius of margin.
   columns_ = static_cast<int>(std::floor((options.projector.width - 2 * r - p) / p)) + 1;
   rows_ = static_cast<int>(std::floor((options.projector.height - 2 * r - p) / p)) + 1;
-  const double x0 = (options.projector.width - 1 - (columns_ - 1 + 0.5) * p) / 2;
-  const double y0 = (options.projector.height - 1 - (rows_ - 1 + 0.5) * p) / 2;
+  const double x0 = options.origin_px ? options.origin_px->x : (options.projector.width - 1 - (columns_ - 1 + 0.5) * p) / 2;
+  const double y0 = options.origin_px ? options.origin_px->y : (options.projector.height - 1 - (rows_ - 1 + 0.5) * p) / 2;
   const int total = columns_ * rows_;
   bits_ = 1;
   while ((1 << bits_) < total) ++bits_;

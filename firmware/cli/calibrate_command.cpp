@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "touchshell/calib/camera_capture.h"
 #include "touchshell/calib/camera_files.h"
+#include "touchshell/calib/gray_code.h"
 #include "touchshell/calib/scan.h"
 #include "touchshell/calib/scan_capture.h"
 #include "touchshell/core/mesh_io.h"
@@ -135,7 +136,7 @@ nlohmann::json read_json_or_empty(const std::filesystem::path& file) {
   }
 }
 
-int calibrate_scan(const std::string& board_path, const std::string& dir_name) {
+int calibrate_scan(const std::string& board_path, const std::string& dir_name, const std::string& strategy) {
   const std::filesystem::path dir(dir_name);
   auto board = load_board(board_path);
   if (!board) {
@@ -170,10 +171,13 @@ int calibrate_scan(const std::string& board_path, const std::string& dir_name) {
     fmt::print(stderr, "{}: {} cameras calibrated, but the board has {}\n", dir_name, cameras->size(), sources.size());
     return kExitFailure;
   }
+  const bool gray = strategy == "gray";
+  const calib::GrayCodeOptions gray_options;
   calib::CirclePatternOptions pattern_options;
   pattern_options.projector = (*rig)->projector().size();
+  if (gray) pattern_options = calib::gray_code_grid((*rig)->projector().size(), gray_options);
   const calib::CircleGrid grid(pattern_options);
-  const auto patterns = grid.patterns();
+  const auto patterns = gray ? calib::gray_code_patterns((*rig)->projector().size()) : grid.patterns();
 
   auto start = std::chrono::steady_clock::now();
   auto capture = calib::capture_patterns(sources, (*rig)->projector(), (*rig)->gpio_lines(), patterns, {},
@@ -188,12 +192,21 @@ int calibrate_scan(const std::string& board_path, const std::string& dir_name) {
   for (size_t c = 0; c < sources.size(); ++c) {
     std::map<std::string, cv::Mat> images;
     for (const auto& [name, per_camera] : capture->images) images[name] = per_camera[c];
-    auto decoded = calib::decode_circles(grid, images, {});
-    if (!decoded) {
-      fmt::print(stderr, "{}\n", decoded.error().message);
-      return kExitFailure;
+    if (gray) {
+      auto decoded = calib::decode_gray_code((*rig)->projector().size(), images, gray_options);
+      if (!decoded) {
+        fmt::print(stderr, "{}\n", decoded.error().message);
+        return kExitFailure;
+      }
+      decodings.push_back(calib::gray_code_correspondences(grid, *decoded, gray_options));
+    } else {
+      auto decoded = calib::decode_circles(grid, images, {});
+      if (!decoded) {
+        fmt::print(stderr, "{}\n", decoded.error().message);
+        return kExitFailure;
+      }
+      decodings.push_back(std::move(*decoded));
     }
-    decodings.push_back(std::move(*decoded));
   }
   const double decode_s = seconds_since(start);
   start = std::chrono::steady_clock::now();
@@ -211,15 +224,21 @@ int calibrate_scan(const std::string& board_path, const std::string& dir_name) {
       const auto* c = grid.circle(id);
       circles.push_back({{"id", id}, {"pro2", {c->centre.x, c->centre.y}}, {"gfx3_mm", {p.x(), p.y(), p.z()}}});
     }
+    nlohmann::json shifts = nlohmann::json::array();
+    for (const auto& sh : grid.options().shifts) shifts.push_back({sh.x, sh.y});
+    const cv::Point2d origin = grid.circles().front().centre;
+    const nlohmann::json grid_json = {{"pitch_px", grid.options().pitch_px}, {"radius_px", grid.options().radius_px},
+                                      {"origin_px", {origin.x, origin.y}}, {"shifts", shifts}};
     if (auto s = write_file_atomically(dir / "circles.json",
-                                       nlohmann::json{{"format", 1}, {"pitch_px", grid.options().pitch_px}, {"circles", circles}}.dump() + "\n");
+                                       nlohmann::json{{"format", 1}, {"strategy", strategy}, {"grid", grid_json}, {"circles", circles}}.dump() + "\n");
         !s) {
       failures.push_back(s.error().message);
     }
     std::filesystem::create_directories(dir / "pictures");
     for (size_t c = 0; c < sources.size(); ++c) {
       cv::imwrite((dir / "pictures" / fmt::format("decoded_{}.png", sources[c]->name())).string(),
-                  calib::decoded_circles_picture(capture->images.at("shift0_full")[c], decodings[c], scan->surface.reliable_ids));
+                  calib::decoded_circles_picture(capture->images.at(gray ? "white" : "shift0_full")[c], decodings[c],
+                                                 scan->surface.reliable_ids));
     }
     cv::imwrite((dir / "pictures" / "surface.png").string(), calib::surface_picture(scan->surface.mesh, cameras->front()));
     // Quality gates of the scan.
@@ -230,7 +249,8 @@ int calibrate_scan(const std::string& board_path, const std::string& dir_name) {
     if (scan->triangulation_rms_px > 0.5) {
       failures.push_back(fmt::format("scan: triangulation RMS {:.2f} px is over 0.5 px", scan->triangulation_rms_px));
     }
-    report["scan"] = {{"circles_projected", scan->circles_projected},
+    report["scan"] = {{"strategy", strategy},
+                      {"circles_projected", scan->circles_projected},
                       {"circles_detected", scan->circles_detected},
                       {"circles_triangulated", seen_twice_or_more},
                       {"circles_reliable", scan->circles_reliable},
@@ -297,7 +317,17 @@ int eval_calibration(const std::string& board_path, const std::string& dir) {
     }
     calib::CirclePatternOptions pattern_options;
     pattern_options.projector = board->projectors[0].resolution;
-    pattern_options.pitch_px = circles.value("pitch_px", pattern_options.pitch_px);
+    try {
+      const auto& g = circles.at("grid");
+      pattern_options.pitch_px = g.at("pitch_px").get<double>();
+      pattern_options.radius_px = g.at("radius_px").get<double>();
+      pattern_options.origin_px = cv::Point2d(g.at("origin_px").at(0).get<double>(), g.at("origin_px").at(1).get<double>());
+      pattern_options.shifts.clear();
+      for (const auto& sh : g.at("shifts")) pattern_options.shifts.emplace_back(sh.at(0).get<double>(), sh.at(1).get<double>());
+    } catch (const nlohmann::json::exception& e) {
+      fmt::print(stderr, "{}: not a valid circles.json: {}\n", (folder / "circles.json").string(), e.what());
+      return kExitFailure;
+    }
     const calib::CircleGrid grid(pattern_options);
     std::map<int, Eigen::Vector3d> points;
     for (const auto& c : circles["circles"]) {
@@ -357,7 +387,13 @@ void add_calibrate_commands(CLI::App& app, int& result) {
   scan->add_option("--board", *scan_board, "the board (a sim board scans its simulated shell)")->required();
   scan->add_option("--calibration", *scan_dir, "the calibration folder: reads cameras.json, writes surface.ply, "
                                                "surface.obj, circles.json, pictures/ and report.json")->required();
-  scan->callback([scan_board, scan_dir, &result] { result = calibrate_scan(*scan_board, *scan_dir); });
+  auto strategy = std::make_shared<std::string>("circles");
+  scan->add_option("--strategy", *strategy,
+                   "circles: binary-coded circles with inverse planes and a phase shift (51 images); gray: "
+                   "Gray-code stripes decoded per pixel (46 images), for comparison")
+      ->check(CLI::IsMember({"circles", "gray"}))
+      ->capture_default_str();
+  scan->callback([scan_board, scan_dir, strategy, &result] { result = calibrate_scan(*scan_board, *scan_dir, *strategy); });
 
   CLI::App* eval = app.add_subcommand("eval", "Evaluate against the simulator's truth (sim boards only)");
   eval->require_subcommand(1);

@@ -84,6 +84,27 @@ TEST_P(Scan, MeetsItsBoundsAgainstTheTruth) {
   EXPECT_LE(truth.at("surface_mm").at("p95").get<double>(), GetParam().max_p95_mm) << eval.out;
 }
 
+// The second strategy on the default head, held to the same bounds as the circles.
+TEST(Scan, GrayCodeMeetsTheBoundsOnTheDefaultHead) {
+  testing::TempDir dir;
+  write_true_cameras("sim", dir.path());
+  const std::string board = (testing::source_dir() / "board/sim").string();
+  auto scan = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "scan", "--board", board, "--calibration",
+                           dir.path().string(), "--strategy", "gray"});
+  ASSERT_EQ(scan.exit_code, 0) << scan.err;
+  const json report = json::parse(testing::read_file(dir / "report.json"));
+  EXPECT_EQ(report.at("scan").at("strategy"), "gray");
+  EXPECT_EQ(report.at("scan").at("images").get<int>(), 46);
+  auto eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "calibration", "--board", board, "--calibration", dir.path().string()});
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  const json truth = json::parse(testing::read_file(dir / "truth.json"));
+  const auto& t = truth.at("scan");
+  EXPECT_GE(t.at("circles_reliable_of_those").get<double>(), 0.9 * t.at("circles_on_shell_seen_by_2").get<double>()) << eval.out;
+  EXPECT_EQ(t.at("wrong_ids").get<int>(), 0) << eval.out;
+  EXPECT_LE(truth.at("surface_mm").at("mean").get<double>(), 0.3) << eval.out;
+  EXPECT_LE(truth.at("surface_mm").at("p95").get<double>(), 1.0) << eval.out;
+}
+
 TEST(Scan, NeedsCalibratedCamerasFirst) {
   testing::TempDir dir;
   auto scan = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "scan", "--board",

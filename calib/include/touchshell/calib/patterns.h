@@ -16,6 +16,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,8 @@ struct CirclePatternOptions {
   double radius_px = 8;
   // Offsets of each shifted grid, in pitches; the first should be (0, 0).
   std::vector<cv::Point2d> shifts = {{0, 0}, {0.5, 0.5}};
+  // Where the first circle is; empty: the grid is centred on the projector.
+  std::optional<cv::Point2d> origin_px;
   Status check() const;
 };
 
