@@ -33,11 +33,8 @@ Fixture& fixture() {
       std::fprintf(stderr, "%s\n", rig.error().message.c_str());
       std::exit(1);
     }
-    std::vector<CameraSource*> sources;
-    for (size_t i = 0; i < (*rig)->camera_count(); ++i) {
-      sources.push_back(&(*rig)->camera(i));
-      (void)sources.back()->start();
-    }
+    const std::vector<CameraSource*> sources = (*rig)->camera_sources();
+    (void)start_cameras(sources);
     auto capture = capture_patterns(sources, (*rig)->projector(), (*rig)->gpio_lines(), fx->grid.patterns(), {}, {});
     if (!capture) {
       std::fprintf(stderr, "%s\n", capture.error().message.c_str());

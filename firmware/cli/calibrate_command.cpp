@@ -79,13 +79,10 @@ int calibrate_cameras(const CameraOptions& o) {
       fmt::print(stderr, "{}\n", rig.error().message);
       return kExitFailure;
     }
-    std::vector<CameraSource*> cameras;
-    for (size_t i = 0; i < (*rig)->camera_count(); ++i) {
-      cameras.push_back(&(*rig)->camera(i));
-      if (auto s = cameras.back()->start(); !s) {
-        fmt::print(stderr, "{}\n", s.error().message);
-        return kExitFailure;
-      }
+    const std::vector<CameraSource*> cameras = (*rig)->camera_sources();
+    if (auto s = start_cameras(cameras); !s) {
+      fmt::print(stderr, "{}\n", s.error().message);
+      return kExitFailure;
     }
     observations = calib::capture_checkerboard(cameras, (*rig)->checkerboard_jig(), {}, terminal_progress());
   } else {
@@ -159,13 +156,10 @@ int calibrate_scan(const std::string& board_path, const std::string& dir_name, c
     fmt::print(stderr, "{}\n", rig.error().message);
     return kExitFailure;
   }
-  std::vector<CameraSource*> sources;
-  for (size_t i = 0; i < (*rig)->camera_count(); ++i) {
-    sources.push_back(&(*rig)->camera(i));
-    if (auto s = sources.back()->start(); !s) {
-      fmt::print(stderr, "{}\n", s.error().message);
-      return kExitFailure;
-    }
+  const std::vector<CameraSource*> sources = (*rig)->camera_sources();
+  if (auto s = start_cameras(sources); !s) {
+    fmt::print(stderr, "{}\n", s.error().message);
+    return kExitFailure;
   }
   if (cameras->size() != sources.size()) {
     fmt::print(stderr, "{}: {} cameras calibrated, but the board has {}\n", dir_name, cameras->size(), sources.size());

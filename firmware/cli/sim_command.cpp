@@ -9,6 +9,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "commands.h"
+#include "touchshell/calib/camera_files.h"
 #include "touchshell/core/atomic_file.h"
 #include "touchshell/core/board.h"
 #include "touchshell/devices/ir_mode.h"
@@ -41,22 +42,8 @@ cv::Mat circle_grid(ImageSize size) {
 }
 
 nlohmann::json to_json(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-
-nlohmann::json to_json(const CameraModel& m) {
-  const auto& k = m.intrinsics();
-  const auto& d = m.distortion();
-  return {{"resolution", {m.size().width, m.size().height}},
-          {"focal_px", {k.fx, k.fy}},
-          {"principal_point_px", {k.cx, k.cy}},
-          {"distortion", {d.k1, d.k2, d.p1, d.p2, d.k3}}};
-}
-
-nlohmann::json to_json(const Rigid3d& t) {
-  nlohmann::json r = nlohmann::json::array();
-  const Eigen::Matrix3d m = t.rotation_matrix();
-  for (int i = 0; i < 3; ++i) r.push_back({m(i, 0), m(i, 1), m(i, 2)});
-  return {{"rotation", r}, {"translation_mm", to_json(t.translation)}};
-}
+// The same JSON for cameras and poses as cameras.json.
+using calib::to_json;
 
 int snapshot(const SnapshotOptions& o) {
   auto board = load_board(o.board);

@@ -201,6 +201,11 @@ class RigImpl final : public Rig, public Truth {
   // Rig
   size_t camera_count() const override { return cameras_.size(); }
   CameraSource& camera(size_t index) override { return *cameras_.at(index); }
+  std::vector<CameraSource*> camera_sources() override {
+    std::vector<CameraSource*> out;
+    for (const auto& c : cameras_) out.push_back(c.get());
+    return out;
+  }
   ProjectorOutput& projector() override { return *projector_; }
   GpioLine* gpio(std::string_view role) override {
     auto it = gpio_.find(role);

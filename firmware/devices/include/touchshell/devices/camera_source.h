@@ -3,6 +3,7 @@
 
 #include <opencv2/core.hpp>
 
+#include <span>
 #include <string>
 
 #include "touchshell/core/camera_model.h"
@@ -30,5 +31,8 @@ class CameraSource {
   // Called from the camera's capture thread only.
   virtual Result<Frame> next_frame() = 0;
 };
+
+// Starts every camera; the first failure is returned (the cameras before it stay started).
+Status start_cameras(std::span<CameraSource* const> cameras);
 
 }  // namespace touchshell

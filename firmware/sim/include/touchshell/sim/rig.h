@@ -32,6 +32,8 @@ class Rig {
 
   virtual size_t camera_count() const = 0;
   virtual CameraSource& camera(size_t index) = 0;
+  // Every camera, in the board's order.
+  virtual std::vector<CameraSource*> camera_sources() = 0;
   virtual ProjectorOutput& projector() = 0;
   // The line with this role, or null when the board has none.
   virtual GpioLine* gpio(std::string_view role) = 0;
