@@ -5,15 +5,13 @@
 #include <algorithm>
 #include <opencv2/imgproc.hpp>
 
+#include "captures.h"
+
 namespace touchshell::calib {
 namespace {
 
 Result<cv::Mat> image_of(const std::map<std::string, cv::Mat>& images, const std::string& name) {
-  auto it = images.find(name);
-  if (it == images.end() || it->second.empty()) return make_error(fmt::format("circle decoding: no capture of pattern {}", name));
-  cv::Mat f;
-  it->second.convertTo(f, CV_32F);
-  return f;
+  return capture_as_float(images, name, "circle decoding");
 }
 
 }  // namespace

@@ -4,21 +4,13 @@
 
 #include <cmath>
 
+#include "captures.h"
+
 namespace touchshell::calib {
 namespace {
 
 Result<cv::Mat> as_float(const std::map<std::string, cv::Mat>& images, const std::string& name) {
-  auto it = images.find(name);
-  if (it == images.end() || it->second.empty()) return make_error(fmt::format("gray code: no capture of pattern {}", name));
-  cv::Mat f;
-  it->second.convertTo(f, CV_32F);
-  return f;
-}
-
-int bits_for(int extent) {
-  int bits = 1;
-  while ((1 << bits) < extent) ++bits;
-  return bits;
+  return capture_as_float(images, name, "gray code");
 }
 
 }  // namespace

@@ -29,8 +29,7 @@ CircleGrid::CircleGrid(const CirclePatternOptions& options) : options_(options) 
   const double x0 = options.origin_px ? options.origin_px->x : (options.projector.width - 1 - (columns_ - 1 + 0.5) * p) / 2;
   const double y0 = options.origin_px ? options.origin_px->y : (options.projector.height - 1 - (rows_ - 1 + 0.5) * p) / 2;
   const int total = columns_ * rows_;
-  bits_ = 1;
-  while ((1 << bits_) < total) ++bits_;
+  bits_ = bits_for(total);
   for (size_t s = 0; s < options.shifts.size(); ++s) {
     for (int j = 0; j < rows_; ++j) {
       for (int i = 0; i < columns_; ++i) {
@@ -76,14 +75,18 @@ std::vector<Pattern> CircleGrid::patterns() const {
   return out;
 }
 
+int bits_for(int count) {
+  int bits = 1;
+  while ((1 << bits) < count) ++bits;
+  return bits;
+}
+
 std::vector<Pattern> gray_code_patterns(ImageSize projector) {
   std::vector<Pattern> out;
   out.push_back({PatternKind::black, 0, 0, false, "black", cv::Mat(projector.height, projector.width, CV_8UC1, cv::Scalar(0))});
   out.push_back({PatternKind::full, 0, 0, false, "white", cv::Mat(projector.height, projector.width, CV_8UC1, cv::Scalar(255))});
   for (bool vertical : {false, true}) {
-    const int extent = vertical ? projector.height : projector.width;
-    int bits = 1;
-    while ((1 << bits) < extent) ++bits;
+    const int bits = bits_for(vertical ? projector.height : projector.width);
     for (int b = bits - 1; b >= 0; --b) {
       cv::Mat plane(projector.height, projector.width, CV_8UC1);
       for (int y = 0; y < projector.height; ++y) {

@@ -103,7 +103,7 @@ Result<ScanCapture> capture_patterns(std::span<CameraSource* const> cameras, Pro
       for (int k = 0; k < out.latency_frames; ++k) {
         if (auto image = grab(*cameras[c]); !image) return image.error();
       }
-      cv::Mat sum = cv::Mat::zeros(size.height > 0 ? cameras[c]->size().height : 0, cameras[c]->size().width, CV_32F);
+      cv::Mat sum = cv::Mat::zeros(cameras[c]->size().height, cameras[c]->size().width, CV_32F);
       for (int k = 0; k < options.frames_per_pattern; ++k) {
         auto image = grab(*cameras[c]);
         if (!image) return image.error();

@@ -64,7 +64,7 @@ int find_root(std::vector<int>& parent, int i) {
   return i;
 }
 
-// Keeps the group of linked points that is the shell; returns how many were dropped.
+// Keeps the group of linked points that is the shell and drops the others.
 void keep_shell_group(Lattice& l, const Eigen::Vector3d& cameras_centre, const SurfaceOptions& options) {
   const auto offsets = measured_neighbours(l);
   std::vector<double> steps;

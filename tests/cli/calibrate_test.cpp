@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "scan_bounds.h"
 #include "test_support.h"
 
 namespace touchshell {
@@ -45,16 +46,7 @@ TEST(CalibrateCameras, SimBenchMeetsTheBoundsAgainstTheTruth) {
 
   auto scan = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "scan", "--board", board, "--calibration", dir.path().string()});
   ASSERT_EQ(scan.exit_code, 0) << scan.err;
-  auto scan_eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "calibration", "--board", board, "--calibration", dir.path().string()});
-  ASSERT_EQ(scan_eval.exit_code, 0) << scan_eval.err;
-  const json scan_truth = json::parse(testing::read_file(dir / "truth.json"));
-  const auto& t = scan_truth.at("scan");
-  // The issue's bounds for the default head.
-  EXPECT_GE(t.at("circles_reliable_of_those").get<double>(), 0.9 * t.at("circles_on_shell_seen_by_2").get<double>())
-      << scan_eval.out;
-  EXPECT_EQ(t.at("wrong_ids").get<int>(), 0) << scan_eval.out;
-  EXPECT_LE(scan_truth.at("surface_mm").at("mean").get<double>(), 0.3) << scan_eval.out;
-  EXPECT_LE(scan_truth.at("surface_mm").at("p95").get<double>(), 1.0) << scan_eval.out;
+  expect_scan_within(board, dir.path(), kIssueReliableFraction, kIssueMeanMm, kIssueP95Mm);
   const json scan_report = json::parse(testing::read_file(dir / "report.json"));
   EXPECT_TRUE(scan_report.at("ok").get<bool>());
   EXPECT_EQ(scan_report.at("cameras").size(), 4u);  // the camera part is kept

@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "scan_bounds.h"
 #include "test_support.h"
 #include "touchshell/calib/camera_files.h"
 #include "touchshell/sim/rig.h"
@@ -13,12 +14,6 @@ namespace {
 using nlohmann::json;
 using testing::run_program;
 
-struct ScanBounds {
-  const char* board;
-  double min_reliable_fraction;  // of the circles on the shell seen by two or more cameras
-  double max_mean_mm, max_p95_mm;
-};
-void PrintTo(const ScanBounds& b, std::ostream* os) { *os << b.board; }
 
 // cameras.json from the simulator's true cameras: isolates the scan from camera calibration,
 // whose own test (calibrate_test) holds it to hundredths of a degree on this rig.
@@ -47,7 +42,8 @@ class Scan : public ::testing::TestWithParam<ScanBounds> {};
 // faceted Suzanne do not yet: they are held to what they reach now, so that they cannot get
 // worse unnoticed (see docs/calibration.md).
 INSTANTIATE_TEST_SUITE_P(Shells, Scan,
-                         ::testing::Values(ScanBounds{"sim-cartoon", 0.9, 0.3, 1.0}, ScanBounds{"sim-plane", 0.9, 0.3, 1.0},
+                         ::testing::Values(ScanBounds{"sim-cartoon", kIssueReliableFraction, kIssueMeanMm, kIssueP95Mm},
+                                           ScanBounds{"sim-plane", kIssueReliableFraction, kIssueMeanMm, kIssueP95Mm},
                                            ScanBounds{"sim-igea", 0.8, 0.3, 1.0}, ScanBounds{"sim-suzanne", 0.55, 0.5, 1.6}),
                          [](const auto& test_info) { return std::string(test_info.param.board).substr(4); });
 
@@ -73,15 +69,7 @@ TEST_P(Scan, MeetsItsBoundsAgainstTheTruth) {
     EXPECT_TRUE(report.at("timings_s").contains(key)) << key;
   }
 
-  auto eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "calibration", "--board", board, "--calibration", dir.path().string()});
-  ASSERT_EQ(eval.exit_code, 0) << eval.err;
-  const json truth = json::parse(testing::read_file(dir / "truth.json"));
-  const auto& t = truth.at("scan");
-  const double fraction = t.at("circles_reliable_of_those").get<double>() / t.at("circles_on_shell_seen_by_2").get<double>();
-  EXPECT_GE(fraction, GetParam().min_reliable_fraction) << eval.out;
-  EXPECT_EQ(t.at("wrong_ids").get<int>(), 0) << eval.out;
-  EXPECT_LE(truth.at("surface_mm").at("mean").get<double>(), GetParam().max_mean_mm) << eval.out;
-  EXPECT_LE(truth.at("surface_mm").at("p95").get<double>(), GetParam().max_p95_mm) << eval.out;
+  expect_scan_within(board, dir.path(), GetParam().min_reliable_fraction, GetParam().max_mean_mm, GetParam().max_p95_mm);
 }
 
 // The second strategy on the default head, held to the same bounds as the circles.
@@ -95,14 +83,7 @@ TEST(Scan, GrayCodeMeetsTheBoundsOnTheDefaultHead) {
   const json report = json::parse(testing::read_file(dir / "report.json"));
   EXPECT_EQ(report.at("scan").at("strategy"), "gray");
   EXPECT_EQ(report.at("scan").at("images").get<int>(), 46);
-  auto eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "calibration", "--board", board, "--calibration", dir.path().string()});
-  ASSERT_EQ(eval.exit_code, 0) << eval.err;
-  const json truth = json::parse(testing::read_file(dir / "truth.json"));
-  const auto& t = truth.at("scan");
-  EXPECT_GE(t.at("circles_reliable_of_those").get<double>(), 0.9 * t.at("circles_on_shell_seen_by_2").get<double>()) << eval.out;
-  EXPECT_EQ(t.at("wrong_ids").get<int>(), 0) << eval.out;
-  EXPECT_LE(truth.at("surface_mm").at("mean").get<double>(), 0.3) << eval.out;
-  EXPECT_LE(truth.at("surface_mm").at("p95").get<double>(), 1.0) << eval.out;
+  expect_scan_within(board, dir.path(), kIssueReliableFraction, kIssueMeanMm, kIssueP95Mm);
 }
 
 TEST(Scan, NeedsCalibratedCamerasFirst) {

@@ -246,7 +246,8 @@ class RigImpl final : public Rig, public Truth {
   std::optional<RayHit> surface_along(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) const;
   Result<Eigen::Vector3d> place(const Target& target, const std::string& where) const;
   void build_camera_view(CameraView& view) const;
-  void add_actor(const CameraView& view, const ActorState& state, cv::Mat& signal) const;
+  void add_actor(const CameraView& view, const ActorState& state, const std::vector<bool>& lights_on,
+                 cv::Mat& signal) const;
   void render_jig(const CameraView& view, int pose, cv::Mat& signal) const;
   std::vector<bool> lights_on() const;
   bool filter_in(size_t camera) const;
@@ -265,6 +266,8 @@ class RigImpl final : public Rig, public Truth {
   std::vector<std::unique_ptr<SimCamera>> cameras_;
   std::unique_ptr<SimProjector> projector_;
   std::map<std::string, std::unique_ptr<SimGpio>, std::less<>> gpio_;
+  std::vector<const SimGpio*> illuminator_lines_;  // per illuminator; null: no line
+  std::vector<const SimGpio*> filter_lines_;       // per camera; null: no line
   std::vector<float> normal_quantiles_;  // 65,536 quantiles of the standard normal
   std::vector<float> sigma_lut_;    // noise sigma by signal, 0.25 DN steps
   std::vector<float> gamma_lut_;    // 8-bit pattern value -> linear light
@@ -452,17 +455,13 @@ std::vector<ActorTruth> RigImpl::actors_at(Nanoseconds t) const {
 // Light i is on while the line ir_illuminator_i is active; a light without a line stays off
 // (the board check rejects lines without a light).
 std::vector<bool> RigImpl::lights_on() const {
-  std::vector<bool> on(illuminators_.size(), false);
-  for (size_t i = 0; i < on.size(); ++i) {
-    auto it = gpio_.find(fmt::format("ir_illuminator_{}", i));
-    on[i] = it != gpio_.end() && it->second->is_active().value();
-  }
+  std::vector<bool> on(illuminator_lines_.size(), false);
+  for (size_t i = 0; i < on.size(); ++i) on[i] = illuminator_lines_[i] && illuminator_lines_[i]->is_active().value();
   return on;
 }
 
 bool RigImpl::filter_in(size_t camera) const {
-  auto it = gpio_.find(fmt::format("ir_filter_{}", camera));
-  return it != gpio_.end() && it->second->is_active().value();
+  return filter_lines_[camera] && filter_lines_[camera]->is_active().value();
 }
 
 void RigImpl::build_camera_view(CameraView& view) const {
@@ -619,6 +618,13 @@ Status RigImpl::build() {
   projector_ = std::make_unique<SimProjector>(*this, board_.projectors[0].name,
                                               board_.projectors[0].resolution, board_.projectors[0].refresh_hz);
   for (const auto& g : board_.gpio) gpio_.emplace(g.role, std::make_unique<SimGpio>(g.role));
+  // Looked up once: every frame reads them.
+  auto line = [&](const std::string& role) -> const SimGpio* {
+    auto it = gpio_.find(role);
+    return it == gpio_.end() ? nullptr : it->second.get();
+  };
+  for (size_t i = 0; i < illuminators_.size(); ++i) illuminator_lines_.push_back(line(fmt::format("ir_illuminator_{}", i)));
+  for (size_t i = 0; i < views_.size(); ++i) filter_lines_.push_back(line(fmt::format("ir_filter_{}", i)));
 
   // The jig's poses: in front of the cameras where the shell would be, tilted at random.
   jig_ = {sim_.jig.squares_x, sim_.jig.squares_y, sim_.jig.square_mm, {}};
@@ -648,8 +654,8 @@ Status RigImpl::build() {
   return {};
 }
 
-void RigImpl::add_actor(const CameraView& view, const ActorState& state, cv::Mat& signal) const {
-  const std::vector<bool> on = lights_on();
+void RigImpl::add_actor(const CameraView& view, const ActorState& state, const std::vector<bool>& on,
+                        cv::Mat& signal) const {
   double irradiance = 0;
   for (size_t l = 0; l < illuminators_.size(); ++l) {
     if (on[l]) irradiance += ir_irradiance(illuminators_[l], state.contact, state.normal);
@@ -771,7 +777,7 @@ cv::Mat RigImpl::render(size_t index, Nanoseconds t, uint64_t sequence) const {
     for (size_t l = 0; l < on.size(); ++l) {
       if (on[l]) signal += view.ir_background[l];
     }
-    for (const auto& a : actors) add_actor(view, a, signal);
+    for (const auto& a : actors) add_actor(view, a, on, signal);
   }
   const double exposure = view.config.exposure_ms / kReferenceExposureMs * view.config.gain;
   if (exposure != 1.0) signal *= exposure;

@@ -75,6 +75,9 @@ class CircleGrid {
   std::vector<Circle> circles_;
 };
 
+// Bits needed to number `count` things (at least 1).
+int bits_for(int count);
+
 // Gray-code stripes with their inverses, for per-pixel decoding: ceil(log2(width)) planes
 // across u and ceil(log2(height)) across v, plus black and white references.
 std::vector<Pattern> gray_code_patterns(ImageSize projector);
