@@ -7,6 +7,7 @@
 #include <cmath>
 #include <numeric>
 #include <optional>
+#include <set>
 
 namespace touchshell::calib {
 namespace {
@@ -97,15 +98,27 @@ void keep_shell_group(Lattice& l, const Eigen::Vector3d& cameras_centre, const S
   }
   size_t largest = 0;
   for (const auto& [root, d] : groups) largest = std::max(largest, d.size());
+  for (auto& [root, d] : groups) std::sort(d.begin(), d.end());
+  auto quantile = [](const std::vector<double>& sorted, double q) {
+    return sorted[static_cast<size_t>(q * static_cast<double>(sorted.size() - 1))];
+  };
   int chosen = -1;
   double nearest = 1e300;
-  for (auto& [root, d] : groups) {
+  for (const auto& [root, d] : groups) {
     if (static_cast<double>(d.size()) < options.min_group_fraction * static_cast<double>(largest)) continue;
-    std::nth_element(d.begin(), d.begin() + static_cast<long>(d.size() / 2), d.end());
-    if (d[d.size() / 2] < nearest) nearest = d[d.size() / 2], chosen = root;
+    if (quantile(d, 0.5) < nearest) nearest = quantile(d, 0.5), chosen = root;
+  }
+  if (chosen < 0) return;
+  const auto& shell = groups.at(chosen);
+  const double deepest = quantile(shell, 0.95) + (quantile(shell, 0.95) - quantile(shell, 0.05)) / 2;
+  std::set<int> kept;
+  for (const auto& [root, d] : groups) {
+    if (root == chosen || (static_cast<int>(d.size()) >= options.min_piece_points && quantile(d, 0.5) <= deepest)) {
+      kept.insert(root);
+    }
   }
   for (int i = 0; i < static_cast<int>(l.cells.size()); ++i) {
-    if (l.cells[static_cast<size_t>(i)] && find_root(parent, i) != chosen) {
+    if (l.cells[static_cast<size_t>(i)] && !kept.count(find_root(parent, i))) {
       l.cells[static_cast<size_t>(i)].reset();
       l.ids[static_cast<size_t>(i)] = -1;
     }
@@ -117,8 +130,13 @@ void fill_interleaved(Lattice& l) {
   for (int y = 0; y < l.height; ++y) {
     for (int x = 0; x < l.width; ++x) {
       if ((x + y) % 2 == 0) continue;
-      if (l.valid(x - 1, y) && l.valid(x + 1, y) && l.valid(x, y - 1) && l.valid(x, y + 1)) {
+      const bool across = l.valid(x - 1, y) && l.valid(x + 1, y), down = l.valid(x, y - 1) && l.valid(x, y + 1);
+      if (across && down) {
         l.at(x, y) = (*l.at(x - 1, y) + *l.at(x + 1, y) + *l.at(x, y - 1) + *l.at(x, y + 1)) / 4;
+      } else if (across) {
+        l.at(x, y) = (*l.at(x - 1, y) + *l.at(x + 1, y)) / 2;
+      } else if (down) {
+        l.at(x, y) = (*l.at(x, y - 1) + *l.at(x, y + 1)) / 2;
       }
     }
   }
@@ -137,7 +155,7 @@ Eigen::Vector3d catmull_rom(double t, const Eigen::Vector3d& p0, const Eigen::Ve
 }  // namespace
 
 Status SurfaceOptions::check() const {
-  if (!(max_step_factor > 1) || !(min_group_fraction > 0 && min_group_fraction <= 1) ||
+  if (!(max_step_factor > 1) || !(min_group_fraction > 0 && min_group_fraction <= 1) || min_piece_points < 1 ||
       !(max_normal_change_deg > 0 && max_normal_change_deg < 180) || subdivisions < 1 || subdivisions > 32) {
     return make_error("surface: options out of range");
   }

@@ -331,12 +331,16 @@ int eval_calibration(const std::string& board_path, const std::string& dir) {
     const eval::ScanError scan = eval::scan_errors(grid, points, *surface, (*rig)->truth());
     doc["scan"] = {{"circles_on_shell_seen_by_2", scan.circles_on_shell_seen_by_2},
                    {"circles_reliable_of_those", scan.circles_reliable_of_those},
-                   {"wrong_ids", scan.wrong_ids}};
+                   {"wrong_ids", scan.wrong_ids},
+                   {"circles_centre_on_shell_seen_by_2", scan.centre_seen_by_2},
+                   {"circles_reliable_of_centre_seen", scan.centre_seen_by_2_reliable}};
     doc["surface_mm"] = {{"mean", scan.surface_mean_mm}, {"p95", scan.surface_p95_mm}};
-    fmt::print("scan: {} of {} circles on the shell seen by 2+ cameras reliably decoded ({:.1f} %), {} wrong IDs; "
-               "surface to the true shell: mean {:.3f} mm, p95 {:.3f} mm\n",
+    fmt::print("scan: {} of {} circles on the shell seen whole by 2+ cameras reliably decoded ({:.1f} %; by the "
+               "centre alone {} of {}, {:.1f} %), {} wrong IDs; surface to the true shell: mean {:.3f} mm, p95 {:.3f} mm\n",
                scan.circles_reliable_of_those, scan.circles_on_shell_seen_by_2,
-               100.0 * scan.circles_reliable_of_those / std::max(1, scan.circles_on_shell_seen_by_2), scan.wrong_ids,
+               100.0 * scan.circles_reliable_of_those / std::max(1, scan.circles_on_shell_seen_by_2),
+               scan.centre_seen_by_2_reliable, scan.centre_seen_by_2,
+               100.0 * scan.centre_seen_by_2_reliable / std::max(1, scan.centre_seen_by_2), scan.wrong_ids,
                scan.surface_mean_mm, scan.surface_p95_mm);
   }
   for (const auto& e : *errors) {

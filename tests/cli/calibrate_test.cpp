@@ -46,7 +46,7 @@ TEST(CalibrateCameras, SimBenchMeetsTheBoundsAgainstTheTruth) {
 
   auto scan = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "scan", "--board", board, "--calibration", dir.path().string()});
   ASSERT_EQ(scan.exit_code, 0) << scan.err;
-  expect_scan_within(board, dir.path(), kIssueReliableFraction, kIssueMeanMm, kIssueP95Mm);
+  expect_scan_within_issue_bounds(board, dir.path());
   const json scan_report = json::parse(testing::read_file(dir / "report.json"));
   EXPECT_TRUE(scan_report.at("ok").get<bool>());
   EXPECT_EQ(scan_report.at("cameras").size(), 4u);  // the camera part is kept

@@ -35,26 +35,20 @@ void write_true_cameras(const std::string& board_name, const std::filesystem::pa
   ASSERT_TRUE(calib::write_camera_files(cameras, dir));
 }
 
-class Scan : public ::testing::TestWithParam<ScanBounds> {};
+class Scan : public ::testing::TestWithParam<std::string> {};
 
-// The issue's bounds: >= 90 % reliable, no wrong ID, mean <= 0.3 mm, p95 <= 1 mm. The
-// procedural heads and the plane meet them. The scanned Igea head (hair, ears) and the coarse,
-// faceted Suzanne do not yet: they are held to what they reach now, so that they cannot get
-// worse unnoticed (see docs/calibration.md).
+// The issue's bounds on every shell: >= 90 % reliable, no wrong ID, mean <= 0.3 mm, p95 <= 1 mm.
 INSTANTIATE_TEST_SUITE_P(Shells, Scan,
-                         ::testing::Values(ScanBounds{"sim-cartoon", kIssueReliableFraction, kIssueMeanMm, kIssueP95Mm},
-                                           ScanBounds{"sim-plane", kIssueReliableFraction, kIssueMeanMm, kIssueP95Mm},
-                                           ScanBounds{"sim-igea", 0.8, 0.3, 1.0}, ScanBounds{"sim-suzanne", 0.55, 0.5, 1.6}),
-                         [](const auto& test_info) { return std::string(test_info.param.board).substr(4); });
+                         ::testing::Values("sim", "sim-cartoon", "sim-plane", "sim-igea", "sim-suzanne"),
+                         [](const auto& test_info) { return test_info.param == "sim" ? std::string("head") : test_info.param.substr(4); });
 
 TEST_P(Scan, MeetsItsBoundsAgainstTheTruth) {
-  if (std::string(GetParam().board).find("igea") != std::string::npos ||
-      std::string(GetParam().board).find("suzanne") != std::string::npos) {
-    TOUCHSHELL_REQUIRE_SHARED_MESH(mesh, std::string(GetParam().board).substr(4) + ".obj");
+  if (GetParam() == "sim-igea" || GetParam() == "sim-suzanne") {
+    TOUCHSHELL_REQUIRE_SHARED_MESH(mesh, GetParam().substr(4) + ".obj");
   }
   testing::TempDir dir;
-  write_true_cameras(GetParam().board, dir.path());
-  const std::string board = (testing::source_dir() / "board" / GetParam().board).string();
+  write_true_cameras(GetParam(), dir.path());
+  const std::string board = (testing::source_dir() / "board" / GetParam()).string();
   auto scan = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "scan", "--board", board, "--calibration", dir.path().string()});
   ASSERT_EQ(scan.exit_code, 0) << scan.err;
   for (const char* file : {"surface.ply", "surface.obj", "circles.json", "pictures/surface.png", "pictures/decoded_cam0.png"}) {
@@ -69,7 +63,7 @@ TEST_P(Scan, MeetsItsBoundsAgainstTheTruth) {
     EXPECT_TRUE(report.at("timings_s").contains(key)) << key;
   }
 
-  expect_scan_within(board, dir.path(), GetParam().min_reliable_fraction, GetParam().max_mean_mm, GetParam().max_p95_mm);
+  expect_scan_within_issue_bounds(board, dir.path());
 }
 
 // The second strategy on the default head, held to the same bounds as the circles.
@@ -83,7 +77,7 @@ TEST(Scan, GrayCodeMeetsTheBoundsOnTheDefaultHead) {
   const json report = json::parse(testing::read_file(dir / "report.json"));
   EXPECT_EQ(report.at("scan").at("strategy"), "gray");
   EXPECT_EQ(report.at("scan").at("images").get<int>(), 46);
-  expect_scan_within(board, dir.path(), kIssueReliableFraction, kIssueMeanMm, kIssueP95Mm);
+  expect_scan_within_issue_bounds(board, dir.path());
 }
 
 TEST(Scan, NeedsCalibratedCamerasFirst) {

@@ -138,6 +138,19 @@ TEST(LoadBoard, MeshPathResolvesAgainstTheBoardFolder) {
   EXPECT_EQ(board->sim->shell.rotation_deg.y(), 180);
 }
 
+TEST(LoadBoard, SubdivisionLevelsAreAnIntegerUpToFour) {
+  TempDir dir;
+  std::filesystem::create_directory(dir / "heads");
+  write_file(dir / "heads/h.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  json doc = sim_board_json();
+  doc["sim"]["shell"] = {{"kind", "mesh"}, {"mesh", "heads/h.obj"}, {"subdivisions", 2}};
+  auto board = load_copy(dir, doc);
+  ASSERT_TRUE(board) << board.error().message;
+  EXPECT_EQ(board->sim->shell.subdivisions, 2);
+  doc["sim"]["shell"]["subdivisions"] = 5;
+  expect_problem(load_copy(dir, doc), "sim.shell.subdivisions: 5 is out of range");
+}
+
 TEST(LoadBoard, UnreadableFileSaysSo) {
   TempDir dir;
   // A folder where the file should be: unreadable for every user, root included (a chmod

@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <vector>
+
 namespace touchshell {
 namespace {
 
@@ -85,6 +90,103 @@ TEST(Transformed, NegativeScaleKeepsNormalsAndWindingInAgreement) {
   const auto recomputed = vertex_normals(t.positions, t.triangles);
   for (size_t i = 0; i < t.normals.size(); ++i) EXPECT_GT(t.normals[i].dot(recomputed[i]), 0.9999f);
   EXPECT_EQ(check_orientation(t).inconsistent_edges, 0u);
+}
+
+
+// An octahedron inscribed in the unit sphere, wound counter-clockwise seen from outside.
+TriangleMesh octahedron() {
+  TriangleMesh m;
+  m.positions = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  m.triangles = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+  m.normals = vertex_normals(m.positions, m.triangles);
+  return m;
+}
+
+// The angles between the normals of triangles that share an edge, sorted: how creased.
+std::vector<double> crease_angles_deg(const TriangleMesh& m) {
+  std::map<std::pair<uint32_t, uint32_t>, std::vector<Eigen::Vector3f>> by_edge;
+  for (const Triangle& t : m.triangles) {
+    const Eigen::Vector3f n =
+        (m.positions[t[1]] - m.positions[t[0]]).cross(m.positions[t[2]] - m.positions[t[0]]).normalized();
+    for (int k = 0; k < 3; ++k) by_edge[std::minmax(t[k], t[(k + 1) % 3])].push_back(n);
+  }
+  std::vector<double> angles;
+  for (const auto& [edge, normals] : by_edge) {
+    if (normals.size() == 2) {
+      angles.push_back(std::acos(std::clamp(static_cast<double>(normals[0].dot(normals[1])), -1.0, 1.0)) * 180 / M_PI);
+    }
+  }
+  std::sort(angles.begin(), angles.end());
+  return angles;
+}
+
+TEST(LoopSubdivided, SmoothsAClosedMeshAndKeepsItClosed) {
+  const TriangleMesh coarse = octahedron();
+  const TriangleMesh fine = loop_subdivided(coarse, 3);
+  EXPECT_EQ(fine.triangles.size(), coarse.triangles.size() * 64);
+  ASSERT_EQ(fine.normals.size(), fine.positions.size());
+  const OrientationReport o = check_orientation(fine);
+  EXPECT_EQ(o.boundary_edges, 0u);
+  EXPECT_EQ(o.inconsistent_edges, 0u);
+  EXPECT_EQ(o.non_manifold_edges, 0u);
+  // The octahedron's creases (70.5 degrees between face normals) become gentle: away from
+  // its six 4-valent vertices each level halves them; near those vertices they shrink
+  // more slowly, but shrink.
+  const auto before = crease_angles_deg(coarse), after = crease_angles_deg(fine);
+  EXPECT_NEAR(before.back(), 70.5, 0.1);
+  EXPECT_LT(after[after.size() / 2], 10);
+  EXPECT_LT(after.back(), 0.5 * before.back());
+  // Loop's scheme is symmetric: the shape stays centred and round (every vertex at about
+  // the same distance from the centre), inside the octahedron's vertices.
+  double nearest = 1e9, farthest = 0;
+  for (const auto& p : fine.positions) {
+    nearest = std::min(nearest, static_cast<double>(p.norm()));
+    farthest = std::max(farthest, static_cast<double>(p.norm()));
+  }
+  EXPECT_LT(farthest, 1.0);
+  EXPECT_LT(farthest - nearest, 0.2 * farthest);
+  for (size_t i = 0; i < fine.positions.size(); ++i) {
+    EXPECT_GT(fine.normals[i].dot(fine.positions[i].normalized()), 0.9f) << "vertex " << i << " points inward";
+  }
+}
+
+TEST(LoopSubdivided, KeepsAFlatSheetFlatAndItsStraightRimStraight) {
+  TriangleMesh sheet;  // a 3 x 3 square of quads in z = 0, spanning [0, 3] x [0, 3]
+  for (int y = 0; y <= 3; ++y) {
+    for (int x = 0; x <= 3; ++x) sheet.positions.emplace_back(x, y, 0);
+  }
+  for (uint32_t y = 0; y < 3; ++y) {
+    for (uint32_t x = 0; x < 3; ++x) {
+      const uint32_t a = y * 4 + x;
+      sheet.triangles.push_back({a, a + 1, a + 4});
+      sheet.triangles.push_back({a + 1, a + 5, a + 4});
+    }
+  }
+  const TriangleMesh fine = loop_subdivided(sheet, 2);
+  EXPECT_EQ(fine.triangles.size(), sheet.triangles.size() * 16);
+  EXPECT_EQ(check_orientation(fine).boundary_edges, 48u);  // 12 rim edges, each split in 4
+  for (const auto& p : fine.positions) {
+    EXPECT_FLOAT_EQ(p.z(), 0.0f);
+    EXPECT_GE(p.x(), -1e-6f);
+    EXPECT_LE(p.x(), 3 + 1e-6f);
+  }
+  // The rim is a B-spline of the old one: straight where the old rim was straight (the
+  // corners round off), so the middle of the bottom edge stays on y = 0.
+  for (float x : {1.0f, 1.25f, 1.5f, 1.75f, 2.0f}) {
+    const bool found = std::any_of(fine.positions.begin(), fine.positions.end(), [&](const Eigen::Vector3f& p) {
+      return std::abs(p.x() - x) < 1e-5f && std::abs(p.y()) < 1e-6f;
+    });
+    EXPECT_TRUE(found) << "no rim vertex at (" << x << ", 0)";
+  }
+}
+
+TEST(LoopSubdivided, ZeroLevelsOnlyComputesNormals) {
+  TriangleMesh m = octahedron();
+  m.normals.clear();
+  const TriangleMesh same = loop_subdivided(m, 0);
+  EXPECT_EQ(same.positions, m.positions);
+  EXPECT_EQ(same.triangles, m.triangles);
+  EXPECT_EQ(same.normals.size(), m.positions.size());
 }
 
 }  // namespace

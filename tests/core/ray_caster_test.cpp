@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "test_support.h"
@@ -179,6 +180,53 @@ TEST(RayCaster, RespectsTheRaysInterval) {
   EXPECT_NEAR(back.distance, 250.0f, 0.5f);
   ray.t_max = 240;
   EXPECT_FALSE(caster->cast(ray).hit);
+}
+
+// The reference for the closest point: per triangle, the nearest of the face's plane
+// projection (when inside) and the three edges' nearest points, over every triangle.
+double brute_force_distance(const TriangleMesh& mesh, const Eigen::Vector3d& p) {
+  auto on_segment = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+    const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+    return (a + t * (b - a) - p).norm();
+  };
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector3d a = mesh.positions[t[0]].cast<double>(), b = mesh.positions[t[1]].cast<double>(),
+                          c = mesh.positions[t[2]].cast<double>();
+    const Eigen::Vector3d n = (b - a).cross(c - a).normalized();
+    const Eigen::Vector3d q = p - n * n.dot(p - a);
+    // Inside when q is on the inner side of all three edges.
+    const bool inside = (b - a).cross(q - a).dot(n) >= 0 && (c - b).cross(q - b).dot(n) >= 0 &&
+                        (a - c).cross(q - c).dot(n) >= 0;
+    if (inside) best = std::min(best, (q - p).norm());
+    best = std::min({best, on_segment(a, b), on_segment(b, c), on_segment(c, a)});
+  }
+  return best;
+}
+
+TEST(RayCaster, ClosestPointMatchesBruteForce) {
+  TOUCHSHELL_REQUIRE_SHARED_MESH(path, "suzanne.obj");
+  auto mesh = read_mesh(path);
+  ASSERT_TRUE(mesh) << mesh.error().message;
+  mesh->normals = vertex_normals(mesh->positions, mesh->triangles);
+  auto caster = RayCaster::create(*mesh);
+  ASSERT_TRUE(caster) << caster.error().message;
+  std::mt19937 rng(7);
+  const auto box = bounding_box(*mesh);
+  std::uniform_real_distribution<float> x(box.min().x() - 0.2f, box.max().x() + 0.2f),
+      y(box.min().y() - 0.2f, box.max().y() + 0.2f), z(box.min().z() - 0.2f, box.max().z() + 0.2f);
+  int found = 0;
+  for (int i = 0; i < 500; ++i) {
+    const Eigen::Vector3f p(x(rng), y(rng), z(rng));
+    const double expected = brute_force_distance(*mesh, p.cast<double>());
+    const ClosestPoint c = caster->closest_point(p, 0.3f);
+    ASSERT_EQ(c.found, expected < 0.3) << "point " << i << " at " << expected;
+    if (!c.found) continue;
+    ++found;
+    EXPECT_NEAR(c.distance, expected, 1e-5) << "point " << i;
+    EXPECT_NEAR((c.point - p).norm(), c.distance, 1e-5) << "point " << i;
+  }
+  EXPECT_GT(found, 100);  // the radius reaches the surface from many of the samples
 }
 
 TEST(RayCaster, RefusesAMeshWithoutNormals) {

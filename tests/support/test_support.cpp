@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <random>
@@ -37,6 +38,12 @@ TempDir::TempDir() {
 }
 
 TempDir::~TempDir() {
+  // TOUCHSHELL_TEST_KEEP=1 keeps the folders, to look at what a test wrote.
+  const char* keep = std::getenv("TOUCHSHELL_TEST_KEEP");
+  if (keep != nullptr && std::string(keep) == "1") {
+    std::fprintf(stderr, "kept %s\n", path_.c_str());
+    return;
+  }
   std::error_code ignored;
   std::filesystem::remove_all(path_, ignored);
 }

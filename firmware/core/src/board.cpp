@@ -473,6 +473,7 @@ SimConfig read_sim(const json& value, const Board& board, const std::filesystem:
       if (s.has("cut_z_mm")) {
         sim.shell.cut_z_mm = s.number("cut_z_mm", std::nullopt, -1e4, 1e4, "the cut plane's z in mm");
       }
+      sim.shell.subdivisions = s.integer("subdivisions", 0, 0, 4, "Loop subdivision levels (each multiplies the triangles by 4)");
     }
   }
 

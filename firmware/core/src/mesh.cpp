@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <unordered_map>
 #include <utility>
 
 namespace touchshell {
@@ -127,6 +128,85 @@ OrientationReport check_orientation(const TriangleMesh& mesh) {
     i = j;
   }
   return report;
+}
+
+namespace {
+
+uint64_t edge_key(uint32_t a, uint32_t b) {
+  return (static_cast<uint64_t>(std::min(a, b)) << 32) | std::max(a, b);
+}
+
+// Written here rather than taken from a library: of Debian's, only CGAL and OpenSubdiv do
+// it, each a large dependency for one small function.
+TriangleMesh loop_once(const TriangleMesh& mesh) {
+  struct Edge {
+    uint32_t a, b;
+    std::vector<uint32_t> opposite;  // the third vertex of each triangle on the edge
+    uint32_t midpoint = 0;
+  };
+  std::unordered_map<uint64_t, Edge> edges;
+  edges.reserve(mesh.triangles.size() * 2);
+  for (const Triangle& t : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = t[k], b = t[(k + 1) % 3], c = t[(k + 2) % 3];
+      auto [it, inserted] = edges.try_emplace(edge_key(a, b), Edge{std::min(a, b), std::max(a, b), {}, 0});
+      it->second.opposite.push_back(c);
+    }
+  }
+  const auto& p = mesh.positions;
+  const size_t n = p.size();
+  // Per old vertex: its neighbours over smooth edges and over crease edges.
+  std::vector<std::vector<uint32_t>> smooth(n), crease(n);
+  for (const auto& [key, e] : edges) {
+    auto& list = e.opposite.size() == 2 ? smooth : crease;
+    list[e.a].push_back(e.b);
+    list[e.b].push_back(e.a);
+  }
+  TriangleMesh out;
+  out.positions.resize(n);
+  for (size_t v = 0; v < n; ++v) {
+    const Eigen::Vector3f& x = p[v];
+    if (crease[v].size() == 2) {  // on a rim or crease line: the curve's B-spline rule
+      out.positions[v] = 0.75f * x + 0.125f * (p[crease[v][0]] + p[crease[v][1]]);
+    } else if (!crease[v].empty()) {  // a corner where creases meet: stays
+      out.positions[v] = x;
+    } else if (!smooth[v].empty()) {
+      const auto k = static_cast<float>(smooth[v].size());
+      const float beta = smooth[v].size() == 3 ? 3.0f / 16 : 3.0f / (8 * k);
+      Eigen::Vector3f sum = Eigen::Vector3f::Zero();
+      for (uint32_t w : smooth[v]) sum += p[w];
+      out.positions[v] = (1 - k * beta) * x + beta * sum;
+    } else {
+      out.positions[v] = x;  // used by no triangle
+    }
+  }
+  for (auto& [key, e] : edges) {
+    e.midpoint = static_cast<uint32_t>(out.positions.size());
+    if (e.opposite.size() == 2) {
+      out.positions.push_back(0.375f * (p[e.a] + p[e.b]) + 0.125f * (p[e.opposite[0]] + p[e.opposite[1]]));
+    } else {
+      out.positions.push_back(0.5f * (p[e.a] + p[e.b]));
+    }
+  }
+  out.triangles.reserve(mesh.triangles.size() * 4);
+  for (const Triangle& t : mesh.triangles) {
+    const uint32_t m01 = edges.at(edge_key(t[0], t[1])).midpoint, m12 = edges.at(edge_key(t[1], t[2])).midpoint,
+                   m20 = edges.at(edge_key(t[2], t[0])).midpoint;
+    out.triangles.push_back({t[0], m01, m20});
+    out.triangles.push_back({t[1], m12, m01});
+    out.triangles.push_back({t[2], m20, m12});
+    out.triangles.push_back({m01, m12, m20});
+  }
+  return out;
+}
+
+}  // namespace
+
+TriangleMesh loop_subdivided(const TriangleMesh& mesh, int levels) {
+  TriangleMesh out = mesh;
+  for (int i = 0; i < levels; ++i) out = loop_once(out);
+  out.normals = vertex_normals(out.positions, out.triangles);
+  return out;
 }
 
 }  // namespace touchshell

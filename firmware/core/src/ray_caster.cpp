@@ -29,13 +29,37 @@ void on_embree_error(void* user, RTCError code, const char* message) {
 
 constexpr int kPacket = 16;
 
+// The point of triangle abc nearest p, by the Voronoi regions of its vertices, edges and face
+// (Ericson, Real-Time Collision Detection, 5.1.5). Embree's point query finds the candidate
+// triangles; the distance to each is ours to compute.
+Eigen::Vector3f closest_on_triangle(const Eigen::Vector3f& p, const Eigen::Vector3f& a, const Eigen::Vector3f& b,
+                                    const Eigen::Vector3f& c) {
+  const Eigen::Vector3f ab = b - a, ac = c - a, ap = p - a;
+  const float d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Eigen::Vector3f bp = p - b;
+  const float d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const float vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
+  const Eigen::Vector3f cp = p - c;
+  const float d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const float vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
+  const float va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
+  const float denominator = 1.0f / (va + vb + vc);
+  return a + ab * (vb * denominator) + ac * (vc * denominator);
+}
+
 }  // namespace
 
 struct RayCaster::Impl {
   std::string last_error;
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
-  std::vector<Eigen::Vector3f> normals;
+  std::vector<Eigen::Vector3f> positions, normals;
   std::vector<Triangle> triangles;
 
   ~Impl() {
@@ -166,6 +190,7 @@ Result<RayCaster> RayCaster::create(const TriangleMesh& mesh) {
   if (rtcGetDeviceError(impl->device) != RTC_ERROR_NONE || !impl->last_error.empty()) {
     return make_error("ray caster: building the scene failed: " + impl->last_error);
   }
+  impl->positions = mesh.positions;
   impl->normals = mesh.normals;
   impl->triangles = mesh.triangles;
   logger().debug("scene built: {} triangles", mesh.triangles.size());
@@ -176,6 +201,43 @@ RayHit RayCaster::cast(const Ray& ray) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   return impl_->cast_one(ray, context);
+}
+
+namespace {
+
+struct PointQueryState {
+  const std::vector<Eigen::Vector3f>* positions;
+  const std::vector<Triangle>* triangles;
+  ClosestPoint best;
+};
+
+bool on_point_query(RTCPointQueryFunctionArguments* args) {
+  auto* state = static_cast<PointQueryState*>(args->userPtr);
+  const Triangle& t = (*state->triangles)[args->primID];
+  const Eigen::Vector3f p(args->query->x, args->query->y, args->query->z);
+  const auto& v = *state->positions;
+  const Eigen::Vector3f q = closest_on_triangle(p, v[t[0]], v[t[1]], v[t[2]]);
+  const float d = (q - p).norm();
+  if (d >= args->query->radius) return false;
+  args->query->radius = d;  // only nearer triangles matter from now on
+  state->best = {true, d, args->primID, q};
+  return true;
+}
+
+}  // namespace
+
+ClosestPoint RayCaster::closest_point(const Eigen::Vector3f& p, float max_distance) const {
+  RTCPointQuery query;
+  query.x = p.x();
+  query.y = p.y();
+  query.z = p.z();
+  query.radius = max_distance;
+  query.time = 0;
+  RTCPointQueryContext context;
+  rtcInitPointQueryContext(&context);
+  PointQueryState state{&impl_->positions, &impl_->triangles, {}};
+  rtcPointQuery(impl_->scene, &query, &context, on_point_query, &state);
+  return state.best;
 }
 
 void RayCaster::cast(std::span<const Ray> rays, std::span<RayHit> hits,

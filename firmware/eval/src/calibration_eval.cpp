@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
 #include "touchshell/core/ray_caster.h"
 
@@ -26,15 +27,37 @@ ScanError scan_errors(const calib::CircleGrid& grid, const std::map<int, Eigen::
     const RayHit hit = shell->cast(Ray{centre.cast<float>(), v.normalized().cast<float>()});
     return hit.hit && hit.distance > v.norm() - 0.5;
   };
-  for (const auto& circle : grid.circles()) {
-    auto ray = projector.model.unproject({circle.centre.x, circle.centre.y});
-    if (!ray) continue;
+  // Where the projector ray through a PRO2 point meets the shell.
+  auto on_shell = [&](double u, double v) -> std::optional<Eigen::Vector3d> {
+    auto ray = projector.model.unproject({u, v});
+    if (!ray) return std::nullopt;
     const Eigen::Vector3d dir = rig_from_projector.rotation * *ray;
     const RayHit hit = shell->cast(Ray{rig_from_projector.translation.cast<float>(), dir.cast<float>()});
-    if (!hit.hit) continue;
-    const Eigen::Vector3d on_shell = rig_from_projector.translation + hit.distance * dir;
-    int seen = 0;
-    for (const auto& c : truth.cameras()) seen += sees(c, on_shell) ? 1 : 0;
+    if (!hit.hit) return std::nullopt;
+    return Eigen::Vector3d(rig_from_projector.translation + hit.distance * dir);
+  };
+  constexpr int kRimSamples = 12;
+  // A depth step this large between the centre and the rim is an edge of the shell: the disk
+  // does not land on one piece of it.
+  constexpr double kMaxRimStepMm = 10;
+  for (const auto& circle : grid.circles()) {
+    const auto centre = on_shell(circle.centre.x, circle.centre.y);
+    if (!centre) continue;
+    std::vector<Eigen::Vector3d> rim;
+    for (int k = 0; k < kRimSamples; ++k) {
+      const double a = 2 * M_PI * k / kRimSamples, r = grid.options().radius_px;
+      auto p = on_shell(circle.centre.x + r * std::cos(a), circle.centre.y + r * std::sin(a));
+      if (p && (*p - *centre).norm() < kMaxRimStepMm) rim.push_back(*p);
+    }
+    const bool disk_on_shell = static_cast<int>(rim.size()) == kRimSamples;
+    int centre_seen = 0, disk_seen = 0;
+    for (const auto& c : truth.cameras()) {
+      if (!sees(c, *centre)) continue;
+      ++centre_seen;
+      if (disk_on_shell && std::all_of(rim.begin(), rim.end(), [&](const Eigen::Vector3d& p) { return sees(c, p); })) {
+        ++disk_seen;
+      }
+    }
     auto found = points.find(circle.id);
     if (found != points.end()) {
       // A wrong ID puts the point where another circle is: the true projector sees it more
@@ -44,21 +67,23 @@ ScanError scan_errors(const calib::CircleGrid& grid, const std::map<int, Eigen::
         ++out.wrong_ids;
       }
     }
-    if (seen < 2) continue;
-    ++out.circles_on_shell_seen_by_2;
-    if (found != points.end()) ++out.circles_reliable_of_those;
-  }
-  // Each dense vertex's distance to the true shell, looked for along its normal both ways.
-  std::vector<double> distances;
-  for (size_t i = 0; i < surface.positions.size(); ++i) {
-    const Eigen::Vector3d p = rig_from_gfx3 * surface.positions[i].cast<double>();
-    const Eigen::Vector3d n = rig_from_gfx3.rotation * surface.normals[i].cast<double>();
-    double best = 1e9;
-    for (double sign : {1.0, -1.0}) {
-      const RayHit hit = shell->cast(Ray{p.cast<float>(), (sign * n).cast<float>(), 0.0f, 20.0f});
-      if (hit.hit) best = std::min(best, static_cast<double>(hit.distance));
+    if (centre_seen >= 2) {
+      ++out.centre_seen_by_2;
+      if (found != points.end()) ++out.centre_seen_by_2_reliable;
     }
-    if (best < 1e9) distances.push_back(best);
+    if (disk_seen >= 2) {
+      ++out.circles_on_shell_seen_by_2;
+      if (found != points.end()) ++out.circles_reliable_of_those;
+    }
+  }
+  // Each dense vertex's distance to the nearest point of the true shell. Searched within
+  // kFarMm: a vertex further than that counts as kFarMm, so that it is not dropped.
+  constexpr float kFarMm = 50;
+  std::vector<double> distances;
+  for (const auto& v : surface.positions) {
+    const Eigen::Vector3d p = rig_from_gfx3 * v.cast<double>();
+    const ClosestPoint nearest = shell->closest_point(p.cast<float>(), kFarMm);
+    distances.push_back(nearest.found ? nearest.distance : kFarMm);
   }
   if (!distances.empty()) {
     out.surface_mean_mm = std::accumulate(distances.begin(), distances.end(), 0.0) / static_cast<double>(distances.size());

@@ -136,6 +136,7 @@ Result<TriangleMesh> make_shell(const SimShellConfig& config) {
                                     Eigen::AngleAxisd(r.x(), Eigen::Vector3d::UnitX()))
                                        .toRotationMatrix();
   TriangleMesh placed = transformed(*mesh, config.scale, Rigid3d(rotation, config.translation_mm));
+  if (config.subdivisions > 0) placed = loop_subdivided(placed, config.subdivisions);
   if (std::isfinite(config.cut_z_mm)) {
     std::vector<Triangle> kept;
     for (const Triangle& t : placed.triangles) {

@@ -20,8 +20,10 @@ struct CircleDecodingOptions {
   int min_area_px = 3, max_area_px = 600;
   // |plane - inverse| / (full - black) summed over the circle, below which a bit is
   // ambiguous and the circle is rejected. Direct light gives about 1; scattered light adds
-  // the same to both readings and cancels.
-  double min_bit_ratio = 0.3;
+  // the same to both readings and cancels. Below about a half, the blob mixes light from
+  // more than the circle (a circle cut by an edge of the shell, a neighbour bleeding in), and
+  // its centroid is biased: on the Igea shell one such view, at 0.41, gave a point 5 mm off.
+  double min_bit_ratio = 0.5;
   Status check() const;
 };
 

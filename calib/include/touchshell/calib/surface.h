@@ -20,7 +20,12 @@ struct SurfaceOptions {
   // Of the linked groups at least this fraction of the largest, the one nearest the cameras
   // is the shell: stray light lands beyond it.
   double min_group_fraction = 0.1;
-  double max_normal_change_deg = 40;
+  // Smaller groups of at least this many points belong to the shell too when they lie no
+  // deeper than it: pieces its own folds cut off (Suzanne's ears and chin). "No deeper" is
+  // a median distance to the cameras within the shell group's 95th percentile plus half its
+  // depth range; the background lies well behind.
+  int min_piece_points = 8;
+  double max_normal_change_deg = 25;
   int subdivisions = 4;  // dense samples per grid step (half a pitch with two shifts)
   Status check() const;
 };

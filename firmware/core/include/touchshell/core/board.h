@@ -113,6 +113,9 @@ struct SimShellConfig {
   // Keep only triangles whose centroid lies in front of this plane (rig z, after the
   // transform): turns a closed head scan into a face shell open at the back. NaN: keep all.
   double cut_z_mm = std::numeric_limits<double>::quiet_NaN();
+  // Loop subdivision levels applied to the mesh: a coarse, faceted model (Suzanne) made as a
+  // real shell would be smooth, not creased at every facet.
+  int subdivisions = 0;
 };
 
 // The printed checkerboard of factory camera calibration, shown to the cameras with the

@@ -39,6 +39,13 @@ TriangleMesh without_unused_vertices(const TriangleMesh& mesh);
 // which also reverses the winding so that it keeps agreeing with the normals).
 TriangleMesh transformed(const TriangleMesh& mesh, double scale, const Rigid3d& world_from_mesh);
 
+// Loop subdivision, `levels` times: each triangle becomes four and every vertex moves toward
+// the smooth limit surface (Loop 1987; Warren's weights). Edges used by one triangle, or by
+// three or more, are kept as creases: they are smoothed only along themselves (a cubic
+// B-spline of the old rim), so a shell's open rim stays a rim. Normals are recomputed. Each
+// level multiplies the triangles by four.
+TriangleMesh loop_subdivided(const TriangleMesh& mesh, int levels);
+
 // How consistently the triangles are wound: an interior edge shared by two triangles should
 // be walked once in each direction.
 struct OrientationReport {

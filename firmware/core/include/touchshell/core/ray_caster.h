@@ -30,6 +30,13 @@ struct RayHit {
   Eigen::Vector3f normal = Eigen::Vector3f::Zero();  // vertex normals interpolated, unit
 };
 
+struct ClosestPoint {
+  bool found = false;  // false: nothing within the search radius
+  float distance = std::numeric_limits<float>::infinity();
+  uint32_t triangle = 0;
+  Eigen::Vector3f point = Eigen::Vector3f::Zero();  // on the mesh
+};
+
 struct CastOptions {
   // Threads that share a batch; 0 means one per hardware thread. The caller's thread is
   // one of them.
@@ -52,6 +59,10 @@ class RayCaster {
   RayHit cast(const Ray& ray) const;
   // hits.size() must equal rays.size().
   void cast(std::span<const Ray> rays, std::span<RayHit> hits, const CastOptions& options = {}) const;
+
+  // The point of the mesh nearest `p`, searched within `max_distance` (Embree's BVH point
+  // query, so the cost grows with the triangles near p, not with the mesh).
+  ClosestPoint closest_point(const Eigen::Vector3f& p, float max_distance) const;
 
   size_t triangle_count() const;
 

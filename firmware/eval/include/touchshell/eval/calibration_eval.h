@@ -23,8 +23,13 @@ struct CameraError {
 };
 
 struct ScanError {
-  int circles_on_shell_seen_by_2 = 0;  // circles whose centre lands on the shell, seen by >= 2 cameras
+  // Circles whose whole disk lands on the shell and is in view, not occluded, in >= 2
+  // cameras. A circle cut by an edge of the shell or by an occluding contour is not seen as a
+  // circle, and its centroid would be biased: a decoder is right to reject it.
+  int circles_on_shell_seen_by_2 = 0;
   int circles_reliable_of_those = 0;
+  // The looser count: circles whose centre alone lands on the shell and is seen by >= 2.
+  int centre_seen_by_2 = 0, centre_seen_by_2_reliable = 0;
   // Reliable circles whose point, seen through the true projector, lies more than half a
   // pitch from the circle it was named for: it belongs to another circle.
   int wrong_ids = 0;
