@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "touchshell/calib/camera_capture.h"
 #include "touchshell/calib/camera_files.h"
+#include "touchshell/calib/calibration_stage2.h"
 #include "touchshell/calib/gray_code.h"
 #include "touchshell/calib/scan.h"
 #include "touchshell/calib/scan_capture.h"
@@ -133,6 +134,16 @@ nlohmann::json read_json_or_empty(const std::filesystem::path& file) {
   }
 }
 
+// A stage run again replaces its own failures (they start with its names) and keeps the
+// others' in the report.
+std::vector<std::string> failures_of_other_stages(const nlohmann::json& report, std::initializer_list<std::string_view> stage) {
+  std::vector<std::string> kept;
+  for (const auto& f : report.value("failures", std::vector<std::string>{})) {
+    if (std::none_of(stage.begin(), stage.end(), [&](std::string_view p) { return f.starts_with(p); })) kept.push_back(f);
+  }
+  return kept;
+}
+
 int calibrate_scan(const std::string& board_path, const std::string& dir_name, const std::string& strategy) {
   const std::filesystem::path dir(dir_name);
   auto board = load_board(board_path);
@@ -207,7 +218,7 @@ int calibrate_scan(const std::string& board_path, const std::string& dir_name, c
   auto scan = calib::reconstruct_surface(grid, decodings, *cameras, {}, {});
   const double surface_s = seconds_since(start);
   nlohmann::json report = read_json_or_empty(dir / "report.json");
-  std::vector<std::string> failures = report.value("failures", std::vector<std::string>{});
+  std::vector<std::string> failures = failures_of_other_stages(report, {"scan", "surface"});
   if (!scan) {
     failures.push_back(scan.error().message);
   } else {
@@ -271,6 +282,102 @@ int calibrate_scan(const std::string& board_path, const std::string& dir_name, c
   fmt::print("{}: surface.ply, surface.obj, circles.json, pictures/ and report.json ({})\n", dir_name,
              failures.empty() ? "ok" : "FAILED");
   return failures.empty() ? kExitOk : kExitFailure;
+}
+
+// Stage II on a folder with stage I's files: the projector, the lookup table, the gates.
+int calibrate_lut(const std::string& board_path, const std::string& dir_name) {
+  const std::filesystem::path dir(dir_name);
+  auto board = load_board(board_path);
+  if (!board) {
+    fmt::print(stderr, "{}\n", board.error().message);
+    return kExitFailure;
+  }
+  if (board->projectors.empty()) {
+    fmt::print(stderr, "{}: the board has no projector\n", board_path);
+    return kExitFailure;
+  }
+  calib::Stage2Options options;
+  options.board_id = board->name;
+  options.projector_name = board->projectors[0].name;
+  options.projector = board->projectors[0].resolution;
+  fmt::print(stderr, "projector calibration and lookup table ...\n");
+  auto stage2 = calib::run_stage2(dir, options);
+  nlohmann::json report = read_json_or_empty(dir / "report.json");
+  std::vector<std::string> failures = failures_of_other_stages(report, {"projector", "lut"});
+  if (!stage2) {
+    failures.push_back(stage2.error().message);
+  } else {
+    const nlohmann::json keys = stage2->report();
+    report["projector"] = keys["projector"];
+    report["lut"] = keys["lut"];
+    report["timings_s"]["projector_calibration"] = stage2->projector_s;
+    report["timings_s"]["lut_build"] = stage2->lut_build_s;
+    failures.insert(failures.end(), stage2->failures.begin(), stage2->failures.end());
+    const auto& k = stage2->projector.model.intrinsics();
+    fmt::print("projector: RMS {:.3f} px over {} of {} points, f = ({:.1f}, {:.1f}) px, c = ({:.1f}, {:.1f}) px\n",
+               stage2->projector.rms_px, stage2->projector.points_used, stage2->projector.points, k.fx, k.fy, k.cx, k.cy);
+    fmt::print("lut: {:.1f} MB in {:.2f} s, holes {:.2f} % of the covered projector area\n", stage2->lut_bytes / 1e6,
+               stage2->lut_build_s, 100 * stage2->hole_fraction);
+  }
+  report["failures"] = failures;
+  report["ok"] = failures.empty();
+  if (auto s = write_file_atomically(dir / "report.json", report.dump(2) + "\n"); !s) {
+    fmt::print(stderr, "{}\n", s.error().message);
+    return kExitFailure;
+  }
+  for (const auto& f : failures) fmt::print(stderr, "failed: {}\n", f);
+  fmt::print("{}: calibration.json, projector_*.yml, lut.bin, pictures/ and report.json ({})\n", dir_name,
+             failures.empty() ? "ok" : "FAILED");
+  return failures.empty() ? kExitOk : kExitFailure;
+}
+
+// The one command: cameras (unless a folder of calibrated cameras is given), the scan, the
+// projector and the lookup table, stopping at the first stage that fails its gates.
+int calibrate_all(const std::string& board_path, const std::string& out, const std::string& cameras_dir) {
+  const auto start = std::chrono::steady_clock::now();
+  auto step = [&](int n, const std::string& what) {
+    fmt::print(stderr, "[{:5.1f} s] step {}/4: {}\n", seconds_since(start), n, what);
+  };
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) {
+    fmt::print(stderr, "{}: cannot create the folder: {}\n", out, ec.message());
+    return kExitFailure;
+  }
+  if (cameras_dir.empty()) {
+    step(1, "camera calibration on the jig");
+    CameraOptions o;
+    o.board = board_path;
+    o.out = out;
+    if (int rc = calibrate_cameras(o); rc != kExitOk) return rc;
+  } else {
+    step(1, "cameras from " + cameras_dir);
+    const std::filesystem::path from(cameras_dir);
+    if (!std::filesystem::exists(from / "cameras.json")) {
+      fmt::print(stderr, "{}: no cameras.json (run 'touchshell calibrate cameras --out {}' first)\n", cameras_dir, cameras_dir);
+      return kExitFailure;
+    }
+    if (std::filesystem::absolute(from) != std::filesystem::absolute(out)) {
+      for (const auto& entry : std::filesystem::directory_iterator(from)) {
+        const std::string name = entry.path().filename().string();
+        if (name == "cameras.json" || name == "report.json" || (name.starts_with("camera_") && name.ends_with(".yml"))) {
+          std::filesystem::copy_file(entry.path(), std::filesystem::path(out) / name,
+                                     std::filesystem::copy_options::overwrite_existing, ec);
+          if (ec) {
+            fmt::print(stderr, "{}: cannot copy into {}: {}\n", entry.path().string(), out, ec.message());
+            return kExitFailure;
+          }
+        }
+      }
+    }
+  }
+  step(2, "structured-light scan");
+  if (int rc = calibrate_scan(board_path, out, "circles"); rc != kExitOk) return rc;
+  step(3, "projector calibration");
+  step(4, "lookup table");
+  const int rc = calibrate_lut(board_path, out);
+  fmt::print(stderr, "[{:5.1f} s] calibration {}\n", seconds_since(start), rc == kExitOk ? "done" : "FAILED");
+  return rc;
 }
 
 int eval_calibration(const std::string& board_path, const std::string& dir) {
@@ -343,6 +450,32 @@ int eval_calibration(const std::string& board_path, const std::string& dir) {
                100.0 * scan.centre_seen_by_2_reliable / std::max(1, scan.centre_seen_by_2), scan.wrong_ids,
                scan.surface_mean_mm, scan.surface_p95_mm);
   }
+  // The projector and the lookup table, when stage II has run.
+  if (std::filesystem::exists(folder / "calibration.json") && std::filesystem::exists(folder / "lut.bin")) {
+    auto projector = calib::read_projector(folder / "calibration.json");
+    if (!projector) {
+      fmt::print(stderr, "{}\n", projector.error().message);
+      return kExitFailure;
+    }
+    const eval::ProjectorError pe = eval::projector_errors(projector->model, projector->projector_from_gfx3, (*rig)->truth());
+    doc["projector"] = {{"focal_error_pct", pe.focal_error_pct},
+                        {"position_error_mm", pe.position_error_mm},
+                        {"principal_point_error_px", pe.principal_point_error_px},
+                        {"rotation_error_deg", pe.rotation_error_deg}};
+    fmt::print("projector: focal {:.3f} %, position {:.2f} mm, principal point {:.2f} px, rotation {:.3f} deg\n",
+               pe.focal_error_pct, pe.position_error_mm, pe.principal_point_error_px, pe.rotation_error_deg);
+    auto lut = calib::LookupTable::load(folder / "lut.bin", {board->name, static_cast<int>(board->cameras.size())});
+    if (!lut) {
+      fmt::print(stderr, "{}\n", lut.error().message);
+      return kExitFailure;
+    }
+    const eval::LutError le = eval::lut_errors(*lut, (*rig)->truth());
+    doc["lut"] = {{"cam_to_pro_px", {{"median", le.cam_to_pro_median_px}, {"p95", le.cam_to_pro_p95_px}, {"samples", le.cam_to_pro_samples}}},
+                  {"pro_to_gfx_mm", {{"mean", le.pro_to_gfx_mean_mm}, {"p95", le.pro_to_gfx_p95_mm}, {"samples", le.pro_to_gfx_samples}}}};
+    fmt::print("lut: camera to projector median {:.3f} px, p95 {:.3f} px ({} pixels); projector to surface mean {:.3f} mm, "
+               "p95 {:.3f} mm\n",
+               le.cam_to_pro_median_px, le.cam_to_pro_p95_px, le.cam_to_pro_samples, le.pro_to_gfx_mean_mm, le.pro_to_gfx_p95_mm);
+  }
   for (const auto& e : *errors) {
     doc["cameras"].push_back({{"name", e.name}, {"focal_error_pct", e.focal_error_pct},
                               {"principal_point_error_px", e.principal_point_error_px},
@@ -361,8 +494,25 @@ int eval_calibration(const std::string& board_path, const std::string& dir) {
 }  // namespace
 
 void add_calibrate_commands(CLI::App& app, int& result) {
-  CLI::App* calibrate = app.add_subcommand("calibrate", "Calibrate the box");
-  calibrate->require_subcommand(1);
+  CLI::App* calibrate = app.add_subcommand(
+      "calibrate", "Calibrate the box: with --board and --out, everything in one go (cameras, scan, projector, "
+                   "lookup table); or one stage with a subcommand");
+  calibrate->require_subcommand(0, 1);
+  auto all_board = std::make_shared<std::string>();
+  auto all_out = std::make_shared<std::string>();
+  auto all_cameras = std::make_shared<std::string>();
+  calibrate->add_option("--board", *all_board, "the board");
+  calibrate->add_option("--out", *all_out,
+                        "folder for everything: report.json, lut.bin, surface.ply, calibration.json, pictures/, ...");
+  calibrate->add_option("--cameras", *all_cameras, "a folder with calibrated cameras (cameras.json) to use instead of "
+                                                    "calibrating them on the jig");
+  calibrate->callback([calibrate, all_board, all_out, all_cameras, &result] {
+    if (!calibrate->get_subcommands().empty()) return;
+    if (all_board->empty() || all_out->empty()) {
+      throw CLI::RequiredError("calibrate needs --board and --out (or a subcommand: cameras, scan, lut)");
+    }
+    result = calibrate_all(*all_board, *all_out, *all_cameras);
+  });
   auto o = std::make_shared<CameraOptions>();
   CLI::App* cameras = calibrate->add_subcommand(
       "cameras", "Checkerboard calibration of every camera (intrinsics) and of their poses (camera 0 is the origin)");
@@ -392,6 +542,16 @@ void add_calibrate_commands(CLI::App& app, int& result) {
       ->check(CLI::IsMember({"circles", "gray"}))
       ->capture_default_str();
   scan->callback([scan_board, scan_dir, strategy, &result] { result = calibrate_scan(*scan_board, *scan_dir, *strategy); });
+
+  auto lut_board = std::make_shared<std::string>();
+  auto lut_dir = std::make_shared<std::string>();
+  CLI::App* lut = calibrate->add_subcommand(
+      "lut", "Projector calibration from the scan's correspondences, then the lookup table (needs cameras.json, "
+             "circles.json and surface.ply in the folder)");
+  lut->add_option("--board", *lut_board, "the board")->required();
+  lut->add_option("--calibration", *lut_dir, "the calibration folder: writes calibration.json, projector_<name>.yml, "
+                                             "lut.bin, pictures/ and report.json")->required();
+  lut->callback([lut_board, lut_dir, &result] { result = calibrate_lut(*lut_board, *lut_dir); });
 
   CLI::App* eval = app.add_subcommand("eval", "Evaluate against the simulator's truth (sim boards only)");
   eval->require_subcommand(1);

@@ -24,6 +24,7 @@ constexpr std::string_view kCategories[] = {
     "hw",       // real device backends
     "sim",      // simulated rig
     "calib",    // calibration
+    "lut",      // the lookup table
     "sense",    // touch sensing
     "render",   // rendering
     "patient",  // scenario

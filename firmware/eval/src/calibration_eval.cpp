@@ -119,4 +119,83 @@ Result<std::vector<CameraError>> camera_errors(const std::vector<calib::CameraFi
   return out;
 }
 
+namespace {
+
+double quantile(std::vector<double>& v, double q) {
+  if (v.empty()) return 0;
+  const auto k = static_cast<size_t>(q * static_cast<double>(v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
+  return v[k];
+}
+
+}  // namespace
+
+ProjectorError projector_errors(const CameraModel& model, const Rigid3d& projector_from_gfx3, const sim::Truth& truth) {
+  const auto& t = truth.projector();
+  const Rigid3d true_projector_from_gfx3 = t.projector_from_rig * truth.gfx3_from_rig().inverse();
+  const auto& k = model.intrinsics();
+  const auto& kt = t.model.intrinsics();
+  ProjectorError e;
+  e.focal_error_pct = 100 * std::max(std::abs(k.fx - kt.fx) / kt.fx, std::abs(k.fy - kt.fy) / kt.fy);
+  e.principal_point_error_px = std::hypot(k.cx - kt.cx, k.cy - kt.cy);
+  e.position_error_mm = (projector_from_gfx3.inverse().translation - true_projector_from_gfx3.inverse().translation).norm();
+  e.rotation_error_deg = rotation_difference_deg(projector_from_gfx3.rotation, true_projector_from_gfx3.rotation);
+  return e;
+}
+
+LutError lut_errors(const calib::LookupTable& lut, const sim::Truth& truth) {
+  LutError out;
+  auto shell = RayCaster::create(truth.surface_rig());
+  if (!shell) return out;
+  const Rigid3d rig_from_gfx3 = truth.gfx3_from_rig().inverse();
+  const auto& projector = truth.projector();
+  std::vector<double> pixel_errors;
+  for (int c = 0; c < lut.camera_count() && c < static_cast<int>(truth.cameras().size()); ++c) {
+    const sim::CameraTruth& cam = truth.cameras()[static_cast<size_t>(c)];
+    const Rigid3d rig_from_camera = cam.camera_from_rig.inverse();
+    const ImageSize size = lut.camera_size(c);
+    std::vector<Ray> rays;
+    std::vector<Eigen::Vector2f> table_pro2;
+    for (int y = 0; y < size.height; ++y) {
+      for (int x = 0; x < size.width; ++x) {
+        auto sample = lut.camera(c, x, y);
+        if (!sample) continue;
+        auto ray = cam.model.unproject({x, y});
+        if (!ray) continue;
+        rays.push_back(Ray{rig_from_camera.translation.cast<float>(), (rig_from_camera.rotation * *ray).cast<float>()});
+        table_pro2.push_back(sample->pro2);
+      }
+    }
+    std::vector<RayHit> hits(rays.size());
+    shell->cast(rays, hits, {.threads = 0});
+    for (size_t i = 0; i < rays.size(); ++i) {
+      if (!hits[i].hit) continue;  // the table covers a pixel that sees past the true shell
+      const Eigen::Vector3d p = (rays[i].origin + hits[i].distance * rays[i].direction).cast<double>();
+      auto pro = projector.model.project(projector.projector_from_rig * p);
+      if (!pro) continue;
+      pixel_errors.push_back((*pro - table_pro2[i].cast<double>()).norm());
+    }
+  }
+  out.cam_to_pro_samples = pixel_errors.size();
+  out.cam_to_pro_median_px = quantile(pixel_errors, 0.5);
+  out.cam_to_pro_p95_px = quantile(pixel_errors, 0.95);
+  std::vector<double> distances;
+  const ImageSize pro = lut.projector_size();
+  for (int y = 0; y < pro.height; y += 2) {
+    for (int x = 0; x < pro.width; x += 2) {
+      auto sample = lut.projector(x, y);
+      if (!sample) continue;
+      const Eigen::Vector3d p = rig_from_gfx3 * sample->gfx3.cast<double>();
+      const ClosestPoint nearest = shell->closest_point(p.cast<float>(), 50.0f);
+      distances.push_back(nearest.found ? nearest.distance : 50.0);
+    }
+  }
+  out.pro_to_gfx_samples = distances.size();
+  if (!distances.empty()) {
+    out.pro_to_gfx_mean_mm = std::accumulate(distances.begin(), distances.end(), 0.0) / static_cast<double>(distances.size());
+    out.pro_to_gfx_p95_mm = quantile(distances, 0.95);
+  }
+  return out;
+}
+
 }  // namespace touchshell::eval

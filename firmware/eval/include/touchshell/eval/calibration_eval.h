@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "touchshell/calib/camera_files.h"
+#include "touchshell/calib/lookup_table.h"
 #include "touchshell/calib/patterns.h"
 #include "touchshell/core/mesh.h"
 
@@ -39,6 +40,26 @@ struct ScanError {
 // `points`: reliable circle ID -> GFX3; `surface`: the dense surface in GFX3.
 ScanError scan_errors(const calib::CircleGrid& grid, const std::map<int, Eigen::Vector3d>& points,
                       const TriangleMesh& surface, const sim::Truth& truth);
+
+struct ProjectorError {
+  double focal_error_pct = 0;    // the larger of fx and fy, relative to the truth
+  double principal_point_error_px = 0;
+  double position_error_mm = 0;  // the projector's centre in GFX3
+  double rotation_error_deg = 0;
+};
+ProjectorError projector_errors(const CameraModel& model, const Rigid3d& projector_from_gfx3, const sim::Truth& truth);
+
+struct LutError {
+  // Covered camera pixels: the true camera ray meets the true shell, and the true
+  // projector's pixel there is compared with the table's PRO2.
+  double cam_to_pro_median_px = 0, cam_to_pro_p95_px = 0;
+  size_t cam_to_pro_samples = 0;
+  // Covered projector pixels (every second one each way): the table's GFX3 against the
+  // nearest point of the true shell.
+  double pro_to_gfx_mean_mm = 0, pro_to_gfx_p95_mm = 0;
+  size_t pro_to_gfx_samples = 0;
+};
+LutError lut_errors(const calib::LookupTable& lut, const sim::Truth& truth);
 
 // Matches cameras by name. An estimated camera with no true counterpart is an error.
 Result<std::vector<CameraError>> camera_errors(const std::vector<calib::CameraFileEntry>& estimated,
