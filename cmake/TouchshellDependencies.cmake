@@ -10,3 +10,4 @@ find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)  # crc32 of the lookup table file
+find_package(TinyGLTF REQUIRED)  # Debian ships it as a shared library

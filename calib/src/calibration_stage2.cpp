@@ -40,7 +40,7 @@ Result<json> read_json(const std::filesystem::path& file) {
 
 // The projector's coverage: green where the table has an entry, red for holes inside the
 // covered area, black outside it. Also gives the hole fraction.
-cv::Mat coverage_picture(const LookupTable& lut, double& hole_fraction) {
+cv::Mat coverage_picture(const LookupTable& lut, double& hole_fraction, double& largest_hole_fraction) {
   const ImageSize size = lut.projector_size();
   cv::Mat mask(size.height, size.width, CV_8UC1, cv::Scalar(0));
   for (int y = 0; y < size.height; ++y) {
@@ -63,6 +63,11 @@ cv::Mat coverage_picture(const LookupTable& lut, double& hole_fraction) {
   const cv::Mat holes = filled & ~mask;
   const double area = cv::countNonZero(filled);
   hole_fraction = area > 0 ? cv::countNonZero(holes) / area : 1.0;
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(holes, labels, stats, centroids, 8, CV_32S);
+  int largest_hole = 0;
+  for (int i = 1; i < n; ++i) largest_hole = std::max(largest_hole, stats.at<int>(i, cv::CC_STAT_AREA));
+  largest_hole_fraction = area > 0 ? largest_hole / area : 1.0;
   cv::Mat picture(mask.size(), CV_8UC3, cv::Scalar(0, 0, 0));
   picture.setTo(cv::Scalar(60, 180, 60), mask);
   picture.setTo(cv::Scalar(40, 40, 230), holes);
@@ -104,6 +109,7 @@ json Stage2Result::report() const {
             {"bytes", lut_bytes},
             {"build_s", lut_build_s},
             {"hole_fraction", hole_fraction},
+            {"largest_hole_fraction", largest_hole_fraction},
             {"camera_coverage", camera_coverage}}}};
 }
 
@@ -224,7 +230,7 @@ Result<Stage2Result> run_stage2(const std::filesystem::path& dir, const Stage2Op
     out.camera_coverage.push_back(static_cast<double>(lut->camera_entries(c)) / (static_cast<double>(s.width) * s.height));
   }
   std::filesystem::create_directories(dir / "pictures");
-  const cv::Mat coverage = coverage_picture(*lut, out.hole_fraction);
+  const cv::Mat coverage = coverage_picture(*lut, out.hole_fraction, out.largest_hole_fraction);
   cv::imwrite((dir / "pictures" / "lut_projector_coverage.png").string(), coverage);
   for (int c = 0; c < lut->camera_count(); ++c) {
     cv::imwrite((dir / "pictures" / fmt::format("lut_confidence_{}.png", (*cameras)[static_cast<size_t>(c)].name)).string(),
@@ -233,6 +239,11 @@ Result<Stage2Result> run_stage2(const std::filesystem::path& dir, const Stage2Op
   if (out.hole_fraction > options.max_hole_fraction) {
     out.failures.push_back(fmt::format("lut: {:.1f} % of the covered projector area has no surface (holes); at most {:.1f} %",
                                        100 * out.hole_fraction, 100 * options.max_hole_fraction));
+  }
+  if (out.largest_hole_fraction > options.max_largest_hole_fraction) {
+    out.failures.push_back(fmt::format("lut: a hole of {:.1f} % of the covered projector area; at most {:.1f} % "
+                                       "(see pictures/lut_projector_coverage.png)",
+                                       100 * out.largest_hole_fraction, 100 * options.max_largest_hole_fraction));
   }
   if (lut->projector_entries() == 0) out.failures.push_back("lut: the projector reaches no point of the surface");
 

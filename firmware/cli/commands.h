@@ -14,5 +14,6 @@ void add_board_commands(CLI::App& app, int& result);
 void add_mesh_commands(CLI::App& app, int& result);
 void add_sim_commands(CLI::App& app, int& result);
 void add_calibrate_commands(CLI::App& app, int& result);
+void add_lut_commands(CLI::App& app, int& result);  // lut info|export, export
 
 }  // namespace touchshell::cli

@@ -192,5 +192,25 @@ TEST(CameraModel, CreateNamesTheBadValue) {
   EXPECT_TRUE(CameraModel::create({640, 480}, {500, 500, 320, 240}));
 }
 
+
+TEST(GlProjection, LandsWhereThePinholeProjects) {
+  const CameraModel model({1920, 1080}, {2000, 1990, 970.3, 520.8});
+  const Eigen::Matrix4d p = gl_projection(model, 10, 2000);
+  for (const Eigen::Vector3d& x : {Eigen::Vector3d(0, 0, 300), Eigen::Vector3d(-120, 40, 350), Eigen::Vector3d(90, -60, 1500)}) {
+    const Eigen::Vector4d clip = p * Eigen::Vector4d(x.x(), -x.y(), -x.z(), 1);
+    const Eigen::Vector3d ndc = clip.head<3>() / clip.w();
+    const Eigen::Vector2d pixel((ndc.x() + 1) / 2 * 1920 - 0.5, (1 - ndc.y()) / 2 * 1080 - 0.5);
+    const Eigen::Vector2d expected = *model.project(x);
+    EXPECT_NEAR(pixel.x(), expected.x(), 1e-9);
+    EXPECT_NEAR(pixel.y(), expected.y(), 1e-9);
+    EXPECT_GT(ndc.z(), -1);
+    EXPECT_LT(ndc.z(), 1);
+  }
+  // The near and far planes map to the ends of the depth range.
+  const Eigen::Vector4d at_near = p * Eigen::Vector4d(0, 0, -10, 1), at_far = p * Eigen::Vector4d(0, 0, -2000, 1);
+  EXPECT_NEAR(at_near.z() / at_near.w(), -1, 1e-9);
+  EXPECT_NEAR(at_far.z() / at_far.w(), 1, 1e-9);
+}
+
 }  // namespace
 }  // namespace touchshell

@@ -177,4 +177,18 @@ bool CameraModel::contains(const Eigen::Vector2d& pixel) const {
          pixel.y() < size_.height - 0.5;
 }
 
+Eigen::Matrix4d gl_projection(const CameraModel& model, double near, double far) {
+  const auto& k = model.intrinsics();
+  const double w = model.size().width, h = model.size().height;
+  Eigen::Matrix4d p = Eigen::Matrix4d::Zero();
+  p(0, 0) = 2 * k.fx / w;
+  p(0, 2) = 1 - 2 * (k.cx + 0.5) / w;
+  p(1, 1) = 2 * k.fy / h;
+  p(1, 2) = 2 * (k.cy + 0.5) / h - 1;
+  p(2, 2) = -(far + near) / (far - near);
+  p(2, 3) = -2 * far * near / (far - near);
+  p(3, 2) = -1;
+  return p;
+}
+
 }  // namespace touchshell

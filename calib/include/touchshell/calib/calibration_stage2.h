@@ -24,7 +24,12 @@ struct Stage2Options {
   LutBuildOptions lut_options;
   // Quality gates.
   double max_projector_rms_px = 1.0;
-  double max_hole_fraction = 0.05;  // of the covered projector area, pixels without an entry
+  // Holes: pixels without an entry inside the covered projector area. A calibration that
+  // lost a cheek (about a tenth of a face) must fail. The thin crevices of a creased shell,
+  // where no smooth surface can be measured, may pass: Suzanne's brows and eye sockets make
+  // 11 % in all, the largest 2.4 %. Both show in pictures/lut_projector_coverage.png.
+  double max_hole_fraction = 0.15;
+  double max_largest_hole_fraction = 0.05;
   double max_projector_distance_mm = 3000;
 };
 
@@ -32,7 +37,7 @@ struct Stage2Result {
   ProjectorCalibration projector;
   double projector_s = 0, lut_build_s = 0;
   size_t lut_bytes = 0;
-  double hole_fraction = 0;
+  double hole_fraction = 0, largest_hole_fraction = 0;
   std::vector<double> camera_coverage;  // per camera: the fraction of its pixels with an entry
   std::vector<std::string> failures;    // the gates that failed, with reasons
   nlohmann::json report() const;        // the report.json keys: projector, lut

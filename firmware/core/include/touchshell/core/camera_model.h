@@ -86,6 +86,12 @@ class CameraModel {
   double max_radius_squared_ = std::numeric_limits<double>::infinity();
 };
 
+// The OpenGL projection matrix that matches a pinhole's K (lens distortion aside) for a
+// camera looking down -z with y up: clip = P * (x, -y, -z, 1) of a point in this camera's
+// frame. Pixel (0, 0)'s centre maps to the centre of the top-left pixel of the viewport; an
+// off-centre principal point becomes an off-axis frustum. near and far in the point's units.
+Eigen::Matrix4d gl_projection(const CameraModel& model, double near, double far);
+
 // The first s = r^2 > 0 where d/dr [r (1 + k1 s + k2 s^2 + k3 s^3)] = 1 + 3 k1 s + 5 k2 s^2
 // + 7 k3 s^3 reaches zero; infinity if it never does. Pure; exposed for tests.
 double max_monotonic_radius_squared(const Distortion& distortion);
