@@ -35,7 +35,7 @@ touchshell_test(sim_tests
   LIBS touchshell_sim touchshell_core opencv_calib3d opencv_imgproc)
 
 touchshell_test(calib_tests
-  SOURCES calib/camera_calibration_test.cpp
+  SOURCES calib/camera_calibration_test.cpp calib/projector_calibration_test.cpp calib/lookup_table_test.cpp
   LIBS touchshell_calib)
 
 touchshell_test(app_tests
@@ -45,7 +45,7 @@ target_compile_definitions(app_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:tou
 add_dependencies(app_tests touchshelld)
 
 touchshell_test(cli_tests
-  SOURCES cli/touchshell_test.cpp cli/calibrate_test.cpp cli/scan_test.cpp cli/sim_snapshot_test.cpp
+  SOURCES cli/touchshell_test.cpp cli/calibrate_test.cpp cli/lut_command_test.cpp cli/scan_test.cpp cli/sim_snapshot_test.cpp
   LIBS touchshell_core touchshell_calib touchshell_sim opencv_imgcodecs)
 target_compile_definitions(cli_tests PRIVATE TOUCHSHELL_TOOL_PATH="$<TARGET_FILE:touchshell>")
 add_dependencies(cli_tests touchshell)

@@ -142,7 +142,10 @@ void add_lut_commands(CLI::App& app, int& result) {
   exp->add_option("--format", *format, "csv")->check(CLI::IsMember({"csv"}))->capture_default_str();
   exp->add_option("--step", *step, "keep every N-th projector pixel each way")->check(CLI::Range(1, 1000))->capture_default_str();
   exp->add_option("--out", *out, "the file to write")->required();
-  exp->callback([export_file, out, step, &result] { result = lut_export(*export_file, *out, *step); });
+  exp->callback([export_file, out, format, step, &result] {
+    (void)format;  // csv is the one format; the option must outlive the parse
+    result = lut_export(*export_file, *out, *step);
+  });
 
   auto dir = std::make_shared<std::string>();
   auto export_out = std::make_shared<std::string>();

@@ -13,14 +13,18 @@ namespace {
 using nlohmann::json;
 using testing::run_program;
 
-// The whole of calibration stage I on the default head: cameras from the jig, then the scan
-// on those cameras, both against the truth.
-TEST(CalibrateCameras, SimBenchMeetsTheBoundsAgainstTheTruth) {
+// The one command on the default head, as a technician runs it: cameras from the jig, the
+// scan, the projector and the lookup table, then every stage against the truth with the
+// bounds of both calibration issues.
+TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   testing::TempDir dir;
   const std::string board = (testing::source_dir() / "board/sim").string();
-  auto calibrate = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "cameras", "--board", board, "--out", dir.path().string()});
+  auto calibrate = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "--board", board, "--out", dir.path().string()});
   ASSERT_EQ(calibrate.exit_code, 0) << calibrate.err;
-  for (const char* file : {"cameras.json", "report.json", "camera_cam0.yml", "camera_cam3.yml"}) {
+  EXPECT_NE(calibrate.err.find("step 4/4"), std::string::npos) << calibrate.err;  // progress on the terminal
+  for (const char* file : {"cameras.json", "camera_cam0.yml", "camera_cam3.yml", "report.json", "lut.bin", "surface.ply",
+                           "calibration.json", "projector_proj0.yml", "pictures/lut_projector_coverage.png",
+                           "pictures/lut_confidence_cam0.png", "pictures/decoded_cam0.png"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / file)) << file;
   }
   const json report = json::parse(testing::read_file(dir / "report.json"));
@@ -28,9 +32,17 @@ TEST(CalibrateCameras, SimBenchMeetsTheBoundsAgainstTheTruth) {
   EXPECT_TRUE(report.at("failures").empty());
   ASSERT_EQ(report.at("cameras").size(), 4u);
   for (const auto& c : report.at("cameras")) {
-    EXPECT_LE(c.at("rms_px").get<double>(), 0.3) << c.at("name");  // the issue's bound
+    EXPECT_LE(c.at("rms_px").get<double>(), 0.3) << c.at("name");
   }
-  EXPECT_TRUE(report.at("timings_s").contains("camera_calibration"));
+  EXPECT_LE(report.at("projector").at("rms_px").get<double>(), 0.5);
+  EXPECT_EQ(report.at("lut").at("file").get<std::string>(), "lut.bin");
+  EXPECT_LE(report.at("lut").at("bytes").get<double>(), 64e6);  // the issue's memory bound
+  EXPECT_EQ(report.at("lut").at("bytes").get<uintmax_t>(), std::filesystem::file_size(dir / "lut.bin"));
+  EXPECT_GT(report.at("lut").at("build_s").get<double>(), 0);
+  for (const char* key : {"capture", "camera_calibration", "scan_capture", "decode", "triangulation_and_surface",
+                          "projector_calibration", "lut_build"}) {
+    EXPECT_TRUE(report.at("timings_s").contains(key)) << key;
+  }
 
   auto eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "calibration", "--board", board, "--calibration", dir.path().string()});
   ASSERT_EQ(eval.exit_code, 0) << eval.err;
@@ -43,13 +55,45 @@ TEST(CalibrateCameras, SimBenchMeetsTheBoundsAgainstTheTruth) {
     EXPECT_LE(c.at("rotation_error_deg").get<double>(), 0.1);
     EXPECT_LE(c.at("translation_error_mm").get<double>(), 0.5);
   }
-
-  auto scan = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "scan", "--board", board, "--calibration", dir.path().string()});
-  ASSERT_EQ(scan.exit_code, 0) << scan.err;
   expect_scan_within_issue_bounds(board, dir.path());
-  const json scan_report = json::parse(testing::read_file(dir / "report.json"));
-  EXPECT_TRUE(scan_report.at("ok").get<bool>());
-  EXPECT_EQ(scan_report.at("cameras").size(), 4u);  // the camera part is kept
+  EXPECT_LE(truth.at("projector").at("focal_error_pct").get<double>(), 1.0) << eval.out;
+  EXPECT_LE(truth.at("projector").at("position_error_mm").get<double>(), 2.0) << eval.out;
+  EXPECT_LE(truth.at("lut").at("cam_to_pro_px").at("median").get<double>(), 0.5) << eval.out;
+  EXPECT_LE(truth.at("lut").at("cam_to_pro_px").at("p95").get<double>(), 1.5) << eval.out;
+  EXPECT_GT(truth.at("lut").at("cam_to_pro_px").at("samples").get<double>(), 100000) << eval.out;
+  EXPECT_LE(truth.at("lut").at("pro_to_gfx_mm").at("mean").get<double>(), 0.5) << eval.out;
+}
+
+// The scanned and the cartoon heads pass every gate of the one command too.
+class CalibrateShell : public ::testing::TestWithParam<std::string> {};
+INSTANTIATE_TEST_SUITE_P(Shells, CalibrateShell, ::testing::Values("sim-igea", "sim-suzanne"),
+                         [](const auto& test_info) { return test_info.param.substr(4); });
+
+TEST_P(CalibrateShell, PassesItsGates) {
+  TOUCHSHELL_REQUIRE_SHARED_MESH(mesh, GetParam().substr(4) + ".obj");
+  testing::TempDir dir;
+  const std::string board = (testing::source_dir() / "board" / GetParam()).string();
+  auto calibrate = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "--board", board, "--out", dir.path().string()});
+  ASSERT_EQ(calibrate.exit_code, 0) << calibrate.out << calibrate.err;
+  const json report = json::parse(testing::read_file(dir / "report.json"));
+  EXPECT_TRUE(report.at("ok").get<bool>()) << report.at("failures").dump();
+}
+
+TEST(Calibrate, NeedsABoardAndAFolder) {
+  auto result = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "--board", (testing::source_dir() / "board/sim").string()});
+  EXPECT_EQ(result.exit_code, 2);
+  EXPECT_NE(result.err.find("--out"), std::string::npos) << result.err;
+}
+
+TEST(Calibrate, StageTwoNeedsTheScanFirst) {
+  testing::TempDir dir;
+  testing::write_file(dir / "cameras.json", R"({"format": 1, "cameras": []})");
+  auto result = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "lut", "--board",
+                             (testing::source_dir() / "board/sim").string(), "--calibration", dir.path().string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_NE(result.err.find("circles.json: cannot read (run the scan first)"), std::string::npos) << result.err;
+  const json report = json::parse(testing::read_file(dir / "report.json"));
+  EXPECT_FALSE(report.at("ok").get<bool>());
 }
 
 TEST(CalibrateCameras, WithoutABoardNeedsTheCheckerboardSize) {
