@@ -24,6 +24,17 @@ if(TOUCHSHELL_SANITIZE)
   add_link_options(-fsanitize=${_sanitize_flag})
 endif()
 
+# Fuzzing (clang only): instrument every touchshell library for libFuzzer and build the
+# fuzz targets in tests/fuzz. toolchain/dev.sh fuzz makes such a build.
+option(TOUCHSHELL_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+if(TOUCHSHELL_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "TOUCHSHELL_FUZZ needs clang (CXX=clang++), not ${CMAKE_CXX_COMPILER_ID}")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Hardware backends. Each defaults to ON when its library is found, and can be switched
 # off; switching one ON without its library is a configure error, not a silent skip.
 find_package(PkgConfig REQUIRED)

@@ -5,6 +5,8 @@
 #   toolchain/dev.sh test  [ctest options]    the whole test suite
 #   toolchain/dev.sh build                    only install and build
 #   toolchain/dev.sh bench core|sim|calib [args]  a benchmark program, printing JSON
+#   toolchain/dev.sh fuzz  [seconds]          the LUT loader under libFuzzer (a clang build
+#                                             in build-fuzz/, seeded with a small table)
 #
 # Environment:
 #   TOUCHSHELL_BUILD_DIR   build folder (default: build/ in the checkout)
@@ -18,14 +20,29 @@ command=${1:-}
 [ $# -gt 0 ] && shift
 
 case "$command" in
-  run|test|build|bench) ;;
+  run|test|build|bench|fuzz) ;;
   *)
-    sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
+    sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
     exit 2
     ;;
 esac
 
 "$root/toolchain/setup-host.sh"
+
+if [ "$command" = fuzz ]; then
+  # A separate clang build with libFuzzer, ASan and UBSan instrumentation, of the loader's
+  # libraries only; seeded with a table built from the simulated rig.
+  seconds=${1:-60}
+  fuzz_build=${TOUCHSHELL_FUZZ_BUILD_DIR:-$root/build-fuzz}
+  CC=clang CXX=clang++ cmake -S "$root" -B "$fuzz_build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DTOUCHSHELL_FUZZ=ON -DBUILD_TESTING=OFF -DTOUCHSHELL_BENCHMARKS=OFF >/dev/null
+  cmake --build "$fuzz_build" --target lut_fuzzer lut_seed
+  corpus="$fuzz_build/lut-corpus"
+  mkdir -p "$corpus"
+  [ -f "$corpus/seed.bin" ] || "$fuzz_build/tests/fuzz/lut_seed" "$corpus/seed.bin"
+  echo "dev: fuzzing the LUT loader for $seconds s"
+  exec "$fuzz_build/tests/fuzz/lut_fuzzer" -max_total_time="$seconds" -max_len=131072 "$corpus"
+fi
 
 build=${TOUCHSHELL_BUILD_DIR:-$root/build}
 config=(-G Ninja -DCMAKE_BUILD_TYPE="${TOUCHSHELL_BUILD_TYPE:-RelWithDebInfo}")

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <mutex>
 #include <thread>
@@ -131,6 +132,14 @@ void parallel_for(int count, unsigned threads, Fn fn) {
 }
 
 }  // namespace
+
+std::vector<uint8_t> with_matching_checksum(std::span<const uint8_t> bytes) {
+  std::vector<uint8_t> out(bytes.begin(), bytes.end());
+  if (out.size() < sizeof(FileHeader)) return out;
+  const uint32_t crc = file_crc(out);
+  std::memcpy(out.data() + offsetof(FileHeader, crc32), &crc, sizeof crc);
+  return out;
+}
 
 struct LookupTable::Impl {
   // Either owned bytes or a read-only mapping of the file.

@@ -241,6 +241,28 @@ TEST_F(LookupTableFile, RejectsTextAndSurvivesRandomDamage) {
     (void)r->projector(0, 0);
   }
   EXPECT_EQ(loaded, 0);  // the checksum catches every change
+  // The same damage with the checksum made to match: the layout checks must refuse what
+  // would read out of bounds, and whatever loads must answer in bounds.
+  int refused = 0;
+  for (int round = 0; round < 300; ++round) {
+    std::vector<uint8_t> bytes = *table_;
+    if (round % 3 == 0) bytes.resize(std::uniform_int_distribution<size_t>(0, bytes.size())(rng));
+    for (int i = 0; i < 1 + round % 4 && !bytes.empty(); ++i) {
+      // The header and the first section's bitmap and rank table, where the layout lives.
+      bytes[std::uniform_int_distribution<size_t>(0, std::min<size_t>(bytes.size() - 1, 4000))(rng)] ^=
+          static_cast<uint8_t>(1 + rng() % 255);
+    }
+    auto r = LookupTable::parse(with_matching_checksum(bytes), "damaged");
+    if (!r) {
+      ++refused;
+      continue;
+    }
+    for (int y = 0; y < r->projector_size().height; y += 7) {
+      for (int x = 0; x < r->projector_size().width; x += 7) (void)r->projector_at({x + 0.5, y + 0.5});
+    }
+    for (int c = 0; c < r->camera_count(); ++c) (void)r->camera_at(c, {10.5, 10.5});
+  }
+  EXPECT_GT(refused, 200);
 }
 
 TEST(LookupTableBuild, RefusesBadInput) {

@@ -77,6 +77,11 @@ struct LutExpectation {
   int cameras = -1;      // -1: any count
 };
 
+// The bytes with the header's checksum rewritten to match them (unchanged when too short to
+// hold a header). For the fuzzer and the tests, which damage a table and want the damage to
+// reach the layout checks behind the checksum.
+std::vector<uint8_t> with_matching_checksum(std::span<const uint8_t> bytes);
+
 class LookupTable {
  public:
   static Result<LookupTable> build(const LutInput& input, const LutBuildOptions& options);
