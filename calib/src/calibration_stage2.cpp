@@ -165,6 +165,10 @@ Result<Stage2Result> run_stage2(const std::filesystem::path& dir, const Stage2Op
   if (surface->normals.size() != surface->positions.size()) surface->normals = vertex_normals(surface->positions, surface->triangles);
 
   Stage2Result out;
+  auto report_progress = [&](const char* step, double percent) {
+    if (options.progress) options.progress({step, percent});
+  };
+  report_progress("projector calibration", 0);
   auto start = std::chrono::steady_clock::now();
   auto projector = calibrate_projector(*points, options.projector, options.projector_options);
   if (!projector) return projector.error();
@@ -220,6 +224,7 @@ Result<Stage2Result> run_stage2(const std::filesystem::path& dir, const Stage2Op
   input.surface = &*surface;
   input.board_id = options.board_id;
   input.calibration_id = calibration_id;
+  report_progress("lookup table", 20);
   start = std::chrono::steady_clock::now();
   auto lut = LookupTable::build(input, options.lut_options);
   if (!lut) return lut.error();
@@ -229,6 +234,7 @@ Result<Stage2Result> run_stage2(const std::filesystem::path& dir, const Stage2Op
     const ImageSize s = lut->camera_size(c);
     out.camera_coverage.push_back(static_cast<double>(lut->camera_entries(c)) / (static_cast<double>(s.width) * s.height));
   }
+  report_progress("coverage pictures", 80);
   std::filesystem::create_directories(dir / "pictures");
   const cv::Mat coverage = coverage_picture(*lut, out.hole_fraction, out.largest_hole_fraction);
   cv::imwrite((dir / "pictures" / "lut_projector_coverage.png").string(), coverage);
@@ -263,6 +269,7 @@ Result<Stage2Result> run_stage2(const std::filesystem::path& dir, const Stage2Op
     return s.error();
   }
   if (auto s = write_file_atomically(dir / "calibration.json", calibration.dump(2) + "\n"); !s) return s.error();
+  report_progress("projector and lookup table done", 100);
   return out;
 }
 

@@ -300,7 +300,7 @@ int calibrate_lut(const std::string& board_path, const std::string& dir_name) {
   options.board_id = board->name;
   options.projector_name = board->projectors[0].name;
   options.projector = board->projectors[0].resolution;
-  fmt::print(stderr, "projector calibration and lookup table ...\n");
+  options.progress = terminal_progress();
   auto stage2 = calib::run_stage2(dir, options);
   nlohmann::json report = read_json_or_empty(dir / "report.json");
   std::vector<std::string> failures = failures_of_other_stages(report, {"projector", "lut"});
@@ -336,7 +336,7 @@ int calibrate_lut(const std::string& board_path, const std::string& dir_name) {
 int calibrate_all(const std::string& board_path, const std::string& out, const std::string& cameras_dir) {
   const auto start = std::chrono::steady_clock::now();
   auto step = [&](int n, const std::string& what) {
-    fmt::print(stderr, "[{:5.1f} s] step {}/4: {}\n", seconds_since(start), n, what);
+    fmt::print(stderr, "[{:5.1f} s] step {}/3: {}\n", seconds_since(start), n, what);
   };
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
@@ -373,8 +373,7 @@ int calibrate_all(const std::string& board_path, const std::string& out, const s
   }
   step(2, "structured-light scan");
   if (int rc = calibrate_scan(board_path, out, "circles"); rc != kExitOk) return rc;
-  step(3, "projector calibration");
-  step(4, "lookup table");
+  step(3, "projector calibration and lookup table");
   const int rc = calibrate_lut(board_path, out);
   fmt::print(stderr, "[{:5.1f} s] calibration {}\n", seconds_since(start), rc == kExitOk ? "done" : "FAILED");
   return rc;

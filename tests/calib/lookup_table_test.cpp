@@ -5,34 +5,15 @@
 #include <fstream>
 #include <random>
 
+#include "bowl_mesh.h"
 #include "test_support.h"
 
 namespace touchshell::calib {
 namespace {
 
-// A dome 60 mm high and 200 mm across at z = 300..360 mm, seen from around the origin.
-TriangleMesh dome() {
-  TriangleMesh m;
-  const int n = 80;
-  for (int j = 0; j <= n; ++j) {
-    for (int i = 0; i <= n; ++i) {
-      const float x = -100.0f + 200.0f * i / n, y = -100.0f + 200.0f * j / n;
-      m.positions.emplace_back(x, y, 360.0f - 60.0f * std::exp(-(x * x + y * y) / (2 * 50.0f * 50.0f)));
-    }
-  }
-  for (int j = 0; j < n; ++j) {
-    for (int i = 0; i < n; ++i) {
-      const auto a = static_cast<uint32_t>(j * (n + 1) + i), b = a + 1, c = a + n + 1, d = c + 1;
-      m.triangles.push_back({a, c, b});
-      m.triangles.push_back({b, c, d});
-    }
-  }
-  m.normals = vertex_normals(m.positions, m.triangles);
-  return m;
-}
-
 struct Rig {
-  TriangleMesh surface = dome();
+  // A dome 60 mm high and 200 mm across at z = 300..360 mm, seen from around the origin.
+  TriangleMesh surface = testing::bowl_mesh(80, 100, 360, 60, 50);
   LutInput input;
   Rig() {
     // cam0 at the origin sees all of the dome; cam1 looks away to the right and sees only

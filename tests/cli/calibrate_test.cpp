@@ -21,7 +21,7 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   const std::string board = (testing::source_dir() / "board/sim").string();
   auto calibrate = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "--board", board, "--out", dir.path().string()});
   ASSERT_EQ(calibrate.exit_code, 0) << calibrate.err;
-  EXPECT_NE(calibrate.err.find("step 4/4"), std::string::npos) << calibrate.err;  // progress on the terminal
+  EXPECT_NE(calibrate.err.find("step 3/3"), std::string::npos) << calibrate.err;  // progress on the terminal
   for (const char* file : {"cameras.json", "camera_cam0.yml", "camera_cam3.yml", "report.json", "lut.bin", "surface.ply",
                            "calibration.json", "projector_proj0.yml", "pictures/lut_projector_coverage.png",
                            "pictures/lut_confidence_cam0.png", "pictures/decoded_cam0.png"}) {

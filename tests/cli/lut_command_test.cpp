@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "bowl_mesh.h"
 #include "test_support.h"
 #include "touchshell/calib/camera_files.h"
 #include "touchshell/calib/lookup_table.h"
@@ -24,21 +25,7 @@ struct SmallCalibration {
   size_t projector_entries = 0;
 
   SmallCalibration() {
-    const int n = 40;
-    for (int j = 0; j <= n; ++j) {
-      for (int i = 0; i <= n; ++i) {
-        const float x = -100.0f + 5.0f * i, y = -100.0f + 5.0f * j;
-        surface.positions.emplace_back(x, y, 340.0f - 40.0f * std::exp(-(x * x + y * y) / 5000.0f));
-      }
-    }
-    for (int j = 0; j < n; ++j) {
-      for (int i = 0; i < n; ++i) {
-        const auto a = static_cast<uint32_t>(j * (n + 1) + i);
-        surface.triangles.push_back({a, a + n + 1, a + 1});
-        surface.triangles.push_back({a + 1, a + n + 1, a + n + 2});
-      }
-    }
-    surface.normals = vertex_normals(surface.positions, surface.triangles);
+    surface = testing::bowl_mesh(40, 100, 340, 40, 50);
     input.cameras.push_back({"left", CameraModel({160, 120}, {150, 150, 79.5, 59.5}), Rigid3d()});
     input.cameras.push_back({"right", CameraModel({160, 120}, {300, 300, 79.5, 59.5}),
                              camera_from_world_look_at({60, 0, 0}, {90, 0, 300}, {0, -1, 0})});

@@ -5,3 +5,4 @@ target_link_options(lut_fuzzer PRIVATE -fsanitize=fuzzer)
 
 add_executable(lut_seed lut_seed.cpp)
 target_link_libraries(lut_seed PRIVATE touchshell_calib touchshell_warnings)
+target_include_directories(lut_seed PRIVATE "${PROJECT_SOURCE_DIR}/tests/support")

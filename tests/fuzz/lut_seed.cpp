@@ -1,9 +1,9 @@
 // Writes a small, valid lookup table for the fuzzer to start from: a bowl seen by two small
 // cameras and a small projector (a table of the real rig is 37 MB, too slow to mutate).
 //   lut_seed OUT.bin
-#include <cmath>
 #include <cstdio>
 
+#include "bowl_mesh.h"
 #include "touchshell/calib/lookup_table.h"
 
 int main(int argc, char** argv) {
@@ -12,22 +12,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: lut_seed OUT.bin\n");
     return 2;
   }
-  TriangleMesh bowl;
-  const int n = 20;
-  for (int j = 0; j <= n; ++j) {
-    for (int i = 0; i <= n; ++i) {
-      const float x = -100.0f + 10.0f * i, y = -100.0f + 10.0f * j;
-      bowl.positions.emplace_back(x, y, 340.0f - 40.0f * std::exp(-(x * x + y * y) / 5000.0f));
-    }
-  }
-  for (int j = 0; j < n; ++j) {
-    for (int i = 0; i < n; ++i) {
-      const auto a = static_cast<uint32_t>(j * (n + 1) + i);
-      bowl.triangles.push_back({a, a + n + 1, a + 1});
-      bowl.triangles.push_back({a + 1, a + n + 1, a + n + 2});
-    }
-  }
-  bowl.normals = vertex_normals(bowl.positions, bowl.triangles);
+  TriangleMesh bowl = testing::bowl_mesh(20, 100, 340, 40, 50);
   calib::LutInput input;
   input.cameras.push_back({"a", CameraModel({40, 30}, {40, 40, 19.5, 14.5}), Rigid3d()});
   input.cameras.push_back({"b", CameraModel({40, 30}, {60, 60, 19.5, 14.5}),

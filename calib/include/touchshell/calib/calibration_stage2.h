@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "touchshell/calib/camera_capture.h"
 #include "touchshell/calib/camera_files.h"
 #include "touchshell/calib/lookup_table.h"
 #include "touchshell/calib/projector_calibration.h"
@@ -31,6 +32,7 @@ struct Stage2Options {
   double max_hole_fraction = 0.15;
   double max_largest_hole_fraction = 0.05;
   double max_projector_distance_mm = 3000;
+  ProgressFn progress;  // optional: projector calibration, lookup table, pictures
 };
 
 struct Stage2Result {
