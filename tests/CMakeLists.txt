@@ -24,6 +24,7 @@ touchshell_test(core_tests
     core/board_test.cpp
     core/camera_model_test.cpp
     core/log_test.cpp
+    core/lookup_table_test.cpp
     core/mesh_test.cpp
     core/mesh_io_test.cpp
     core/ray_caster_test.cpp
@@ -35,7 +36,7 @@ touchshell_test(sim_tests
   LIBS touchshell_sim touchshell_core opencv_calib3d opencv_imgproc)
 
 touchshell_test(calib_tests
-  SOURCES calib/camera_calibration_test.cpp calib/projector_calibration_test.cpp calib/lookup_table_test.cpp
+  SOURCES calib/camera_calibration_test.cpp calib/projector_calibration_test.cpp calib/lut_builder_test.cpp
   LIBS touchshell_calib)
 
 touchshell_test(app_tests

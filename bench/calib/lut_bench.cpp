@@ -8,7 +8,7 @@
 #include <filesystem>
 
 #include "scan_fixture.h"
-#include "touchshell/calib/lookup_table.h"
+#include "touchshell/calib/lut_builder.h"
 
 namespace touchshell::calib {
 namespace {
@@ -44,7 +44,7 @@ void BM_LutBuild(benchmark::State& state) {
   LutFixture& f = lut_fixture();
   size_t bytes = 0;
   for (auto _ : state) {
-    auto lut = LookupTable::build(f.input, {.threads = static_cast<unsigned>(state.range(0))});
+    auto lut = build_lookup_table(f.input, {.threads = static_cast<unsigned>(state.range(0))});
     bytes = lut ? lut->bytes().size() : 0;
     benchmark::DoNotOptimize(bytes);
   }
@@ -56,7 +56,7 @@ BENCHMARK(BM_LutBuild)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTi
 void BM_LutLoad(benchmark::State& state) {
   LutFixture& f = lut_fixture();
   const auto file = std::filesystem::temp_directory_path() / ("touchshell-lut-bench-" + std::to_string(getpid()) + ".bin");
-  if (!LookupTable::build(f.input, {})->write(file)) std::exit(1);
+  if (!build_lookup_table(f.input, {})->write(file)) std::exit(1);
   for (auto _ : state) {
     auto lut = LookupTable::load(file, {"sim", 4});
     benchmark::DoNotOptimize(lut->projector_entries());
@@ -67,7 +67,7 @@ BENCHMARK(BM_LutLoad)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_LutQueries(benchmark::State& state) {
   static const LookupTable& lut = *[] {
-    auto built = LookupTable::build(lut_fixture().input, {});
+    auto built = build_lookup_table(lut_fixture().input, {});
     if (!built) std::exit(1);
     return new LookupTable(std::move(*built));
   }();

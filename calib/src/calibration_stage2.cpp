@@ -226,7 +226,7 @@ Result<Stage2Result> run_stage2(const std::filesystem::path& dir, const Stage2Op
   input.calibration_id = calibration_id;
   report_progress("lookup table", 20);
   start = std::chrono::steady_clock::now();
-  auto lut = LookupTable::build(input, options.lut_options);
+  auto lut = build_lookup_table(input, options.lut_options);
   if (!lut) return lut.error();
   out.lut_build_s = seconds_since(start);
   out.lut_bytes = lut->bytes().size();

@@ -463,7 +463,7 @@ int eval_calibration(const std::string& board_path, const std::string& dir) {
                         {"rotation_error_deg", pe.rotation_error_deg}};
     fmt::print("projector: focal {:.3f} %, position {:.2f} mm, principal point {:.2f} px, rotation {:.3f} deg\n",
                pe.focal_error_pct, pe.position_error_mm, pe.principal_point_error_px, pe.rotation_error_deg);
-    auto lut = calib::LookupTable::load(folder / "lut.bin", {board->name, static_cast<int>(board->cameras.size())});
+    auto lut = LookupTable::load(folder / "lut.bin", {board->name, static_cast<int>(board->cameras.size())});
     if (!lut) {
       fmt::print(stderr, "{}\n", lut.error().message);
       return kExitFailure;

@@ -8,7 +8,8 @@
 #include "commands.h"
 #include "touchshell/calib/calibration_stage2.h"
 #include "touchshell/calib/exports.h"
-#include "touchshell/calib/lookup_table.h"
+#include "touchshell/calib/lut_builder.h"
+#include "touchshell/core/lookup_table.h"
 #include "touchshell/core/atomic_file.h"
 #include "touchshell/core/mesh_io.h"
 
@@ -35,7 +36,7 @@ std::vector<std::string> camera_names(const std::filesystem::path& lut_file, int
 }
 
 int lut_info(const std::string& file) {
-  auto lut = calib::LookupTable::load(file);
+  auto lut = LookupTable::load(file);
   if (!lut) {
     fmt::print(stderr, "{}\n", lut.error().message);
     return kExitFailure;
@@ -54,7 +55,7 @@ int lut_info(const std::string& file) {
 }
 
 int lut_export(const std::string& file, const std::string& out, int step) {
-  auto lut = calib::LookupTable::load(file);
+  auto lut = LookupTable::load(file);
   if (!lut) {
     fmt::print(stderr, "{}\n", lut.error().message);
     return kExitFailure;

@@ -1,4 +1,5 @@
-# firmware/core: geometry, camera model, meshes, ray casting, board files, logging, errors.
+# firmware/core: geometry, camera model, meshes, ray casting, the lookup table, board files,
+# logging, errors.
 foreach(_backend IN LISTS TOUCHSHELL_HW_BACKENDS)
   if(TOUCHSHELL_WITH_${_backend})
     set(TS_BUILT_${_backend} true)
@@ -14,6 +15,7 @@ touchshell_library(touchshell_core LAYER core
     src/board.cpp
     src/camera_model.cpp
     src/log.cpp
+    src/lookup_table.cpp
     src/mesh.cpp
     src/mesh_io.cpp
     src/ply_format.cpp
@@ -21,4 +23,4 @@ touchshell_library(touchshell_core LAYER core
     src/rigid_transform.cpp
     "${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp"
   PUBLIC_DEPS Eigen3::Eigen spdlog::spdlog fmt::fmt nlohmann_json::nlohmann_json
-  PRIVATE_DEPS embree tinyobjloader::tinyobjloader Threads::Threads)
+  PRIVATE_DEPS embree tinyobjloader::tinyobjloader Threads::Threads ZLIB::ZLIB)

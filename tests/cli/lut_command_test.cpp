@@ -7,7 +7,7 @@
 #include "bowl_mesh.h"
 #include "test_support.h"
 #include "touchshell/calib/camera_files.h"
-#include "touchshell/calib/lookup_table.h"
+#include "touchshell/calib/lut_builder.h"
 #include "touchshell/core/mesh_io.h"
 
 namespace touchshell {
@@ -34,7 +34,7 @@ struct SmallCalibration {
     input.surface = &surface;
     input.board_id = "small";
     input.calibration_id = "small-1";
-    auto lut = calib::LookupTable::build(input, {});
+    auto lut = calib::build_lookup_table(input, {});
     if (!lut || !lut->write(dir / "lut.bin")) throw std::runtime_error("cannot build the small table");
     projector_entries = lut->projector_entries();
     json cameras = json::array();

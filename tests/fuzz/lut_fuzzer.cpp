@@ -8,12 +8,12 @@
 #include <cstdint>
 #include <vector>
 
-#include "touchshell/calib/lookup_table.h"
+#include "touchshell/core/lookup_table.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::vector<uint8_t> bytes(data, data + size);
-  if (size > 0 && (data[size - 1] & 1) != 0) bytes = touchshell::calib::with_matching_checksum(bytes);
-  auto lut = touchshell::calib::LookupTable::parse(bytes, "fuzz");
+  if (size > 0 && (data[size - 1] & 1) != 0) bytes = touchshell::with_matching_checksum(bytes);
+  auto lut = touchshell::LookupTable::parse(bytes, "fuzz");
   if (!lut) return 0;
   // A table that loads must answer every query within bounds.
   const auto p = lut->projector_size();

@@ -4,7 +4,7 @@
 #include <cstdio>
 
 #include "bowl_mesh.h"
-#include "touchshell/calib/lookup_table.h"
+#include "touchshell/calib/lut_builder.h"
 
 int main(int argc, char** argv) {
   using namespace touchshell;
@@ -21,7 +21,7 @@ int main(int argc, char** argv) {
   input.surface = &bowl;
   input.board_id = "seed";
   input.calibration_id = "seed";
-  auto lut = calib::LookupTable::build(input, {});
+  auto lut = calib::build_lookup_table(input, {});
   if (!lut) {
     std::fprintf(stderr, "%s\n", lut.error().message.c_str());
     return 1;

@@ -143,7 +143,7 @@ ProjectorError projector_errors(const CameraModel& model, const Rigid3d& project
   return e;
 }
 
-LutError lut_errors(const calib::LookupTable& lut, const sim::Truth& truth) {
+LutError lut_errors(const LookupTable& lut, const sim::Truth& truth) {
   LutError out;
   auto shell = RayCaster::create(truth.surface_rig());
   if (!shell) return out;

@@ -12,7 +12,7 @@
 
 #include "touchshell/calib/camera_capture.h"
 #include "touchshell/calib/camera_files.h"
-#include "touchshell/calib/lookup_table.h"
+#include "touchshell/calib/lut_builder.h"
 #include "touchshell/calib/projector_calibration.h"
 
 namespace touchshell::calib {

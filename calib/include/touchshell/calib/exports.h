@@ -9,7 +9,7 @@
 #include <ostream>
 #include <vector>
 
-#include "touchshell/calib/lookup_table.h"
+#include "touchshell/calib/lut_builder.h"
 #include "touchshell/core/mesh.h"
 
 namespace touchshell::calib {

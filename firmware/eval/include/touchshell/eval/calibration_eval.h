@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "touchshell/calib/camera_files.h"
-#include "touchshell/calib/lookup_table.h"
+#include "touchshell/core/lookup_table.h"
 #include "touchshell/calib/patterns.h"
 #include "touchshell/core/mesh.h"
 
@@ -59,7 +59,7 @@ struct LutError {
   double pro_to_gfx_mean_mm = 0, pro_to_gfx_p95_mm = 0;
   size_t pro_to_gfx_samples = 0;
 };
-LutError lut_errors(const calib::LookupTable& lut, const sim::Truth& truth);
+LutError lut_errors(const LookupTable& lut, const sim::Truth& truth);
 
 // Matches cameras by name. An estimated camera with no true counterpart is an error.
 Result<std::vector<CameraError>> camera_errors(const std::vector<calib::CameraFileEntry>& estimated,

@@ -1,4 +1,4 @@
-#include "touchshell/calib/lookup_table.h"
+#include "touchshell/core/lookup_table.h"
 
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -13,14 +13,12 @@
 #include <cstddef>
 #include <cstring>
 #include <mutex>
-#include <thread>
 #include <unordered_map>
 
 #include "touchshell/core/atomic_file.h"
 #include "touchshell/core/log.h"
-#include "touchshell/core/ray_caster.h"
 
-namespace touchshell::calib {
+namespace touchshell {
 namespace {
 
 spdlog::logger& logger() {
@@ -112,23 +110,6 @@ uint32_t file_crc(std::span<const uint8_t> bytes) {
     at += n;
   }
   return static_cast<uint32_t>(crc);
-}
-
-// Runs fn(begin, end) over [0, count) split across threads.
-template <typename Fn>
-void parallel_for(int count, unsigned threads, Fn fn) {
-  threads = std::max(1u, std::min<unsigned>(threads, static_cast<unsigned>(std::max(1, count))));
-  if (threads == 1) {
-    fn(0, count);
-    return;
-  }
-  std::vector<std::jthread> workers;
-  const int chunk = (count + static_cast<int>(threads) - 1) / static_cast<int>(threads);
-  for (unsigned t = 1; t < threads; ++t) {
-    const int begin = std::min(count, static_cast<int>(t) * chunk), end = std::min(count, begin + chunk);
-    workers.emplace_back([&fn, begin, end] { fn(begin, end); });
-  }
-  fn(0, std::min(count, chunk));
 }
 
 }  // namespace
@@ -238,13 +219,6 @@ struct LookupTable::Impl {
   }
 };
 
-Status LutBuildOptions::check() const {
-  if (!(visibility_tolerance_mm > 0 && visibility_tolerance_mm < 100)) {
-    return make_error("lut: visibility_tolerance_mm must be in (0, 100)");
-  }
-  return {};
-}
-
 LookupTable::LookupTable(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 LookupTable::LookupTable(LookupTable&&) noexcept = default;
 LookupTable& LookupTable::operator=(LookupTable&&) noexcept = default;
@@ -257,234 +231,131 @@ Result<std::unique_ptr<LookupTable::Impl>> check_layout(std::unique_ptr<LookupTa
 
 }  // namespace
 
-Result<LookupTable> LookupTable::build(const LutInput& input, const LutBuildOptions& options) {
-  if (auto s = options.check(); !s) return s.error();
-  if (input.surface == nullptr) return make_error("lut: no surface to build on");
-  if (input.cameras.empty() || input.cameras.size() > kMaxLutCameras) {
-    return make_error(fmt::format("lut: {} cameras; 1 to {} are supported", input.cameras.size(), kMaxLutCameras));
+Result<LookupTable> LookupTable::assemble(const LutContents& in) {
+  const size_t cameras = in.cameras.size();
+  if (cameras < 1 || cameras > kMaxLutCameras || in.camera_samples.size() != cameras) {
+    return make_error(fmt::format("lut: {} cameras; 1 to {} are supported, each with its samples", cameras, kMaxLutCameras));
   }
-  if (input.board_id.size() >= kIdBytes || input.calibration_id.size() >= kIdBytes) {
+  if (in.board_id.size() >= kIdBytes || in.calibration_id.size() >= kIdBytes) {
     return make_error(fmt::format("lut: board and calibration IDs must be shorter than {} bytes", kIdBytes));
   }
-  auto caster = RayCaster::create(*input.surface);
-  if (!caster) return make_error("lut: " + caster.error().message);
-  const unsigned threads = options.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : options.threads;
-  const float tolerance = options.visibility_tolerance_mm;
-  const size_t cameras = input.cameras.size();
-
-  // Whether `point` is the first surface point on the way from `centre`.
-  auto visible_batch = [&](const std::vector<Eigen::Vector3f>& centres, const std::vector<Eigen::Vector3f>& points,
-                           std::vector<bool>& out) {
-    std::vector<Ray> rays(points.size());
-    std::vector<float> lengths(points.size());
-    for (size_t i = 0; i < points.size(); ++i) {
-      const Eigen::Vector3f d = points[i] - centres[i];
-      lengths[i] = d.norm();
-      rays[i] = Ray{centres[i], d / lengths[i], 0.0f, lengths[i] + 1.0f};
-    }
-    std::vector<RayHit> hits(rays.size());
-    caster->cast(rays, hits, {.threads = 1, .coherent = false});
-    out.resize(points.size());
-    for (size_t i = 0; i < points.size(); ++i) out[i] = hits[i].hit && hits[i].distance >= lengths[i] - tolerance;
-  };
-
-  struct Space {
-    int width = 0, height = 0;
-    std::vector<uint64_t> bitmap;
-  };
-  std::vector<Space> spaces(kSections);
-  std::vector<std::vector<CameraRecord>> camera_records(cameras);
-  std::vector<ProjectorRecord> projector_records;
-  std::vector<uint16_t> projector_cam2;
-
+  auto side_ok = [](ImageSize s) { return s.width >= 1 && s.height >= 1 && s.width <= kMaxSide && s.height <= kMaxSide; };
+  if (!side_ok(in.projector)) return make_error("lut: projector size out of range");
   int largest_camera_side = 0;
-  for (const auto& c : input.cameras) largest_camera_side = std::max({largest_camera_side, c.model.size().width, c.model.size().height});
-  const ImageSize pro_size = input.projector.model.size();
-  const uint32_t pro2_bits = subpixel_bits(std::max(pro_size.width, pro_size.height));
+  for (const auto& c : in.cameras) {
+    if (!side_ok(c)) return make_error("lut: camera size out of range");
+    largest_camera_side = std::max({largest_camera_side, c.width, c.height});
+  }
+  const uint32_t pro2_bits = subpixel_bits(std::max(in.projector.width, in.projector.height));
   const uint32_t cam2_bits = subpixel_bits(largest_camera_side);
-  const Rigid3d gfx3_from_projector = input.projector.from_gfx3.inverse();
-  const Eigen::Vector3f projector_centre = gfx3_from_projector.translation.cast<float>();
 
-  // Per row: the records of that row in pixel order, then concatenated in row order.
-  auto build_space = [&](int width, int height, auto&& row_fn, auto& records_out, auto* extra_out) {
-    using Record = typename std::decay_t<decltype(records_out)>::value_type;
-    std::vector<std::vector<Record>> rows(static_cast<size_t>(height));
-    std::vector<std::vector<uint16_t>> extra_rows(static_cast<size_t>(height));
-    std::vector<std::vector<int>> xs(static_cast<size_t>(height));
-    parallel_for(height, threads, [&](int begin, int end) {
-      for (int y = begin; y < end; ++y) row_fn(y, rows[static_cast<size_t>(y)], xs[static_cast<size_t>(y)], extra_rows[static_cast<size_t>(y)]);
-    });
-    Space space{width, height, std::vector<uint64_t>((static_cast<size_t>(width) * static_cast<size_t>(height) + 63) / 64, 0)};
-    for (int y = 0; y < height; ++y) {
-      for (int x : xs[static_cast<size_t>(y)]) {
-        const uint64_t bit = static_cast<uint64_t>(y) * static_cast<uint64_t>(width) + static_cast<uint64_t>(x);
-        space.bitmap[bit >> 6] |= uint64_t{1} << (bit & 63);
+  // Pixel indices in increasing order and inside the image become the bitmap.
+  auto bitmap_of = [](ImageSize size, const auto& samples, const char* what) -> Result<std::vector<uint64_t>> {
+    const uint64_t pixels = static_cast<uint64_t>(size.width) * static_cast<uint64_t>(size.height);
+    std::vector<uint64_t> bits((pixels + 63) / 64, 0);
+    int64_t previous = -1;
+    for (const auto& [pixel, sample] : samples) {
+      if (pixel >= pixels || static_cast<int64_t>(pixel) <= previous) {
+        return make_error(fmt::format("lut: {} pixel {} is out of order or outside the image", what, pixel));
       }
-      records_out.insert(records_out.end(), rows[static_cast<size_t>(y)].begin(), rows[static_cast<size_t>(y)].end());
-      if (extra_out) extra_out->insert(extra_out->end(), extra_rows[static_cast<size_t>(y)].begin(), extra_rows[static_cast<size_t>(y)].end());
+      previous = pixel;
+      bits[pixel >> 6] |= uint64_t{1} << (pixel & 63);
     }
-    return space;
+    return bits;
+  };
+  auto encode_camera = [&](const CameraSample& c) {
+    CameraRecord r{};
+    for (int k = 0; k < 3; ++k) {
+      r.gfx3[k] = c.gfx3[k];
+      r.normal[k] = encode_unit(c.normal[k]);
+    }
+    r.confidence = static_cast<uint16_t>(std::lround(std::clamp(c.confidence, 0.0f, 1.0f) * 65535.0f));
+    r.pro2[0] = encode_pixel(std::clamp(c.pro2.x(), -0.5f, static_cast<float>(in.projector.width) - 0.5f), pro2_bits);
+    r.pro2[1] = encode_pixel(std::clamp(c.pro2.y(), -0.5f, static_cast<float>(in.projector.height) - 0.5f), pro2_bits);
+    r.region = c.region;
+    return r;
   };
 
-  // Camera pixels: the ray meets the surface; the projector must reach that point.
-  for (size_t c = 0; c < cameras; ++c) {
-    const LutView& view = input.cameras[c];
-    const Rigid3d gfx3_from_camera = view.from_gfx3.inverse();
-    const Eigen::Vector3f centre = gfx3_from_camera.translation.cast<float>();
-    const ImageSize size = view.model.size();
-    auto row_fn = [&](int y, std::vector<CameraRecord>& out, std::vector<int>& xs, std::vector<uint16_t>&) {
-      std::vector<Ray> rays;
-      std::vector<int> ray_x;
-      for (int x = 0; x < size.width; ++x) {
-        auto ray = view.model.unproject({x, y});
-        if (!ray) continue;
-        rays.push_back(Ray{centre, (gfx3_from_camera.rotation * *ray).cast<float>()});
-        ray_x.push_back(x);
-      }
-      std::vector<RayHit> hits(rays.size());
-      caster->cast(rays, hits, {.threads = 1, .coherent = true});
-      std::vector<Eigen::Vector3f> points, centres;
-      std::vector<CameraRecord> candidates;
-      std::vector<int> candidate_x;
-      for (size_t i = 0; i < rays.size(); ++i) {
-        if (!hits[i].hit) continue;
-        const Eigen::Vector3f p = rays[i].origin + hits[i].distance * rays[i].direction;
-        auto pro = input.projector.model.project(input.projector.from_gfx3 * p.cast<double>());
-        if (!pro || !input.projector.model.contains(*pro)) continue;
-        CameraRecord r{};
-        for (int k = 0; k < 3; ++k) {
-          r.gfx3[k] = p[k];
-          r.normal[k] = encode_unit(hits[i].normal[k]);
-        }
-        r.confidence = static_cast<uint16_t>(std::lround(std::abs(hits[i].normal.dot(rays[i].direction.normalized())) * 65535.0f));
-        r.pro2[0] = encode_pixel(static_cast<float>(pro->x()), pro2_bits);
-        r.pro2[1] = encode_pixel(static_cast<float>(pro->y()), pro2_bits);
-        candidates.push_back(r);
-        candidate_x.push_back(ray_x[i]);
-        points.push_back(p);
-        centres.push_back(projector_centre);
-      }
-      std::vector<bool> visible;
-      visible_batch(centres, points, visible);
-      for (size_t i = 0; i < candidates.size(); ++i) {
-        if (!visible[i]) continue;
-        out.push_back(candidates[i]);
-        xs.push_back(candidate_x[i]);
-      }
-    };
-    spaces[c] = build_space(size.width, size.height, row_fn, camera_records[c], static_cast<std::vector<uint16_t>*>(nullptr));
-  }
-
-  // Projector pixels: the ray meets the surface; each camera that sees the point gets CAM2.
-  {
-    std::vector<Rigid3d> gfx3_from_cameras;
-    for (const auto& c : input.cameras) gfx3_from_cameras.push_back(c.from_gfx3.inverse());
-    auto row_fn = [&](int y, std::vector<ProjectorRecord>& out, std::vector<int>& xs, std::vector<uint16_t>& cam2) {
-      std::vector<Ray> rays;
-      std::vector<int> ray_x;
-      for (int x = 0; x < pro_size.width; ++x) {
-        auto ray = input.projector.model.unproject({x, y});
-        if (!ray) continue;
-        rays.push_back(Ray{projector_centre, (gfx3_from_projector.rotation * *ray).cast<float>()});
-        ray_x.push_back(x);
-      }
-      std::vector<RayHit> hits(rays.size());
-      caster->cast(rays, hits, {.threads = 1, .coherent = true});
-      std::vector<Eigen::Vector3f> points, centres;
-      std::vector<std::pair<size_t, size_t>> owner;  // (record in this row, camera)
-      std::vector<Eigen::Vector2d> pixels;
-      const size_t first = out.size();
-      for (size_t i = 0; i < rays.size(); ++i) {
-        if (!hits[i].hit) continue;
-        const Eigen::Vector3f p = rays[i].origin + hits[i].distance * rays[i].direction;
-        ProjectorRecord r{};
-        for (int k = 0; k < 3; ++k) {
-          r.gfx3[k] = p[k];
-          r.normal[k] = encode_unit(hits[i].normal[k]);
-        }
-        const size_t record = out.size() - first;
-        out.push_back(r);
-        xs.push_back(ray_x[i]);
-        cam2.insert(cam2.end(), 2 * cameras, kNoPixel);
-        for (size_t c = 0; c < cameras; ++c) {
-          auto px = input.cameras[c].model.project(input.cameras[c].from_gfx3 * p.cast<double>());
-          if (!px || !input.cameras[c].model.contains(*px)) continue;
-          points.push_back(p);
-          centres.push_back(gfx3_from_cameras[c].translation.cast<float>());
-          owner.emplace_back(record, c);
-          pixels.push_back(*px);
-        }
-      }
-      std::vector<bool> visible;
-      visible_batch(centres, points, visible);
-      for (size_t i = 0; i < points.size(); ++i) {
-        if (!visible[i]) continue;
-        const auto [record, c] = owner[i];
-        uint16_t* slot = cam2.data() + record * 2 * cameras + 2 * c;
-        slot[0] = encode_pixel(static_cast<float>(pixels[i].x()), cam2_bits);
-        slot[1] = encode_pixel(static_cast<float>(pixels[i].y()), cam2_bits);
-      }
-    };
-    spaces[kProjectorSection] = build_space(pro_size.width, pro_size.height, row_fn, projector_records, &projector_cam2);
-  }
-
-  // Serialise.
   FileHeader h{};
   std::memcpy(h.magic, kMagic, sizeof kMagic);
   h.version = kLutVersion;
   h.header_bytes = sizeof(FileHeader);
   h.camera_count = static_cast<uint32_t>(cameras);
-  h.projector_width = static_cast<uint32_t>(pro_size.width);
-  h.projector_height = static_cast<uint32_t>(pro_size.height);
+  h.projector_width = static_cast<uint32_t>(in.projector.width);
+  h.projector_height = static_cast<uint32_t>(in.projector.height);
   for (size_t c = 0; c < cameras; ++c) {
-    h.camera_width[c] = static_cast<uint32_t>(input.cameras[c].model.size().width);
-    h.camera_height[c] = static_cast<uint32_t>(input.cameras[c].model.size().height);
+    h.camera_width[c] = static_cast<uint32_t>(in.cameras[c].width);
+    h.camera_height[c] = static_cast<uint32_t>(in.cameras[c].height);
   }
   h.pro2_subpixel_bits = pro2_bits;
   h.cam2_subpixel_bits = cam2_bits;
-  std::strncpy(h.board_id, input.board_id.c_str(), kIdBytes - 1);
-  std::strncpy(h.calibration_id, input.calibration_id.c_str(), kIdBytes - 1);
+  std::strncpy(h.board_id, in.board_id.c_str(), kIdBytes - 1);
+  std::strncpy(h.calibration_id, in.calibration_id.c_str(), kIdBytes - 1);
+
+  std::vector<std::vector<uint64_t>> bitmaps(kSections);
+  for (size_t c = 0; c < cameras; ++c) {
+    auto b = bitmap_of(in.cameras[c], in.camera_samples[c], "camera");
+    if (!b) return b.error();
+    bitmaps[c] = std::move(*b);
+  }
+  {
+    auto b = bitmap_of(in.projector, in.projector_samples, "projector");
+    if (!b) return b.error();
+    bitmaps[kProjectorSection] = std::move(*b);
+  }
   size_t at = align8(sizeof(FileHeader));
-  auto section_bytes = [&](int s) {
-    const Space& sp = spaces[static_cast<size_t>(s)];
-    const size_t entries = s == kProjectorSection ? projector_records.size() : camera_records[static_cast<size_t>(s)].size();
-    size_t n = sp.bitmap.size() * 8 + align8(sp.bitmap.size() * 4);
-    n += s == kProjectorSection ? align8(entries * sizeof(ProjectorRecord)) + align8(entries * cameras * 4)
-                                : align8(entries * sizeof(CameraRecord));
-    return std::pair<size_t, size_t>{n, entries};
-  };
-  std::vector<int> used_sections;
-  for (size_t c = 0; c < cameras; ++c) used_sections.push_back(static_cast<int>(c));
-  used_sections.push_back(kProjectorSection);
-  for (int s : used_sections) {
-    const auto [n, entries] = section_bytes(s);
-    h.sections[s] = {at, spaces[static_cast<size_t>(s)].bitmap.size(), entries};
-    at += n;
+  std::vector<int> used;
+  for (size_t c = 0; c < cameras; ++c) used.push_back(static_cast<int>(c));
+  used.push_back(kProjectorSection);
+  for (int s : used) {
+    const size_t words = bitmaps[static_cast<size_t>(s)].size();
+    const size_t entries = s == kProjectorSection ? in.projector_samples.size() : in.camera_samples[static_cast<size_t>(s)].size();
+    h.sections[s] = {at, words, entries};
+    at += words * 8 + align8(words * 4);
+    at += s == kProjectorSection ? align8(entries * sizeof(ProjectorRecord)) + align8(entries * cameras * 4)
+                                 : align8(entries * sizeof(CameraRecord));
   }
   h.file_bytes = at;
   auto impl = std::make_unique<Impl>();
   impl->owned.assign(at, 0);
   uint8_t* out = impl->owned.data();
-  for (int s : used_sections) {
-    const Space& sp = spaces[static_cast<size_t>(s)];
+  for (int s : used) {
+    const auto& bits = bitmaps[static_cast<size_t>(s)];
     uint8_t* p = out + h.sections[s].offset;
-    std::memcpy(p, sp.bitmap.data(), sp.bitmap.size() * 8);
-    p += sp.bitmap.size() * 8;
-    std::vector<uint32_t> rank(sp.bitmap.size());
+    std::memcpy(p, bits.data(), bits.size() * 8);
+    p += bits.size() * 8;
     uint32_t total = 0;
-    for (size_t w = 0; w < sp.bitmap.size(); ++w) {
-      rank[w] = total;
-      total += static_cast<uint32_t>(std::popcount(sp.bitmap[w]));
+    for (size_t w = 0; w < bits.size(); ++w) {
+      std::memcpy(p + 4 * w, &total, 4);
+      total += static_cast<uint32_t>(std::popcount(bits[w]));
     }
-    std::memcpy(p, rank.data(), rank.size() * 4);
-    p += align8(rank.size() * 4);
+    p += align8(bits.size() * 4);
     if (s == kProjectorSection) {
-      std::memcpy(p, projector_records.data(), projector_records.size() * sizeof(ProjectorRecord));
-      p += align8(projector_records.size() * sizeof(ProjectorRecord));
-      std::memcpy(p, projector_cam2.data(), projector_cam2.size() * 2);
+      uint8_t* cam2 = p + align8(in.projector_samples.size() * sizeof(ProjectorRecord));
+      for (size_t i = 0; i < in.projector_samples.size(); ++i) {
+        const ProjectorSample& ps = in.projector_samples[i].second;
+        ProjectorRecord r{};
+        for (int k = 0; k < 3; ++k) {
+          r.gfx3[k] = ps.gfx3[k];
+          r.normal[k] = encode_unit(ps.normal[k]);
+        }
+        r.region = ps.region;
+        std::memcpy(p + i * sizeof r, &r, sizeof r);
+        for (size_t c = 0; c < cameras; ++c) {
+          uint16_t xy[2] = {kNoPixel, kNoPixel};
+          if (const auto& px = ps.cam2[c]) {
+            xy[0] = encode_pixel(std::clamp(px->x(), -0.5f, static_cast<float>(in.cameras[c].width) - 0.5f), cam2_bits);
+            xy[1] = encode_pixel(std::clamp(px->y(), -0.5f, static_cast<float>(in.cameras[c].height) - 0.5f), cam2_bits);
+          }
+          std::memcpy(cam2 + (i * cameras + c) * 4, xy, 4);
+        }
+      }
     } else {
-      const auto& records = camera_records[static_cast<size_t>(s)];
-      std::memcpy(p, records.data(), records.size() * sizeof(CameraRecord));
+      const auto& samples = in.camera_samples[static_cast<size_t>(s)];
+      for (size_t i = 0; i < samples.size(); ++i) {
+        const CameraRecord r = encode_camera(samples[i].second);
+        std::memcpy(p + i * sizeof r, &r, sizeof r);
+      }
     }
   }
   std::memcpy(out, &h, sizeof h);
@@ -492,10 +363,8 @@ Result<LookupTable> LookupTable::build(const LutInput& input, const LutBuildOpti
   std::memcpy(out, &h, sizeof h);
   impl->data = impl->owned.data();
   impl->size = impl->owned.size();
-  auto checked = check_layout(std::move(impl), "lut (built)", {});
+  auto checked = check_layout(std::move(impl), "lut (assembled)", {});
   if (!checked) return checked.error();
-  logger().info("lut: {} bytes; projector {} of {} pixels covered", at, projector_records.size(),
-                static_cast<size_t>(pro_size.width) * static_cast<size_t>(pro_size.height));
   return LookupTable(std::move(*checked));
 }
 
@@ -618,6 +487,7 @@ Result<LookupTable> LookupTable::load(const std::filesystem::path& file, const L
   impl->data = static_cast<const uint8_t*>(m);
   auto checked = check_layout(std::move(impl), file.string(), expect);
   if (!checked) return checked.error();
+  logger().debug("{}: loaded, board \"{}\", {} bytes", file.string(), (*checked)->header.board_id, (*checked)->size);
   return LookupTable(std::move(*checked));
 }
 
@@ -745,4 +615,4 @@ std::optional<NearestSample> LookupTable::nearest(const Eigen::Vector3f& gfx3, f
   return best;
 }
 
-}  // namespace touchshell::calib
+}  // namespace touchshell

@@ -3,9 +3,10 @@
 // projector pixel, the surface point (GFX3) they share, its normal, and the pixels of the
 // other spaces, found in constant time from any of the three (docs/lut.md).
 //
-// The table lives in one byte buffer whose layout is the file's (lut.bin): built in memory,
-// written whole, and loaded back with mmap after every size, offset and checksum is checked.
-// A table is immutable once made; queries are thread-safe.
+// The table lives in one byte buffer whose layout is the file's (lut.bin): assembled from
+// samples (calibration's builder, calib/lut_builder.h, makes them), written whole, and
+// loaded back with mmap after every size, offset and checksum is checked. A table is
+// immutable once made; queries are thread-safe.
 
 #include <Eigen/Core>
 #include <array>
@@ -18,36 +19,12 @@
 #include <vector>
 
 #include "touchshell/core/camera_model.h"
-#include "touchshell/core/mesh.h"
 #include "touchshell/core/result.h"
-#include "touchshell/core/rigid_transform.h"
 
-namespace touchshell::calib {
+namespace touchshell {
 
 inline constexpr int kMaxLutCameras = 8;
 inline constexpr uint32_t kLutVersion = 1;
-
-struct LutView {
-  std::string name;
-  CameraModel model;
-  Rigid3d from_gfx3;  // camera_from_gfx3 or projector_from_gfx3
-};
-
-struct LutInput {
-  std::vector<LutView> cameras;
-  LutView projector;
-  const TriangleMesh* surface = nullptr;  // the dense surface in GFX3, with normals
-  std::string board_id;        // the board's name: a table only loads for its own board
-  std::string calibration_id;  // names the calibration it came from
-};
-
-struct LutBuildOptions {
-  unsigned threads = 0;  // 0: one per hardware thread
-  // A point counts as visible from a camera or the projector when the ray toward it meets
-  // the surface no nearer than this before it.
-  float visibility_tolerance_mm = 0.3f;
-  Status check() const;
-};
 
 // One camera pixel's entry.
 struct CameraSample {
@@ -72,6 +49,17 @@ struct NearestSample {
   ProjectorSample sample;
 };
 
+// What a table is made of: per space, the pixels with an entry, in increasing pixel index
+// (y * width + x).
+struct LutContents {
+  std::vector<ImageSize> cameras;  // 1 to kMaxLutCameras
+  ImageSize projector;
+  std::string board_id;        // the board's name: a table only loads for its own board
+  std::string calibration_id;  // names the calibration it came from
+  std::vector<std::vector<std::pair<uint32_t, CameraSample>>> camera_samples;  // per camera
+  std::vector<std::pair<uint32_t, ProjectorSample>> projector_samples;
+};
+
 struct LutExpectation {
   std::string board_id;  // empty: any board
   int cameras = -1;      // -1: any count
@@ -84,7 +72,9 @@ std::vector<uint8_t> with_matching_checksum(std::span<const uint8_t> bytes);
 
 class LookupTable {
  public:
-  static Result<LookupTable> build(const LutInput& input, const LutBuildOptions& options);
+  // Encodes the samples into the file's layout. Errors: sizes or IDs out of range, pixels
+  // out of order or outside the image.
+  static Result<LookupTable> assemble(const LutContents& contents);
   // Maps the file and checks it: magic, version, sizes, offsets, checksum, the board. Any
   // problem is an error that names the file and what is wrong.
   static Result<LookupTable> load(const std::filesystem::path& file, const LutExpectation& expect = {});
@@ -125,4 +115,4 @@ class LookupTable {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace touchshell::calib
+}  // namespace touchshell
