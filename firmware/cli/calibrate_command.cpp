@@ -305,7 +305,9 @@ int calibrate_lut(const std::string& board_path, const std::string& dir_name) {
   nlohmann::json report = read_json_or_empty(dir / "report.json");
   std::vector<std::string> failures = failures_of_other_stages(report, {"projector", "lut"});
   if (!stage2) {
-    failures.push_back(stage2.error().message);
+    // Named for this stage, so that running it again replaces it.
+    const std::string& m = stage2.error().message;
+    failures.push_back(m.starts_with("projector") || m.starts_with("lut") ? m : "lut: " + m);
   } else {
     const nlohmann::json keys = stage2->report();
     report["projector"] = keys["projector"];

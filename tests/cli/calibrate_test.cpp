@@ -92,8 +92,12 @@ TEST(Calibrate, StageTwoNeedsTheScanFirst) {
                              (testing::source_dir() / "board/sim").string(), "--calibration", dir.path().string()});
   EXPECT_EQ(result.exit_code, 1);
   EXPECT_NE(result.err.find("circles.json: cannot read (run the scan first)"), std::string::npos) << result.err;
+  // Run again, the stage replaces its own failure instead of adding another.
+  run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "lut", "--board", (testing::source_dir() / "board/sim").string(),
+               "--calibration", dir.path().string()});
   const json report = json::parse(testing::read_file(dir / "report.json"));
   EXPECT_FALSE(report.at("ok").get<bool>());
+  EXPECT_EQ(report.at("failures").size(), 1u) << report.at("failures").dump();
 }
 
 TEST(CalibrateCameras, WithoutABoardNeedsTheCheckerboardSize) {
