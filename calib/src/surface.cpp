@@ -14,7 +14,8 @@ namespace {
 
 // The working grid. With the two shifts (0, 0) and (1/2, 1/2) the circles interleave into a
 // grid of half the pitch where the cells with x + y even are measured and the others are the
-// mean of their four measured neighbours; with one shift it is the circle grid itself.
+// mean of their four measured neighbours (or of the two across, or above and below, where the
+// grid or the shell ends); with one shift it is the circle grid itself.
 struct Lattice {
   int width = 0, height = 0;
   double step_px = 0;  // projector pixels between neighbours

@@ -25,6 +25,9 @@ struct SurfaceOptions {
   // a median distance to the cameras within the shell group's 95th percentile plus half its
   // depth range; the background lies well behind.
   int min_piece_points = 8;
+  // A quad whose normal turns more than this from its neighbours' is dropped: a bad point,
+  // or a quad bridging a crevice (Suzanne's eyeballs against their sockets) that the
+  // interpolation would fill.
   double max_normal_change_deg = 25;
   int subdivisions = 4;  // dense samples per grid step (half a pitch with two shifts)
   Status check() const;
