@@ -27,7 +27,11 @@ case "$command" in
     ;;
 esac
 
-"$root/toolchain/setup-host.sh"
+if [ "$command" = fuzz ]; then
+  "$root/toolchain/setup-host.sh" --fuzz
+else
+  "$root/toolchain/setup-host.sh"
+fi
 
 if [ "$command" = fuzz ]; then
   # A separate clang build with libFuzzer, ASan and UBSan instrumentation, of the loader's

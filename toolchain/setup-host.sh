@@ -3,14 +3,23 @@
 # Idempotent: when everything in debian-packages.txt is already installed it only asks
 # dpkg (well under a second) and touches nothing. Uses sudo only when not root.
 #
-# usage: toolchain/setup-host.sh [--list]
+# usage: toolchain/setup-host.sh [--list] [--fuzz]
 #   --list   print the packages that would be installed, install nothing
+#   --fuzz   also the fuzzer build's packages (debian-packages-fuzz.txt)
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
-list_file="$here/debian-packages.txt"
+list_files=("$here/debian-packages.txt")
+list_only=false
+for arg in "$@"; do
+  case "$arg" in
+    --list) list_only=true ;;
+    --fuzz) list_files+=("$here/debian-packages-fuzz.txt") ;;
+    *) echo "setup-host: unknown option $arg (use --list, --fuzz)" >&2; exit 2 ;;
+  esac
+done
 
-mapfile -t wanted < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "$list_file" | grep -v '^$')
+mapfile -t wanted < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "${list_files[@]}" | grep -v '^$')
 
 # One dpkg-query for the whole list keeps the all-present case fast.
 declare -A installed=()
@@ -22,7 +31,7 @@ for pkg in "${wanted[@]}"; do
   [ -n "${installed[$pkg]:-}" ] || missing+=("$pkg")
 done
 
-if [ "${1:-}" = "--list" ]; then
+if $list_only; then
   printf '%s\n' "${missing[@]}"
   exit 0
 fi
