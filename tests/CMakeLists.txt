@@ -39,6 +39,10 @@ touchshell_test(calib_tests
   SOURCES calib/camera_calibration_test.cpp calib/projector_calibration_test.cpp calib/lut_builder_test.cpp
   LIBS touchshell_calib)
 
+touchshell_test(sense_tests
+  SOURCES sense/segmentation_test.cpp sense/fusion_test.cpp
+  LIBS touchshell_sense touchshell_calib touchshell_sim opencv_imgproc)
+
 touchshell_test(app_tests
   SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp
   LIBS touchshell_app)

@@ -4,7 +4,7 @@
 #   toolchain/dev.sh run   [daemon options]   the appliance on the simulated board
 #   toolchain/dev.sh test  [ctest options]    the whole test suite
 #   toolchain/dev.sh build                    only install and build
-#   toolchain/dev.sh bench core|sim|calib [args]  a benchmark program, printing JSON
+#   toolchain/dev.sh bench core|sim|calib|sense [args]  a benchmark program, printing JSON
 #   toolchain/dev.sh fuzz  [seconds]          the LUT loader under libFuzzer (a clang build
 #                                             in build-fuzz/, seeded with a small table)
 #
@@ -71,8 +71,8 @@ case "$command" in
   bench)
     which=${1:-}
     case "$which" in
-      core|sim|calib) shift ;;
-      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames) or calib (scan compute)" >&2; exit 2 ;;
+      core|sim|calib|sense) shift ;;
+      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames), calib (scan, LUT) or sense (per frame set)" >&2; exit 2 ;;
     esac
     exec "$build/bench/${which}_bench" --benchmark_format=json "$@"
     ;;

@@ -1,0 +1,6 @@
+# firmware/sense: touch sensing from IR frames and the lookup table. Uses the core only,
+# never the simulator (cmake/TouchshellLayers.cmake).
+touchshell_library(touchshell_sense LAYER sense
+  SOURCES src/segmentation.cpp src/fusion.cpp
+  PUBLIC_DEPS touchshell_core opencv_core
+  PRIVATE_DEPS opencv_imgproc)

@@ -1,0 +1,66 @@
+#pragma once
+// From camera blobs to touches: each blob is carried into projector space through the lookup
+// table, and the cameras' contours are fused by agreement and viewing confidence, as the
+// paper does (docs/sensing.md). Pure.
+
+#include <Eigen/Core>
+#include <array>
+#include <vector>
+
+#include "touchshell/core/lookup_table.h"
+#include "touchshell/sense/segmentation.h"
+
+namespace touchshell::sense {
+
+// Contours live on the projector's pixels divided by `scale`: coarse enough to be cheap,
+// fine enough for a fingertip (4: a 480 x 270 grid, cells of about 0.7 mm on the sim shell).
+struct ProjectorGrid {
+  int scale = 4;
+  int width = 0, height = 0;
+  static ProjectorGrid for_table(const LookupTable& lut, int scale);
+};
+
+struct ProjectedBlob {
+  int camera = 0;
+  std::vector<uint32_t> cells;   // sorted, unique: y * grid.width + x
+  cv::Rect cell_box;             // the cells' bounding box
+  Eigen::Vector2d pro2 = Eigen::Vector2d::Zero();  // brightness-weighted, full projector pixels
+  double confidence = 0;         // the table's viewing confidence, brightness-weighted
+  double sum_dn = 0, peak_dn = 0, area_px = 0;
+  int pixels_mapped = 0, pixels_unmapped = 0;
+};
+
+// Empty when none of the blob's pixels has a table entry.
+std::optional<ProjectedBlob> project_blob(const Blob& blob, int camera, const LookupTable& lut, const ProjectorGrid& grid);
+
+struct FusionOptions {
+  // agreement_weight[c]: what an area where c cameras agree counts for (index 0 unused).
+  // Normalised by the largest, so that all of a contour agreed by the most-weighted count
+  // gives an agreement of 1.
+  std::array<double, kMaxLutCameras + 1> agreement_weight{0, 0.25, 0.75, 1, 1, 1, 1, 1, 1};
+  // Accepted when agreement + reliability reaches this (each is 0..1).
+  double min_confidence = 0.9;
+  // Blobs whose contours come within this many cells of each other are one touch.
+  int join_cells = 2;
+  Status check() const;
+};
+
+struct Touch {
+  Eigen::Vector2d pro2 = Eigen::Vector2d::Zero();
+  Eigen::Vector3f gfx3 = Eigen::Vector3f::Zero();
+  Eigen::Vector3f normal = Eigen::Vector3f::Zero();
+  uint8_t region = 0;
+  double area_mm2 = 0;  // of the fused contour, on the surface
+  double agreement = 0, reliability = 0, confidence = 0;
+  std::vector<int> cameras;  // whose blobs make the touch
+};
+
+struct Fusion {
+  std::vector<Touch> touches;   // accepted, most confident first
+  std::vector<Touch> rejected;  // below min_confidence
+};
+
+Result<Fusion> fuse(const std::vector<ProjectedBlob>& blobs, const LookupTable& lut, const ProjectorGrid& grid,
+                    const FusionOptions& options);
+
+}  // namespace touchshell::sense

@@ -1,0 +1,73 @@
+#pragma once
+// Per camera: the background model and the segmentation of IR frames into blobs. Pure
+// functions and a small value type; no threads, no I/O.
+//
+// Touches are sparse: one comparison against a precomputed 8-bit limit image finds the
+// bright pixels (OpenCV vectorises it), and only those pixels are labelled and measured.
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+#include <span>
+#include <vector>
+
+#include "touchshell/core/result.h"
+
+namespace touchshell::sense {
+
+struct BackgroundOptions {
+  // A pixel is foreground when brighter than the background's mean by
+  // max(min_threshold_dn, sigma_factor * its noise).
+  double sigma_factor = 6;
+  double min_threshold_dn = 10;
+  // Where no touch is, adapt() blends each new frame in at this rate: slow IR drift (the
+  // illuminators warming up, daylight) does not pile up into false touches.
+  double adapt_rate = 0.02;
+  Status check() const;
+};
+
+// The IR background of one camera: per-pixel mean and noise, learnt from frames with no
+// touch, and the 8-bit limit image that segmentation compares against.
+class BackgroundModel {
+ public:
+  // At least two frames, 8-bit single channel, all the same size.
+  static Result<BackgroundModel> learn(std::span<const cv::Mat> frames, const BackgroundOptions& options);
+
+  const cv::Mat& mean() const { return mean_; }        // CV_32F, digital numbers
+  const cv::Mat& noise() const { return noise_; }      // CV_32F, standard deviation
+  const cv::Mat& limit() const { return limit_; }      // CV_8U: foreground above this
+  cv::Size size() const { return mean_.size(); }
+
+  // Blends `frame` in where `foreground` (CV_8U, same size) is zero.
+  Status adapt(const cv::Mat& frame, const cv::Mat& foreground);
+
+ private:
+  void update_limit();
+  BackgroundOptions options_;
+  cv::Mat mean_, noise_, limit_;
+};
+
+struct BlobOptions {
+  int min_area_px = 4;
+  int max_area_px = 4000;  // a palm pressed flat is larger: it is not a touch
+  Status check() const;
+};
+
+struct Blob {
+  std::vector<cv::Point> pixels;     // every foreground pixel of the blob
+  std::vector<float> weights;        // per pixel: brightness above the background
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();  // weighted, CAM2
+  double area_px = 0;
+  double peak_dn = 0;                // the brightest pixel above the background
+  double sum_dn = 0;                 // summed brightness above the background
+};
+
+struct Segmentation {
+  std::vector<Blob> blobs;     // within the area limits, largest first
+  cv::Mat foreground;          // CV_8U, 255 where any foreground pixel is
+  int rejected_small = 0, rejected_large = 0;
+};
+
+// The frame must match the background's size and be 8-bit single channel.
+Result<Segmentation> segment(const cv::Mat& frame, const BackgroundModel& background, const BlobOptions& options);
+
+}  // namespace touchshell::sense
