@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <opencv2/imgproc.hpp>
 
 #include "touchshell/calib/lut_builder.h"
 #include "touchshell/core/board.h"
@@ -88,6 +89,31 @@ void run(benchmark::State& state, const std::vector<cv::Mat>& frames) {
   }
   state.counters["touches"] = static_cast<double>(touches);
 }
+
+// The baseline of DESIGN.md §5, in the same run: the straightforward OpenCV segmentation
+// (absdiff against the background, threshold, connected components) of the four frames,
+// without any projection or fusion. Compare the ratio, not the milliseconds: this VM's
+// speed varies by 2x over minutes.
+void BM_StraightforwardOpenCvSegmentation(benchmark::State& state) {
+  Fixture& f = fixture();
+  std::vector<cv::Mat> means;
+  for (const auto& b : f.backgrounds) {
+    cv::Mat m;
+    b.mean().convertTo(m, CV_8U);
+    means.push_back(m);
+  }
+  for (auto _ : state) {
+    int components = 0;
+    for (size_t c = 0; c < f.three_fingers.size(); ++c) {
+      cv::Mat diff, mask, labels, stats, centroids;
+      cv::absdiff(f.three_fingers[c], means[c], diff);
+      cv::threshold(diff, mask, 10, 255, cv::THRESH_BINARY);
+      components += cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+    }
+    benchmark::DoNotOptimize(components);
+  }
+}
+BENCHMARK(BM_StraightforwardOpenCvSegmentation)->Unit(benchmark::kMicrosecond);
 
 void BM_SenseFrameSetOneFinger(benchmark::State& state) { run(state, fixture().one_finger); }
 void BM_SenseFrameSetThreeFingers(benchmark::State& state) { run(state, fixture().three_fingers); }

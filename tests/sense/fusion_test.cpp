@@ -97,8 +97,26 @@ TEST(Fusion, AFingerOnTheFaceIsOneTouchWhereItIs) {
     ASSERT_TRUE(actors[0].pro2);
     EXPECT_LT((t.pro2 - *actors[0].pro2).norm(), 2.0);
     EXPECT_GE(t.cameras.size(), 2u);
+    EXPECT_GT(t.peak_ratio, 3.0);
+    EXPECT_FALSE(t.hover);
     EXPECT_GT(t.area_mm2, 5);
     EXPECT_LT(t.area_mm2, 400);
+  }
+}
+
+TEST(Fusion, AHoveringFingerIsNoTouch) {
+  for (const char* spot : {"left_cheek", "forehead", "nose_tip"}) {
+    for (double height : {2.0, 5.0, 10.0}) {
+      SCOPED_TRACE(std::string(spot) + " at " + std::to_string(height) + " mm");
+      const Fusion f = bench().sense(fingers({{spot, height}}), 100'000'000);
+      EXPECT_TRUE(f.touches.empty());
+      if (height <= 5) {
+        // Seen, and rejected for being too faint for contact, not missed.
+        ASSERT_FALSE(f.rejected.empty());
+        EXPECT_TRUE(f.rejected.front().hover);
+        EXPECT_LT(f.rejected.front().peak_ratio, 3.0);
+      }
+    }
   }
 }
 

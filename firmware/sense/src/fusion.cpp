@@ -53,7 +53,7 @@ ProjectorGrid ProjectorGrid::for_table(const LookupTable& lut, int scale) {
 }
 
 Status FusionOptions::check() const {
-  if (!(min_confidence >= 0) || join_cells < 0 || *std::max_element(agreement_weight.begin() + 1, agreement_weight.end()) <= 0) {
+  if (!(min_confidence >= 0) || join_cells < 0 || !(min_peak_ratio >= 0) || *std::max_element(agreement_weight.begin() + 1, agreement_weight.end()) <= 0) {
     return make_error("fusion: options out of range");
   }
   return {};
@@ -64,6 +64,7 @@ std::optional<ProjectedBlob> project_blob(const Blob& blob, int camera, const Lo
   out.camera = camera;
   out.area_px = blob.area_px;
   out.peak_dn = blob.peak_dn;
+  out.peak_ratio = blob.peak_dn / std::max(1.0, blob.background_at_peak_dn);
   double w_sum = 0;
   Eigen::Vector2d weighted = Eigen::Vector2d::Zero();
   // The pixel's centre and the midpoints toward its right, lower and lower-right
@@ -141,22 +142,26 @@ Result<Fusion> fuse(const std::vector<ProjectedBlob>& blobs, const LookupTable& 
     }
     agreement /= max_weight * static_cast<double>(cameras_of_cell.size());
     // Reliability and position: each camera weighted by its viewing confidence.
-    double reliability = 0, weight_sum = 0;
+    double reliability = 0, weight_sum = 0, peak_ratio = 0;
     Eigen::Vector2d pro2 = Eigen::Vector2d::Zero();
     for (size_t i : members) {
       const double w = blobs[i].confidence * blobs[i].sum_dn;
       reliability += w * blobs[i].confidence;
       pro2 += w * blobs[i].pro2;
+      peak_ratio += w * blobs[i].peak_ratio;
       weight_sum += w;
     }
     if (!(weight_sum > 0)) continue;
     reliability /= weight_sum;
     pro2 /= weight_sum;
+    peak_ratio /= weight_sum;
     Touch t;
     t.pro2 = pro2;
     t.agreement = agreement;
     t.reliability = reliability;
     t.confidence = agreement + reliability;
+    t.peak_ratio = peak_ratio;
+    t.hover = peak_ratio < options.min_peak_ratio;
     for (int c = 0; c < kMaxLutCameras; ++c) {
       if (all_cameras & (1u << c)) t.cameras.push_back(c);
     }
@@ -166,7 +171,7 @@ Result<Fusion> fuse(const std::vector<ProjectedBlob>& blobs, const LookupTable& 
       t.region = s->region;
     }
     t.area_mm2 = static_cast<double>(cameras_of_cell.size()) * grid.scale * grid.scale * pixel_area_mm2(lut, pro2);
-    (t.confidence >= options.min_confidence ? out.touches : out.rejected).push_back(t);
+    (t.confidence >= options.min_confidence && !t.hover ? out.touches : out.rejected).push_back(t);
   }
   std::sort(out.touches.begin(), out.touches.end(), [](const Touch& a, const Touch& b) { return a.confidence > b.confidence; });
   return out;

@@ -151,7 +151,10 @@ Result<Segmentation> segment(const cv::Mat& frame, const BackgroundModel& backgr
       blob.sum_dn += w;
       sx += w * blob.pixels[k].x;
       sy += w * blob.pixels[k].y;
-      blob.peak_dn = std::max(blob.peak_dn, w);
+      if (w > blob.peak_dn) {
+        blob.peak_dn = w;
+        blob.background_at_peak_dn = background.mean().at<float>(blob.pixels[k]);
+      }
     }
     blob.centroid = blob.sum_dn > 0 ? Eigen::Vector2d(sx / blob.sum_dn, sy / blob.sum_dn) : Eigen::Vector2d::Zero();
     out.blobs.push_back(std::move(blob));

@@ -27,6 +27,7 @@ struct ProjectedBlob {
   Eigen::Vector2d pro2 = Eigen::Vector2d::Zero();  // brightness-weighted, full projector pixels
   double confidence = 0;         // the table's viewing confidence, brightness-weighted
   double sum_dn = 0, peak_dn = 0, area_px = 0;
+  double peak_ratio = 0;         // peak above the background, over the background there
   int pixels_mapped = 0, pixels_unmapped = 0;
 };
 
@@ -42,6 +43,11 @@ struct FusionOptions {
   double min_confidence = 0.9;
   // Blobs whose contours come within this many cells of each other are one touch.
   int join_cells = 2;
+  // Contact couples the finger's light into the shell, hovering does not: a touch's peak
+  // must stand this many times the background there (its cameras' weighted mean). On the
+  // sim rig a contact gives 3.2 to 4.7, a finger hovering 2 mm above 2.2 to 2.9 (less
+  // higher up); docs/sensing.md. 0 turns the test off. The cameras must not saturate.
+  double min_peak_ratio = 3.0;
   Status check() const;
 };
 
@@ -52,12 +58,14 @@ struct Touch {
   uint8_t region = 0;
   double area_mm2 = 0;  // of the fused contour, on the surface
   double agreement = 0, reliability = 0, confidence = 0;
+  double peak_ratio = 0;  // see FusionOptions::min_peak_ratio
+  bool hover = false;     // rejected for a peak too faint for contact
   std::vector<int> cameras;  // whose blobs make the touch
 };
 
 struct Fusion {
   std::vector<Touch> touches;   // accepted, most confident first
-  std::vector<Touch> rejected;  // below min_confidence
+  std::vector<Touch> rejected;  // below min_confidence, or hovering
 };
 
 Result<Fusion> fuse(const std::vector<ProjectedBlob>& blobs, const LookupTable& lut, const ProjectorGrid& grid,

@@ -58,6 +58,7 @@ struct Blob {
   Eigen::Vector2d centroid = Eigen::Vector2d::Zero();  // weighted, CAM2
   double area_px = 0;
   double peak_dn = 0;                // the brightest pixel above the background
+  double background_at_peak_dn = 0;  // the background's mean under that pixel
   double sum_dn = 0;                 // summed brightness above the background
 };
 
