@@ -41,7 +41,7 @@ touchshell_test(calib_tests
 
 touchshell_test(sense_tests
   SOURCES sense/segmentation_test.cpp sense/fusion_test.cpp
-  LIBS touchshell_sense touchshell_calib touchshell_sim opencv_imgproc)
+  LIBS touchshell_sense touchshell_eval opencv_imgproc)
 
 touchshell_test(app_tests
   SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp

@@ -8,9 +8,9 @@
 #include <cstdlib>
 #include <opencv2/imgproc.hpp>
 
-#include "touchshell/calib/lut_builder.h"
 #include "touchshell/core/board.h"
 #include "touchshell/devices/ir_mode.h"
+#include "touchshell/eval/calibration_eval.h"
 #include "touchshell/sense/fusion.h"
 #include "touchshell/sim/rig.h"
 
@@ -38,15 +38,8 @@ Fixture& fixture() {
     auto rig = sim::Rig::create(*board, clock);
     if (!rig) die(rig.error().message);
     if (!set_ir_mode((*rig)->gpio_lines(), true)) die("IR mode");
-    const auto& truth = (*rig)->truth();
     // The true table: benchmarks, like tests, may read the truth.
-    const TriangleMesh shell = transformed(truth.surface_rig(), 1.0, truth.gfx3_from_rig());
-    calib::LutInput input;
-    for (const auto& c : truth.cameras()) input.cameras.push_back({c.name, c.model, c.camera_from_rig * truth.gfx3_from_rig().inverse()});
-    input.projector = {"proj0", truth.projector().model, truth.projector().projector_from_rig * truth.gfx3_from_rig().inverse()};
-    input.surface = &shell;
-    input.board_id = "sim";
-    auto lut = calib::build_lookup_table(input, {});
+    auto lut = eval::true_lookup_table((*rig)->truth(), "sim");
     if (!lut) die(lut.error().message);
     fx->lut.emplace(std::move(*lut));
     fx->grid = ProjectorGrid::for_table(*fx->lut, 4);

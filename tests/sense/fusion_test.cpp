@@ -6,9 +6,9 @@
 #include <gtest/gtest.h>
 
 #include "test_support.h"
-#include "touchshell/calib/lut_builder.h"
 #include "touchshell/core/board.h"
 #include "touchshell/devices/ir_mode.h"
+#include "touchshell/eval/calibration_eval.h"
 #include "touchshell/sim/rig.h"
 
 namespace touchshell::sense {
@@ -17,7 +17,6 @@ namespace {
 struct Bench {
   SteppedClock clock;
   std::unique_ptr<sim::Rig> rig;
-  TriangleMesh shell_gfx3;
   std::optional<LookupTable> lut;
   std::vector<BackgroundModel> backgrounds;
   ProjectorGrid grid;
@@ -29,14 +28,7 @@ struct Bench {
     if (!r) throw std::runtime_error(r.error().message);
     rig = std::move(*r);
     if (!set_ir_mode(rig->gpio_lines(), true)) throw std::runtime_error("IR mode");
-    const auto& truth = rig->truth();
-    shell_gfx3 = transformed(truth.surface_rig(), 1.0, truth.gfx3_from_rig());
-    calib::LutInput input;
-    for (const auto& c : truth.cameras()) input.cameras.push_back({c.name, c.model, c.camera_from_rig * truth.gfx3_from_rig().inverse()});
-    input.projector = {"proj0", truth.projector().model, truth.projector().projector_from_rig * truth.gfx3_from_rig().inverse()};
-    input.surface = &shell_gfx3;
-    input.board_id = "sim";
-    auto built = calib::build_lookup_table(input, {});
+    auto built = eval::true_lookup_table(rig->truth(), "sim");
     if (!built) throw std::runtime_error(built.error().message);
     lut.emplace(std::move(*built));
     grid = ProjectorGrid::for_table(*lut, 4);

@@ -7,6 +7,7 @@
 #include <numeric>
 #include <optional>
 
+#include "touchshell/calib/lut_builder.h"
 #include "touchshell/core/ray_caster.h"
 
 namespace touchshell::eval {
@@ -196,6 +197,18 @@ LutError lut_errors(const LookupTable& lut, const sim::Truth& truth) {
     out.pro_to_gfx_p95_mm = quantile(distances, 0.95);
   }
   return out;
+}
+
+Result<LookupTable> true_lookup_table(const sim::Truth& truth, const std::string& board_id) {
+  const Rigid3d rig_from_gfx3 = truth.gfx3_from_rig().inverse();
+  const TriangleMesh shell_gfx3 = transformed(truth.surface_rig(), 1.0, truth.gfx3_from_rig());
+  calib::LutInput input;
+  for (const auto& c : truth.cameras()) input.cameras.push_back({c.name, c.model, c.camera_from_rig * rig_from_gfx3});
+  input.projector = {"projector", truth.projector().model, truth.projector().projector_from_rig * rig_from_gfx3};
+  input.surface = &shell_gfx3;
+  input.board_id = board_id;
+  input.calibration_id = "truth";
+  return calib::build_lookup_table(input, {});
 }
 
 }  // namespace touchshell::eval

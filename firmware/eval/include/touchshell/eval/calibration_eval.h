@@ -61,6 +61,10 @@ struct LutError {
 };
 LutError lut_errors(const LookupTable& lut, const sim::Truth& truth);
 
+// The lookup table of a perfect calibration: the true cameras, projector and shell, for
+// measuring sensing (or anything that stands on the table) without calibration's errors.
+Result<LookupTable> true_lookup_table(const sim::Truth& truth, const std::string& board_id);
+
 // Matches cameras by name. An estimated camera with no true counterpart is an error.
 Result<std::vector<CameraError>> camera_errors(const std::vector<calib::CameraFileEntry>& estimated,
                                                const sim::Truth& truth);
