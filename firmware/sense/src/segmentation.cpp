@@ -119,7 +119,6 @@ Result<Segmentation> segment(const cv::Mat& frame, const BackgroundModel& backgr
       parent[static_cast<size_t>(find_root(parent, static_cast<int>(i)))] = find_root(parent, j);
     }
   }
-  std::vector<int> blob_of(bright.size(), -1);
   std::vector<Blob> blobs;
   std::vector<int> root_to_blob(bright.size(), -1);
   for (size_t i = 0; i < bright.size(); ++i) {
