@@ -5,7 +5,6 @@
 #include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <opencv2/core/eigen.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -135,21 +134,9 @@ Result<ProjectorFileEntry> read_projector(const std::filesystem::path& calibrati
   if (!doc) return doc.error();
   try {
     const auto& p = doc->at("projector");
-    const auto& m = p.at("model");
-    const auto f = m.at("focal_px"), c = m.at("principal_point_px"), d = m.at("distortion"), r = m.at("resolution");
-    auto model = CameraModel::create({r.at(0).get<int>(), r.at(1).get<int>()},
-                                     {f.at(0).get<double>(), f.at(1).get<double>(), c.at(0).get<double>(), c.at(1).get<double>()},
-                                     {d.at(0).get<double>(), d.at(1).get<double>(), d.at(2).get<double>(), d.at(3).get<double>(),
-                                      d.at(4).get<double>()});
+    auto model = model_from_json(p.at("model"));
     if (!model) return make_error(fmt::format("{}: projector: {}", calibration_json.string(), model.error().message));
-    const auto& pose = p.at("projector_from_gfx3");
-    Eigen::Matrix3d rot;
-    for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) rot(i, j) = pose.at("rotation").at(i).at(j).get<double>();
-    }
-    const auto& t = pose.at("translation_mm");
-    return ProjectorFileEntry{p.at("name").get<std::string>(), *model,
-                              Rigid3d(rot, Eigen::Vector3d(t.at(0).get<double>(), t.at(1).get<double>(), t.at(2).get<double>()))};
+    return ProjectorFileEntry{p.at("name").get<std::string>(), *model, rigid_from_json(p.at("projector_from_gfx3"))};
   } catch (const json::exception& e) {
     return make_error(fmt::format("{}: not a valid calibration.json: {}", calibration_json.string(), e.what()));
   }
@@ -255,17 +242,10 @@ Result<Stage2Result> run_stage2(const std::filesystem::path& dir, const Stage2Op
 
   if (auto s = lut->write(dir / "lut.bin"); !s) return s.error();
   // OpenCV's format for the projector, like the cameras'.
-  cv::FileStorage yaml(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-  cv::Mat k, r, t;
-  cv::eigen2cv(projector->model.K(), k);
-  cv::eigen2cv(Eigen::Matrix3d(projector->projector_from_gfx3.rotation_matrix()), r);
-  cv::eigen2cv(Eigen::Vector3d(projector->projector_from_gfx3.translation), t);
-  const auto& d = projector->model.distortion();
-  yaml << "projector_name" << options.projector_name << "image_width" << options.projector.width << "image_height"
-       << options.projector.height << "camera_matrix" << k << "distortion_coefficients"
-       << (cv::Mat_<double>(1, 5) << d.k1, d.k2, d.p1, d.p2, d.k3) << "rotation_from_gfx3" << r
-       << "translation_from_gfx3_mm" << t << "rms_px" << projector->rms_px;
-  if (auto s = write_file_atomically(dir / fmt::format("projector_{}.yml", options.projector_name), yaml.releaseAndGetString()); !s) {
+  if (auto s = write_file_atomically(dir / fmt::format("projector_{}.yml", options.projector_name),
+                                     opencv_yaml("projector_name", options.projector_name, projector->model,
+                                                 projector->projector_from_gfx3, projector->rms_px));
+      !s) {
     return s.error();
   }
   if (auto s = write_file_atomically(dir / "calibration.json", calibration.dump(2) + "\n"); !s) return s.error();

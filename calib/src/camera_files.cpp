@@ -29,6 +29,37 @@ json to_json(const Rigid3d& t) {
   return {{"rotation", rows}, {"translation_mm", {t.translation.x(), t.translation.y(), t.translation.z()}}};
 }
 
+Result<CameraModel> model_from_json(const json& m) {
+  const auto f = m.at("focal_px"), p = m.at("principal_point_px"), d = m.at("distortion"), res = m.at("resolution");
+  return CameraModel::create({res.at(0).get<int>(), res.at(1).get<int>()},
+                             {f.at(0).get<double>(), f.at(1).get<double>(), p.at(0).get<double>(), p.at(1).get<double>()},
+                             {d.at(0).get<double>(), d.at(1).get<double>(), d.at(2).get<double>(), d.at(3).get<double>(),
+                              d.at(4).get<double>()});
+}
+
+Rigid3d rigid_from_json(const json& pose) {
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) r(i, j) = pose.at("rotation").at(i).at(j).get<double>();
+  }
+  const auto& t = pose.at("translation_mm");
+  return Rigid3d(r, Eigen::Vector3d(t.at(0).get<double>(), t.at(1).get<double>(), t.at(2).get<double>()));
+}
+
+std::string opencv_yaml(const std::string& name_key, const std::string& name, const CameraModel& model,
+                        const Rigid3d& from_gfx3, double rms_px) {
+  cv::FileStorage yaml(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
+  cv::Mat k, r, t;
+  cv::eigen2cv(model.K(), k);
+  cv::eigen2cv(Eigen::Matrix3d(from_gfx3.rotation_matrix()), r);
+  cv::eigen2cv(Eigen::Vector3d(from_gfx3.translation), t);
+  const auto& d = model.distortion();
+  yaml << name_key << name << "image_width" << model.size().width << "image_height" << model.size().height
+       << "camera_matrix" << k << "distortion_coefficients" << (cv::Mat_<double>(1, 5) << d.k1, d.k2, d.p1, d.p2, d.k3)
+       << "rotation_from_gfx3" << r << "translation_from_gfx3_mm" << t << "rms_px" << rms_px;
+  return yaml.releaseAndGetString();
+}
+
 Status write_camera_files(const CameraRigCalibration& calibration, const std::filesystem::path& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -43,17 +74,9 @@ Status write_camera_files(const CameraRigCalibration& calibration, const std::fi
                               {"rms_px", c.rms_px},
                               {"joint_rms_px", c.joint_rms_px}});
     // OpenCV's own format, for tools that read it directly.
-    cv::FileStorage yaml(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY);
-    cv::Mat k, r, t;
-    cv::eigen2cv(c.model.K(), k);
-    cv::eigen2cv(Eigen::Matrix3d(c.camera_from_gfx3.rotation_matrix()), r);
-    cv::eigen2cv(Eigen::Vector3d(c.camera_from_gfx3.translation), t);
-    const auto& d = c.model.distortion();
-    yaml << "camera_name" << c.name << "image_width" << c.model.size().width << "image_height"
-         << c.model.size().height << "camera_matrix" << k << "distortion_coefficients"
-         << (cv::Mat_<double>(1, 5) << d.k1, d.k2, d.p1, d.p2, d.k3) << "rotation_from_gfx3" << r
-         << "translation_from_gfx3_mm" << t << "rms_px" << c.rms_px;
-    if (auto s = write_file_atomically(dir / fmt::format("camera_{}.yml", c.name), yaml.releaseAndGetString()); !s) {
+    if (auto s = write_file_atomically(dir / fmt::format("camera_{}.yml", c.name),
+                                       opencv_yaml("camera_name", c.name, c.model, c.camera_from_gfx3, c.rms_px));
+        !s) {
       return s;
     }
   }
@@ -70,21 +93,9 @@ Result<std::vector<CameraFileEntry>> read_cameras_json(const std::filesystem::pa
     const json doc = json::parse(text.str());
     if (doc.at("format").get<int>() != 1) return make_error(fmt::format("{}: format {} is not supported", file.string(), doc.at("format").dump()));
     for (const auto& c : doc.at("cameras")) {
-      const auto& m = c.at("model");
-      const auto f = m.at("focal_px"), p = m.at("principal_point_px"), d = m.at("distortion"), res = m.at("resolution");
-      auto model = CameraModel::create({res.at(0).get<int>(), res.at(1).get<int>()},
-                                       {f.at(0).get<double>(), f.at(1).get<double>(), p.at(0).get<double>(), p.at(1).get<double>()},
-                                       {d.at(0).get<double>(), d.at(1).get<double>(), d.at(2).get<double>(),
-                                        d.at(3).get<double>(), d.at(4).get<double>()});
+      auto model = model_from_json(c.at("model"));
       if (!model) return make_error(fmt::format("{}: camera {}: {}", file.string(), c.at("name").dump(), model.error().message));
-      const auto& pose = c.at("camera_from_gfx3");
-      Eigen::Matrix3d r;
-      for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 3; ++j) r(i, j) = pose.at("rotation").at(i).at(j).get<double>();
-      }
-      const auto& t = pose.at("translation_mm");
-      out.push_back({c.at("name").get<std::string>(), *model,
-                     Rigid3d(r, Eigen::Vector3d(t.at(0).get<double>(), t.at(1).get<double>(), t.at(2).get<double>()))});
+      out.push_back({c.at("name").get<std::string>(), *model, rigid_from_json(c.at("camera_from_gfx3"))});
     }
   } catch (const json::exception& e) {
     return make_error(fmt::format("{}: not a valid cameras.json: {}", file.string(), e.what()));

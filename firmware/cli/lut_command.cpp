@@ -2,8 +2,8 @@
 // other tools and engines.
 #include <fmt/format.h>
 
-#include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "commands.h"
 #include "touchshell/calib/calibration_stage2.h"
@@ -19,14 +19,8 @@ namespace {
 // The camera names, from calibration.json beside the table when there is one.
 std::vector<std::string> camera_names(const std::filesystem::path& lut_file, int count) {
   std::vector<std::string> names;
-  std::ifstream in(lut_file.parent_path() / "calibration.json");
-  if (in) {
-    try {
-      const auto doc = nlohmann::json::parse(in);
-      for (const auto& c : doc.at("cameras")) names.push_back(c.at("name").get<std::string>());
-    } catch (const nlohmann::json::exception&) {
-      names.clear();
-    }
+  if (auto cameras = calib::read_cameras_json(lut_file.parent_path() / "calibration.json")) {
+    for (const auto& c : *cameras) names.push_back(c.name);
   }
   if (static_cast<int>(names.size()) != count) {
     names.clear();

@@ -27,5 +27,14 @@ nlohmann::json camera_report(const CameraRigCalibration& calibration);
 
 nlohmann::json to_json(const CameraModel& model);
 nlohmann::json to_json(const Rigid3d& transform);
+// The inverses of to_json; they throw nlohmann::json::exception on a missing or mistyped
+// field, and give an error for values a model cannot have.
+Result<CameraModel> model_from_json(const nlohmann::json& model);
+Rigid3d rigid_from_json(const nlohmann::json& transform);
+
+// One device in OpenCV's FileStorage YAML: `name_key` (camera_name, projector_name), the
+// image size, camera_matrix, distortion_coefficients, the pose from GFX3 and the RMS.
+std::string opencv_yaml(const std::string& name_key, const std::string& name, const CameraModel& model,
+                        const Rigid3d& from_gfx3, double rms_px);
 
 }  // namespace touchshell::calib
