@@ -44,6 +44,14 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
+// A sim board's rig with its cameras started, as the capture stages need it.
+Result<std::unique_ptr<sim::Rig>> started_sim_rig(const Board& board, Clock& clock) {
+  auto rig = sim::Rig::create(board, clock);
+  if (!rig) return rig.error();
+  if (auto s = start_cameras((*rig)->camera_sources()); !s) return s.error();
+  return rig;
+}
+
 int calibrate_cameras(const CameraOptions& o) {
   std::optional<Board> board;
   if (!o.board.empty()) {
@@ -75,17 +83,12 @@ int calibrate_cameras(const CameraOptions& o) {
                                                    board ? board->cameras[0].name : std::string("camera"),
                                                    terminal_progress());
   } else if (board && board->sim) {
-    auto rig = sim::Rig::create(*board, clock);
+    auto rig = started_sim_rig(*board, clock);
     if (!rig) {
       fmt::print(stderr, "{}\n", rig.error().message);
       return kExitFailure;
     }
-    const std::vector<CameraSource*> cameras = (*rig)->camera_sources();
-    if (auto s = start_cameras(cameras); !s) {
-      fmt::print(stderr, "{}\n", s.error().message);
-      return kExitFailure;
-    }
-    observations = calib::capture_checkerboard(cameras, (*rig)->checkerboard_jig(), {}, terminal_progress());
+    observations = calib::capture_checkerboard((*rig)->camera_sources(), (*rig)->checkerboard_jig(), {}, terminal_progress());
   } else {
     fmt::print(stderr, "calibrate cameras: give --images DIR; live capture needs a sim board here (the real "
                        "camera backends are not built yet)\n");
@@ -162,16 +165,12 @@ int calibrate_scan(const std::string& board_path, const std::string& dir_name, c
     return kExitFailure;
   }
   SteppedClock clock;
-  auto rig = sim::Rig::create(*board, clock);
+  auto rig = started_sim_rig(*board, clock);
   if (!rig) {
     fmt::print(stderr, "{}\n", rig.error().message);
     return kExitFailure;
   }
   const std::vector<CameraSource*> sources = (*rig)->camera_sources();
-  if (auto s = start_cameras(sources); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
   if (cameras->size() != sources.size()) {
     fmt::print(stderr, "{}: {} cameras calibrated, but the board has {}\n", dir_name, cameras->size(), sources.size());
     return kExitFailure;
