@@ -70,6 +70,14 @@ TEST(LookupTable, GivesBackWhatItWasMadeOfToItsPrecision) {
   EXPECT_FALSE(lut.camera(1, 2, 5));   // no entry there
   EXPECT_FALSE(lut.camera(1, 16, 5));  // outside the image
   EXPECT_FALSE(lut.camera(2, 7, 5));   // no third camera
+  // Sensing's short lookup gives the same PRO2 and confidence, and the same absences.
+  const auto short_lookup = lut.camera_pro2(1, 7, 5);
+  ASSERT_TRUE(short_lookup);
+  EXPECT_EQ(short_lookup->pro2, c->pro2);
+  EXPECT_EQ(short_lookup->confidence, c->confidence);
+  EXPECT_FALSE(lut.camera_pro2(1, 2, 5));
+  EXPECT_FALSE(lut.camera_pro2(1, 16, 5));
+  EXPECT_FALSE(lut.camera_pro2(2, 7, 5));
   const auto p = lut.projector(10, 3);
   ASSERT_TRUE(p);
   EXPECT_EQ(p->gfx3, Eigen::Vector3f(10, 3, 310));

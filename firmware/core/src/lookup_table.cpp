@@ -11,6 +11,7 @@
 #include <bit>
 #include <cmath>
 #include <cstddef>
+#include <cstddef>
 #include <cstring>
 #include <mutex>
 #include <unordered_map>
@@ -516,6 +517,18 @@ std::optional<CameraSample> LookupTable::camera(int c, int x, int y) const {
   const int64_t i = impl_->index(c, x, y);
   if (i < 0) return std::nullopt;
   return impl_->camera_sample(c, i);
+}
+
+std::optional<CameraPro2> LookupTable::camera_pro2(int c, int x, int y) const {
+  if (c < 0 || c >= camera_count()) return std::nullopt;
+  const int64_t i = impl_->index(c, x, y);
+  if (i < 0) return std::nullopt;
+  const uint8_t* record = impl_->sections[static_cast<size_t>(c)].records + static_cast<size_t>(i) * sizeof(CameraRecord);
+  uint16_t confidence = 0, pro2[2] = {0, 0};
+  std::memcpy(&confidence, record + offsetof(CameraRecord, confidence), sizeof confidence);
+  std::memcpy(pro2, record + offsetof(CameraRecord, pro2), sizeof pro2);
+  const uint32_t bits = impl_->header.pro2_subpixel_bits;
+  return CameraPro2{{decode_pixel(pro2[0], bits), decode_pixel(pro2[1], bits)}, confidence / 65535.0f};
 }
 
 std::optional<ProjectorSample> LookupTable::projector(int x, int y) const {

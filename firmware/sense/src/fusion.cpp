@@ -5,11 +5,14 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 
 namespace touchshell::sense {
 namespace {
+
+static_assert(kMaxLutCameras <= 8, "a cell's cameras are a byte of bits");
 
 int find_root(std::vector<int>& parent, int i) {
   while (parent[static_cast<size_t>(i)] != i) {
@@ -19,19 +22,27 @@ int find_root(std::vector<int>& parent, int i) {
   return i;
 }
 
-// Whether two sorted cell sets come within `reach` cells of each other (Chebyshev).
+// Whether two blobs' cells come within `reach` cells of each other (Chebyshev): a's cells
+// are marked in a map of its box, and each of b's cells looks at its window there.
 bool near(const ProjectedBlob& a, const ProjectedBlob& b, const ProjectorGrid& grid, int reach) {
-  const auto w = static_cast<uint32_t>(grid.width);
   // Bounding boxes first: blobs of different fingers end here.
-  if (a.cell_box.x > b.cell_box.x + b.cell_box.width - 1 + reach || b.cell_box.x > a.cell_box.x + a.cell_box.width - 1 + reach ||
-      a.cell_box.y > b.cell_box.y + b.cell_box.height - 1 + reach || b.cell_box.y > a.cell_box.y + a.cell_box.height - 1 + reach) {
+  if (a.cells.empty() || b.cells.empty() || a.cell_box.x > b.cell_box.x + b.cell_box.width - 1 + reach ||
+      b.cell_box.x > a.cell_box.x + a.cell_box.width - 1 + reach || a.cell_box.y > b.cell_box.y + b.cell_box.height - 1 + reach ||
+      b.cell_box.y > a.cell_box.y + a.cell_box.height - 1 + reach) {
     return false;
   }
-  for (uint32_t ca : a.cells) {
-    const int ax = static_cast<int>(ca % w), ay = static_cast<int>(ca / w);
-    for (uint32_t cb : b.cells) {
-      const int bx = static_cast<int>(cb % w), by = static_cast<int>(cb / w);
-      if (std::abs(ax - bx) <= reach && std::abs(ay - by) <= reach) return true;
+  const auto w = static_cast<uint32_t>(grid.width);
+  const cv::Rect box = a.cell_box;
+  std::vector<uint8_t> marked(static_cast<size_t>(box.area()), 0);
+  for (uint32_t c : a.cells) {
+    marked[static_cast<size_t>((static_cast<int>(c / w) - box.y) * box.width + (static_cast<int>(c % w) - box.x))] = 1;
+  }
+  for (uint32_t c : b.cells) {
+    const int bx = static_cast<int>(c % w) - box.x, by = static_cast<int>(c / w) - box.y;
+    for (int y = std::max(0, by - reach); y <= std::min(box.height - 1, by + reach); ++y) {
+      for (int x = std::max(0, bx - reach); x <= std::min(box.width - 1, bx + reach); ++x) {
+        if (marked[static_cast<size_t>(y * box.width + x)]) return true;
+      }
     }
   }
   return false;
@@ -65,48 +76,74 @@ std::optional<ProjectedBlob> project_blob(const Blob& blob, int camera, const Lo
   out.area_px = blob.area_px;
   out.peak_dn = blob.peak_dn;
   out.peak_ratio = blob.peak_dn / std::max(1.0, blob.background_at_peak_dn);
+  if (blob.pixels.empty()) return std::nullopt;
+  // One table lookup per pixel, kept in a map of the blob's bounding box so that the
+  // midpoints toward each pixel's right, lower and lower-right neighbours (which close the
+  // contour where a camera pixel spans more than one cell) cost no further lookups.
+  int bx0 = blob.pixels[0].x, by0 = blob.pixels[0].y, bx1 = bx0, by1 = by0;
+  for (const cv::Point& p : blob.pixels) {
+    bx0 = std::min(bx0, p.x), by0 = std::min(by0, p.y), bx1 = std::max(bx1, p.x), by1 = std::max(by1, p.y);
+  }
+  const int bw = bx1 - bx0 + 2, bh = by1 - by0 + 2;  // one spare column and row: no bounds tests below
+  constexpr float kNone = -1e9f;
+  std::vector<Eigen::Vector2f> pro2_at(static_cast<size_t>(bw) * static_cast<size_t>(bh), Eigen::Vector2f(kNone, kNone));
   double w_sum = 0;
   Eigen::Vector2d weighted = Eigen::Vector2d::Zero();
-  // The pixel's centre and the midpoints toward its right, lower and lower-right
-  // neighbours, so that the contour has no gaps where a camera pixel spans more than one
-  // cell: three table lookups a pixel (a bilinear lookup per corner would be sixteen).
-  auto mark = [&](const Eigen::Vector2f& pro2) {
-    const int cx = static_cast<int>(std::floor((pro2.x() + 0.5f) / static_cast<float>(grid.scale)));
-    const int cy = static_cast<int>(std::floor((pro2.y() + 0.5f) / static_cast<float>(grid.scale)));
-    if (cx >= 0 && cy >= 0 && cx < grid.width && cy < grid.height) out.cells.push_back(static_cast<uint32_t>(cy * grid.width + cx));
-  };
+  float cx0 = std::numeric_limits<float>::max(), cy0 = cx0, cx1 = -cx0, cy1 = -cx0;
   for (size_t k = 0; k < blob.pixels.size(); ++k) {
     const cv::Point p = blob.pixels[k];
-    const auto centre = lut.camera(camera, p.x, p.y);
-    if (!centre) {
+    const auto sample = lut.camera_pro2(camera, p.x, p.y);
+    if (!sample) {
       ++out.pixels_unmapped;
       continue;
     }
     ++out.pixels_mapped;
+    pro2_at[static_cast<size_t>((p.y - by0) * bw + (p.x - bx0))] = sample->pro2;
     const double w = std::max(0.0f, blob.weights[k]);
     w_sum += w;
-    weighted += w * centre->pro2.cast<double>();
-    out.confidence += w * centre->confidence;
-    mark(centre->pro2);
-    const auto right = lut.camera(camera, p.x + 1, p.y), down = lut.camera(camera, p.x, p.y + 1);
-    if (right) mark(0.5f * (centre->pro2 + right->pro2));
-    if (down) mark(0.5f * (centre->pro2 + down->pro2));
-    if (right && down) mark(0.5f * (right->pro2 + down->pro2));
+    weighted += w * sample->pro2.cast<double>();
+    out.confidence += w * sample->confidence;
+    cx0 = std::min(cx0, sample->pro2.x()), cy0 = std::min(cy0, sample->pro2.y());
+    cx1 = std::max(cx1, sample->pro2.x()), cy1 = std::max(cy1, sample->pro2.y());
   }
   if (out.pixels_mapped == 0 || !(w_sum > 0)) return std::nullopt;
   out.pro2 = weighted / w_sum;
   out.confidence /= w_sum;
   out.sum_dn = w_sum;
-  std::sort(out.cells.begin(), out.cells.end());
-  out.cells.erase(std::unique(out.cells.begin(), out.cells.end()), out.cells.end());
-  if (!out.cells.empty()) {
-    int x0 = grid.width, y0 = grid.height, x1 = -1, y1 = -1;
-    for (uint32_t c : out.cells) {
-      const int x = static_cast<int>(c % static_cast<uint32_t>(grid.width)), y = static_cast<int>(c / static_cast<uint32_t>(grid.width));
+  // The cells, marked in a map of their own bounding box, then read out in row order
+  // (sorted, without a sort).
+  const float inv_scale = 1.0f / static_cast<float>(grid.scale);
+  auto cell_of = [&](float v) { return static_cast<int>(std::floor((v + 0.5f) * inv_scale)); };
+  const int gx0 = std::max(0, cell_of(cx0)), gy0 = std::max(0, cell_of(cy0));
+  const int gx1 = std::min(grid.width - 1, cell_of(cx1)), gy1 = std::min(grid.height - 1, cell_of(cy1));
+  if (gx1 < gx0 || gy1 < gy0) return out;
+  const int gw = gx1 - gx0 + 1, gh = gy1 - gy0 + 1;
+  std::vector<uint8_t> marked(static_cast<size_t>(gw) * static_cast<size_t>(gh), 0);
+  auto mark = [&](const Eigen::Vector2f& pro2) {
+    const int x = cell_of(pro2.x()) - gx0, y = cell_of(pro2.y()) - gy0;
+    if (x >= 0 && y >= 0 && x < gw && y < gh) marked[static_cast<size_t>(y * gw + x)] = 1;
+  };
+  for (int y = 0; y + 1 < bh; ++y) {
+    for (int x = 0; x + 1 < bw; ++x) {
+      const Eigen::Vector2f& c = pro2_at[static_cast<size_t>(y * bw + x)];
+      if (c.x() == kNone) continue;
+      mark(c);
+      const Eigen::Vector2f& right = pro2_at[static_cast<size_t>(y * bw + x + 1)];
+      const Eigen::Vector2f& down = pro2_at[static_cast<size_t>((y + 1) * bw + x)];
+      if (right.x() != kNone) mark(0.5f * (c + right));
+      if (down.x() != kNone) mark(0.5f * (c + down));
+      if (right.x() != kNone && down.x() != kNone) mark(0.5f * (right + down));
+    }
+  }
+  int x0 = gw, y0 = gh, x1 = -1, y1 = -1;
+  for (int y = 0; y < gh; ++y) {
+    for (int x = 0; x < gw; ++x) {
+      if (!marked[static_cast<size_t>(y * gw + x)]) continue;
+      out.cells.push_back(static_cast<uint32_t>((y + gy0) * grid.width + (x + gx0)));
       x0 = std::min(x0, x), y0 = std::min(y0, y), x1 = std::max(x1, x), y1 = std::max(y1, y);
     }
-    out.cell_box = cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
   }
+  if (!out.cells.empty()) out.cell_box = cv::Rect(x0 + gx0, y0 + gy0, x1 - x0 + 1, y1 - y0 + 1);
   return out;
 }
 
@@ -128,19 +165,30 @@ Result<Fusion> fuse(const std::vector<ProjectedBlob>& blobs, const LookupTable& 
   const double max_weight = *std::max_element(options.agreement_weight.begin() + 1, options.agreement_weight.end());
   Fusion out;
   for (const auto& [root, members] : groups) {
-    // Per cell of the fused contour: which cameras cover it.
-    std::map<uint32_t, uint32_t> cameras_of_cell;
+    // Per cell of the fused contour: which cameras cover it, in a map of the members' box.
+    cv::Rect box;
     uint32_t all_cameras = 0;
     for (size_t i : members) {
-      for (uint32_t c : blobs[i].cells) cameras_of_cell[c] |= 1u << blobs[i].camera;
+      if (!blobs[i].cells.empty()) box = box.area() == 0 ? blobs[i].cell_box : (box | blobs[i].cell_box);
       all_cameras |= 1u << blobs[i].camera;
     }
-    if (cameras_of_cell.empty()) continue;
+    if (box.area() == 0) continue;
+    std::vector<uint8_t> cameras_of_cell(static_cast<size_t>(box.area()), 0);
+    const auto gw = static_cast<uint32_t>(grid.width);
+    for (size_t i : members) {
+      for (uint32_t c : blobs[i].cells) {
+        cameras_of_cell[static_cast<size_t>((static_cast<int>(c / gw) - box.y) * box.width + (static_cast<int>(c % gw) - box.x))] |=
+            static_cast<uint8_t>(1u << blobs[i].camera);
+      }
+    }
     double agreement = 0;
-    for (const auto& [cell, mask] : cameras_of_cell) {
+    size_t contour_cells = 0;
+    for (uint8_t mask : cameras_of_cell) {
+      if (mask == 0) continue;
+      ++contour_cells;
       agreement += options.agreement_weight[static_cast<size_t>(std::popcount(mask))];
     }
-    agreement /= max_weight * static_cast<double>(cameras_of_cell.size());
+    agreement /= max_weight * static_cast<double>(contour_cells);
     // Reliability and position: each camera weighted by its viewing confidence.
     double reliability = 0, weight_sum = 0, peak_ratio = 0;
     Eigen::Vector2d pro2 = Eigen::Vector2d::Zero();
@@ -170,7 +218,7 @@ Result<Fusion> fuse(const std::vector<ProjectedBlob>& blobs, const LookupTable& 
       t.normal = s->normal;
       t.region = s->region;
     }
-    t.area_mm2 = static_cast<double>(cameras_of_cell.size()) * grid.scale * grid.scale * pixel_area_mm2(lut, pro2);
+    t.area_mm2 = static_cast<double>(contour_cells) * grid.scale * grid.scale * pixel_area_mm2(lut, pro2);
     (t.confidence >= options.min_confidence && !t.hover ? out.touches : out.rejected).push_back(t);
   }
   std::sort(out.touches.begin(), out.touches.end(), [](const Touch& a, const Touch& b) { return a.confidence > b.confidence; });

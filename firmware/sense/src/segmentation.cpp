@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstring>
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 
@@ -91,73 +92,96 @@ Result<Segmentation> segment(const cv::Mat& frame, const BackgroundModel& backgr
   if (auto s = check_frame(frame, background.size(), "segmentation"); !s) return s.error();
   Segmentation out;
   cv::compare(frame, background.limit(), out.foreground, cv::CMP_GT);
-  std::vector<cv::Point> bright;
-  cv::findNonZero(out.foreground, bright);  // row by row, left to right
-  if (bright.empty()) return out;
-  // Union-find over the bright pixels only, 8-connected: each pixel links to its left
-  // neighbour and to the three above, found in the previous row's run of indices.
-  std::vector<int> parent(bright.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  size_t row_start = 0, previous_start = 0, previous_end = 0;
-  for (size_t i = 0; i < bright.size(); ++i) {
-    if (i > 0 && bright[i].y != bright[i - 1].y) {
-      if (bright[i].y == bright[i - 1].y + 1) {
-        previous_start = row_start;
-        previous_end = i;
-      } else {
-        previous_start = previous_end = i;  // a gap of rows: nothing above
+  // Runs of bright pixels, row by row. Sixty-four mask bytes are tested at a time: a frame is
+  // almost all dark, so this scan is the cost of an empty frame.
+  struct Run {
+    int y, x0, x1;  // [x0, x1)
+  };
+  std::vector<Run> runs;
+  std::vector<size_t> row_first(static_cast<size_t>(frame.rows) + 1);
+  for (int y = 0; y < frame.rows; ++y) {
+    row_first[static_cast<size_t>(y)] = runs.size();
+    const uint8_t* m = out.foreground.ptr<uint8_t>(y);
+    const int w = frame.cols;
+    int x = 0;
+    while (x < w) {
+      if (x % 64 == 0 && x + 64 <= w) {
+        uint64_t words[8];
+        std::memcpy(words, m + x, sizeof words);
+        uint64_t any = 0;
+        for (uint64_t word : words) any |= word;
+        if (any == 0) {
+          x += 64;
+          continue;
+        }
       }
-      row_start = i;
-    }
-    const cv::Point p = bright[i];
-    if (i > row_start && bright[i - 1].x == p.x - 1) parent[static_cast<size_t>(find_root(parent, static_cast<int>(i)))] = find_root(parent, static_cast<int>(i - 1));
-    // The row above, x - 1 .. x + 1: a binary search in its sorted run.
-    auto first = std::lower_bound(bright.begin() + static_cast<long>(previous_start), bright.begin() + static_cast<long>(previous_end), p.x - 1,
-                                  [](const cv::Point& q, int x) { return q.x < x; });
-    for (auto it = first; it != bright.begin() + static_cast<long>(previous_end) && it->x <= p.x + 1; ++it) {
-      const int j = static_cast<int>(it - bright.begin());
-      parent[static_cast<size_t>(find_root(parent, static_cast<int>(i)))] = find_root(parent, j);
+      if (m[x] == 0) {
+        ++x;
+        continue;
+      }
+      const int x0 = x;
+      while (x < w && m[x] != 0) ++x;
+      runs.push_back({y, x0, x});
     }
   }
+  row_first[static_cast<size_t>(frame.rows)] = runs.size();
+  if (runs.empty()) return out;
+  // Union-find over runs, 8-connected: a run joins every run of the row above that
+  // overlaps it or touches it diagonally.
+  std::vector<int> parent(runs.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  for (int y = 1; y < frame.rows; ++y) {
+    size_t a = row_first[static_cast<size_t>(y - 1)];
+    const size_t a_end = row_first[static_cast<size_t>(y)];
+    for (size_t b = row_first[static_cast<size_t>(y)]; b < row_first[static_cast<size_t>(y) + 1]; ++b) {
+      while (a < a_end && runs[a].x1 < runs[b].x0) ++a;  // ends left of b's diagonal reach
+      for (size_t k = a; k < a_end && runs[k].x0 <= runs[b].x1; ++k) {
+        parent[static_cast<size_t>(find_root(parent, static_cast<int>(b)))] = find_root(parent, static_cast<int>(k));
+      }
+    }
+  }
+  // Areas first, so that blobs outside the limits are never gathered pixel by pixel.
+  std::vector<int> area(runs.size(), 0);
+  for (size_t i = 0; i < runs.size(); ++i) area[static_cast<size_t>(find_root(parent, static_cast<int>(i)))] += runs[i].x1 - runs[i].x0;
+  std::vector<int> root_to_blob(runs.size(), -1);
   std::vector<Blob> blobs;
-  std::vector<int> root_to_blob(bright.size(), -1);
-  for (size_t i = 0; i < bright.size(); ++i) {
-    const int r = find_root(parent, static_cast<int>(i));
-    int& b = root_to_blob[static_cast<size_t>(r)];
-    if (b < 0) {
-      b = static_cast<int>(blobs.size());
-      blobs.emplace_back();
-    }
-    Blob& blob = blobs[static_cast<size_t>(b)];
-    const cv::Point p = bright[i];
-    const float w = static_cast<float>(frame.at<uint8_t>(p)) - background.mean().at<float>(p);
-    blob.pixels.push_back(p);
-    blob.weights.push_back(w);
-  }
-  for (Blob& blob : blobs) {
-    blob.area_px = static_cast<double>(blob.pixels.size());
-    if (blob.area_px < options.min_area_px) {
+  for (size_t i = 0; i < runs.size(); ++i) {
+    if (parent[i] != static_cast<int>(i)) continue;
+    if (area[i] < options.min_area_px) {
       ++out.rejected_small;
-      continue;
-    }
-    if (blob.area_px > options.max_area_px) {
+    } else if (area[i] > options.max_area_px) {
       ++out.rejected_large;
-      continue;
+    } else {
+      root_to_blob[i] = static_cast<int>(blobs.size());
+      blobs.emplace_back();
+      blobs.back().pixels.reserve(static_cast<size_t>(area[i]));
+      blobs.back().weights.reserve(static_cast<size_t>(area[i]));
+      blobs.back().area_px = area[i];
     }
-    double sx = 0, sy = 0;
-    for (size_t k = 0; k < blob.pixels.size(); ++k) {
-      const double w = blob.weights[k];
+  }
+  for (size_t i = 0; i < runs.size(); ++i) {
+    const int b = root_to_blob[static_cast<size_t>(find_root(parent, static_cast<int>(i)))];
+    if (b < 0) continue;
+    Blob& blob = blobs[static_cast<size_t>(b)];
+    const Run& r = runs[i];
+    const uint8_t* f = frame.ptr<uint8_t>(r.y);
+    const float* mean = background.mean().ptr<float>(r.y);
+    for (int x = r.x0; x < r.x1; ++x) {
+      const float w = static_cast<float>(f[x]) - mean[x];
+      blob.pixels.emplace_back(x, r.y);
+      blob.weights.push_back(w);
       blob.sum_dn += w;
-      sx += w * blob.pixels[k].x;
-      sy += w * blob.pixels[k].y;
+      blob.centroid += Eigen::Vector2d(w * x, w * r.y);
       if (w > blob.peak_dn) {
         blob.peak_dn = w;
-        blob.background_at_peak_dn = background.mean().at<float>(blob.pixels[k]);
+        blob.background_at_peak_dn = mean[x];
       }
     }
-    blob.centroid = blob.sum_dn > 0 ? Eigen::Vector2d(sx / blob.sum_dn, sy / blob.sum_dn) : Eigen::Vector2d::Zero();
-    out.blobs.push_back(std::move(blob));
   }
+  for (Blob& blob : blobs) {
+    blob.centroid = blob.sum_dn > 0 ? Eigen::Vector2d(blob.centroid / blob.sum_dn) : Eigen::Vector2d::Zero();
+  }
+  out.blobs = std::move(blobs);
   std::sort(out.blobs.begin(), out.blobs.end(), [](const Blob& a, const Blob& b) { return a.area_px > b.area_px; });
   return out;
 }

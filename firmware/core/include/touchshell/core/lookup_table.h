@@ -35,6 +35,12 @@ struct CameraSample {
   uint8_t region = 0;  // filled by the scenario (0: none yet)
 };
 
+// What sensing needs of a camera pixel, decoded without the rest (LookupTable::camera_pro2).
+struct CameraPro2 {
+  Eigen::Vector2f pro2 = Eigen::Vector2f::Zero();
+  float confidence = 0;
+};
+
 // One projector pixel's entry.
 struct ProjectorSample {
   Eigen::Vector3f gfx3 = Eigen::Vector3f::Zero();
@@ -100,6 +106,9 @@ class LookupTable {
   // Whole pixels; empty where the table has no entry (or outside the image).
   std::optional<CameraSample> camera(int camera, int x, int y) const;
   std::optional<ProjectorSample> projector(int x, int y) const;
+  // The camera pixel's PRO2 and confidence only: sensing's per-pixel lookup, which skips
+  // decoding the point and the normal.
+  std::optional<CameraPro2> camera_pro2(int camera, int x, int y) const;
   // Sub-pixel: bilinear between the four neighbours when all four have entries, else the
   // nearest pixel's entry.
   std::optional<CameraSample> camera_at(int camera, const Eigen::Vector2d& pixel) const;
