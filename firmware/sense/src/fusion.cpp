@@ -64,7 +64,7 @@ ProjectorGrid ProjectorGrid::for_table(const LookupTable& lut, int scale) {
 }
 
 Status FusionOptions::check() const {
-  if (!(min_confidence >= 0) || join_cells < 0 || !(min_peak_ratio >= 0) || *std::max_element(agreement_weight.begin() + 1, agreement_weight.end()) <= 0) {
+  if (!(min_confidence >= 0) || join_cells < 0 || !(min_peak_ratio >= 0) || !(max_disparity_mm >= 0) || *std::max_element(agreement_weight.begin() + 1, agreement_weight.end()) <= 0) {
     return make_error("fusion: options out of range");
   }
   return {};
@@ -218,6 +218,10 @@ Result<Fusion> fuse(const std::vector<ProjectedBlob>& blobs, const LookupTable& 
       t.normal = s->normal;
       t.region = s->region;
     }
+    for (size_t i : members) {
+      if (const auto b = lut.projector_at(blobs[i].pro2)) t.disparity_mm = std::max(t.disparity_mm, static_cast<double>((b->gfx3 - t.gfx3).norm()));
+    }
+    if (options.max_disparity_mm > 0 && t.disparity_mm > options.max_disparity_mm) t.hover = true;
     t.area_mm2 = static_cast<double>(contour_cells) * grid.scale * grid.scale * pixel_area_mm2(lut, pro2);
     (t.confidence >= options.min_confidence && !t.hover ? out.touches : out.rejected).push_back(t);
   }

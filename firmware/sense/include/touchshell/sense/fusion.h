@@ -48,6 +48,13 @@ struct FusionOptions {
   // sim rig a contact gives 3.2 to 4.7, a finger hovering 2 mm above 2.2 to 2.9 (less
   // higher up); docs/sensing.md. 0 turns the test off. The cameras must not saturate.
   double min_peak_ratio = 3.0;
+  // A finger in contact is at one surface point for every camera; a finger above the shell
+  // whose light reaches it along each camera's line of sight lands at different points
+  // (parallax). A touch whose cameras' points spread further than this from the fused point
+  // is rejected as a hover. 0 turns the test off. The simulator draws a hovering finger's
+  // light at the surface point under it, so there it never fires: measured contacts spread
+  // up to about 1 mm (docs/sensing.md).
+  double max_disparity_mm = 12.0;
   Status check() const;
 };
 
@@ -59,7 +66,8 @@ struct Touch {
   double area_mm2 = 0;  // of the fused contour, on the surface
   double agreement = 0, reliability = 0, confidence = 0;
   double peak_ratio = 0;  // see FusionOptions::min_peak_ratio
-  bool hover = false;     // rejected for a peak too faint for contact
+  double disparity_mm = 0;  // the farthest camera's point from the fused one, on the surface
+  bool hover = false;     // rejected for a peak too faint for contact, or for disparity
   std::vector<int> cameras;  // whose blobs make the touch
 };
 

@@ -1,0 +1,91 @@
+#pragma once
+// Sensing at run time: one capture thread per camera, one fusion thread, and the event bus
+// (DESIGN.md §2). Each camera's slot keeps only its newest frame: a frame the fusion thread
+// has not taken when the next arrives is dropped and counted, so sensing never falls
+// behind the cameras. Latency, from a frame set's timestamp to its event, is measured on
+// every frame set and exposed as p50 and p99.
+//
+// Sensing may not use the devices layer, so a camera comes in as a function that blocks
+// until its next frame; the daemon wraps CameraSource::next_frame in it.
+
+#include <atomic>
+#include <condition_variable>
+#include <functional>
+#include <mutex>
+#include <thread>
+
+#include "touchshell/core/event_bus.h"
+#include "touchshell/sense/engine.h"
+
+namespace touchshell::sense {
+
+struct TimedFrame {
+  cv::Mat image;              // CV_8UC1
+  Nanoseconds timestamp = 0;  // capture time, on the pipeline's clock
+};
+
+struct LatencyStats {
+  double p50_ms = 0, p99_ms = 0, max_ms = 0;
+  size_t samples = 0;  // over the most recent frame sets (at most 2,048)
+};
+
+struct PipelineCounters {
+  uint64_t frame_sets = 0;       // processed
+  uint64_t frames_dropped = 0;   // replaced in their slot before fusion took them
+  uint64_t capture_errors = 0;
+  uint64_t processing_errors = 0;
+};
+
+class SensingPipeline {
+ public:
+  using Grabber = std::function<Result<TimedFrame>()>;  // blocks until the next frame
+  using Now = std::function<Nanoseconds()>;             // the cameras' clock
+
+  // Before sensing, the first background_frames frame sets become the background: no touch
+  // may be present then (the appliance shows "hands off" while it learns).
+  SensingPipeline(SensingEngine engine, Now now);
+  ~SensingPipeline();  // stops
+  SensingPipeline(const SensingPipeline&) = delete;
+  SensingPipeline& operator=(const SensingPipeline&) = delete;
+
+  EventBus<FrameSetResult>& bus() { return bus_; }
+
+  // Starts the fusion thread and one capture thread per grabber (none: frames come by push()).
+  Status start(std::vector<Grabber> grabbers);
+  void stop();  // joins every thread; grabbers must return (a camera stop() makes them)
+
+  // Hands camera `camera`'s frame to its slot. Thread-safe; capture threads call it.
+  void push(int camera, TimedFrame frame);
+  // The next background_frames frame sets are learnt as the new background.
+  void recapture_background();
+  bool learning_background() const;
+
+  LatencyStats latency() const;
+  PipelineCounters counters() const;
+  std::string last_error() const;
+
+ private:
+  void fusion_loop();
+  void capture_loop(int camera, Grabber grabber);
+  void note_error(const std::string& message);
+
+  SensingEngine engine_;
+  Now now_;
+  EventBus<FrameSetResult> bus_;
+  mutable std::mutex mutex_;
+  std::condition_variable ready_;
+  std::vector<std::optional<TimedFrame>> slots_;
+  bool stopping_ = false, learning_ = true;
+  std::vector<std::vector<cv::Mat>> learning_frames_;
+  std::vector<double> latencies_ms_;  // a ring
+  size_t latency_next_ = 0;
+  PipelineCounters counters_;
+  std::string last_error_;
+  std::thread fusion_thread_;
+  std::vector<std::thread> capture_threads_;
+};
+
+// p50, p99 and max of a set of latencies (pure; empty gives zeros).
+LatencyStats latency_stats(std::vector<double> latencies_ms);
+
+}  // namespace touchshell::sense

@@ -1,0 +1,188 @@
+#include "touchshell/sense/pipeline.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "touchshell/core/log.h"
+
+namespace touchshell::sense {
+namespace {
+
+constexpr size_t kLatencyWindow = 2048;
+
+spdlog::logger& logger() {
+  static spdlog::logger& l = log::category("sense");
+  return l;
+}
+
+}  // namespace
+
+LatencyStats latency_stats(std::vector<double> latencies_ms) {
+  LatencyStats s;
+  s.samples = latencies_ms.size();
+  if (latencies_ms.empty()) return s;
+  auto at = [&](double q) {
+    const size_t k = std::min(latencies_ms.size() - 1, static_cast<size_t>(q * static_cast<double>(latencies_ms.size() - 1) + 0.5));
+    std::nth_element(latencies_ms.begin(), latencies_ms.begin() + static_cast<long>(k), latencies_ms.end());
+    return latencies_ms[k];
+  };
+  s.p50_ms = at(0.50);
+  s.p99_ms = at(0.99);
+  s.max_ms = *std::max_element(latencies_ms.begin(), latencies_ms.end());
+  return s;
+}
+
+SensingPipeline::SensingPipeline(SensingEngine engine, Now now)
+    : engine_(std::move(engine)), now_(std::move(now)), slots_(static_cast<size_t>(engine_.camera_count())) {
+  learning_frames_.resize(slots_.size());
+}
+
+SensingPipeline::~SensingPipeline() { stop(); }
+
+Status SensingPipeline::start(std::vector<Grabber> grabbers) {
+  if (fusion_thread_.joinable()) return make_error("sensing: already started");
+  if (!grabbers.empty() && grabbers.size() != slots_.size()) {
+    return make_error(fmt::format("sensing: {} cameras for a lookup table of {}", grabbers.size(), slots_.size()));
+  }
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = false;
+  }
+  fusion_thread_ = std::thread([this] { fusion_loop(); });
+  for (size_t c = 0; c < grabbers.size(); ++c) {
+    capture_threads_.emplace_back([this, c, g = std::move(grabbers[c])]() mutable { capture_loop(static_cast<int>(c), std::move(g)); });
+  }
+  return {};
+}
+
+void SensingPipeline::stop() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  ready_.notify_all();
+  for (std::thread& t : capture_threads_) {
+    if (t.joinable()) t.join();
+  }
+  capture_threads_.clear();
+  if (fusion_thread_.joinable()) fusion_thread_.join();
+}
+
+void SensingPipeline::push(int camera, TimedFrame frame) {
+  if (camera < 0 || static_cast<size_t>(camera) >= slots_.size()) return;
+  {
+    std::lock_guard lock(mutex_);
+    auto& slot = slots_[static_cast<size_t>(camera)];
+    if (slot) ++counters_.frames_dropped;  // the fusion thread never took it: stale now
+    slot = std::move(frame);
+  }
+  ready_.notify_one();
+}
+
+void SensingPipeline::recapture_background() {
+  std::lock_guard lock(mutex_);
+  learning_ = true;
+  for (auto& f : learning_frames_) f.clear();
+}
+
+bool SensingPipeline::learning_background() const {
+  std::lock_guard lock(mutex_);
+  return learning_;
+}
+
+LatencyStats SensingPipeline::latency() const {
+  std::lock_guard lock(mutex_);
+  return latency_stats(latencies_ms_);
+}
+
+PipelineCounters SensingPipeline::counters() const {
+  std::lock_guard lock(mutex_);
+  return counters_;
+}
+
+std::string SensingPipeline::last_error() const {
+  std::lock_guard lock(mutex_);
+  return last_error_;
+}
+
+void SensingPipeline::note_error(const std::string& message) {
+  last_error_ = message;
+  logger().warn("{}", message);
+}
+
+void SensingPipeline::capture_loop(int camera, Grabber grabber) {
+  for (;;) {
+    {
+      std::lock_guard lock(mutex_);
+      if (stopping_) return;
+    }
+    auto frame = grabber();
+    if (!frame) {
+      std::lock_guard lock(mutex_);
+      if (stopping_) return;
+      ++counters_.capture_errors;
+      note_error(fmt::format("camera {}: {}", camera, frame.error().message));
+      continue;
+    }
+    push(camera, std::move(*frame));
+  }
+}
+
+void SensingPipeline::fusion_loop() {
+  std::vector<cv::Mat> images(slots_.size());
+  for (;;) {
+    Nanoseconds oldest = 0;
+    bool learn = false;
+    {
+      std::unique_lock lock(mutex_);
+      ready_.wait(lock, [&] { return stopping_ || std::all_of(slots_.begin(), slots_.end(), [](const auto& s) { return s.has_value(); }); });
+      if (stopping_) return;
+      oldest = slots_.front()->timestamp;
+      for (size_t c = 0; c < slots_.size(); ++c) {
+        images[c] = std::move(slots_[c]->image);
+        oldest = std::min(oldest, slots_[c]->timestamp);
+        slots_[c].reset();
+      }
+      learn = learning_;
+      if (learn) {
+        for (size_t c = 0; c < slots_.size(); ++c) learning_frames_[c].push_back(images[c]);
+      }
+    }
+    if (learn) {
+      if (learning_frames_.front().size() < static_cast<size_t>(engine_.options().background_frames)) continue;
+      const Status learnt = engine_.learn_background(learning_frames_);
+      std::lock_guard lock(mutex_);
+      for (auto& f : learning_frames_) f.clear();
+      if (!learnt) {
+        ++counters_.processing_errors;
+        note_error(learnt.error().message);
+        continue;  // learns again from the next frames
+      }
+      learning_ = false;
+      logger().info("background learnt from {} frame sets", engine_.options().background_frames);
+      continue;
+    }
+    auto result = engine_.process(images, oldest);
+    if (!result) {
+      std::lock_guard lock(mutex_);
+      ++counters_.processing_errors;
+      note_error(result.error().message);
+      continue;
+    }
+    {
+      std::lock_guard lock(mutex_);
+      const double ms = static_cast<double>(now_() - oldest) * 1e-6;
+      if (latencies_ms_.size() < kLatencyWindow) {
+        latencies_ms_.push_back(ms);
+      } else {
+        latencies_ms_[latency_next_] = ms;
+      }
+      latency_next_ = (latency_next_ + 1) % kLatencyWindow;
+      ++counters_.frame_sets;
+    }
+    bus_.publish(*result);
+  }
+}
+
+}  // namespace touchshell::sense

@@ -1,0 +1,218 @@
+// The engine (one thread) and the pipeline (capture and fusion threads, the bus, latency)
+// on the default sim rig with its true lookup table.
+#include "touchshell/sense/pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+
+#include <nlohmann/json.hpp>
+
+#include "sim_bench.h"
+
+namespace touchshell::sense {
+namespace {
+
+using testing_rig::bench;
+using testing_rig::fingers;
+
+constexpr Nanoseconds kFrame = 16'666'667;
+
+std::vector<cv::Mat> frame_set(Nanoseconds t, uint64_t sequence) {
+  std::vector<cv::Mat> frames;
+  for (size_t c = 0; c < bench().rig->camera_count(); ++c) frames.push_back(bench().rig->render(c, t, sequence));
+  return frames;
+}
+
+std::vector<std::vector<cv::Mat>> background_frames() {
+  EXPECT_TRUE(bench().rig->set_scenario(sim::Scenario{}, 0));
+  std::vector<std::vector<cv::Mat>> per_camera(bench().rig->camera_count());
+  for (uint64_t k = 0; k < 6; ++k) {
+    const auto set = frame_set(0, 500 + k);
+    for (size_t c = 0; c < set.size(); ++c) per_camera[c].push_back(set[c]);
+  }
+  return per_camera;
+}
+
+TEST(SensingEngine, TracksAFingerFromDownThroughADragToUp) {
+  auto engine = SensingEngine::create(bench().lut, {});
+  ASSERT_TRUE(engine) << engine.error().message;
+  EXPECT_FALSE(engine->process(frame_set(0, 1), 0)) << "no background yet";
+  ASSERT_TRUE(engine->learn_background(background_frames()));
+  // A finger lands on the left cheek, drags to the nose tip over half a second, and lifts.
+  sim::Scenario s;
+  s.actors.push_back({"finger", sim::ActorKind::finger, false,
+                      {{0.0, sim::SpotTarget{"left_cheek"}, 0.0}, {0.5, sim::SpotTarget{"nose_tip"}, 0.0}, {0.6, std::nullopt, std::nullopt}}});
+  ASSERT_TRUE(bench().rig->set_scenario(s, 0));
+  std::vector<uint32_t> ids;
+  int downs = 0, ups = 0;
+  for (int k = 0; k < 45; ++k) {
+    const Nanoseconds t = k * kFrame;
+    auto r = engine->process(frame_set(t, static_cast<uint64_t>(k)), t);
+    ASSERT_TRUE(r) << r.error().message;
+    for (const TouchEvent& e : r->events) {
+      ids.push_back(e.id);
+      downs += e.phase == TouchPhase::down;
+      ups += e.phase == TouchPhase::up;
+      if (e.phase == TouchPhase::move && t < 500'000'000) {
+        const auto truth = bench().rig->truth().actors_at(t);
+        ASSERT_EQ(truth.size(), 1u);
+        // Smoothed, and the finger moves about 1.6 mm a frame: the 1€ filter trails little.
+        EXPECT_LT((e.gfx3.cast<double>() - truth[0].contact_gfx3).norm(), 3.0) << "frame " << k;
+      }
+    }
+  }
+  EXPECT_EQ(downs, 1);
+  EXPECT_EQ(ups, 1);
+  ASSERT_FALSE(ids.empty());
+  EXPECT_TRUE(std::all_of(ids.begin(), ids.end(), [&](uint32_t id) { return id == ids.front(); })) << "one ID for the whole drag";
+}
+
+TEST(SensingEngine, RefusesFramesThatDoNotMatchTheTable) {
+  auto engine = SensingEngine::create(bench().lut, {});
+  ASSERT_TRUE(engine);
+  auto bg = background_frames();
+  bg.pop_back();
+  const Status s = engine->learn_background(bg);
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("background frames for 3 cameras; the lookup table has 4"), std::string::npos) << s.error().message;
+  EXPECT_FALSE(engine->has_background());  // nothing half-learnt
+  std::vector<std::vector<cv::Mat>> small(4, std::vector<cv::Mat>(3, cv::Mat(240, 320, CV_8UC1, cv::Scalar(20))));
+  const Status t = engine->learn_background(small);
+  ASSERT_FALSE(t);
+  EXPECT_NE(t.error().message.find("camera 0: frames are 320x240"), std::string::npos) << t.error().message;
+}
+
+TEST(SensingOptions, ReadFromSettingsWithClearErrors) {
+  auto o = sensing_options_from_json(nlohmann::json::parse(R"({"fusion": {"min_confidence": 1.2, "agreement_weights": [0.1, 0.5, 1]},
+                                                                "tracking": {"gate_mm": 20}, "background": {"frames": 12}})"),
+                                     "board.sensing");
+  ASSERT_TRUE(o) << o.error().message;
+  EXPECT_EQ(o->fusion.min_confidence, 1.2);
+  EXPECT_EQ(o->fusion.agreement_weight[2], 0.5);
+  EXPECT_EQ(o->fusion.agreement_weight[4], 1.0);  // the last weight repeats
+  EXPECT_EQ(o->tracking.gate_mm, 20);
+  EXPECT_EQ(o->background_frames, 12);
+  EXPECT_EQ(o->blobs.max_area_px, BlobOptions{}.max_area_px);  // the rest keeps its defaults
+
+  auto bad_key = sensing_options_from_json(nlohmann::json::parse(R"({"fusion": {"min_confidenc": 1}})"), "board.sensing");
+  ASSERT_FALSE(bad_key);
+  EXPECT_EQ(bad_key.error().message, "board.sensing.fusion.min_confidenc: unknown setting (see docs/sensing.md)");
+  auto out_of_range = sensing_options_from_json(nlohmann::json::parse(R"({"tracking": {"frames_to_up": 0}})"), "board.sensing");
+  ASSERT_FALSE(out_of_range);
+  EXPECT_EQ(out_of_range.error().message, "board.sensing.tracking.frames_to_up: 0 is out of range (1 to 1000)");
+  auto not_whole = sensing_options_from_json(nlohmann::json::parse(R"({"grid_scale": 2.5})"), "s");
+  ASSERT_FALSE(not_whole);
+  EXPECT_EQ(not_whole.error().message, "s.grid_scale: expected a whole number");
+}
+
+TEST(LatencyStats, MedianAndTail) {
+  std::vector<double> v;
+  for (int k = 1; k <= 100; ++k) v.push_back(k);
+  const LatencyStats s = latency_stats(v);
+  EXPECT_EQ(s.samples, 100u);
+  EXPECT_NEAR(s.p50_ms, 50.5, 0.6);
+  EXPECT_NEAR(s.p99_ms, 99, 1.0);
+  EXPECT_EQ(s.max_ms, 100);
+  EXPECT_EQ(latency_stats({}).samples, 0u);
+}
+
+TEST(SensingPipeline, LearnsTheBackgroundThenPublishesTouchesWithTheirLatency) {
+  SensingOptions options;
+  options.background_frames = 4;
+  auto engine = SensingEngine::create(bench().lut, options);
+  ASSERT_TRUE(engine);
+  std::mutex m;
+  std::vector<FrameSetResult> results;
+  SteadyClock clock;
+  SensingPipeline pipeline(std::move(*engine), [&] { return clock.now(); });
+  pipeline.bus().subscribe([&](const FrameSetResult& r) {
+    std::lock_guard lock(m);
+    results.push_back(r);
+  });
+  ASSERT_TRUE(pipeline.start({}));
+  auto push_set = [&](const std::vector<cv::Mat>& frames) {
+    const Nanoseconds now = clock.now();
+    for (size_t c = 0; c < frames.size(); ++c) pipeline.push(static_cast<int>(c), {frames[c], now});
+  };
+  auto wait_for = [&](auto done) {
+    for (int k = 0; k < 500 && !done(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  };
+  // Sets with no touch until the background is learnt (four, unless one was replaced
+  // before the fusion thread took it).
+  ASSERT_TRUE(bench().rig->set_scenario(sim::Scenario{}, 0));
+  std::vector<std::vector<cv::Mat>> empty;
+  for (uint64_t k = 0; k < 4; ++k) empty.push_back(frame_set(0, 800 + k));
+  for (int k = 0; k < 40 && pipeline.learning_background(); ++k) {
+    push_set(empty[static_cast<size_t>(k) % empty.size()]);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  wait_for([&] { return !pipeline.learning_background(); });
+  ASSERT_FALSE(pipeline.learning_background()) << pipeline.last_error();
+  // A set pushed while the background was being learnt is sensed as an ordinary set.
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const uint64_t after_learning = pipeline.counters().frame_sets;
+  {
+    std::lock_guard lock(m);
+    results.clear();
+  }
+  // Then a finger on the chin.
+  const auto scenario = fingers({{"chin", 0.0}});
+  ASSERT_TRUE(bench().rig->set_scenario(scenario, 0));
+  for (uint64_t k = 0; k < 3; ++k) {
+    push_set(frame_set(100'000'000, 900 + k));
+    const uint64_t before = after_learning + k + 1;
+    wait_for([&] { return pipeline.counters().frame_sets >= before; });
+  }
+  pipeline.stop();
+  std::lock_guard lock(m);
+  ASSERT_EQ(results.size(), 3u) << pipeline.last_error();
+  ASSERT_EQ(results[0].events.size(), 1u) << results[0].fusion.touches.size() << " touches, " << results[0].fusion.rejected.size() << " rejected, after " << after_learning << (results[0].fusion.rejected.empty() ? std::string() : fmt::format(" (confidence {}, peak ratio {}, disparity {})", results[0].fusion.rejected[0].confidence, results[0].fusion.rejected[0].peak_ratio, results[0].fusion.rejected[0].disparity_mm));
+  EXPECT_EQ(results[0].events[0].phase, TouchPhase::down);
+  EXPECT_EQ(results[2].active.size(), 1u);
+  const LatencyStats latency = pipeline.latency();
+  EXPECT_EQ(latency.samples, after_learning + 3);
+  EXPECT_GT(latency.p50_ms, 0);
+  EXPECT_EQ(pipeline.counters().processing_errors, 0u);
+}
+
+TEST(SensingPipeline, KeepsOnlyTheNewestFrameOfEachCamera) {
+  auto engine = SensingEngine::create(bench().lut, {});
+  ASSERT_TRUE(engine);
+  SteadyClock clock;
+  SensingPipeline pipeline(std::move(*engine), [&] { return clock.now(); });
+  // Not started: nothing takes the frames, so the second and third replace the first.
+  const cv::Mat frame(480, 640, CV_8UC1, cv::Scalar(0));
+  for (int k = 0; k < 3; ++k) pipeline.push(0, {frame, clock.now()});
+  EXPECT_EQ(pipeline.counters().frames_dropped, 2u);
+}
+
+TEST(SensingPipeline, CaptureThreadsFeedItAndStopCleanly) {
+  SensingOptions options;
+  options.background_frames = 2;
+  auto engine = SensingEngine::create(bench().lut, options);
+  ASSERT_TRUE(engine);
+  SteadyClock clock;
+  SensingPipeline pipeline(std::move(*engine), [&] { return clock.now(); });
+  ASSERT_TRUE(bench().rig->set_scenario(sim::Scenario{}, 0));
+  std::vector<cv::Mat> still;
+  for (size_t c = 0; c < 4; ++c) still.push_back(bench().rig->render(c, 0, 1));
+  std::atomic<int> grabbed{0};
+  std::vector<SensingPipeline::Grabber> grabbers;
+  for (size_t c = 0; c < 4; ++c) {
+    grabbers.push_back([&, c]() -> Result<TimedFrame> {
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      ++grabbed;
+      return TimedFrame{still[c], clock.now()};
+    });
+  }
+  ASSERT_TRUE(pipeline.start(std::move(grabbers)));
+  for (int k = 0; k < 300 && pipeline.counters().frame_sets < 5; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  pipeline.stop();
+  EXPECT_GE(pipeline.counters().frame_sets, 5u) << pipeline.last_error();
+  EXPECT_FALSE(pipeline.learning_background());
+  EXPECT_GT(grabbed.load(), 20);
+}
+
+}  // namespace
+}  // namespace touchshell::sense
