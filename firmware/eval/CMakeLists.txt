@@ -1,5 +1,6 @@
 # firmware/eval: evaluation against the simulator's truth. The only code besides tests that
 # may read it.
 touchshell_library(touchshell_eval LAYER eval
-  SOURCES src/calibration_eval.cpp
-  PUBLIC_DEPS touchshell_calib touchshell_sim)
+  SOURCES src/calibration_eval.cpp src/touch_eval.cpp
+  PUBLIC_DEPS touchshell_calib touchshell_sim touchshell_sense
+  PRIVATE_DEPS opencv_imgproc)

@@ -624,6 +624,26 @@ Result<Board> parse_board(const json& document, const std::filesystem::path& sou
         board.web.port = w.integer("port", board.web.port, 1, 65535, "TCP port");
       }
     }
+    if (const json* tuio = root.member("tuio", false, "TUIO output")) {
+      ObjectReader t(*tuio, "tuio", problems);
+      if (t.ok()) {
+        board.tuio.enabled = t.boolean("enabled", board.tuio.enabled);
+        board.tuio.host = t.string("host", board.tuio.host, "a host name or address to send to");
+        board.tuio.port = t.integer("port", board.tuio.port, 1, 65535, "UDP port");
+        board.tuio.version = t.string("version", board.tuio.version, "\"1.1\" or \"2.0\"");
+        if (board.tuio.version != "1.1" && board.tuio.version != "2.0") {
+          problems.add(t.field("version"), fmt::format("\"{}\" is not a TUIO version this sends (use \"1.1\" or \"2.0\")", board.tuio.version));
+        }
+        if (board.tuio.host.empty()) problems.add(t.field("host"), "empty; expected a host name or address");
+      }
+    }
+    if (const json* sensing = root.member("sensing", false, "sensing settings (docs/sensing.md)")) {
+      if (!sensing->is_object()) {
+        problems.add("sensing", fmt::format("expected an object of settings (docs/sensing.md), got {}", shown(*sensing)));
+      } else {
+        board.sensing_json = sensing->dump();
+      }
+    }
     {
       const json* storage = root.member("storage", true, "{\"directory\": PATH}");
       if (storage != nullptr) {

@@ -36,6 +36,7 @@ LatencyStats latency_stats(std::vector<double> latencies_ms) {
 SensingPipeline::SensingPipeline(SensingEngine engine, Now now)
     : engine_(std::move(engine)), now_(std::move(now)), slots_(static_cast<size_t>(engine_.camera_count())) {
   learning_frames_.resize(slots_.size());
+  learning_ = !engine_.has_background();  // an engine given with a background senses at once
 }
 
 SensingPipeline::~SensingPipeline() { stop(); }

@@ -149,6 +149,14 @@ struct SimConfig {
   SimJigConfig jig;
 };
 
+// Touches out over OSC/UDP as TUIO (docs/sensing.md).
+struct TuioConfig {
+  bool enabled = true;
+  std::string host = "127.0.0.1";
+  int port = 3333;
+  std::string version = "1.1";  // "1.1" (/tuio/2Dcur and /tuio/3Dcur) or "2.0" (/tuio2/...)
+};
+
 struct Board {
   std::filesystem::path source_file;  // as given to load_board
   std::string name;
@@ -159,6 +167,10 @@ struct Board {
   AudioConfig audio;
   WebConfig web;
   StorageConfig storage;
+  TuioConfig tuio;
+  // The "sensing" section as JSON text (empty when absent). It is an object; firmware/sense
+  // reads and checks its settings (docs/sensing.md), which the core cannot see.
+  std::string sensing_json;
   std::optional<SimConfig> sim;  // present on sim boards (any camera or projector is sim)
 
   const GpioLineConfig* gpio_line(std::string_view role) const;

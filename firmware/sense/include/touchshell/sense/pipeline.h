@@ -41,8 +41,9 @@ class SensingPipeline {
   using Grabber = std::function<Result<TimedFrame>()>;  // blocks until the next frame
   using Now = std::function<Nanoseconds()>;             // the cameras' clock
 
-  // Before sensing, the first background_frames frame sets become the background: no touch
-  // may be present then (the appliance shows "hands off" while it learns).
+  // Unless the engine has a background already, the first background_frames frame sets
+  // become the background: no touch may be present then (the appliance shows "hands off"
+  // while it learns).
   SensingPipeline(SensingEngine engine, Now now);
   ~SensingPipeline();  // stops
   SensingPipeline(const SensingPipeline&) = delete;

@@ -1,0 +1,287 @@
+// touchshell eval touch (the reverse-touch protocol on a sim board) and touchshell bench sense
+// (sensing per frame set against the straightforward OpenCV baseline).
+#include <fmt/format.h>
+
+#include <chrono>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "commands.h"
+#include "touchshell/core/atomic_file.h"
+#include "touchshell/core/board.h"
+#include "touchshell/devices/ir_mode.h"
+#include "touchshell/eval/calibration_eval.h"
+#include "touchshell/eval/touch_eval.h"
+#include "touchshell/sim/rig.h"
+
+namespace touchshell::cli {
+namespace {
+
+struct EvalTouchOptions {
+  std::string board, calibration, out;
+  int targets = 600;
+  uint64_t seed = 1;
+  double aim_noise_mm = 0;
+  int hover_spots = 200;
+  int drag_trials = 20;
+};
+
+// A sim board's rig in IR mode (sensing's lighting), on a stepped clock.
+Result<std::unique_ptr<sim::Rig>> ir_rig(const Board& board, Clock& clock) {
+  auto rig = sim::Rig::create(board, clock);
+  if (!rig) return rig.error();
+  if (auto s = set_ir_mode((*rig)->gpio_lines(), true); !s) return s.error();
+  return rig;
+}
+
+int eval_touch(const EvalTouchOptions& o) {
+  auto board = load_board(o.board);
+  if (!board) {
+    fmt::print(stderr, "{}\n", board.error().message);
+    return kExitFailure;
+  }
+  if (!board->sim) {
+    fmt::print(stderr, "{}: eval touch needs a sim board here (on hardware a person touches the targets; the panel "
+                       "drives that)\n", o.board);
+    return kExitUsage;
+  }
+  const std::filesystem::path lut_file = std::filesystem::path(o.calibration) / "lut.bin";
+  auto lut = LookupTable::load(lut_file, {board->name, static_cast<int>(board->cameras.size())});
+  if (!lut) {
+    fmt::print(stderr, "{} (run touchshell calibrate --board {} --out {} first)\n", lut.error().message, o.board, o.calibration);
+    return kExitFailure;
+  }
+  SteppedClock clock;
+  auto rig = ir_rig(*board, clock);
+  if (!rig) {
+    fmt::print(stderr, "{}\n", rig.error().message);
+    return kExitFailure;
+  }
+  eval::TouchEvalOptions options;
+  options.targets = o.targets;
+  options.seed = o.seed;
+  options.aim_noise_mm = o.aim_noise_mm;
+  options.hover_spots = o.hover_spots;
+  options.drag_trials = o.drag_trials;
+  if (!board->sensing_json.empty()) {
+    auto sensing = sense::sensing_options_from_json(nlohmann::json::parse(board->sensing_json), board->source_file.string() + ": sensing");
+    if (!sensing) {
+      fmt::print(stderr, "{}\n", sensing.error().message);
+      return kExitFailure;
+    }
+    options.sensing = *sensing;
+  }
+  const auto start = std::chrono::steady_clock::now();
+  auto result = eval::evaluate_touch(**rig, std::make_shared<const LookupTable>(std::move(*lut)), options,
+                                     [start](const std::string& step, int done, int total) {
+                                       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+                                       fmt::print(stderr, "\r[{:6.1f} s] {:<20} {:4}/{:<4}", s, step, done, total);
+                                       if (done == total) fmt::print(stderr, "\n");
+                                     });
+  fmt::print(stderr, "\n");
+  if (!result) {
+    fmt::print(stderr, "{}\n", result.error().message);
+    return kExitFailure;
+  }
+  nlohmann::json& r = result->report;
+  r["board"] = board->name;
+  r["calibration"] = o.calibration;
+  r["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const std::filesystem::path out(o.out);
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) {
+    fmt::print(stderr, "{}: cannot create the folder: {}\n", out.string(), ec.message());
+    return kExitFailure;
+  }
+  if (auto s = write_file_atomically(out / "eval.json", r.dump(2) + "\n"); !s) {
+    fmt::print(stderr, "{}\n", s.error().message);
+    return kExitFailure;
+  }
+  std::vector<uint8_t> png;
+  if (!cv::imencode(".png", result->picture, png)) {
+    fmt::print(stderr, "{}: cannot encode the picture\n", (out / "eval_touch.png").string());
+    return kExitFailure;
+  }
+  if (auto s = write_file_atomically(out / "eval_touch.png", std::string(png.begin(), png.end())); !s) {
+    fmt::print(stderr, "{}\n", s.error().message);
+    return kExitFailure;
+  }
+  fmt::print("{} targets: recall {:.2f} %, PRO2 error mean {:.2f} px (p95 {:.2f}), GFX3 error mean {:.2f} mm (p95 {:.2f})\n",
+             r["targets"].get<int>(), 100 * r["recall"].get<double>(), r["pro2_px"].value("mean", 0.0), r["pro2_px"].value("p95", 0.0),
+             r["gfx3_mm"].value("mean", 0.0), r["gfx3_mm"].value("p95", 0.0));
+  fmt::print("false touches: hovering 5 mm {:.2f} %, 10 mm {:.2f} %, palm at 20 mm {:.2f} %\n",
+             100 * r["hover_false_touch_rate"]["5mm"].get<double>(), 100 * r["hover_false_touch_rate"]["10mm"].get<double>(),
+             100 * r["hover_false_touch_rate"]["palm_20mm"].get<double>());
+  fmt::print("five fingers: all detected in {:.2f} % of frames, {} ID switches; latency p50 {:.2f} ms, p99 {:.2f} ms\n",
+             100 * r["multitouch_all_detected_rate"].get<double>(), r["id_switches"].get<int>(), r["latency_ms"]["p50"].get<double>(),
+             r["latency_ms"]["p99"].get<double>());
+  fmt::print("wrote {} and {}\n", (out / "eval.json").string(), (out / "eval_touch.png").string());
+  return kExitOk;
+}
+
+struct BenchSenseOptions {
+  std::string board;
+  int runs = 400;
+};
+
+double median_of(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+nlohmann::json timing(const std::vector<double>& ms) {
+  std::vector<double> sorted = ms;
+  std::sort(sorted.begin(), sorted.end());
+  return {{"median", median_of(ms)}, {"p10", sorted[sorted.size() / 10]}, {"p90", sorted[sorted.size() * 9 / 10]}, {"runs", ms.size()}};
+}
+
+int bench_sense(const BenchSenseOptions& o) {
+  auto board = load_board(o.board);
+  if (!board) {
+    fmt::print(stderr, "{}\n", board.error().message);
+    return kExitFailure;
+  }
+  if (!board->sim) {
+    fmt::print(stderr, "{}: bench sense needs a sim board (it renders its frames)\n", o.board);
+    return kExitUsage;
+  }
+  if (o.runs < 10) {
+    fmt::print(stderr, "bench sense: --runs must be at least 10\n");
+    return kExitUsage;
+  }
+  SteppedClock clock;
+  auto rig = ir_rig(*board, clock);
+  if (!rig) {
+    fmt::print(stderr, "{}\n", rig.error().message);
+    return kExitFailure;
+  }
+  // The true table: a benchmark, like a test, may read the truth; it times sensing alone.
+  auto lut = eval::true_lookup_table((*rig)->truth(), board->name);
+  if (!lut) {
+    fmt::print(stderr, "{}\n", lut.error().message);
+    return kExitFailure;
+  }
+  auto engine = sense::SensingEngine::create(std::make_shared<const LookupTable>(std::move(*lut)), {});
+  if (!engine) {
+    fmt::print(stderr, "{}\n", engine.error().message);
+    return kExitFailure;
+  }
+  const size_t cameras = (*rig)->camera_count();
+  std::vector<std::vector<cv::Mat>> background(cameras);
+  for (uint64_t k = 0; k < 8; ++k) {
+    for (size_t c = 0; c < cameras; ++c) background[c].push_back((*rig)->render(c, 0, 100 + k));
+  }
+  if (auto s = engine->learn_background(background); !s) {
+    fmt::print(stderr, "{}\n", s.error().message);
+    return kExitFailure;
+  }
+  // Three fingers in contact and one hovering 5 mm above the shell.
+  sim::Scenario scenario;
+  for (const auto& [spot, height] : {std::pair{"left_cheek", 0.0}, {"right_cheek", 0.0}, {"forehead", 0.0}, {"chin", 5.0}}) {
+    scenario.actors.push_back({spot, sim::ActorKind::finger, false, {{0.0, sim::SpotTarget{spot}, height}, {10.0, std::nullopt, std::nullopt}}});
+  }
+  if (auto s = (*rig)->set_scenario(scenario, 0); !s) {
+    fmt::print(stderr, "{}: {}\n", o.board, s.error().message);
+    return kExitFailure;
+  }
+  constexpr int kFrameSets = 8;  // different noise each
+  std::vector<std::vector<cv::Mat>> sets(kFrameSets);
+  for (int k = 0; k < kFrameSets; ++k) {
+    for (size_t c = 0; c < cameras; ++c) sets[static_cast<size_t>(k)].push_back((*rig)->render(c, 100'000'000, 1000 + static_cast<uint64_t>(k)));
+  }
+  std::vector<cv::Mat> means;
+  for (size_t c = 0; c < cameras; ++c) {
+    cv::Mat mean;
+    cv::Mat sum = cv::Mat::zeros(background[c][0].size(), CV_32F);
+    for (const auto& f : background[c]) cv::accumulate(f, sum);
+    sum.convertTo(mean, CV_8U, 1.0 / static_cast<double>(background[c].size()));
+    means.push_back(mean);
+  }
+  // One thread for both, as the budget is stated (OpenCV would spread the baseline's
+  // connected components over every core).
+  cv::setNumThreads(1);
+  using Clock = std::chrono::steady_clock;
+  std::vector<double> ours, baseline;
+  size_t touches = 0, rejected_hovers = 0;
+  // Interleaved, so that both see the same machine: these VMs' speed drifts over minutes.
+  for (int run = 0; run < o.runs; ++run) {
+    const auto& frames = sets[static_cast<size_t>(run % kFrameSets)];
+    const auto t0 = Clock::now();
+    auto r = engine->process(frames, (run + 1) * 16'666'667LL);
+    const auto t1 = Clock::now();
+    if (!r) {
+      fmt::print(stderr, "{}\n", r.error().message);
+      return kExitFailure;
+    }
+    touches = r->fusion.touches.size();
+    rejected_hovers = static_cast<size_t>(std::count_if(r->fusion.rejected.begin(), r->fusion.rejected.end(), [](const auto& t) { return t.hover; }));
+    int components = 0;
+    const auto t2 = Clock::now();
+    for (size_t c = 0; c < cameras; ++c) {
+      cv::Mat diff, mask, labels, stats, centroids;
+      cv::absdiff(frames[c], means[c], diff);
+      cv::threshold(diff, mask, 10, 255, cv::THRESH_BINARY);
+      components += cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
+    }
+    const auto t3 = Clock::now();
+    if (components < 0) return kExitFailure;  // keeps the baseline's work observable
+    ours.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    baseline.push_back(std::chrono::duration<double, std::milli>(t3 - t2).count());
+  }
+  const double speedup = median_of(baseline) / median_of(ours);
+  const ImageSize size = board->cameras.front().resolution;
+  nlohmann::json out = {
+      {"board", board->name},
+      {"cameras", cameras},
+      {"resolution", fmt::format("{}x{}", size.width, size.height)},
+      {"scene", "three fingers in contact, one hovering 5 mm above"},
+      {"touches", touches},
+      {"hovers_rejected", rejected_hovers},
+      {"frame_set_ms", timing(ours)},
+      {"frame_set_measures", "segmentation of every camera, projection, fusion and tracking, one thread"},
+      {"baseline_opencv_ms", timing(baseline)},
+      {"baseline_measures", "absdiff, threshold and connectedComponentsWithStats of every camera, one thread"},
+      {"speedup", speedup},
+  };
+  fmt::print("{}\n", out.dump(2));
+  if (touches != 3 || rejected_hovers != 1) {
+    fmt::print(stderr, "bench sense: expected 3 touches and 1 rejected hover, sensed {} and {}\n", touches, rejected_hovers);
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_sense_commands(CLI::App& app, int& result) {
+  CLI::App* eval = app.get_subcommand("eval");  // made by add_calibrate_commands
+  auto et = std::make_shared<EvalTouchOptions>();
+  CLI::App* touch = eval->add_subcommand(
+      "touch", "The reverse-touch test: project targets one at a time, touch each with the sim finger, and measure "
+               "what sensing reports; then hovers, a palm and five-finger drags. Writes eval.json and eval_touch.png");
+  touch->add_option("--board", et->board, "the sim board the calibration was made on")->required();
+  touch->add_option("--calibration", et->calibration, "the calibration folder (lut.bin)")->required();
+  touch->add_option("--out", et->out, "the folder for eval.json and eval_touch.png")->required();
+  touch->add_option("--targets", et->targets, "at least this many targets, on a grid over the face")->capture_default_str()->check(CLI::Range(1, 100000));
+  touch->add_option("--seed", et->seed, "the noise and the random choices")->capture_default_str();
+  touch->add_option("--aim-noise-mm", et->aim_noise_mm, "sd of the finger's miss of each target")->capture_default_str()->check(CLI::Range(0.0, 50.0));
+  touch->add_option("--hover-spots", et->hover_spots, "spots for the hover and palm tests")->capture_default_str()->check(CLI::Range(1, 100000));
+  touch->add_option("--drag-trials", et->drag_trials, "five-finger drags")->capture_default_str()->check(CLI::Range(0, 10000));
+  touch->callback([et, &result] { result = eval_touch(*et); });
+
+  CLI::App* bench = app.add_subcommand("bench", "Benchmarks that print JSON");
+  bench->require_subcommand(1);
+  auto bs = std::make_shared<BenchSenseOptions>();
+  CLI::App* sense = bench->add_subcommand(
+      "sense", "Sensing per four-camera frame set (three touches, one hover) against the straightforward OpenCV "
+               "segmentation, interleaved in the same run; medians in ms");
+  sense->add_option("--board", bs->board, "a sim board")->default_str("board/sim")->capture_default_str();
+  bs->board = "board/sim";
+  sense->add_option("--runs", bs->runs, "frame sets timed")->capture_default_str();
+  sense->callback([bs, &result] { result = bench_sense(*bs); });
+}
+
+}  // namespace touchshell::cli
