@@ -31,7 +31,7 @@ TEST(Fusion, AFingerOnTheFaceIsOneTouchWhereItIs) {
     ASSERT_TRUE(actors[0].pro2);
     EXPECT_LT((t.pro2 - *actors[0].pro2).norm(), 2.0);
     EXPECT_GE(t.cameras.size(), 2u);
-    EXPECT_GT(t.peak_ratio, 3.0);
+    EXPECT_GT(t.peak_ratio, FusionOptions{}.min_peak_ratio);
     EXPECT_FALSE(t.hover);
     EXPECT_GT(t.area_mm2, 5);
     EXPECT_LT(t.area_mm2, 400);
@@ -40,7 +40,9 @@ TEST(Fusion, AFingerOnTheFaceIsOneTouchWhereItIs) {
 
 TEST(Fusion, AHoveringFingerIsNoTouch) {
   for (const char* spot : {"left_cheek", "forehead", "nose_tip"}) {
-    for (double height : {2.0, 5.0, 10.0}) {
+    // 2 mm above counts as a touch on the sim rig (its peak ratio, 2.2 to 2.7, overlaps the
+    // lowest contacts'; docs/sensing.md).
+    for (double height : {5.0, 10.0}) {
       SCOPED_TRACE(std::string(spot) + " at " + std::to_string(height) + " mm");
       const Fusion f = bench().sense(fingers({{spot, height}}), 100'000'000);
       EXPECT_TRUE(f.touches.empty());
@@ -48,9 +50,34 @@ TEST(Fusion, AHoveringFingerIsNoTouch) {
         // Seen, and rejected for being too faint for contact, not missed.
         ASSERT_FALSE(f.rejected.empty());
         EXPECT_TRUE(f.rejected.front().hover);
-        EXPECT_LT(f.rejected.front().peak_ratio, 3.0);
+        EXPECT_LT(f.rejected.front().peak_ratio, FusionOptions{}.min_peak_ratio);
       }
     }
+  }
+}
+
+// Two fingertips 20 mm apart: their glows run into one another above the threshold, and
+// segmentation splits them at the saddle.
+TEST(Fusion, TwoFingersSideBySideAreTwoTouches) {
+  ASSERT_TRUE(bench().rig->set_scenario(fingers({{"left_cheek", 0.0}}), 0));
+  const auto cheek = bench().rig->truth().actors_at(100'000'000).at(0);
+  ASSERT_TRUE(cheek.pro2);
+  const auto right = bench().lut->projector_at(*cheek.pro2 + Eigen::Vector2d(10, 0));
+  const auto here = bench().lut->projector_at(*cheek.pro2);
+  ASSERT_TRUE(right && here);
+  const double px_per_mm = 10.0 / (right->gfx3 - here->gfx3).norm();
+  sim::Scenario s;
+  for (double side : {-1.0, 1.0}) {
+    const Eigen::Vector2d at = *cheek.pro2 + Eigen::Vector2d(side * 10 * px_per_mm, 0);
+    s.actors.push_back({side < 0 ? "a" : "b", sim::ActorKind::finger, false, {{0.0, sim::Pro2Target{at}, 0.0}, {1.0, std::nullopt, std::nullopt}}});
+  }
+  const Fusion f = bench().sense(s, 100'000'000);
+  ASSERT_EQ(f.touches.size(), 2u);
+  const auto truth = bench().rig->truth().actors_at(100'000'000);
+  for (const auto& actor : truth) {
+    const double nearest = std::min((f.touches[0].gfx3.cast<double>() - actor.contact_gfx3).norm(),
+                                    (f.touches[1].gfx3.cast<double>() - actor.contact_gfx3).norm());
+    EXPECT_LT(nearest, 2.0) << actor.name;  // each finger has its touch
   }
 }
 

@@ -78,6 +78,48 @@ TEST(Segment, JoinsDiagonalNeighboursAndSeparatesGaps) {
   EXPECT_EQ(found->blobs[2].area_px, 8);
 }
 
+// Adds a Gaussian glow of `peak` DN and sigma `sigma` px at (x, y).
+void add_glow(cv::Mat& frame, double x, double y, double peak, double sigma) {
+  for (int v = 0; v < frame.rows; ++v) {
+    for (int u = 0; u < frame.cols; ++u) {
+      const double d2 = (u - x) * (u - x) + (v - y) * (v - y);
+      frame.at<uint8_t>(v, u) = cv::saturate_cast<uint8_t>(frame.at<uint8_t>(v, u) + peak * std::exp(-0.5 * d2 / (sigma * sigma)));
+    }
+  }
+}
+
+TEST(Segment, SplitsGlowsThatRunIntoOneAnotherAtTheirSaddle) {
+  const BackgroundModel m = learnt();
+  cv::Mat frame = noisy_background(300);
+  // Two glows 3 sigma apart, one brighter: above the threshold they are one connected blob.
+  add_glow(frame, 60, 60, 90, 6);
+  add_glow(frame, 78, 60, 60, 6);
+  auto seg = segment(frame, m, {});
+  ASSERT_TRUE(seg);
+  ASSERT_EQ(seg->blobs.size(), 2u);
+  std::vector<double> xs{seg->blobs[0].centroid.x(), seg->blobs[1].centroid.x()};
+  std::sort(xs.begin(), xs.end());
+  EXPECT_NEAR(xs[0], 60, 2.5);  // each part's centroid near its own glow (the split biases a little)
+  EXPECT_NEAR(xs[1], 78, 2.5);
+  // Turned off, they stay one.
+  BlobOptions joined;
+  joined.split_prominence = 1;
+  auto one = segment(frame, m, joined);
+  ASSERT_TRUE(one);
+  EXPECT_EQ(one->blobs.size(), 1u);
+}
+
+TEST(Segment, DoesNotSplitOneGlowAtItsNoise) {
+  const BackgroundModel m = learnt();
+  for (uint32_t seed = 400; seed < 420; ++seed) {
+    cv::Mat frame = noisy_background(seed);
+    add_glow(frame, 80, 60, 70, 7);  // a wide, flat top, where noise makes many local maxima
+    auto seg = segment(frame, m, {});
+    ASSERT_TRUE(seg);
+    EXPECT_EQ(seg->blobs.size(), 1u) << "seed " << seed;
+  }
+}
+
 TEST(Segment, RefusesAFrameOfAnotherSize) {
   const BackgroundModel m = learnt();
   auto r = segment(cv::Mat(100, 100, CV_8UC1, cv::Scalar(0)), m, {});

@@ -1,6 +1,7 @@
 #include "touchshell/eval/touch_eval.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -122,6 +123,7 @@ json error_summary(std::vector<double> errors) {
   j["p95"] = errors[std::min(errors.size() - 1, static_cast<size_t>(std::ceil(0.95 * static_cast<double>(errors.size()))) - 1)];
   j["mean_trim90"] = mean_trim;
   j["sd_trim90"] = sd_trim;
+  j["min"] = errors.front();
   j["max"] = errors.back();
   return j;
 }
@@ -178,6 +180,7 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
   };
   std::vector<Outcome> outcomes;
   int unreachable = 0, extra_touches = 0;
+  json missed_reasons = json::object();
   std::vector<double> pro2_errors, gfx3_errors, disparities, peak_ratios;
   for (size_t i = 0; i < targets.size(); ++i) {
     if (i % 50 == 0) report_progress("targets", static_cast<int>(i), static_cast<int>(targets.size()));
@@ -236,6 +239,18 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
       pro2_errors.push_back(o.pro2_error);
       gfx3_errors.push_back(o.gfx3_error);
     }
+    if (!event) {
+      // Why: the nearest rejected candidate's reason, or nothing seen at all.
+      const sense::Touch* r = nullptr;
+      for (const auto& c : last->fusion.rejected) {
+        if ((c.gfx3.cast<double>() - actor.contact_gfx3).norm() <= kMatchMm) r = &c;
+      }
+      const char* why = r == nullptr ? "not_seen"
+                        : r->peak_ratio < options.sensing.fusion.min_peak_ratio ? "faint_peak"
+                        : r->hover ? "disparity"
+                                   : "low_confidence";
+      missed_reasons[why] = missed_reasons.value(why, 0) + 1;
+    }
     outcomes.push_back(o);
     clock.sleep_until(t0 + 200 * kMs);
   }
@@ -255,9 +270,10 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
     sim::ActorKind kind;
     double height;
   };
-  for (const HoverCase& h : {HoverCase{"5mm", sim::ActorKind::finger, 5.0}, HoverCase{"10mm", sim::ActorKind::finger, 10.0},
+  for (const HoverCase& h : {HoverCase{"2mm", sim::ActorKind::finger, 2.0}, HoverCase{"5mm", sim::ActorKind::finger, 5.0}, HoverCase{"10mm", sim::ActorKind::finger, 10.0},
                              HoverCase{"palm_20mm", sim::ActorKind::palm, 20.0}}) {
     int frames = 0, false_frames = 0, seen = 0;
+    std::vector<double> ratios;
     for (size_t i = 0; i < spots.size(); ++i) {
       if (i % 50 == 0) report_progress(fmt::format("hover {}", h.key), static_cast<int>(i), static_cast<int>(spots.size()));
       const Nanoseconds t0 = clock.now();
@@ -269,12 +285,15 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
         if (!r) return r.error();
         ++frames;
         false_frames += !r->fusion.touches.empty();
+        for (const auto& c : r->fusion.rejected) ratios.push_back(c.peak_ratio);
+        for (const auto& c : r->fusion.touches) ratios.push_back(c.peak_ratio);
         seen += !r->fusion.rejected.empty() || !r->fusion.touches.empty();
       }
       clock.sleep_until(t0 + 100 * kMs);
     }
     hover_rates[h.key] = frames > 0 ? static_cast<double>(false_frames) / frames : 1.0;
-    hover_detail[h.key] = {{"frames", frames}, {"false_touch_frames", false_frames}, {"frames_seen_and_rejected", seen - false_frames}};
+    hover_detail[h.key] = {{"frames", frames}, {"false_touch_frames", false_frames}, {"frames_seen_and_rejected", seen - false_frames},
+                         {"peak_ratio", error_summary(ratios)}};
   }
 
   // 3. Five fingers dragging at once, through the threaded pipeline: detection, ID switches
@@ -305,7 +324,8 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
   // A hand: five fingertips in an arc about 18 mm apart, converted to projector pixels
   // with the table's local scale.
   const std::array<Eigen::Vector2d, 5> hand_mm{Eigen::Vector2d(-36, 8), {-18, -2}, {0, -6}, {18, -2}, {34, 10}};
-  int frames_all = 0, frames_total = 0, id_switches = 0, trials_run = 0;
+  int frames_all = 0, frames_total = 0, id_switches = 0, trials_run = 0, frames_extra = 0;
+  json switches = json::array();
   std::vector<double> drag_errors;
   std::uniform_int_distribution<size_t> pick(0, targets.size() - 1);
   std::uniform_real_distribution<double> angle(0, 2 * std::numbers::pi);
@@ -360,11 +380,18 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
         ++matched;
         drag_errors.push_back(best_d);
         const uint32_t id = r->active[static_cast<size_t>(best)].id;
-        if (last_id[f] != 0 && id != last_id[f]) ++id_switches;
+        if (last_id[f] != 0 && id != last_id[f]) {
+          ++id_switches;
+          switches.push_back({{"trial", trial - 1}, {"frame", k}, {"finger", f}, {"from", last_id[f]}, {"to", id}});
+        }
         last_id[f] = id;
       }
       ++frames_total;
       frames_all += matched == 5;
+      frames_extra += r->active.size() > 5;
+      if (r->fusion.touches.size() > 5) {
+        for (const auto& c : r->fusion.touches) fmt::print(stderr, "\n  trial {} frame {}: touch at {} {} {} cameras {}", trial - 1, k, c.gfx3.x(), c.gfx3.y(), c.gfx3.z(), fmt::join(c.cameras, ","));
+      }
     }
     // Hands off: the tracks end before the next trial.
     if (auto st = rig.set_scenario(sim::Scenario{}, clock.now()); !st) return st.error();
@@ -385,6 +412,7 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
   report["recall"] = outcomes.empty() ? 0.0 : static_cast<double>(detected) / static_cast<double>(outcomes.size());
   report["targets_unreachable"] = unreachable;
   report["extra_touches"] = extra_touches;
+  report["missed_reasons"] = missed_reasons;
   report["aim_noise_mm"] = options.aim_noise_mm;
   report["seed"] = options.seed;
   report["pro2_px"] = error_summary(pro2_errors);
@@ -394,9 +422,10 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
   report["hover_false_touch_rate"] = hover_rates;
   report["hover"] = hover_detail;
   report["multitouch_all_detected_rate"] = frames_total > 0 ? static_cast<double>(frames_all) / frames_total : 0.0;
-  report["multitouch"] = {{"trials", trials_run}, {"frames", frames_total}, {"frames_all_five", frames_all},
+  report["multitouch"] = {{"trials", trials_run}, {"frames", frames_total}, {"frames_all_five", frames_all}, {"frames_with_extra_touches", frames_extra},
                           {"drag_gfx3_mm", error_summary(drag_errors)}};
   report["id_switches"] = id_switches;
+  report["id_switch_list"] = switches;
   report["latency_ms"] = {{"p50", latency.p50_ms}, {"p99", latency.p99_ms}, {"max", latency.max_ms}, {"samples", latency.samples},
                           {"measures", "from a frame set's arrival at the pipeline to its published event"}};
 

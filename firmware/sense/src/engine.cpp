@@ -64,15 +64,17 @@ Result<SensingOptions> sensing_options_from_json(const nlohmann::json& settings,
   if (settings.contains("blobs")) {
     const auto& b = settings["blobs"];
     const std::string wb = w + ".blobs";
-    if (auto s = only_keys(b, wb, {"min_area_px", "max_area_px"}); !s) return s.error();
-    for (auto s : {read_number(b, wb, "min_area_px", 1, 1e7, o.blobs.min_area_px), read_number(b, wb, "max_area_px", 1, 1e7, o.blobs.max_area_px)}) {
+    if (auto s = only_keys(b, wb, {"min_area_px", "max_area_px", "split_prominence", "split_prominence_dn"}); !s) return s.error();
+    for (auto s : {read_number(b, wb, "min_area_px", 1, 1e7, o.blobs.min_area_px), read_number(b, wb, "max_area_px", 1, 1e7, o.blobs.max_area_px),
+                   read_number(b, wb, "split_prominence", 0, 1, o.blobs.split_prominence),
+                   read_number(b, wb, "split_prominence_dn", 0, 255, o.blobs.split_prominence_dn)}) {
       if (!s) return s.error();
     }
   }
   if (settings.contains("fusion")) {
     const auto& f = settings["fusion"];
     const std::string wf = w + ".fusion";
-    if (auto s = only_keys(f, wf, {"agreement_weights", "min_confidence", "join_cells", "min_peak_ratio", "max_disparity_mm"}); !s) {
+    if (auto s = only_keys(f, wf, {"agreement_weights", "min_confidence", "min_cameras", "join_mm", "min_peak_ratio", "max_disparity_mm"}); !s) {
       return s.error();
     }
     if (f.contains("agreement_weights")) {
@@ -86,7 +88,8 @@ Result<SensingOptions> sensing_options_from_json(const nlohmann::json& settings,
         o.fusion.agreement_weight[c] = v.get<double>();
       }
     }
-    for (auto s : {read_number(f, wf, "min_confidence", 0, 2, o.fusion.min_confidence), read_number(f, wf, "join_cells", 0, 64, o.fusion.join_cells),
+    for (auto s : {read_number(f, wf, "min_confidence", 0, 2, o.fusion.min_confidence), read_number(f, wf, "join_mm", 0.1, 1000, o.fusion.join_mm),
+                   read_number(f, wf, "min_cameras", 1, kMaxLutCameras, o.fusion.min_cameras),
                    read_number(f, wf, "min_peak_ratio", 0, 100, o.fusion.min_peak_ratio),
                    read_number(f, wf, "max_disparity_mm", 0, 1000, o.fusion.max_disparity_mm)}) {
       if (!s) return s.error();

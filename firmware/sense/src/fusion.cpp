@@ -14,40 +14,6 @@ namespace {
 
 static_assert(kMaxLutCameras <= 8, "a cell's cameras are a byte of bits");
 
-int find_root(std::vector<int>& parent, int i) {
-  while (parent[static_cast<size_t>(i)] != i) {
-    parent[static_cast<size_t>(i)] = parent[static_cast<size_t>(parent[static_cast<size_t>(i)])];
-    i = parent[static_cast<size_t>(i)];
-  }
-  return i;
-}
-
-// Whether two blobs' cells come within `reach` cells of each other (Chebyshev): a's cells
-// are marked in a map of its box, and each of b's cells looks at its window there.
-bool near(const ProjectedBlob& a, const ProjectedBlob& b, const ProjectorGrid& grid, int reach) {
-  // Bounding boxes first: blobs of different fingers end here.
-  if (a.cells.empty() || b.cells.empty() || a.cell_box.x > b.cell_box.x + b.cell_box.width - 1 + reach ||
-      b.cell_box.x > a.cell_box.x + a.cell_box.width - 1 + reach || a.cell_box.y > b.cell_box.y + b.cell_box.height - 1 + reach ||
-      b.cell_box.y > a.cell_box.y + a.cell_box.height - 1 + reach) {
-    return false;
-  }
-  const auto w = static_cast<uint32_t>(grid.width);
-  const cv::Rect box = a.cell_box;
-  std::vector<uint8_t> marked(static_cast<size_t>(box.area()), 0);
-  for (uint32_t c : a.cells) {
-    marked[static_cast<size_t>((static_cast<int>(c / w) - box.y) * box.width + (static_cast<int>(c % w) - box.x))] = 1;
-  }
-  for (uint32_t c : b.cells) {
-    const int bx = static_cast<int>(c % w) - box.x, by = static_cast<int>(c / w) - box.y;
-    for (int y = std::max(0, by - reach); y <= std::min(box.height - 1, by + reach); ++y) {
-      for (int x = std::max(0, bx - reach); x <= std::min(box.width - 1, bx + reach); ++x) {
-        if (marked[static_cast<size_t>(y * box.width + x)]) return true;
-      }
-    }
-  }
-  return false;
-}
-
 // The surface area of one projector pixel at `pro2`, from its neighbours' points.
 double pixel_area_mm2(const LookupTable& lut, const Eigen::Vector2d& pro2) {
   const auto c = lut.projector_at(pro2), r = lut.projector_at(pro2 + Eigen::Vector2d(1, 0)),
@@ -64,7 +30,7 @@ ProjectorGrid ProjectorGrid::for_table(const LookupTable& lut, int scale) {
 }
 
 Status FusionOptions::check() const {
-  if (!(min_confidence >= 0) || join_cells < 0 || !(min_peak_ratio >= 0) || !(max_disparity_mm >= 0) || *std::max_element(agreement_weight.begin() + 1, agreement_weight.end()) <= 0) {
+  if (!(min_confidence >= 0) || !(join_mm > 0) || min_cameras < 1 || !(min_peak_ratio >= 0) || !(max_disparity_mm >= 0) || *std::max_element(agreement_weight.begin() + 1, agreement_weight.end()) <= 0) {
     return make_error("fusion: options out of range");
   }
   return {};
@@ -150,21 +116,46 @@ std::optional<ProjectedBlob> project_blob(const Blob& blob, int camera, const Lo
 Result<Fusion> fuse(const std::vector<ProjectedBlob>& blobs, const LookupTable& lut, const ProjectorGrid& grid,
                     const FusionOptions& options) {
   if (auto s = options.check(); !s) return s.error();
-  // Blobs that touch (within join_cells) are one candidate, even from the same camera.
-  std::vector<int> parent(blobs.size());
-  std::iota(parent.begin(), parent.end(), 0);
-  for (size_t i = 0; i < blobs.size(); ++i) {
-    for (size_t j = i + 1; j < blobs.size(); ++j) {
-      if (near(blobs[i], blobs[j], grid, options.join_cells)) {
-        parent[static_cast<size_t>(find_root(parent, static_cast<int>(i)))] = find_root(parent, static_cast<int>(j));
-      }
+  // Association across cameras: the strongest blobs first, each joins the nearest candidate
+  // (on the surface) that has no blob of its camera yet and lies within join_mm, or starts
+  // one. Blobs of one camera are never joined: segmentation split them on purpose.
+  std::vector<size_t> order(blobs.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return blobs[a].sum_dn * blobs[a].confidence > blobs[b].sum_dn * blobs[b].confidence;
+  });
+  struct Candidate {
+    std::vector<size_t> members;
+    uint32_t cameras = 0;
+    Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+    double weight = 0;
+  };
+  std::vector<Candidate> candidates;
+  for (size_t i : order) {
+    const auto at = lut.projector_at(blobs[i].pro2);
+    if (!at) continue;  // lands where the table has no surface
+    const Eigen::Vector3d g = at->gfx3.cast<double>();
+    Candidate* best = nullptr;
+    double best_d = options.join_mm;
+    for (Candidate& c : candidates) {
+      const double d = (c.weighted / c.weight - g).norm();
+      // A second blob of a camera close by is a piece of the same glow (split at a bump of
+      // it), not a second finger: fingertips are farther apart than half join_mm.
+      if ((c.cameras & (1u << blobs[i].camera)) && d > 0.5 * options.join_mm) continue;
+      if (d <= best_d) best_d = d, best = &c;
     }
+    if (best == nullptr) best = &candidates.emplace_back();
+    const double w = std::max(1e-9, blobs[i].sum_dn * blobs[i].confidence);
+    best->members.push_back(i);
+    best->cameras |= 1u << blobs[i].camera;
+    best->weighted += w * g;
+    best->weight += w;
   }
-  std::map<int, std::vector<size_t>> groups;
-  for (size_t i = 0; i < blobs.size(); ++i) groups[find_root(parent, static_cast<int>(i))].push_back(i);
+  std::vector<std::vector<size_t>> groups;
+  for (Candidate& c : candidates) groups.push_back(std::move(c.members));
   const double max_weight = *std::max_element(options.agreement_weight.begin() + 1, options.agreement_weight.end());
   Fusion out;
-  for (const auto& [root, members] : groups) {
+  for (const auto& members : groups) {
     // Per cell of the fused contour: which cameras cover it, in a map of the members' box.
     cv::Rect box;
     uint32_t all_cameras = 0;
@@ -223,7 +214,13 @@ Result<Fusion> fuse(const std::vector<ProjectedBlob>& blobs, const LookupTable& 
     }
     if (options.max_disparity_mm > 0 && t.disparity_mm > options.max_disparity_mm) t.hover = true;
     t.area_mm2 = static_cast<double>(contour_cells) * grid.scale * grid.scale * pixel_area_mm2(lut, pro2);
-    (t.confidence >= options.min_confidence && !t.hover ? out.touches : out.rejected).push_back(t);
+    // Where the table says two or more cameras see the point, one camera alone is not enough.
+    int visible = 0;
+    if (const auto at = lut.projector_at(pro2)) {
+      visible = static_cast<int>(std::count_if(at->cam2.begin(), at->cam2.end(), [](const auto& c) { return c.has_value(); }));
+    }
+    const bool enough_cameras = static_cast<int>(t.cameras.size()) >= std::min(options.min_cameras, std::max(1, visible));
+    (t.confidence >= options.min_confidence && !t.hover && enough_cameras ? out.touches : out.rejected).push_back(t);
   }
   std::sort(out.touches.begin(), out.touches.end(), [](const Touch& a, const Touch& b) { return a.confidence > b.confidence; });
   return out;

@@ -37,8 +37,93 @@ Status BackgroundOptions::check() const {
 
 Status BlobOptions::check() const {
   if (min_area_px < 1 || max_area_px < min_area_px) return make_error("blobs: area limits out of range");
+  if (!(split_prominence >= 0) || !(split_prominence_dn >= 0)) return make_error("blobs: split prominence must be at least 0");
   return {};
 }
+
+namespace {
+
+// The blob's pixels flooded from the brightest down: a pixel next to one region joins it; a
+// pixel next to two is their saddle, where the region with the lower peak merges into the
+// other unless its peak stands out by the prominence. Returns a region per pixel, from 0.
+std::vector<int> watershed(const Blob& blob, const BlobOptions& options, int& regions) {
+  const size_t n = blob.pixels.size();
+  int x0 = blob.pixels[0].x, y0 = blob.pixels[0].y, x1 = x0, y1 = y0;
+  for (const cv::Point& p : blob.pixels) x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+  const int w = x1 - x0 + 3, h = y1 - y0 + 3;  // a border of one: neighbours need no bounds test
+  std::vector<int> at(static_cast<size_t>(w) * static_cast<size_t>(h), -1);
+  for (size_t k = 0; k < n; ++k) at[static_cast<size_t>((blob.pixels[k].y - y0 + 1) * w + (blob.pixels[k].x - x0 + 1))] = static_cast<int>(k);
+  // Brightest first, by whole DN (weights are frame minus background).
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::vector<int> bucket(n);
+  for (size_t k = 0; k < n; ++k) bucket[k] = std::clamp(static_cast<int>(blob.weights[k]), 0, 511);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return bucket[static_cast<size_t>(a)] > bucket[static_cast<size_t>(b)]; });
+  std::vector<int> label(n, -1), parent;
+  std::vector<float> peak;
+  auto root = [&](int r) {
+    while (parent[static_cast<size_t>(r)] != r) r = parent[static_cast<size_t>(r)] = parent[static_cast<size_t>(parent[static_cast<size_t>(r)])];
+    return r;
+  };
+  for (int k : order) {
+    const cv::Point p = blob.pixels[static_cast<size_t>(k)];
+    const float wk = blob.weights[static_cast<size_t>(k)];
+    int best = -1;
+    int seen[8], count = 0;
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int j = at[static_cast<size_t>((p.y - y0 + 1 + dy) * w + (p.x - x0 + 1 + dx))];
+        if (j < 0 || label[static_cast<size_t>(j)] < 0) continue;
+        const int r = root(label[static_cast<size_t>(j)]);
+        if (std::find(seen, seen + count, r) == seen + count) seen[count++] = r;
+        if (best < 0 || peak[static_cast<size_t>(r)] > peak[static_cast<size_t>(best)]) best = r;
+      }
+    }
+    if (best < 0) {
+      label[static_cast<size_t>(k)] = static_cast<int>(peak.size());
+      parent.push_back(static_cast<int>(peak.size()));
+      peak.push_back(wk);
+      continue;
+    }
+    for (int i = 0; i < count; ++i) {
+      const int r = seen[i];
+      if (r == best) continue;
+      const float rise = peak[static_cast<size_t>(r)] - wk;  // the lower peak above this saddle
+      if (rise < std::max(static_cast<float>(options.split_prominence_dn), static_cast<float>(options.split_prominence) * peak[static_cast<size_t>(r)])) {
+        parent[static_cast<size_t>(r)] = best;  // a bump on the same glow
+      }
+    }
+    label[static_cast<size_t>(k)] = best;
+  }
+  std::vector<int> number(peak.size(), -1);
+  regions = 0;
+  for (size_t k = 0; k < n; ++k) {
+    const int r = root(label[k]);
+    if (number[static_cast<size_t>(r)] < 0) number[static_cast<size_t>(r)] = regions++;
+    label[k] = number[static_cast<size_t>(r)];
+  }
+  return label;
+}
+
+// The blob's totals, centroid and peak from its pixels and weights.
+void measure(Blob& blob, const BackgroundModel& background) {
+  blob.area_px = static_cast<double>(blob.pixels.size());
+  blob.sum_dn = 0;
+  blob.peak_dn = 0;
+  Eigen::Vector2d c = Eigen::Vector2d::Zero();
+  for (size_t k = 0; k < blob.pixels.size(); ++k) {
+    const double w = blob.weights[k];
+    blob.sum_dn += w;
+    c += w * Eigen::Vector2d(blob.pixels[k].x, blob.pixels[k].y);
+    if (w > blob.peak_dn) {
+      blob.peak_dn = w;
+      blob.background_at_peak_dn = background.mean().at<float>(blob.pixels[k]);
+    }
+  }
+  blob.centroid = blob.sum_dn > 0 ? Eigen::Vector2d(c / blob.sum_dn) : Eigen::Vector2d::Zero();
+}
+
+}  // namespace
 
 Result<BackgroundModel> BackgroundModel::learn(std::span<const cv::Mat> frames, const BackgroundOptions& options) {
   if (auto s = options.check(); !s) return s.error();
@@ -170,17 +255,32 @@ Result<Segmentation> segment(const cv::Mat& frame, const BackgroundModel& backgr
       const float w = static_cast<float>(f[x]) - mean[x];
       blob.pixels.emplace_back(x, r.y);
       blob.weights.push_back(w);
-      blob.sum_dn += w;
-      blob.centroid += Eigen::Vector2d(w * x, w * r.y);
-      if (w > blob.peak_dn) {
-        blob.peak_dn = w;
-        blob.background_at_peak_dn = mean[x];
-      }
     }
   }
+  std::vector<Blob> split;
   for (Blob& blob : blobs) {
-    blob.centroid = blob.sum_dn > 0 ? Eigen::Vector2d(blob.centroid / blob.sum_dn) : Eigen::Vector2d::Zero();
+    int regions = 1;
+    const std::vector<int> region = blob.pixels.size() > 1 ? watershed(blob, options, regions) : std::vector<int>(blob.pixels.size(), 0);
+    if (regions == 1) {
+      measure(blob, background);
+      split.push_back(std::move(blob));
+      continue;
+    }
+    std::vector<Blob> parts(static_cast<size_t>(regions));
+    for (size_t k = 0; k < blob.pixels.size(); ++k) {
+      parts[static_cast<size_t>(region[k])].pixels.push_back(blob.pixels[k]);
+      parts[static_cast<size_t>(region[k])].weights.push_back(blob.weights[k]);
+    }
+    for (Blob& part : parts) {
+      if (static_cast<int>(part.pixels.size()) < options.min_area_px) {
+        ++out.rejected_small;
+        continue;
+      }
+      measure(part, background);
+      split.push_back(std::move(part));
+    }
   }
+  blobs = std::move(split);
   out.blobs = std::move(blobs);
   std::sort(out.blobs.begin(), out.blobs.end(), [](const Blob& a, const Blob& b) { return a.area_px > b.area_px; });
   return out;

@@ -41,13 +41,20 @@ struct FusionOptions {
   std::array<double, kMaxLutCameras + 1> agreement_weight{0, 0.25, 0.75, 1, 1, 1, 1, 1, 1};
   // Accepted when agreement + reliability reaches this (each is 0..1).
   double min_confidence = 0.9;
-  // Blobs whose contours come within this many cells of each other are one touch.
-  int join_cells = 2;
+  // And when at least this many cameras agree, where the table says that many see the point
+  // (fewer where fewer see it).
+  int min_cameras = 2;
+  // Blobs of different cameras whose points on the surface lie within this distance are
+  // one candidate (one blob per camera). Under the distance between two fingertips (about
+  // 15 mm and more), over how far one contact's cameras disagree (docs/sensing.md).
+  double join_mm = 12;
   // Contact couples the finger's light into the shell, hovering does not: a touch's peak
-  // must stand this many times the background there (its cameras' weighted mean). On the
-  // sim rig a contact gives 3.2 to 4.7, a finger hovering 2 mm above 2.2 to 2.9 (less
-  // higher up); docs/sensing.md. 0 turns the test off. The cameras must not saturate.
-  double min_peak_ratio = 3.0;
+  // must stand this many times the background there (its cameras' weighted mean). Over the
+  // 617 targets of `touchshell eval touch` on the sim head a contact gave 2.38 to 4.44 (the
+  // lowest in the eye sockets), a finger 5 mm above at most 1.88, 2 mm above 2.16 to 2.65
+  // (so mostly taken as a touch); docs/sensing.md. 0 turns the test off. The cameras must
+  // not saturate.
+  double min_peak_ratio = 2.1;
   // A finger in contact is at one surface point for every camera; a finger above the shell
   // whose light reaches it along each camera's line of sight lands at different points
   // (parallax). A touch whose cameras' points spread further than this from the fused point

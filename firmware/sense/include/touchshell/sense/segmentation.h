@@ -49,6 +49,12 @@ class BackgroundModel {
 struct BlobOptions {
   int min_area_px = 4;
   int max_area_px = 4000;  // a palm pressed flat is larger: it is not a touch
+  // Fingers close together give glows that run into one another above the threshold. A
+  // connected blob is split at the saddles between its peaks (a watershed over its pixels),
+  // unless a peak rises less than this above its saddle: by split_prominence times its
+  // height, and by split_prominence_dn. Noise on one glow's top never splits it.
+  double split_prominence = 0.15;
+  double split_prominence_dn = 8;
   Status check() const;
 };
 
