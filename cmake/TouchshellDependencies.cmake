@@ -11,3 +11,5 @@ find_package(spdlog REQUIRED)
 find_package(Threads REQUIRED)
 find_package(ZLIB REQUIRED)  # crc32 of the lookup table file
 find_package(TinyGLTF REQUIRED)  # Debian ships it as a shared library
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo>=0.31)  # TUIO over OSC/UDP

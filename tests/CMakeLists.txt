@@ -51,7 +51,8 @@ add_dependencies(app_tests touchshelld)
 
 touchshell_test(cli_tests
   SOURCES cli/touchshell_test.cpp cli/calibrate_test.cpp cli/lut_command_test.cpp cli/scan_test.cpp cli/sim_snapshot_test.cpp
-  LIBS touchshell_core touchshell_calib touchshell_sim opencv_imgcodecs)
+          cli/sense_command_test.cpp
+  LIBS touchshell_core touchshell_calib touchshell_sim touchshell_eval opencv_imgcodecs)
 target_compile_definitions(cli_tests PRIVATE TOUCHSHELL_TOOL_PATH="$<TARGET_FILE:touchshell>")
 add_dependencies(cli_tests touchshell)
 

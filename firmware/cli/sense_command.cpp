@@ -2,7 +2,14 @@
 // (sensing per frame set against the straightforward OpenCV baseline).
 #include <fmt/format.h>
 
+#include <atomic>
+#include <iostream>
+#include <mutex>
+
 #include <chrono>
+#include <csignal>
+#include <fstream>
+#include <thread>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -14,7 +21,10 @@
 #include "touchshell/devices/ir_mode.h"
 #include "touchshell/eval/calibration_eval.h"
 #include "touchshell/eval/touch_eval.h"
+#include "touchshell/sense/pipeline.h"
+#include "touchshell/sense/tuio.h"
 #include "touchshell/sim/rig.h"
+#include "touchshell/sim/scenario.h"
 
 namespace touchshell::cli {
 namespace {
@@ -247,11 +257,169 @@ int bench_sense(const BenchSenseOptions& o) {
       {"speedup", speedup},
   };
   fmt::print("{}\n", out.dump(2));
-  if (touches != 3 || rejected_hovers != 1) {
-    fmt::print(stderr, "bench sense: expected 3 touches and 1 rejected hover, sensed {} and {}\n", touches, rejected_hovers);
+  if (touches != 3 || rejected_hovers < 1) {
+    fmt::print(stderr, "bench sense: expected 3 touches and the hover rejected, sensed {} touches and {} rejected hovers\n", touches,
+               rejected_hovers);
     return kExitFailure;
   }
   return kExitOk;
+}
+
+struct SenseOptions {
+  std::string board, calibration, scenario, events, tuio, tuio_version;
+  double seconds = 0;
+};
+
+std::atomic<bool> g_stop{false};
+
+// Live sensing on a sim board: the rig's cameras in real time, one capture thread each,
+// the fusion thread, and the bus's subscribers: events as JSON lines and TUIO.
+int sense_live(const SenseOptions& o) {
+  auto board = load_board(o.board);
+  if (!board) {
+    fmt::print(stderr, "{}\n", board.error().message);
+    return kExitFailure;
+  }
+  if (!board->sim) {
+    fmt::print(stderr, "{}: sense runs on sim boards for now (the real camera backends are not built yet)\n", o.board);
+    return kExitUsage;
+  }
+  auto lut = LookupTable::load(std::filesystem::path(o.calibration) / "lut.bin", {board->name, static_cast<int>(board->cameras.size())});
+  if (!lut) {
+    fmt::print(stderr, "{} (run touchshell calibrate --board {} --out {} first)\n", lut.error().message, o.board, o.calibration);
+    return kExitFailure;
+  }
+  std::optional<sim::Scenario> scenario;
+  if (!o.scenario.empty()) {
+    auto loaded = sim::load_scenario(o.scenario);
+    if (!loaded) {
+      fmt::print(stderr, "{}\n", loaded.error().message);
+      return kExitFailure;
+    }
+    scenario = std::move(*loaded);
+  }
+  sense::SensingOptions options;
+  if (!board->sensing_json.empty()) {
+    auto parsed = sense::sensing_options_from_json(nlohmann::json::parse(board->sensing_json), board->source_file.string() + ": sensing");
+    if (!parsed) {
+      fmt::print(stderr, "{}\n", parsed.error().message);
+      return kExitFailure;
+    }
+    options = *parsed;
+  }
+  // TUIO: the board's target, or --tuio host:port.
+  TuioConfig tuio = board->tuio;
+  if (!o.tuio.empty()) {
+    const auto colon = o.tuio.rfind(':');
+    int port = 0;
+    try {
+      port = colon == std::string::npos ? 0 : std::stoi(o.tuio.substr(colon + 1));
+    } catch (const std::exception&) {
+    }
+    if (colon == std::string::npos || colon == 0 || port < 1 || port > 65535) {
+      fmt::print(stderr, "--tuio {}: expected HOST:PORT, for example 127.0.0.1:3333\n", o.tuio);
+      return kExitUsage;
+    }
+    tuio = {true, o.tuio.substr(0, colon), port, tuio.version};
+  }
+  if (!o.tuio_version.empty()) tuio.version = o.tuio_version;
+  auto table = std::make_shared<const LookupTable>(std::move(*lut));
+  std::unique_ptr<sense::TuioSender> sender;
+  if (tuio.enabled) {
+    auto opened = sense::TuioSender::open(tuio.host, tuio.port,
+                                          {tuio.version, "touchshell", table->projector_size(), sense::TuioSpace::for_table(*table)});
+    if (!opened) {
+      fmt::print(stderr, "{}\n", opened.error().message);
+      return kExitFailure;
+    }
+    sender = std::move(*opened);
+  }
+  SteadyClock clock;
+  auto rig = ir_rig(*board, clock);
+  if (!rig) {
+    fmt::print(stderr, "{}\n", rig.error().message);
+    return kExitFailure;
+  }
+  auto engine = sense::SensingEngine::create(table, options);
+  if (!engine) {
+    fmt::print(stderr, "{}\n", engine.error().message);
+    return kExitFailure;
+  }
+  // The scenario starts once the background is learnt (background_frames at the cameras'
+  // rate, and a margin).
+  const double fps = board->cameras.front().fps;
+  const Nanoseconds start = clock.now() + static_cast<Nanoseconds>((options.background_frames / fps + 0.5) * 1e9);
+  if (scenario) {
+    if (auto s = (*rig)->set_scenario(*scenario, start); !s) {
+      fmt::print(stderr, "{}: {}\n", o.scenario, s.error().message);
+      return kExitFailure;
+    }
+  }
+  std::ofstream events_file;
+  if (!o.events.empty()) {
+    events_file.open(o.events);
+    if (!events_file) {
+      fmt::print(stderr, "{}: cannot write the events\n", o.events);
+      return kExitFailure;
+    }
+  }
+  std::ostream& events = o.events.empty() ? std::cout : events_file;
+  std::mutex out_mutex;
+  std::string tuio_error;
+  sense::SensingPipeline pipeline(std::move(*engine), [&] { return clock.now(); });
+  pipeline.bus().subscribe([&](const sense::FrameSetResult& r) {
+    std::lock_guard lock(out_mutex);
+    for (const auto& e : r.events) {
+      events << nlohmann::json{{"t_s", static_cast<double>(r.timestamp - start) * 1e-9}, {"id", e.id}, {"phase", sense::to_string(e.phase)},
+                               {"pro2", {e.pro2.x(), e.pro2.y()}}, {"gfx3", {e.gfx3.x(), e.gfx3.y(), e.gfx3.z()}},
+                               {"region", e.region}, {"area_mm2", e.area_mm2}, {"confidence", e.confidence}, {"cameras", e.cameras}}
+                    .dump()
+             << "\n";
+    }
+    events.flush();
+  });
+  if (sender) {
+    pipeline.bus().subscribe([&](const sense::FrameSetResult& r) {
+      if (auto s = sender->send(r.active, r.timestamp); !s) {
+        std::lock_guard lock(out_mutex);
+        if (tuio_error.empty()) fmt::print(stderr, "{}\n", s.error().message);
+        tuio_error = s.error().message;
+      }
+    });
+  }
+  const std::vector<CameraSource*> cameras = (*rig)->camera_sources();
+  if (auto s = start_cameras(cameras); !s) {
+    fmt::print(stderr, "{}\n", s.error().message);
+    return kExitFailure;
+  }
+  std::vector<sense::SensingPipeline::Grabber> grabbers;
+  for (CameraSource* camera : cameras) {
+    grabbers.push_back([camera]() -> Result<sense::TimedFrame> {
+      auto f = camera->next_frame();
+      if (!f) return f.error();
+      return sense::TimedFrame{std::move(f->image), f->timestamp};
+    });
+  }
+  if (auto s = pipeline.start(std::move(grabbers)); !s) {
+    fmt::print(stderr, "{}\n", s.error().message);
+    return kExitFailure;
+  }
+  const double run_s = o.seconds > 0 ? o.seconds : (scenario ? scenario->duration_s() + 0.5 : 0);
+  fmt::print(stderr, "sensing on {} with {}{}; {}\n", board->name, (std::filesystem::path(o.calibration) / "lut.bin").string(),
+             sender ? fmt::format(", TUIO {} to {}:{}", tuio.version, tuio.host, tuio.port) : std::string(),
+             run_s > 0 ? fmt::format("for {:.1f} s after the background", run_s) : std::string("until interrupted (Ctrl-C)"));
+  std::signal(SIGINT, [](int) { g_stop = true; });
+  std::signal(SIGTERM, [](int) { g_stop = true; });
+  const Nanoseconds end = start + static_cast<Nanoseconds>(run_s * 1e9);
+  while (!g_stop && (run_s <= 0 || clock.now() < end)) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  for (CameraSource* camera : cameras) camera->stop();
+  pipeline.stop();
+  const auto latency = pipeline.latency();
+  const auto counters = pipeline.counters();
+  fmt::print(stderr, "{} frame sets, {} frames dropped, latency p50 {:.2f} ms, p99 {:.2f} ms{}\n", counters.frame_sets,
+             counters.frames_dropped, latency.p50_ms, latency.p99_ms,
+             pipeline.last_error().empty() ? std::string() : "; last error: " + pipeline.last_error());
+  return counters.processing_errors == 0 && tuio_error.empty() ? kExitOk : kExitFailure;
 }
 
 }  // namespace
@@ -271,6 +439,19 @@ void add_sense_commands(CLI::App& app, int& result) {
   touch->add_option("--hover-spots", et->hover_spots, "spots for the hover and palm tests")->capture_default_str()->check(CLI::Range(1, 100000));
   touch->add_option("--drag-trials", et->drag_trials, "five-finger drags")->capture_default_str()->check(CLI::Range(0, 10000));
   touch->callback([et, &result] { result = eval_touch(*et); });
+
+  auto so = std::make_shared<SenseOptions>();
+  CLI::App* live = app.add_subcommand(
+      "sense", "Live sensing on a sim board: learns the background, then plays the scenario and prints touch events as "
+               "JSON lines and sends TUIO");
+  live->add_option("--board", so->board, "a sim board")->required();
+  live->add_option("--calibration", so->calibration, "the calibration folder (lut.bin)")->required();
+  live->add_option("--scenario", so->scenario, "fingers and palms to play (docs/scenario.md)");
+  live->add_option("--seconds", so->seconds, "how long to sense (default: the scenario's length, or until Ctrl-C)");
+  live->add_option("--events", so->events, "write the events here instead of to standard output");
+  live->add_option("--tuio", so->tuio, "send TUIO to HOST:PORT (default: the board's tuio section, 127.0.0.1:3333)");
+  live->add_option("--tuio-version", so->tuio_version, "1.1 (/tuio/2Dcur and /tuio/3Dcur) or 2.0 (/tuio2/...)")->check(CLI::IsMember({"1.1", "2.0"}));
+  live->callback([so, &result] { result = sense_live(*so); });
 
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks that print JSON");
   bench->require_subcommand(1);

@@ -1,0 +1,257 @@
+// touchshell sense on the sim board, heard by a real OSC receiver (liblo's oscdump): a
+// scripted drag gives well-formed TUIO 1.1 2Dcur and 3Dcur bundles, and TUIO 2.0 frames,
+// whose session IDs are alive while the finger is down and gone after it lifts. Also
+// touchshell bench sense and touchshell eval touch's checks of their arguments.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <fmt/format.h>
+
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "test_support.h"
+#include "touchshell/core/board.h"
+#include "touchshell/eval/calibration_eval.h"
+#include "touchshell/sim/rig.h"
+
+namespace touchshell {
+namespace {
+
+using nlohmann::json;
+using testing::run_program;
+
+// A calibration folder holding the true lookup table of the default sim board (tests may
+// read the truth): sensing is what is under test here, not calibration.
+const std::filesystem::path& true_calibration() {
+  static testing::TempDir dir;  // removed at exit
+  static const bool written = [] {
+    auto board = load_board(testing::source_dir() / "board/sim");
+    if (!board) throw std::runtime_error(board.error().message);
+    SteppedClock clock;
+    auto rig = sim::Rig::create(*board, clock);
+    if (!rig) throw std::runtime_error(rig.error().message);
+    auto lut = eval::true_lookup_table((*rig)->truth(), board->name);
+    if (!lut) throw std::runtime_error(lut.error().message);
+    if (auto s = lut->write(dir / "lut.bin"); !s) throw std::runtime_error(s.error().message);
+    return true;
+  }();
+  (void)written;
+  return dir.path();
+}
+
+// oscdump listening on a free UDP port, its output in a file; stopped on destruction.
+class OscDump {
+ public:
+  explicit OscDump(const std::filesystem::path& out) : out_(out) {
+    if (std::system("command -v oscdump > /dev/null") != 0) {
+      error_ = "oscdump is missing: install liblo-tools (toolchain/setup-host.sh does)";
+      return;
+    }
+    port_ = 40000 + static_cast<int>(getpid() % 20000);
+    pid_ = fork();
+    if (pid_ == 0) {
+      const std::string port = std::to_string(port_);
+      if (!freopen(out_.c_str(), "w", stdout)) _exit(127);
+      execlp("oscdump", "oscdump", "-L", port.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // bound before anything is sent
+  }
+  ~OscDump() {
+    if (pid_ > 0) {
+      kill(pid_, SIGTERM);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  int port() const { return port_; }
+  const std::string& error() const { return error_; }
+  std::vector<std::string> lines() const {
+    std::vector<std::string> out;
+    std::ifstream in(out_);
+    for (std::string line; std::getline(in, line);) out.push_back(line);
+    return out;
+  }
+
+ private:
+  std::filesystem::path out_;
+  int port_ = 0;
+  pid_t pid_ = -1;
+  std::string error_;
+};
+
+// One finger lands on the left cheek, drags toward the nose for 0.6 s and lifts.
+std::string drag_scenario() {
+  return R"({"actors": [{"name": "drag", "keys": [
+      {"t": 0.0, "at": {"spot": "left_cheek"}, "height_mm": 10},
+      {"t": 0.1, "height_mm": 0},
+      {"t": 0.7, "at": {"spot": "nose_tip"}, "height_mm": 0},
+      {"t": 0.8, "height_mm": 12},
+      {"t": 1.2}]}]})";
+}
+
+// oscdump prints "<timetag> <path> <types> <arguments...>" per message.
+struct OscLine {
+  std::string tag, path, types;
+  std::vector<std::string> args;
+};
+OscLine parse(const std::string& line) {
+  std::istringstream in(line);
+  OscLine l;
+  in >> l.tag >> l.path >> l.types;
+  for (std::string a; in >> a;) l.args.push_back(a);
+  return l;
+}
+
+TEST(SenseCommand, SendsTuio11BundlesThatOscdumpReceives) {
+  testing::TempDir dir;
+  OscDump dump(dir / "osc.txt");
+  if (!dump.error().empty()) {
+    if (testing::running_in_ci()) FAIL() << dump.error();
+    GTEST_SKIP() << dump.error();
+  }
+  testing::write_file(dir / "drag.json", drag_scenario());
+  auto run = run_program({TOUCHSHELL_TOOL_PATH, "sense", "--board", (testing::source_dir() / "board/sim").string(), "--calibration",
+                          true_calibration().string(), "--scenario", (dir / "drag.json").string(), "--tuio",
+                          fmt::format("127.0.0.1:{}", dump.port()), "--events", (dir / "events.jsonl").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const auto lines = dump.lines();
+  ASSERT_GT(lines.size(), 20u) << "oscdump heard too little";
+
+  // Bundles by profile: every message of one bundle shares the time tag.
+  for (const std::string profile : {"/tuio/2Dcur", "/tuio/3Dcur"}) {
+    SCOPED_TRACE(profile);
+    std::vector<std::vector<OscLine>> bundles;
+    for (const auto& raw : lines) {
+      OscLine l = parse(raw);
+      if (l.path != profile) continue;
+      if (l.args.front() == "\"source\"") bundles.emplace_back();
+      ASSERT_FALSE(bundles.empty()) << "a bundle must begin with source: " << raw;
+      bundles.back().push_back(l);
+    }
+    ASSERT_GT(bundles.size(), 10u);
+    int last_fseq = -1;
+    std::set<std::string> ever_alive;
+    size_t frames_with_touch = 0;
+    for (const auto& b : bundles) {
+      ASSERT_GE(b.size(), 3u);
+      EXPECT_EQ(b[0].types, "ss");
+      EXPECT_EQ(b[1].args.front(), "\"alive\"");
+      EXPECT_EQ(b.back().args.front(), "\"fseq\"");
+      EXPECT_EQ(b.back().types, "si");
+      const int fseq = std::stoi(b.back().args.at(1));
+      EXPECT_GT(fseq, last_fseq);
+      last_fseq = fseq;
+      std::set<std::string> alive(b[1].args.begin() + 1, b[1].args.end());
+      ever_alive.insert(alive.begin(), alive.end());
+      frames_with_touch += !alive.empty();
+      size_t sets = 0;
+      for (size_t m = 2; m + 1 < b.size(); ++m) {
+        ++sets;
+        EXPECT_EQ(b[m].args.front(), "\"set\"");
+        EXPECT_EQ(b[m].types, profile == "/tuio/2Dcur" ? "sifffff" : "sifffffff");  // s x y X Y m; s x y z X Y Z m
+        EXPECT_TRUE(alive.count(b[m].args.at(1))) << "set for an ID not in alive";
+        for (size_t k = 2; k < (profile == "/tuio/2Dcur" ? 4u : 5u); ++k) {  // positions are 0..1
+          const double v = std::stod(b[m].args.at(k));
+          EXPECT_GE(v, 0.0);
+          EXPECT_LE(v, 1.0);
+        }
+      }
+      EXPECT_EQ(sets, alive.size());
+    }
+    // One drag, one ID: alive while down (about 0.6 s of frames), gone once it lifted.
+    EXPECT_EQ(ever_alive.size(), 1u);
+    EXPECT_GT(frames_with_touch, 10u);
+    std::set<std::string> final_alive(bundles.back()[1].args.begin() + 1, bundles.back()[1].args.end());
+    EXPECT_TRUE(final_alive.empty()) << "the ID must leave alive after the finger lifts";
+  }
+  // The events file has one down and one up, with the same ID.
+  std::ifstream events(dir / "events.jsonl");
+  int downs = 0, ups = 0;
+  std::set<int> ids;
+  for (std::string line; std::getline(events, line);) {
+    const json e = json::parse(line);
+    downs += e.at("phase") == "down";
+    ups += e.at("phase") == "up";
+    ids.insert(e.at("id").get<int>());
+  }
+  EXPECT_EQ(downs, 1);
+  EXPECT_EQ(ups, 1);
+  EXPECT_EQ(ids.size(), 1u);
+}
+
+TEST(SenseCommand, SendsTuio20FramesWhenAsked) {
+  testing::TempDir dir;
+  OscDump dump(dir / "osc.txt");
+  if (!dump.error().empty()) {
+    if (testing::running_in_ci()) FAIL() << dump.error();
+    GTEST_SKIP() << dump.error();
+  }
+  testing::write_file(dir / "drag.json", drag_scenario());
+  auto run = run_program({TOUCHSHELL_TOOL_PATH, "sense", "--board", (testing::source_dir() / "board/sim").string(), "--calibration",
+                          true_calibration().string(), "--scenario", (dir / "drag.json").string(), "--tuio",
+                          fmt::format("127.0.0.1:{}", dump.port()), "--tuio-version", "2.0", "--events", (dir / "events.jsonl").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  size_t frames = 0, pointers = 0, pointers_3d = 0;
+  std::string open_frame;
+  for (const auto& raw : dump.lines()) {
+    const OscLine l = parse(raw);
+    if (l.path == "/tuio2/frm") {
+      EXPECT_EQ(l.types, "itis");
+      ++frames;
+    } else if (l.path == "/tuio2/ptr") {
+      EXPECT_EQ(l.types, "iii" + std::string(11, 'f'));  // s tu c x y a shear radius press, 5 rates
+      ++pointers;
+    } else if (l.path == "/tuio2/p3d") {
+      EXPECT_EQ(l.types, "iii" + std::string(7, 'f'));  // s tu c x y z, the axis (the normal), radius
+      ++pointers_3d;
+    } else if (l.path == "/tuio2/alv") {
+      EXPECT_TRUE(l.types.find_first_not_of('i') == std::string::npos) << raw;
+    }
+  }
+  EXPECT_GT(frames, 10u);
+  EXPECT_GT(pointers, 10u);
+  EXPECT_EQ(pointers, pointers_3d);
+}
+
+TEST(SenseCommand, NeedsALookupTable) {
+  testing::TempDir dir;
+  auto run = run_program({TOUCHSHELL_TOOL_PATH, "sense", "--board", (testing::source_dir() / "board/sim").string(), "--calibration",
+                          dir.path().string()});
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.err.find("lut.bin"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("run touchshell calibrate"), std::string::npos) << run.err;
+}
+
+TEST(BenchSense, PrintsTheFrameSetTimeTheBaselineAndTheirRatio) {
+  auto run = run_program({TOUCHSHELL_TOOL_PATH, "bench", "sense", "--board", (testing::source_dir() / "board/sim").string(), "--runs", "20"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json out = json::parse(run.out);
+  EXPECT_GT(out.at("frame_set_ms").at("median").get<double>(), 0);
+  EXPECT_GT(out.at("baseline_opencv_ms").at("median").get<double>(), 0);
+  EXPECT_NEAR(out.at("speedup").get<double>(),
+              out.at("baseline_opencv_ms").at("median").get<double>() / out.at("frame_set_ms").at("median").get<double>(), 1e-9);
+  EXPECT_EQ(out.at("touches").get<int>(), 3);
+  EXPECT_GE(out.at("hovers_rejected").get<int>(), 1);  // the hover, as one candidate or more
+}
+
+TEST(EvalTouch, NeedsASimBoardAndALookupTable) {
+  testing::TempDir dir;
+  auto run = run_program({TOUCHSHELL_TOOL_PATH, "eval", "touch", "--board", (testing::source_dir() / "board/sim").string(), "--calibration",
+                          dir.path().string(), "--out", (dir / "out").string()});
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.err.find("lut.bin"), std::string::npos) << run.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "eval.json"));
+}
+
+}  // namespace
+}  // namespace touchshell
