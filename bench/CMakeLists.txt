@@ -11,6 +11,3 @@ add_executable(calib_bench calib/scan_bench.cpp calib/lut_bench.cpp)
 target_link_libraries(calib_bench PRIVATE touchshell_calib touchshell_sim benchmark::benchmark touchshell_warnings)
 target_compile_definitions(calib_bench PRIVATE TOUCHSHELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-add_executable(sense_bench sense/sensing_bench.cpp)
-target_link_libraries(sense_bench PRIVATE touchshell_sense touchshell_eval opencv_imgproc benchmark::benchmark touchshell_warnings)
-target_compile_definitions(sense_bench PRIVATE TOUCHSHELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

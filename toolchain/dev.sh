@@ -71,7 +71,9 @@ case "$command" in
   bench)
     which=${1:-}
     case "$which" in
-      core|sim|calib|sense) shift ;;
+      core|sim|calib) shift ;;
+      # Sensing has its own benchmark command, with the OpenCV baseline in the same run.
+      sense) shift; exec "$build/firmware/cli/touchshell" bench sense --board "$root/board/sim" "$@" ;;
       *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames), calib (scan, LUT) or sense (per frame set)" >&2; exit 2 ;;
     esac
     exec "$build/bench/${which}_bench" --benchmark_format=json "$@"

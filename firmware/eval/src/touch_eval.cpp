@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <condition_variable>
 #include <deque>
@@ -27,6 +28,7 @@ constexpr Nanoseconds kMs = 1'000'000;
 constexpr Nanoseconds kFrame = 16'666'667;  // 60 Hz
 constexpr double kMatchMm = 10;             // a detection farther than this from the finger is not it
 constexpr int kEdgeMarginPx = 40;           // targets keep this far (about 6 mm) inside the table's cover
+constexpr float kFingertipSpacingMm = 15;   // the least distance between two fingertips of a hand
 
 // Camera frames at time t, one thread per camera (the rig's render is const and thread-safe).
 std::vector<cv::Mat> render_set(const sim::Rig& rig, Nanoseconds t, uint64_t sequence) {
@@ -181,7 +183,7 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
   std::vector<Outcome> outcomes;
   int unreachable = 0, extra_touches = 0;
   json missed_reasons = json::object();
-  std::vector<double> pro2_errors, gfx3_errors, disparities, peak_ratios;
+  std::vector<double> pro2_errors, gfx3_errors, disparities, peak_ratios, spreads;
   for (size_t i = 0; i < targets.size(); ++i) {
     if (i % 50 == 0) report_progress("targets", static_cast<int>(i), static_cast<int>(targets.size()));
     const Nanoseconds t0 = clock.now();
@@ -229,6 +231,7 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
         o.touch = *raw;
         disparities.push_back(raw->disparity_mm);
         peak_ratios.push_back(raw->peak_ratio);
+        spreads.push_back(raw->spread_mm);
       } else {
         o.touch = sense::Touch{};
       }
@@ -273,7 +276,7 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
   for (const HoverCase& h : {HoverCase{"2mm", sim::ActorKind::finger, 2.0}, HoverCase{"5mm", sim::ActorKind::finger, 5.0}, HoverCase{"10mm", sim::ActorKind::finger, 10.0},
                              HoverCase{"palm_20mm", sim::ActorKind::palm, 20.0}}) {
     int frames = 0, false_frames = 0, seen = 0;
-    std::vector<double> ratios;
+    std::vector<double> ratios, widths;
     for (size_t i = 0; i < spots.size(); ++i) {
       if (i % 50 == 0) report_progress(fmt::format("hover {}", h.key), static_cast<int>(i), static_cast<int>(spots.size()));
       const Nanoseconds t0 = clock.now();
@@ -285,15 +288,16 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
         if (!r) return r.error();
         ++frames;
         false_frames += !r->fusion.touches.empty();
-        for (const auto& c : r->fusion.rejected) ratios.push_back(c.peak_ratio);
-        for (const auto& c : r->fusion.touches) ratios.push_back(c.peak_ratio);
+        for (const auto* list : {&r->fusion.rejected, &r->fusion.touches}) {
+          for (const auto& c : *list) ratios.push_back(c.peak_ratio), widths.push_back(c.spread_mm);
+        }
         seen += !r->fusion.rejected.empty() || !r->fusion.touches.empty();
       }
       clock.sleep_until(t0 + 100 * kMs);
     }
     hover_rates[h.key] = frames > 0 ? static_cast<double>(false_frames) / frames : 1.0;
     hover_detail[h.key] = {{"frames", frames}, {"false_touch_frames", false_frames}, {"frames_seen_and_rejected", seen - false_frames},
-                         {"peak_ratio", error_summary(ratios)}};
+                         {"peak_ratio", error_summary(ratios)}, {"spread_mm", error_summary(widths)}};
   }
 
   // 3. Five fingers dragging at once, through the threaded pipeline: detection, ID switches
@@ -346,6 +350,14 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
         ok = ok && touchable(*lut, static_cast<int>(p.x()), static_cast<int>(p.y()));
       }
     }
+    // Fingertips of a real hand are 15 mm apart or more on the surface itself; where the
+    // projector sees the face at a slant the pixel offsets above can bring them closer.
+    for (size_t f = 0; f + 1 < 5 && ok; ++f) {
+      for (const auto* pair : {&start, &end}) {
+        const auto a3 = lut->projector_at((*pair)[f]), b3 = lut->projector_at((*pair)[f + 1]);
+        ok = ok && a3 && b3 && (a3->gfx3 - b3->gfx3).norm() >= kFingertipSpacingMm;
+      }
+    }
     if (!ok) continue;
     sim::Scenario s;
     s.seed = options.seed + 104729 * static_cast<uint64_t>(trial);
@@ -389,8 +401,10 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
       ++frames_total;
       frames_all += matched == 5;
       frames_extra += r->active.size() > 5;
-      if (r->fusion.touches.size() > 5) {
-        for (const auto& c : r->fusion.touches) fmt::print(stderr, "\n  trial {} frame {}: touch at {} {} {} cameras {}", trial - 1, k, c.gfx3.x(), c.gfx3.y(), c.gfx3.z(), fmt::join(c.cameras, ","));
+      if (matched < 5 && std::getenv("TOUCHSHELL_EVAL_DEBUG")) {
+        for (const auto& who : actors) fmt::print(stderr, "\n  trial {} frame {}: finger {} at {:.1f} {:.1f} {:.1f}", trial - 1, k, who.name, who.contact_gfx3.x(), who.contact_gfx3.y(), who.contact_gfx3.z());
+        for (const auto& c : r->fusion.touches) fmt::print(stderr, "\n     touch at {:.1f} {:.1f} {:.1f} cameras {} conf {:.2f} ratio {:.2f}", c.gfx3.x(), c.gfx3.y(), c.gfx3.z(), fmt::join(c.cameras, ","), c.confidence, c.peak_ratio);
+        for (const auto& c : r->fusion.rejected) fmt::print(stderr, "\n     rejected at {:.1f} {:.1f} {:.1f} cameras {} conf {:.2f} ratio {:.2f} disp {:.1f}", c.gfx3.x(), c.gfx3.y(), c.gfx3.z(), fmt::join(c.cameras, ","), c.confidence, c.peak_ratio, c.disparity_mm);
       }
     }
     // Hands off: the tracks end before the next trial.
@@ -419,10 +433,11 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
   report["gfx3_mm"] = error_summary(gfx3_errors);
   report["contact_disparity_mm"] = error_summary(disparities);
   report["contact_peak_ratio"] = error_summary(peak_ratios);
+  report["contact_spread_mm"] = error_summary(spreads);
   report["hover_false_touch_rate"] = hover_rates;
   report["hover"] = hover_detail;
   report["multitouch_all_detected_rate"] = frames_total > 0 ? static_cast<double>(frames_all) / frames_total : 0.0;
-  report["multitouch"] = {{"trials", trials_run}, {"frames", frames_total}, {"frames_all_five", frames_all}, {"frames_with_extra_touches", frames_extra},
+  report["multitouch"] = {{"trials", trials_run}, {"min_fingertip_spacing_mm", kFingertipSpacingMm}, {"frames", frames_total}, {"frames_all_five", frames_all}, {"frames_with_extra_touches", frames_extra},
                           {"drag_gfx3_mm", error_summary(drag_errors)}};
   report["id_switches"] = id_switches;
   report["id_switch_list"] = switches;

@@ -74,7 +74,7 @@ Result<SensingOptions> sensing_options_from_json(const nlohmann::json& settings,
   if (settings.contains("fusion")) {
     const auto& f = settings["fusion"];
     const std::string wf = w + ".fusion";
-    if (auto s = only_keys(f, wf, {"agreement_weights", "min_confidence", "min_cameras", "join_mm", "min_peak_ratio", "max_disparity_mm"}); !s) {
+    if (auto s = only_keys(f, wf, {"agreement_weights", "min_confidence", "min_cameras", "join_mm", "min_peak_ratio", "keep_peak_ratio", "max_disparity_mm"}); !s) {
       return s.error();
     }
     if (f.contains("agreement_weights")) {
@@ -91,6 +91,7 @@ Result<SensingOptions> sensing_options_from_json(const nlohmann::json& settings,
     for (auto s : {read_number(f, wf, "min_confidence", 0, 2, o.fusion.min_confidence), read_number(f, wf, "join_mm", 0.1, 1000, o.fusion.join_mm),
                    read_number(f, wf, "min_cameras", 1, kMaxLutCameras, o.fusion.min_cameras),
                    read_number(f, wf, "min_peak_ratio", 0, 100, o.fusion.min_peak_ratio),
+                   read_number(f, wf, "keep_peak_ratio", 0, 100, o.fusion.keep_peak_ratio),
                    read_number(f, wf, "max_disparity_mm", 0, 1000, o.fusion.max_disparity_mm)}) {
       if (!s) return s.error();
     }
@@ -165,7 +166,11 @@ Result<FrameSetResult> SensingEngine::process(std::span<const cv::Mat> frames, N
   FrameSetResult out;
   out.timestamp = timestamp;
   out.fusion = std::move(*fused);
-  out.events = tracker_.update(out.fusion.touches, timestamp);
+  std::vector<Touch> weak;
+  for (const Touch& t : out.fusion.rejected) {
+    if (t.can_continue) weak.push_back(t);
+  }
+  out.events = tracker_.update(out.fusion.touches, timestamp, weak);
   out.active = tracker_.active();
   return out;
 }

@@ -30,7 +30,7 @@ ProjectorGrid ProjectorGrid::for_table(const LookupTable& lut, int scale) {
 }
 
 Status FusionOptions::check() const {
-  if (!(min_confidence >= 0) || !(join_mm > 0) || min_cameras < 1 || !(min_peak_ratio >= 0) || !(max_disparity_mm >= 0) || *std::max_element(agreement_weight.begin() + 1, agreement_weight.end()) <= 0) {
+  if (!(min_confidence >= 0) || !(join_mm > 0) || min_cameras < 1 || !(min_peak_ratio >= 0) || !(keep_peak_ratio >= 0) || !(max_disparity_mm >= 0) || *std::max_element(agreement_weight.begin() + 1, agreement_weight.end()) <= 0) {
     return make_error("fusion: options out of range");
   }
   return {};
@@ -76,6 +76,19 @@ std::optional<ProjectedBlob> project_blob(const Blob& blob, int camera, const Lo
   out.pro2 = weighted / w_sum;
   out.confidence /= w_sum;
   out.sum_dn = w_sum;
+  // The glow's width on the surface: the weighted spread of its pixels' PRO2, in mm.
+  {
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (size_t k = 0; k < blob.pixels.size(); ++k) {
+      const cv::Point p = blob.pixels[k];
+      const Eigen::Vector2f& q = pro2_at[static_cast<size_t>((p.y - by0) * bw + (p.x - bx0))];
+      if (q.x() == kNone) continue;
+      const Eigen::Vector2d d = q.cast<double>() - out.pro2;
+      cov += std::max(0.0f, blob.weights[k]) * d * d.transpose();
+    }
+    cov /= w_sum;
+    out.spread_mm = std::sqrt(std::sqrt(std::max(0.0, cov.determinant())) * pixel_area_mm2(lut, out.pro2));
+  }
   // The cells, marked in a map of their own bounding box, then read out in row order
   // (sorted, without a sort).
   const float inv_scale = 1.0f / static_cast<float>(grid.scale);
@@ -181,25 +194,28 @@ Result<Fusion> fuse(const std::vector<ProjectedBlob>& blobs, const LookupTable& 
     }
     agreement /= max_weight * static_cast<double>(contour_cells);
     // Reliability and position: each camera weighted by its viewing confidence.
-    double reliability = 0, weight_sum = 0, peak_ratio = 0;
+    double reliability = 0, weight_sum = 0, peak_ratio = 0, spread = 0;
     Eigen::Vector2d pro2 = Eigen::Vector2d::Zero();
     for (size_t i : members) {
       const double w = blobs[i].confidence * blobs[i].sum_dn;
       reliability += w * blobs[i].confidence;
       pro2 += w * blobs[i].pro2;
       peak_ratio += w * blobs[i].peak_ratio;
+      spread += w * blobs[i].spread_mm;
       weight_sum += w;
     }
     if (!(weight_sum > 0)) continue;
     reliability /= weight_sum;
     pro2 /= weight_sum;
     peak_ratio /= weight_sum;
+    spread /= weight_sum;
     Touch t;
     t.pro2 = pro2;
     t.agreement = agreement;
     t.reliability = reliability;
     t.confidence = agreement + reliability;
     t.peak_ratio = peak_ratio;
+    t.spread_mm = spread;
     t.hover = peak_ratio < options.min_peak_ratio;
     for (int c = 0; c < kMaxLutCameras; ++c) {
       if (all_cameras & (1u << c)) t.cameras.push_back(c);
@@ -212,7 +228,7 @@ Result<Fusion> fuse(const std::vector<ProjectedBlob>& blobs, const LookupTable& 
     for (size_t i : members) {
       if (const auto b = lut.projector_at(blobs[i].pro2)) t.disparity_mm = std::max(t.disparity_mm, static_cast<double>((b->gfx3 - t.gfx3).norm()));
     }
-    if (options.max_disparity_mm > 0 && t.disparity_mm > options.max_disparity_mm) t.hover = true;
+    if (options.max_disparity_mm > 0 && t.disparity_mm > options.max_disparity_mm) t.hover = t.disparity_hover = true;
     t.area_mm2 = static_cast<double>(contour_cells) * grid.scale * grid.scale * pixel_area_mm2(lut, pro2);
     // Where the table says two or more cameras see the point, one camera alone is not enough.
     int visible = 0;
@@ -220,7 +236,14 @@ Result<Fusion> fuse(const std::vector<ProjectedBlob>& blobs, const LookupTable& 
       visible = static_cast<int>(std::count_if(at->cam2.begin(), at->cam2.end(), [](const auto& c) { return c.has_value(); }));
     }
     const bool enough_cameras = static_cast<int>(t.cameras.size()) >= std::min(options.min_cameras, std::max(1, visible));
-    (t.confidence >= options.min_confidence && !t.hover && enough_cameras ? out.touches : out.rejected).push_back(t);
+    const bool sure = t.confidence >= options.min_confidence && enough_cameras && !t.disparity_hover;
+    if (sure && !t.hover) {
+      out.touches.push_back(t);
+    } else {
+      // Faint but not hovering-faint: good enough to keep a touch that is already down.
+      t.can_continue = sure && peak_ratio >= std::min(options.keep_peak_ratio, options.min_peak_ratio);
+      out.rejected.push_back(t);
+    }
   }
   std::sort(out.touches.begin(), out.touches.end(), [](const Touch& a, const Touch& b) { return a.confidence > b.confidence; });
   return out;

@@ -76,7 +76,11 @@ std::vector<TouchEvent> TouchTracker::active() const {
   return out;
 }
 
-std::vector<TouchEvent> TouchTracker::update(const std::vector<Touch>& touches, Nanoseconds timestamp) {
+std::vector<TouchEvent> TouchTracker::update(const std::vector<Touch>& strong, Nanoseconds timestamp, const std::vector<Touch>& weak) {
+  // The weak candidates come after the strong ones: only the pairs may use them.
+  std::vector<Touch> touches = strong;
+  touches.insert(touches.end(), weak.begin(), weak.end());
+  const size_t strong_count = strong.size();
   const double dt_s = started_ ? static_cast<double>(timestamp - last_timestamp_) * 1e-9 : 0.0;
   last_timestamp_ = timestamp;
   started_ = true;
@@ -95,7 +99,10 @@ std::vector<TouchEvent> TouchTracker::update(const std::vector<Touch>& touches, 
       if (d <= options_.gate_mm) pairs.push_back({d, i, j});
     }
   }
-  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.distance < b.distance; });
+  std::sort(pairs.begin(), pairs.end(), [&](const Pair& a, const Pair& b) {
+    const bool a_weak = a.touch >= strong_count, b_weak = b.touch >= strong_count;
+    return a_weak != b_weak ? b_weak : a.distance < b.distance;
+  });
   std::vector<int> touch_of_track(tracks_.size(), -1), track_of_touch(touches.size(), -1);
   for (const Pair& p : pairs) {
     if (touch_of_track[p.track] >= 0 || track_of_touch[p.touch] >= 0) continue;
@@ -140,7 +147,7 @@ std::vector<TouchEvent> TouchTracker::update(const std::vector<Touch>& touches, 
       kept.push_back(std::move(tr));  // alive, unseen this frame
     }
   }
-  for (size_t j = 0; j < touches.size(); ++j) {
+  for (size_t j = 0; j < strong_count; ++j) {
     if (track_of_touch[j] >= 0) continue;
     Track tr{TouchEvent{}, OneEuroFilter(options_.smoothing), 0};
     tr.state.id = next_id_++;

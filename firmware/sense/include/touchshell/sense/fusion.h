@@ -28,6 +28,7 @@ struct ProjectedBlob {
   double confidence = 0;         // the table's viewing confidence, brightness-weighted
   double sum_dn = 0, peak_dn = 0, area_px = 0;
   double peak_ratio = 0;         // peak above the background, over the background there
+  double spread_mm = 0;          // the glow's width on the surface (weighted sd of its points)
   int pixels_mapped = 0, pixels_unmapped = 0;
 };
 
@@ -55,6 +56,10 @@ struct FusionOptions {
   // (so mostly taken as a touch); docs/sensing.md. 0 turns the test off. The cameras must
   // not saturate.
   double min_peak_ratio = 2.1;
+  // Hysteresis: a touch already down stays down while its ratio is at least this (a finger
+  // pressing lightly as it drags), though a new touch needs min_peak_ratio. Above
+  // min_peak_ratio it counts as min_peak_ratio.
+  double keep_peak_ratio = 1.95;
   // A finger in contact is at one surface point for every camera; a finger above the shell
   // whose light reaches it along each camera's line of sight lands at different points
   // (parallax). A touch whose cameras' points spread further than this from the fused point
@@ -74,7 +79,10 @@ struct Touch {
   double agreement = 0, reliability = 0, confidence = 0;
   double peak_ratio = 0;  // see FusionOptions::min_peak_ratio
   double disparity_mm = 0;  // the farthest camera's point from the fused one, on the surface
+  double spread_mm = 0;     // the glow's width on the surface, the cameras' weighted mean
   bool hover = false;     // rejected for a peak too faint for contact, or for disparity
+  bool disparity_hover = false;  // rejected for disparity
+  bool can_continue = false;     // rejected, but may continue a touch that is down (keep_peak_ratio)
   std::vector<int> cameras;  // whose blobs make the touch
 };
 

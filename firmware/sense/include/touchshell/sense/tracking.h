@@ -84,7 +84,8 @@ class TouchTracker {
  public:
   explicit TouchTracker(TrackerOptions options = {});
   // Timestamps must increase. Returns this frame set's events: moves, then downs, then ups.
-  std::vector<TouchEvent> update(const std::vector<Touch>& touches, Nanoseconds timestamp);
+  // `weak` candidates (Touch::can_continue) may continue a live track but start none.
+  std::vector<TouchEvent> update(const std::vector<Touch>& touches, Nanoseconds timestamp, const std::vector<Touch>& weak = {});
   // Every live track's latest state (a track that missed a frame keeps its last one).
   std::vector<TouchEvent> active() const;
   void reset();  // forgets every track without events (after a background re-capture)
