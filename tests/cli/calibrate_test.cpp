@@ -13,6 +13,30 @@ namespace {
 using nlohmann::json;
 using testing::run_program;
 
+// touchshell eval touch on a calibration folder, held to the bounds of the touch-sensing
+// issue: recall, accuracy, hovers, a palm, five fingers and ID switches.
+void expect_touch_within_issue_bounds(const std::string& board, const std::filesystem::path& calibration) {
+  const std::filesystem::path out = calibration / "eval_touch";
+  auto eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "touch", "--board", board, "--calibration", calibration.string(), "--out", out.string()});
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  EXPECT_TRUE(std::filesystem::exists(out / "eval_touch.png"));
+  const json r = json::parse(testing::read_file(out / "eval.json"));
+  SCOPED_TRACE(eval.out);
+  EXPECT_GE(r.at("targets").get<int>(), 600);
+  EXPECT_GE(r.at("recall").get<double>(), 0.99);
+  EXPECT_LE(r.at("pro2_px").at("mean").get<double>(), 3.0);
+  EXPECT_LE(r.at("gfx3_mm").at("mean").get<double>(), 1.5);
+  for (const char* key : {"mean", "sd", "p95", "mean_trim90", "sd_trim90"}) {
+    EXPECT_TRUE(r.at("pro2_px").contains(key) && r.at("gfx3_mm").contains(key)) << key;
+  }
+  EXPECT_LE(r.at("hover_false_touch_rate").at("5mm").get<double>(), 0.01);
+  EXPECT_LE(r.at("hover_false_touch_rate").at("10mm").get<double>(), 0.01);
+  EXPECT_LE(r.at("hover_false_touch_rate").at("palm_20mm").get<double>(), 0.01);
+  EXPECT_GE(r.at("multitouch_all_detected_rate").get<double>(), 0.99);
+  EXPECT_EQ(r.at("id_switches").get<int>(), 0);
+  EXPECT_GT(r.at("latency_ms").at("p99").get<double>(), 0);
+}
+
 // The one command on the default head, as a technician runs it: cameras from the jig, the
 // scan, the projector and the lookup table, then every stage against the truth with the
 // bounds of both calibration issues.
@@ -62,9 +86,11 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   EXPECT_LE(truth.at("lut").at("cam_to_pro_px").at("p95").get<double>(), 1.5) << eval.out;
   EXPECT_GT(truth.at("lut").at("cam_to_pro_px").at("samples").get<double>(), 100000) << eval.out;
   EXPECT_LE(truth.at("lut").at("pro_to_gfx_mm").at("mean").get<double>(), 0.5) << eval.out;
+  expect_touch_within_issue_bounds(board, dir.path());
 }
 
-// The scanned and the cartoon heads pass every gate of the one command too.
+// The scanned and the cartoon heads pass every gate of the one command too, and sensing on
+// what it made meets the touch bounds.
 class CalibrateShell : public ::testing::TestWithParam<std::string> {};
 INSTANTIATE_TEST_SUITE_P(Shells, CalibrateShell, ::testing::Values("sim-igea", "sim-suzanne"),
                          [](const auto& test_info) { return test_info.param.substr(4); });
@@ -77,6 +103,7 @@ TEST_P(CalibrateShell, PassesItsGates) {
   ASSERT_EQ(calibrate.exit_code, 0) << calibrate.out << calibrate.err;
   const json report = json::parse(testing::read_file(dir / "report.json"));
   EXPECT_TRUE(report.at("ok").get<bool>()) << report.at("failures").dump();
+  expect_touch_within_issue_bounds(board, dir.path());
 }
 
 TEST(Calibrate, NeedsABoardAndAFolder) {

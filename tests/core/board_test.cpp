@@ -204,6 +204,33 @@ TEST(LoadBoard, OutOfRangeNumbersAndBadAddress) {
   expect_problem(result, "web.bind: \"localhost:80\" is not an IPv4 or IPv6 address");
 }
 
+TEST(LoadBoard, TuioAndSensingSections) {
+  TempDir dir;
+  json doc = sim_board_json();
+  auto defaults = load_copy(dir, doc);
+  ASSERT_TRUE(defaults) << defaults.error().message;
+  EXPECT_TRUE(defaults->tuio.enabled);
+  EXPECT_EQ(defaults->tuio.port, 3333);
+  EXPECT_EQ(defaults->tuio.version, "1.1");
+  EXPECT_TRUE(defaults->sensing_json.empty());
+
+  doc["tuio"] = {{"host", "10.0.0.5"}, {"port", 3334}, {"version", "2.0"}};
+  doc["sensing"] = {{"fusion", {{"min_peak_ratio", 2.0}}}};
+  auto set = load_copy(dir, doc);
+  ASSERT_TRUE(set) << set.error().message;
+  EXPECT_EQ(set->tuio.host, "10.0.0.5");
+  EXPECT_EQ(set->tuio.port, 3334);
+  EXPECT_EQ(set->tuio.version, "2.0");
+  EXPECT_EQ(json::parse(set->sensing_json)["fusion"]["min_peak_ratio"], 2.0);
+
+  doc["tuio"] = {{"port", 0}, {"version", "3"}};
+  doc["sensing"] = 5;
+  auto bad = load_copy(dir, doc);
+  expect_problem(bad, "tuio.port: 0 is out of range");
+  expect_problem(bad, "tuio.version: \"3\" is not a TUIO version this sends");
+  expect_problem(bad, "sensing: expected an object of settings");
+}
+
 TEST(LoadBoard, RoleNumbersMustNameARealCameraOrLight) {
   TempDir dir;
   json doc = sim_board_json();
