@@ -46,21 +46,44 @@ Result<std::unique_ptr<sim::Rig>> ir_rig(const Board& board, Clock& clock) {
   return rig;
 }
 
-int eval_touch(const EvalTouchOptions& o) {
-  auto board = load_board(o.board);
+// The board at `path`, which must be a sim board (`purpose` says why); null after printing
+// the problem, with `exit_code` set.
+std::optional<Board> sim_board(const std::string& path, const char* purpose, int& exit_code) {
+  auto board = load_board(path);
   if (!board) {
     fmt::print(stderr, "{}\n", board.error().message);
-    return kExitFailure;
+    exit_code = kExitFailure;
+    return std::nullopt;
   }
   if (!board->sim) {
-    fmt::print(stderr, "{}: eval touch needs a sim board here (on hardware a person touches the targets; the panel "
-                       "drives that)\n", o.board);
-    return kExitUsage;
+    fmt::print(stderr, "{}: {}\n", path, purpose);
+    exit_code = kExitUsage;
+    return std::nullopt;
   }
-  const std::filesystem::path lut_file = std::filesystem::path(o.calibration) / "lut.bin";
-  auto lut = LookupTable::load(lut_file, {board->name, static_cast<int>(board->cameras.size())});
+  return std::move(*board);
+}
+
+// The calibration folder's lookup table, checked against the board.
+Result<LookupTable> calibrated_table(const Board& board, const std::string& board_path, const std::string& dir) {
+  auto lut = LookupTable::load(std::filesystem::path(dir) / "lut.bin", {board.name, static_cast<int>(board.cameras.size())});
+  if (!lut) return make_error(fmt::format("{} (run touchshell calibrate --board {} --out {} first)", lut.error().message, board_path, dir));
+  return lut;
+}
+
+// The board's sensing settings over the defaults.
+Result<sense::SensingOptions> sensing_options_of(const Board& board) {
+  if (board.sensing_json.empty()) return sense::SensingOptions{};
+  return sense::sensing_options_from_json(nlohmann::json::parse(board.sensing_json), board.source_file.string() + ": sensing");
+}
+
+int eval_touch(const EvalTouchOptions& o) {
+  int exit_code = kExitOk;
+  auto board = sim_board(o.board, "eval touch needs a sim board here (on hardware a person touches the targets; the panel drives that)",
+                         exit_code);
+  if (!board) return exit_code;
+  auto lut = calibrated_table(*board, o.board, o.calibration);
   if (!lut) {
-    fmt::print(stderr, "{} (run touchshell calibrate --board {} --out {} first)\n", lut.error().message, o.board, o.calibration);
+    fmt::print(stderr, "{}\n", lut.error().message);
     return kExitFailure;
   }
   SteppedClock clock;
@@ -75,14 +98,12 @@ int eval_touch(const EvalTouchOptions& o) {
   options.aim_noise_mm = o.aim_noise_mm;
   options.hover_spots = o.hover_spots;
   options.drag_trials = o.drag_trials;
-  if (!board->sensing_json.empty()) {
-    auto sensing = sense::sensing_options_from_json(nlohmann::json::parse(board->sensing_json), board->source_file.string() + ": sensing");
-    if (!sensing) {
-      fmt::print(stderr, "{}\n", sensing.error().message);
-      return kExitFailure;
-    }
-    options.sensing = *sensing;
+  auto sensing = sensing_options_of(*board);
+  if (!sensing) {
+    fmt::print(stderr, "{}\n", sensing.error().message);
+    return kExitFailure;
   }
+  options.sensing = *sensing;
   const auto start = std::chrono::steady_clock::now();
   auto result = eval::evaluate_touch(**rig, std::make_shared<const LookupTable>(std::move(*lut)), options,
                                      [start](const std::string& step, int done, int total) {
@@ -149,15 +170,9 @@ nlohmann::json timing(const std::vector<double>& ms) {
 }
 
 int bench_sense(const BenchSenseOptions& o) {
-  auto board = load_board(o.board);
-  if (!board) {
-    fmt::print(stderr, "{}\n", board.error().message);
-    return kExitFailure;
-  }
-  if (!board->sim) {
-    fmt::print(stderr, "{}: bench sense needs a sim board (it renders its frames)\n", o.board);
-    return kExitUsage;
-  }
+  int exit_code = kExitOk;
+  auto board = sim_board(o.board, "bench sense needs a sim board (it renders its frames)", exit_code);
+  if (!board) return exit_code;
   if (o.runs < 10) {
     fmt::print(stderr, "bench sense: --runs must be at least 10\n");
     return kExitUsage;
@@ -275,18 +290,12 @@ std::atomic<bool> g_stop{false};
 // Live sensing on a sim board: the rig's cameras in real time, one capture thread each,
 // the fusion thread, and the bus's subscribers: events as JSON lines and TUIO.
 int sense_live(const SenseOptions& o) {
-  auto board = load_board(o.board);
-  if (!board) {
-    fmt::print(stderr, "{}\n", board.error().message);
-    return kExitFailure;
-  }
-  if (!board->sim) {
-    fmt::print(stderr, "{}: sense runs on sim boards for now (the real camera backends are not built yet)\n", o.board);
-    return kExitUsage;
-  }
-  auto lut = LookupTable::load(std::filesystem::path(o.calibration) / "lut.bin", {board->name, static_cast<int>(board->cameras.size())});
+  int exit_code = kExitOk;
+  auto board = sim_board(o.board, "sense runs on sim boards for now (the real camera backends are not built yet)", exit_code);
+  if (!board) return exit_code;
+  auto lut = calibrated_table(*board, o.board, o.calibration);
   if (!lut) {
-    fmt::print(stderr, "{} (run touchshell calibrate --board {} --out {} first)\n", lut.error().message, o.board, o.calibration);
+    fmt::print(stderr, "{}\n", lut.error().message);
     return kExitFailure;
   }
   std::optional<sim::Scenario> scenario;
@@ -298,15 +307,12 @@ int sense_live(const SenseOptions& o) {
     }
     scenario = std::move(*loaded);
   }
-  sense::SensingOptions options;
-  if (!board->sensing_json.empty()) {
-    auto parsed = sense::sensing_options_from_json(nlohmann::json::parse(board->sensing_json), board->source_file.string() + ": sensing");
-    if (!parsed) {
-      fmt::print(stderr, "{}\n", parsed.error().message);
-      return kExitFailure;
-    }
-    options = *parsed;
+  auto parsed = sensing_options_of(*board);
+  if (!parsed) {
+    fmt::print(stderr, "{}\n", parsed.error().message);
+    return kExitFailure;
   }
+  const sense::SensingOptions options = *parsed;
   // TUIO: the board's target, or --tuio host:port.
   TuioConfig tuio = board->tuio;
   if (!o.tuio.empty()) {

@@ -110,19 +110,30 @@ OscLine parse(const std::string& line) {
   return l;
 }
 
+// touchshell sense on the drag, sending to `dump`; `extra` adds flags.
+testing::ProgramResult sense_the_drag(const testing::TempDir& dir, const OscDump& dump, std::vector<std::string> extra = {}) {
+  testing::write_file(dir / "drag.json", drag_scenario());
+  std::vector<std::string> argv{TOUCHSHELL_TOOL_PATH, "sense", "--board", (testing::source_dir() / "board/sim").string(), "--calibration",
+                                true_calibration().string(), "--scenario", (dir / "drag.json").string(), "--tuio",
+                                fmt::format("127.0.0.1:{}", dump.port()), "--events", (dir / "events.jsonl").string()};
+  argv.insert(argv.end(), extra.begin(), extra.end());
+  auto run = run_program(argv);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last datagrams reach oscdump
+  return run;
+}
+
+#define TOUCHSHELL_REQUIRE_OSCDUMP(dump)                \
+  if (!(dump).error().empty()) {                        \
+    if (testing::running_in_ci()) FAIL() << (dump).error(); \
+    GTEST_SKIP() << (dump).error();                     \
+  }
+
 TEST(SenseCommand, SendsTuio11BundlesThatOscdumpReceives) {
   testing::TempDir dir;
   OscDump dump(dir / "osc.txt");
-  if (!dump.error().empty()) {
-    if (testing::running_in_ci()) FAIL() << dump.error();
-    GTEST_SKIP() << dump.error();
-  }
-  testing::write_file(dir / "drag.json", drag_scenario());
-  auto run = run_program({TOUCHSHELL_TOOL_PATH, "sense", "--board", (testing::source_dir() / "board/sim").string(), "--calibration",
-                          true_calibration().string(), "--scenario", (dir / "drag.json").string(), "--tuio",
-                          fmt::format("127.0.0.1:{}", dump.port()), "--events", (dir / "events.jsonl").string()});
+  TOUCHSHELL_REQUIRE_OSCDUMP(dump);
+  auto run = sense_the_drag(dir, dump);
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
   const auto lines = dump.lines();
   ASSERT_GT(lines.size(), 20u) << "oscdump heard too little";
 
@@ -191,16 +202,9 @@ TEST(SenseCommand, SendsTuio11BundlesThatOscdumpReceives) {
 TEST(SenseCommand, SendsTuio20FramesWhenAsked) {
   testing::TempDir dir;
   OscDump dump(dir / "osc.txt");
-  if (!dump.error().empty()) {
-    if (testing::running_in_ci()) FAIL() << dump.error();
-    GTEST_SKIP() << dump.error();
-  }
-  testing::write_file(dir / "drag.json", drag_scenario());
-  auto run = run_program({TOUCHSHELL_TOOL_PATH, "sense", "--board", (testing::source_dir() / "board/sim").string(), "--calibration",
-                          true_calibration().string(), "--scenario", (dir / "drag.json").string(), "--tuio",
-                          fmt::format("127.0.0.1:{}", dump.port()), "--tuio-version", "2.0", "--events", (dir / "events.jsonl").string()});
+  TOUCHSHELL_REQUIRE_OSCDUMP(dump);
+  auto run = sense_the_drag(dir, dump, {"--tuio-version", "2.0"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
   size_t frames = 0, pointers = 0, pointers_3d = 0;
   std::string open_frame;
   for (const auto& raw : dump.lines()) {

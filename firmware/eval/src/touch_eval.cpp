@@ -469,15 +469,16 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
   const int y0 = p.height / kShrink + 12;
   for (int x = 0; x < 256; ++x) cv::line(picture, {20 + x, y0}, {20 + x, y0 + 16}, turbo(x / 255.0));
   cv::putText(picture, "0", {16, y0 + 34}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
-  cv::putText(picture, fmt::format("{:.0f} mm GFX3 error", kWorstMm), {250, y0 + 34}, cv::FONT_HERSHEY_SIMPLEX, 0.45,
-              cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
+  cv::putText(picture, fmt::format("{:.0f} mm", kWorstMm), {258, y0 + 34}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(230, 230, 230), 1,
+              cv::LINE_AA);
+  cv::putText(picture, "GFX3 error", {110, y0 + 34}, cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
   const auto mean_of = [](const json& j, const char* k) { return j.contains(k) ? j[k].get<double>() : 0.0; };
   const cv::Scalar text(230, 230, 230);
   cv::putText(picture,
               fmt::format("{} targets, recall {:.1f} %; mean error PRO2 {:.2f} px, GFX3 {:.2f} mm", outcomes.size(),
                           100 * report["recall"].get<double>(), mean_of(report["pro2_px"], "mean"), mean_of(report["gfx3_mm"], "mean")),
-              {330, y0 + 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45, text, 1, cv::LINE_AA);
-  cv::putText(picture, "cross: target; dot: detection, coloured by its error; red x: missed", {330, y0 + 34}, cv::FONT_HERSHEY_SIMPLEX,
+              {320, y0 + 12}, cv::FONT_HERSHEY_SIMPLEX, 0.45, text, 1, cv::LINE_AA);
+  cv::putText(picture, "cross: target; dot: detection, coloured by its error; red x: missed", {320, y0 + 34}, cv::FONT_HERSHEY_SIMPLEX,
               0.45, text, 1, cv::LINE_AA);
   return TouchEvalResult{std::move(report), std::move(picture)};
 }

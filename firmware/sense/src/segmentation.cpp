@@ -53,12 +53,17 @@ std::vector<int> watershed(const Blob& blob, const BlobOptions& options, int& re
   const int w = x1 - x0 + 3, h = y1 - y0 + 3;  // a border of one: neighbours need no bounds test
   std::vector<int> at(static_cast<size_t>(w) * static_cast<size_t>(h), -1);
   for (size_t k = 0; k < n; ++k) at[static_cast<size_t>((blob.pixels[k].y - y0 + 1) * w + (blob.pixels[k].x - x0 + 1))] = static_cast<int>(k);
-  // Brightest first, by whole DN (weights are frame minus background).
+  // Brightest first, by whole DN (weights are frame minus background, under 256): a
+  // counting sort, as the blob's pixels are many and their levels few.
+  constexpr int kLevels = 256;
+  std::vector<int> bucket(n), first(kLevels + 1, 0);
+  for (size_t k = 0; k < n; ++k) {
+    bucket[k] = kLevels - 1 - std::clamp(static_cast<int>(blob.weights[k]), 0, kLevels - 1);
+    ++first[static_cast<size_t>(bucket[k]) + 1];
+  }
+  for (int b = 0; b < kLevels; ++b) first[static_cast<size_t>(b) + 1] += first[static_cast<size_t>(b)];
   std::vector<int> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  std::vector<int> bucket(n);
-  for (size_t k = 0; k < n; ++k) bucket[k] = std::clamp(static_cast<int>(blob.weights[k]), 0, 511);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return bucket[static_cast<size_t>(a)] > bucket[static_cast<size_t>(b)]; });
+  for (size_t k = 0; k < n; ++k) order[static_cast<size_t>(first[static_cast<size_t>(bucket[k])]++)] = static_cast<int>(k);
   std::vector<int> label(n, -1), parent;
   std::vector<float> peak;
   auto root = [&](int r) {
@@ -103,6 +108,38 @@ std::vector<int> watershed(const Blob& blob, const BlobOptions& options, int& re
     label[k] = number[static_cast<size_t>(r)];
   }
   return label;
+}
+
+// The watershed on 2 x 2 bins of the blob (each the brightest of its pixels), then each pixel
+// takes its bin's region: a fingertip's glow is tens of pixels across, so the bins lose no
+// saddle, and the flood costs a quarter.
+std::vector<int> split_regions(const Blob& blob, const BlobOptions& options, int& regions) {
+  int x0 = blob.pixels[0].x >> 1, y0 = blob.pixels[0].y >> 1, x1 = x0, y1 = y0;
+  for (const cv::Point& p : blob.pixels) x0 = std::min(x0, p.x >> 1), y0 = std::min(y0, p.y >> 1), x1 = std::max(x1, p.x >> 1), y1 = std::max(y1, p.y >> 1);
+  const int w = x1 - x0 + 1;
+  std::vector<int> index(static_cast<size_t>(w) * static_cast<size_t>(y1 - y0 + 1), -1);
+  Blob bins;
+  std::vector<int> bin_of(blob.pixels.size());
+  for (size_t k = 0; k < blob.pixels.size(); ++k) {
+    const cv::Point b(blob.pixels[k].x >> 1, blob.pixels[k].y >> 1);
+    int& i = index[static_cast<size_t>((b.y - y0) * w + (b.x - x0))];
+    if (i < 0) {
+      i = static_cast<int>(bins.pixels.size());
+      bins.pixels.push_back(b);
+      bins.weights.push_back(blob.weights[k]);
+    } else {
+      bins.weights[static_cast<size_t>(i)] = std::max(bins.weights[static_cast<size_t>(i)], blob.weights[k]);
+    }
+    bin_of[k] = i;
+  }
+  if (bins.pixels.size() < 2) {
+    regions = 1;
+    return std::vector<int>(blob.pixels.size(), 0);
+  }
+  const std::vector<int> bin_region = watershed(bins, options, regions);
+  std::vector<int> region(blob.pixels.size());
+  for (size_t k = 0; k < region.size(); ++k) region[k] = bin_region[static_cast<size_t>(bin_of[k])];
+  return region;
 }
 
 // The blob's totals, centroid and peak from its pixels and weights.
@@ -260,7 +297,7 @@ Result<Segmentation> segment(const cv::Mat& frame, const BackgroundModel& backgr
   std::vector<Blob> split;
   for (Blob& blob : blobs) {
     int regions = 1;
-    const std::vector<int> region = blob.pixels.size() > 1 ? watershed(blob, options, regions) : std::vector<int>(blob.pixels.size(), 0);
+    const std::vector<int> region = blob.pixels.size() > 1 ? split_regions(blob, options, regions) : std::vector<int>(blob.pixels.size(), 0);
     if (regions == 1) {
       measure(blob, background);
       split.push_back(std::move(blob));
