@@ -13,3 +13,5 @@ find_package(ZLIB REQUIRED)  # crc32 of the lookup table file
 find_package(TinyGLTF REQUIRED)  # Debian ships it as a shared library
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo>=0.31)  # TUIO over OSC/UDP
+pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)        # rendering: EGL (surfaceless offscreen)
+pkg_check_modules(GLESV2 REQUIRED IMPORTED_TARGET glesv2)  # rendering: OpenGL ES 3

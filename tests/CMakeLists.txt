@@ -66,3 +66,7 @@ add_test(NAME layers.forbidden_link_is_rejected
 add_test(NAME layers.truth_is_unreachable_from_calib_and_sense
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_truth_isolation.cmake)
+
+touchshell_test(render_tests
+  SOURCES render/projector_renderer_test.cpp
+  LIBS touchshell_render touchshell_eval opencv_imgproc)
