@@ -4,6 +4,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <opencv2/imgcodecs.hpp>
+
 #include "scan_bounds.h"
 #include "test_support.h"
 
@@ -87,6 +89,16 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   EXPECT_GT(truth.at("lut").at("cam_to_pro_px").at("samples").get<double>(), 100000) << eval.out;
   EXPECT_LE(truth.at("lut").at("pro_to_gfx_mm").at("mean").get<double>(), 0.5) << eval.out;
   expect_touch_within_issue_bounds(board, dir.path());
+
+  // The calibration drives the virtual projector: the scan drawn through it, and seen.
+  auto render = run_program({TOUCHSHELL_TOOL_PATH, "render", "snapshot", "--calibration", dir.path().string(), "--board", board, "--out",
+                             (dir / "render").string()});
+  ASSERT_EQ(render.exit_code, 0) << render.err;
+  const cv::Mat projected = cv::imread((dir / "render/projector.png").string(), cv::IMREAD_GRAYSCALE);
+  ASSERT_EQ(projected.cols, 1920);
+  EXPECT_GT(cv::mean(projected(cv::Rect(760, 340, 400, 400)))[0], 60);  // the face, lit, in the middle
+  EXPECT_LT(cv::mean(projected(cv::Rect(0, 0, 200, 200)))[0], 1);       // nothing beyond the shell
+  EXPECT_TRUE(std::filesystem::exists(dir / "render/camera3.png"));
 }
 
 // The scanned and the cartoon heads pass every gate of the one command too, and sensing on
@@ -104,6 +116,13 @@ TEST_P(CalibrateShell, PassesItsGates) {
   const json report = json::parse(testing::read_file(dir / "report.json"));
   EXPECT_TRUE(report.at("ok").get<bool>()) << report.at("failures").dump();
   expect_touch_within_issue_bounds(board, dir.path());
+}
+
+TEST(RenderSnapshot, NeedsACalibration) {
+  testing::TempDir dir;
+  auto run = run_program({TOUCHSHELL_TOOL_PATH, "render", "snapshot", "--calibration", dir.path().string(), "--out", (dir / "out").string()});
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.err.find("calibration.json"), std::string::npos) << run.err;
 }
 
 TEST(Calibrate, NeedsABoardAndAFolder) {

@@ -1,0 +1,90 @@
+// touchshell render snapshot: the calibrated surface drawn through the virtual projector,
+// and, on a sim board, what the sim cameras see of it on the shell.
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "commands.h"
+#include "touchshell/calib/calibration_stage2.h"
+#include "touchshell/core/board.h"
+#include "touchshell/core/mesh_io.h"
+#include "touchshell/devices/ir_mode.h"
+#include "touchshell/render/gl_context.h"
+#include "touchshell/render/projector_renderer.h"
+#include "touchshell/sim/rig.h"
+
+namespace touchshell::cli {
+namespace {
+
+struct SnapshotOptions {
+  std::string board, calibration, out;
+};
+
+int fail(const std::string& message) {
+  fmt::print(stderr, "{}\n", message);
+  return kExitFailure;
+}
+
+int render_snapshot(const SnapshotOptions& o) {
+  const std::filesystem::path dir(o.calibration), out(o.out);
+  auto projector = calib::read_projector(dir / "calibration.json");
+  if (!projector) return fail(projector.error().message + " (run touchshell calibrate first)");
+  auto surface = read_mesh(dir / "surface.ply");
+  if (!surface) return fail(surface.error().message);
+  auto context = render::GlContext::create_offscreen();
+  if (!context) return fail(context.error().message);
+  auto renderer = render::ProjectorRenderer::create({projector->model, projector->projector_from_gfx3});
+  if (!renderer) return fail(renderer.error().message);
+  // The scanned surface, lit from the projector, with the accuracy test's target on the
+  // middle of the image: what the projector would show if the content were the scan.
+  const ImageSize size = projector->model.size();
+  for (const Status& s : {(*renderer)->clear(), (*renderer)->draw_mesh(*surface, cv::Scalar(150, 190, 235)),
+                          (*renderer)->draw_target({size.width / 2.0, size.height / 2.0}, cv::Scalar(40, 40, 220))}) {
+    if (!s) return fail(s.error().message);
+  }
+  auto image = (*renderer)->read_back();
+  if (!image) return fail(image.error().message);
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) return fail(fmt::format("{}: cannot create the folder: {}", out.string(), ec.message()));
+  if (!cv::imwrite((out / "projector.png").string(), *image)) return fail(fmt::format("{}: cannot write", (out / "projector.png").string()));
+  fmt::print("wrote {} ({}x{}, {} on {})\n", (out / "projector.png").string(), size.width, size.height, (*context)->version(),
+             (*context)->renderer());
+  if (o.board.empty()) return kExitOk;
+  auto board = load_board(o.board);
+  if (!board) return fail(board.error().message);
+  if (!board->sim) return fail(fmt::format("{}: the camera views need a sim board", o.board));
+  SteppedClock clock;
+  auto rig = sim::Rig::create(*board, clock);
+  if (!rig) return fail(rig.error().message);
+  if (auto s = set_ir_mode((*rig)->gpio_lines(), false); !s) return fail(s.error().message);
+  cv::Mat grey;
+  cv::cvtColor(*image, grey, cv::COLOR_BGR2GRAY);  // the sim projector is monochrome
+  if (auto s = (*rig)->projector().show(grey); !s) return fail(s.error().message);
+  clock.advance(200'000'000);
+  for (size_t c = 0; c < (*rig)->camera_count(); ++c) {
+    const std::filesystem::path file = out / fmt::format("camera{}.png", c);
+    if (!cv::imwrite(file.string(), (*rig)->render(c, clock.now(), 1))) return fail(fmt::format("{}: cannot write", file.string()));
+    fmt::print("wrote {}\n", file.string());
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_render_commands(CLI::App& app, int& result) {
+  CLI::App* render = app.add_subcommand("render", "Drawing through the virtual projector");
+  render->require_subcommand(1);
+  auto o = std::make_shared<SnapshotOptions>();
+  CLI::App* snapshot = render->add_subcommand(
+      "snapshot", "The calibration's scanned surface drawn through its projector (projector.png) and, with a sim board, "
+                  "what each camera sees of it on the shell (camera<i>.png)");
+  snapshot->add_option("--calibration", o->calibration, "the calibration folder (calibration.json, surface.ply)")->required();
+  snapshot->add_option("--board", o->board, "a sim board: also render the cameras' views");
+  snapshot->add_option("--out", o->out, "the folder for the pictures")->required();
+  snapshot->callback([o, &result] { result = render_snapshot(*o); });
+}
+
+}  // namespace touchshell::cli
