@@ -8,9 +8,9 @@
 #include <cstdint>
 #include <mutex>
 
-namespace touchshell {
+#include "touchshell/core/time.h"
 
-using Nanoseconds = int64_t;
+namespace touchshell {
 
 class Clock {
  public:
@@ -39,7 +39,6 @@ class SteppedClock final : public Clock {
   Nanoseconds now_;
 };
 
-inline constexpr Nanoseconds kNanosecondsPerSecond = 1'000'000'000;
 
 // The period of a rate, rounded to whole nanoseconds.
 inline Nanoseconds period_of(double hz) {

@@ -8,13 +8,8 @@
 #include <vector>
 
 #include "touchshell/core/result.h"
+#include "touchshell/core/time.h"
 #include "touchshell/sense/fusion.h"
-
-namespace touchshell {
-// The same type as devices/clock.h's (DESIGN.md §2): steady-clock nanoseconds. Sensing may
-// not include the devices layer, so it names the type again.
-using Nanoseconds = int64_t;
-}  // namespace touchshell
 
 namespace touchshell::sense {
 
