@@ -2,7 +2,10 @@
 // and, on a sim board, what the sim cameras see of it on the shell.
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <chrono>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -72,6 +75,57 @@ int render_snapshot(const SnapshotOptions& o) {
   return kExitOk;
 }
 
+struct BenchRenderOptions {
+  std::string calibration;
+  int frames = 60;
+};
+
+double median_ms(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+// Frames of the scanned surface at the projector's resolution, offscreen: drawing (until
+// glFinish) and reading back, timed apart.
+int bench_render(const BenchRenderOptions& o) {
+  const std::filesystem::path dir(o.calibration);
+  auto projector = calib::read_projector(dir / "calibration.json");
+  if (!projector) return fail(projector.error().message + " (run touchshell calibrate first)");
+  auto surface = read_mesh(dir / "surface.ply");
+  if (!surface) return fail(surface.error().message);
+  auto context = render::GlContext::create_offscreen();
+  if (!context) return fail(context.error().message);
+  auto renderer = render::ProjectorRenderer::create({projector->model, projector->projector_from_gfx3});
+  if (!renderer) return fail(renderer.error().message);
+  using Clock = std::chrono::steady_clock;
+  std::vector<double> draw, readback, whole;
+  for (int k = 0; k < o.frames; ++k) {
+    const auto t0 = Clock::now();
+    for (const Status& s : {(*renderer)->clear(), (*renderer)->draw_mesh(*surface, cv::Scalar(150, 190, 235)), render::gl_finish()}) {
+      if (!s) return fail(s.error().message);
+    }
+    const auto t1 = Clock::now();
+    auto image = (*renderer)->read_back();
+    if (!image) return fail(image.error().message);
+    const auto t2 = Clock::now();
+    draw.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+    readback.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
+    whole.push_back(std::chrono::duration<double, std::milli>(t2 - t0).count());
+  }
+  const ImageSize size = projector->model.size();
+  const nlohmann::json out = {{"renderer", (*context)->renderer()},
+                              {"resolution", fmt::format("{}x{}", size.width, size.height)},
+                              {"triangles", surface->triangles.size()},
+                              {"content", "the calibration's scanned surface, lit (the head content is not built yet)"},
+                              {"draw_ms", {{"median", median_ms(draw)}}},
+                              {"readback_ms", {{"median", median_ms(readback)}}},
+                              {"frame_ms", {{"median", median_ms(whole)}}},
+                              {"fps", 1000.0 / median_ms(whole)},
+                              {"frames", o.frames}};
+  fmt::print("{}\n", out.dump(2));
+  return kExitOk;
+}
+
 }  // namespace
 
 void add_render_commands(CLI::App& app, int& result) {
@@ -85,6 +139,13 @@ void add_render_commands(CLI::App& app, int& result) {
   snapshot->add_option("--board", o->board, "a sim board: also render the cameras' views");
   snapshot->add_option("--out", o->out, "the folder for the pictures")->required();
   snapshot->callback([o, &result] { result = render_snapshot(*o); });
+
+  CLI::App* bench = app.get_subcommand("bench");  // made by add_sense_commands
+  auto b = std::make_shared<BenchRenderOptions>();
+  CLI::App* br = bench->add_subcommand("render", "Offscreen frames at the projector's resolution: draw and read-back times, JSON");
+  br->add_option("--calibration", b->calibration, "the calibration folder (calibration.json, surface.ply)")->required();
+  br->add_option("--frames", b->frames, "frames timed")->capture_default_str()->check(CLI::Range(3, 100000));
+  br->callback([b, &result] { result = bench_render(*b); });
 }
 
 }  // namespace touchshell::cli

@@ -99,6 +99,9 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   EXPECT_GT(cv::mean(projected(cv::Rect(760, 340, 400, 400)))[0], 60);  // the face, lit, in the middle
   EXPECT_LT(cv::mean(projected(cv::Rect(0, 0, 200, 200)))[0], 1);       // nothing beyond the shell
   EXPECT_TRUE(std::filesystem::exists(dir / "render/camera3.png"));
+  auto bench = run_program({TOUCHSHELL_TOOL_PATH, "bench", "render", "--calibration", dir.path().string(), "--frames", "3"});
+  ASSERT_EQ(bench.exit_code, 0) << bench.err;
+  EXPECT_GT(json::parse(bench.out).at("fps").get<double>(), 0);
 }
 
 // The scanned and the cartoon heads pass every gate of the one command too, and sensing on

@@ -27,6 +27,11 @@ Error egl_failure(const char* call) { return Error{fmt::format("render: {} faile
 
 }  // namespace
 
+Status gl_finish() {
+  glFinish();
+  return gl_check("glFinish");
+}
+
 Status gl_check(const char* call) {
   const GLenum e = glGetError();
   if (e == GL_NO_ERROR) return {};

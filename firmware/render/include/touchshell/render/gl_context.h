@@ -30,6 +30,9 @@ class GlContext {
   std::string renderer_, version_;
 };
 
+// Waits until every GL command issued has finished (for timing).
+Status gl_finish();
+
 // The GL error state after `call`, as an error naming it (then the state is clear).
 Status gl_check(const char* call);
 
