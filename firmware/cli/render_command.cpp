@@ -30,31 +30,47 @@ int fail(const std::string& message) {
   return kExitFailure;
 }
 
+// The calibration's projector and scanned surface, and a renderer through that projector on
+// an offscreen context of this thread.
+struct CalibratedRenderer {
+  calib::ProjectorFileEntry projector;
+  TriangleMesh surface;
+  std::unique_ptr<render::GlContext> context;
+  std::unique_ptr<render::ProjectorRenderer> renderer;
+};
+
+Result<CalibratedRenderer> load_calibrated_renderer(const std::filesystem::path& dir) {
+  auto projector = calib::read_projector(dir / "calibration.json");
+  if (!projector) return make_error(projector.error().message + " (run touchshell calibrate first)");
+  auto surface = read_mesh(dir / "surface.ply");
+  if (!surface) return surface.error();
+  auto context = render::GlContext::create_offscreen();
+  if (!context) return context.error();
+  auto renderer = render::ProjectorRenderer::create({projector->model, projector->projector_from_gfx3});
+  if (!renderer) return renderer.error();
+  return CalibratedRenderer{std::move(*projector), std::move(*surface), std::move(*context), std::move(*renderer)};
+}
+
 int render_snapshot(const SnapshotOptions& o) {
   const std::filesystem::path dir(o.calibration), out(o.out);
-  auto projector = calib::read_projector(dir / "calibration.json");
-  if (!projector) return fail(projector.error().message + " (run touchshell calibrate first)");
-  auto surface = read_mesh(dir / "surface.ply");
-  if (!surface) return fail(surface.error().message);
-  auto context = render::GlContext::create_offscreen();
-  if (!context) return fail(context.error().message);
-  auto renderer = render::ProjectorRenderer::create({projector->model, projector->projector_from_gfx3});
-  if (!renderer) return fail(renderer.error().message);
+  auto loaded = load_calibrated_renderer(dir);
+  if (!loaded) return fail(loaded.error().message);
+  auto& [projector, surface, context, renderer] = *loaded;
   // The scanned surface, lit from the projector, with the accuracy test's target on the
   // middle of the image: what the projector would show if the content were the scan.
-  const ImageSize size = projector->model.size();
-  for (const Status& s : {(*renderer)->clear(), (*renderer)->draw_mesh(*surface, cv::Scalar(150, 190, 235)),
-                          (*renderer)->draw_target({size.width / 2.0, size.height / 2.0}, cv::Scalar(40, 40, 220))}) {
+  const ImageSize size = projector.model.size();
+  for (const Status& s : {renderer->clear(), renderer->draw_mesh(surface, cv::Scalar(150, 190, 235)),
+                          renderer->draw_target({size.width / 2.0, size.height / 2.0}, cv::Scalar(40, 40, 220))}) {
     if (!s) return fail(s.error().message);
   }
-  auto image = (*renderer)->read_back();
+  auto image = renderer->read_back();
   if (!image) return fail(image.error().message);
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
   if (ec) return fail(fmt::format("{}: cannot create the folder: {}", out.string(), ec.message()));
   if (!cv::imwrite((out / "projector.png").string(), *image)) return fail(fmt::format("{}: cannot write", (out / "projector.png").string()));
-  fmt::print("wrote {} ({}x{}, {} on {})\n", (out / "projector.png").string(), size.width, size.height, (*context)->version(),
-             (*context)->renderer());
+  fmt::print("wrote {} ({}x{}, {} on {})\n", (out / "projector.png").string(), size.width, size.height, context->version(),
+             context->renderer());
   if (o.board.empty()) return kExitOk;
   auto board = load_board(o.board);
   if (!board) return fail(board.error().message);
@@ -89,33 +105,28 @@ double median_ms(std::vector<double> v) {
 // glFinish) and reading back, timed apart.
 int bench_render(const BenchRenderOptions& o) {
   const std::filesystem::path dir(o.calibration);
-  auto projector = calib::read_projector(dir / "calibration.json");
-  if (!projector) return fail(projector.error().message + " (run touchshell calibrate first)");
-  auto surface = read_mesh(dir / "surface.ply");
-  if (!surface) return fail(surface.error().message);
-  auto context = render::GlContext::create_offscreen();
-  if (!context) return fail(context.error().message);
-  auto renderer = render::ProjectorRenderer::create({projector->model, projector->projector_from_gfx3});
-  if (!renderer) return fail(renderer.error().message);
+  auto loaded = load_calibrated_renderer(dir);
+  if (!loaded) return fail(loaded.error().message);
+  auto& [projector, surface, context, renderer] = *loaded;
   using Clock = std::chrono::steady_clock;
   std::vector<double> draw, readback, whole;
   for (int k = 0; k < o.frames; ++k) {
     const auto t0 = Clock::now();
-    for (const Status& s : {(*renderer)->clear(), (*renderer)->draw_mesh(*surface, cv::Scalar(150, 190, 235)), render::gl_finish()}) {
+    for (const Status& s : {renderer->clear(), renderer->draw_mesh(surface, cv::Scalar(150, 190, 235)), render::gl_finish()}) {
       if (!s) return fail(s.error().message);
     }
     const auto t1 = Clock::now();
-    auto image = (*renderer)->read_back();
+    auto image = renderer->read_back();
     if (!image) return fail(image.error().message);
     const auto t2 = Clock::now();
     draw.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
     readback.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
     whole.push_back(std::chrono::duration<double, std::milli>(t2 - t0).count());
   }
-  const ImageSize size = projector->model.size();
-  const nlohmann::json out = {{"renderer", (*context)->renderer()},
+  const ImageSize size = projector.model.size();
+  const nlohmann::json out = {{"renderer", context->renderer()},
                               {"resolution", fmt::format("{}x{}", size.width, size.height)},
-                              {"triangles", surface->triangles.size()},
+                              {"triangles", surface.triangles.size()},
                               {"content", "the calibration's scanned surface, lit (the head content is not built yet)"},
                               {"draw_ms", {{"median", median_ms(draw)}}},
                               {"readback_ms", {{"median", median_ms(readback)}}},
