@@ -14,6 +14,7 @@
 #include "touchshell/core/board.h"
 #include "touchshell/core/mesh_io.h"
 #include "touchshell/devices/ir_mode.h"
+#include "touchshell/eval/render_eval.h"
 #include "touchshell/render/gl_context.h"
 #include "touchshell/render/projector_renderer.h"
 #include "touchshell/sim/rig.h"
@@ -137,6 +138,41 @@ int bench_render(const BenchRenderOptions& o) {
   return kExitOk;
 }
 
+struct EvalRenderOptions {
+  std::string board, calibration;
+};
+
+// Dots at the calibrated table's surface points through the calibrated projector, seen by
+// the sim cameras, against where the calibrated table says they appear.
+int eval_render(const EvalRenderOptions& o) {
+  auto board = load_board(o.board);
+  if (!board) return fail(board.error().message);
+  if (!board->sim) return fail(fmt::format("{}: eval render needs a sim board", o.board));
+  const std::filesystem::path dir(o.calibration);
+  auto projector = calib::read_projector(dir / "calibration.json");
+  if (!projector) return fail(projector.error().message + " (run touchshell calibrate first)");
+  auto lut = LookupTable::load(dir / "lut.bin", {board->name, static_cast<int>(board->cameras.size())});
+  if (!lut) return fail(lut.error().message);
+  auto context = render::GlContext::create_offscreen();
+  if (!context) return fail(context.error().message);
+  SteppedClock clock;
+  auto rig = sim::Rig::create(*board, clock);
+  if (!rig) return fail(rig.error().message);
+  auto errors = eval::render_dot_errors(**rig, *lut, {projector->model, projector->projector_from_gfx3});
+  if (!errors) return fail(errors.error().message);
+  std::vector<double> px = errors->px;
+  std::sort(px.begin(), px.end());
+  nlohmann::json out = {{"dots", errors->dots}, {"seen", px.size()}};
+  if (!px.empty()) {
+    out["median_px"] = px[px.size() / 2];
+    out["p95_px"] = px[std::min(px.size() - 1, px.size() * 95 / 100)];
+    out["max_px"] = px.back();
+  }
+  out["measures"] = "camera pixels between a dot drawn at a table point through the projector and where the table says the point appears";
+  fmt::print("{}\n", out.dump(2));
+  return px.empty() ? kExitFailure : kExitOk;
+}
+
 }  // namespace
 
 void add_render_commands(CLI::App& app, int& result) {
@@ -150,6 +186,14 @@ void add_render_commands(CLI::App& app, int& result) {
   snapshot->add_option("--board", o->board, "a sim board: also render the cameras' views");
   snapshot->add_option("--out", o->out, "the folder for the pictures")->required();
   snapshot->callback([o, &result] { result = render_snapshot(*o); });
+
+  auto e = std::make_shared<EvalRenderOptions>();
+  CLI::App* er = app.get_subcommand("eval")->add_subcommand(  // made by add_calibrate_commands
+      "render", "Dots drawn through the calibrated virtual projector, seen by the sim cameras, against where the lookup table "
+                "says they appear (JSON)");
+  er->add_option("--board", e->board, "the sim board the calibration was made on")->required();
+  er->add_option("--calibration", e->calibration, "the calibration folder (calibration.json, lut.bin)")->required();
+  er->callback([e, &result] { result = eval_render(*e); });
 
   CLI::App* bench = app.get_subcommand("bench");  // made by add_sense_commands
   auto b = std::make_shared<BenchRenderOptions>();

@@ -39,6 +39,19 @@ void expect_touch_within_issue_bounds(const std::string& board, const std::files
   EXPECT_GT(r.at("latency_ms").at("p99").get<double>(), 0);
 }
 
+// touchshell eval render on a calibration folder: drawing through the calibrated projector
+// lands within 1.5 camera px of where the calibrated table says (the rendering issue's
+// bound), every dot on the default head (measured: at most 0.45 px), 95 % of them on the
+// scanned heads (Igea 1.06, Suzanne 0.89 px; their worst, 3.5 and 2.3 px, sit where the
+// calibrated table is least sure, docs/rendering.md).
+void expect_render_within_issue_bounds(const std::string& board, const std::filesystem::path& calibration, const char* statistic) {
+  auto eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "render", "--board", board, "--calibration", calibration.string()});
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  const json r = json::parse(eval.out);
+  EXPECT_GT(r.at("seen").get<int>(), 100) << eval.out;
+  EXPECT_LE(r.at(statistic).get<double>(), 1.5) << eval.out;
+}
+
 // The one command on the default head, as a technician runs it: cameras from the jig, the
 // scan, the projector and the lookup table, then every stage against the truth with the
 // bounds of both calibration issues.
@@ -89,6 +102,7 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   EXPECT_GT(truth.at("lut").at("cam_to_pro_px").at("samples").get<double>(), 100000) << eval.out;
   EXPECT_LE(truth.at("lut").at("pro_to_gfx_mm").at("mean").get<double>(), 0.5) << eval.out;
   expect_touch_within_issue_bounds(board, dir.path());
+  expect_render_within_issue_bounds(board, dir.path(), "max_px");
 
   // The calibration drives the virtual projector: the scan drawn through it, and seen.
   auto render = run_program({TOUCHSHELL_TOOL_PATH, "render", "snapshot", "--calibration", dir.path().string(), "--board", board, "--out",
@@ -119,6 +133,7 @@ TEST_P(CalibrateShell, PassesItsGates) {
   const json report = json::parse(testing::read_file(dir / "report.json"));
   EXPECT_TRUE(report.at("ok").get<bool>()) << report.at("failures").dump();
   expect_touch_within_issue_bounds(board, dir.path());
+  expect_render_within_issue_bounds(board, dir.path(), "p95_px");
 }
 
 TEST(RenderSnapshot, NeedsACalibration) {

@@ -12,6 +12,7 @@
 #include "touchshell/core/board.h"
 #include "touchshell/devices/ir_mode.h"
 #include "touchshell/eval/calibration_eval.h"
+#include "touchshell/eval/render_eval.h"
 #include "touchshell/render/gl_context.h"
 #include "touchshell/sim/rig.h"
 
@@ -118,7 +119,8 @@ TEST(ProjectorRenderer, DrawsTargetsAndImagesTheRightWayUp) {
 
 // The check: dots drawn at surface points through the virtual projector, shown by
 // the sim projector, are seen by the sim cameras where the lookup table says those points
-// appear.
+// appear (here the true projector and table; the calibration test does it with a
+// calibration's).
 TEST(ProjectorRenderer, ThroughTheSimRigTheCamerasSeeDotsWhereTheTableSays) {
   context();
   auto board = load_board(testing::source_dir() / "board/sim");
@@ -126,63 +128,20 @@ TEST(ProjectorRenderer, ThroughTheSimRigTheCamerasSeeDotsWhereTheTableSays) {
   SteppedClock clock;
   auto rig = sim::Rig::create(*board, clock);
   ASSERT_TRUE(rig) << rig.error().message;
-  ASSERT_TRUE(set_ir_mode((*rig)->gpio_lines(), false));  // visible light: the cameras see the projector
   const sim::Truth& truth = (*rig)->truth();
   auto lut = eval::true_lookup_table(truth, "sim");
   ASSERT_TRUE(lut) << lut.error().message;
   VirtualProjector v;
   v.model = truth.projector().model;
   v.projector_from_gfx3 = truth.projector().projector_from_rig * truth.gfx3_from_rig().inverse();
-  auto r = ProjectorRenderer::create(v);
-  ASSERT_TRUE(r) << r.error().message;
-  // Surface points from the table, on a coarse projector grid over the face.
-  std::vector<Eigen::Vector3f> points;
-  std::vector<ProjectorSample> samples;
-  for (int y = 140; y < 1000; y += 110) {
-    for (int x = 560; x < 1400; x += 110) {
-      const auto s = lut->projector(x, y);
-      if (!s) continue;
-      points.push_back(s->gfx3);
-      samples.push_back(*s);
-    }
-  }
-  ASSERT_GT(points.size(), 25u);
-  ASSERT_TRUE((*r)->clear());
-  ASSERT_TRUE((*r)->draw_dots(points, 9, cv::Scalar(255, 255, 255)));
-  auto dots = (*r)->read_back();
-  ASSERT_TRUE(dots);
-  cv::Mat dots_grey;
-  cv::cvtColor(*dots, dots_grey, cv::COLOR_BGR2GRAY);
-  const cv::Mat black(dots_grey.size(), CV_8UC1, cv::Scalar(0));
-
-  auto frames_showing = [&](const cv::Mat& image, uint64_t sequence) {
-    EXPECT_TRUE((*rig)->projector().show(image));
-    clock.advance(200'000'000);  // past the projector's latency
-    std::vector<cv::Mat> frames;
-    for (size_t c = 0; c < (*rig)->camera_count(); ++c) frames.push_back((*rig)->render(c, clock.now(), sequence));
-    return frames;
-  };
-  const auto dark = frames_showing(black, 1);
-  const auto lit = frames_showing(dots_grey, 2);
-  std::vector<double> errors;
-  for (size_t c = 0; c < lit.size(); ++c) {
-    cv::Mat a, b, diff;
-    lit[c].convertTo(a, CV_32F);
-    dark[c].convertTo(b, CV_32F);
-    diff = a - b;
-    for (const ProjectorSample& s : samples) {
-      if (!s.cam2[c]) continue;
-      const Eigen::Vector2d expected = s.cam2[c]->cast<double>();
-      const auto seen = centroid(diff, expected, 5, 15);
-      if (!seen) continue;  // too faint there (a grazing view)
-      errors.push_back((*seen - expected).norm());
-    }
-  }
-  ASSERT_GT(errors.size(), 60u);
-  std::sort(errors.begin(), errors.end());
-  std::printf("dots seen %zu times: median %.3f px, worst %.3f px from where the table says\n", errors.size(), errors[errors.size() / 2],
-              errors.back());
-  EXPECT_LT(errors.back(), 1.5) << "median " << errors[errors.size() / 2];
+  auto errors = eval::render_dot_errors(**rig, *lut, v);
+  ASSERT_TRUE(errors) << errors.error().message;
+  ASSERT_GT(errors->dots, 25);
+  ASSERT_GT(errors->px.size(), 60u);
+  std::sort(errors->px.begin(), errors->px.end());
+  std::printf("dots seen %zu times: median %.3f px, worst %.3f px from where the table says\n", errors->px.size(),
+              errors->px[errors->px.size() / 2], errors->px.back());
+  EXPECT_LT(errors->px.back(), 1.5);
 }
 
 }  // namespace
