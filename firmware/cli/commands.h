@@ -4,11 +4,20 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
+#include <vector>
+
 namespace touchshell::cli {
 
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;  // the command ran and found a problem
 inline constexpr int kExitUsage = 2;    // bad flags or arguments
+
+// The median of timings (the upper middle for an even count); not empty.
+inline double median_of(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
 
 void add_board_commands(CLI::App& app, int& result);
 void add_mesh_commands(CLI::App& app, int& result);

@@ -97,11 +97,6 @@ struct BenchRenderOptions {
   int frames = 60;
 };
 
-double median_ms(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
-
 // Frames of the scanned surface at the projector's resolution, offscreen: drawing (until
 // glFinish) and reading back, timed apart.
 int bench_render(const BenchRenderOptions& o) {
@@ -129,10 +124,10 @@ int bench_render(const BenchRenderOptions& o) {
                               {"resolution", fmt::format("{}x{}", size.width, size.height)},
                               {"triangles", surface.triangles.size()},
                               {"content", "the calibration's scanned surface, lit (the head content is not built yet)"},
-                              {"draw_ms", {{"median", median_ms(draw)}}},
-                              {"readback_ms", {{"median", median_ms(readback)}}},
-                              {"frame_ms", {{"median", median_ms(whole)}}},
-                              {"fps", 1000.0 / median_ms(whole)},
+                              {"draw_ms", {{"median", median_of(draw)}}},
+                              {"readback_ms", {{"median", median_of(readback)}}},
+                              {"frame_ms", {{"median", median_of(whole)}}},
+                              {"fps", 1000.0 / median_of(whole)},
                               {"frames", o.frames}};
   fmt::print("{}\n", out.dump(2));
   return kExitOk;

@@ -158,11 +158,6 @@ struct BenchSenseOptions {
   int runs = 400;
 };
 
-double median_of(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
-  return v[v.size() / 2];
-}
-
 nlohmann::json timing(const std::vector<double>& ms) {
   std::vector<double> sorted = ms;
   std::sort(sorted.begin(), sorted.end());

@@ -146,7 +146,6 @@ Result<FrameSetResult> SensingEngine::process(std::span<const cv::Mat> frames, N
     return make_error(fmt::format("sensing: {} frames for {} cameras", frames.size(), backgrounds_.size()));
   }
   std::vector<ProjectedBlob> blobs;
-  std::vector<cv::Mat> foregrounds;
   const bool adapt_now = options_.adapt_every > 0 && ++frame_sets_ % static_cast<uint64_t>(options_.adapt_every) == 0;
   for (size_t c = 0; c < frames.size(); ++c) {
     auto seg = segment(frames[c], backgrounds_[c], options_.blobs);

@@ -144,9 +144,11 @@ Result<Fusion> fuse(const std::vector<ProjectedBlob>& blobs, const LookupTable& 
     double weight = 0;
   };
   std::vector<Candidate> candidates;
+  std::vector<std::optional<Eigen::Vector3f>> surface_point(blobs.size());  // each blob's, looked up once
   for (size_t i : order) {
     const auto at = lut.projector_at(blobs[i].pro2);
     if (!at) continue;  // lands where the table has no surface
+    surface_point[i] = at->gfx3;
     const Eigen::Vector3d g = at->gfx3.cast<double>();
     Candidate* best = nullptr;
     double best_d = options.join_mm;
@@ -226,7 +228,7 @@ Result<Fusion> fuse(const std::vector<ProjectedBlob>& blobs, const LookupTable& 
       t.region = s->region;
     }
     for (size_t i : members) {
-      if (const auto b = lut.projector_at(blobs[i].pro2)) t.disparity_mm = std::max(t.disparity_mm, static_cast<double>((b->gfx3 - t.gfx3).norm()));
+      t.disparity_mm = std::max(t.disparity_mm, static_cast<double>((*surface_point[i] - t.gfx3).norm()));  // members all have one
     }
     if (options.max_disparity_mm > 0 && t.disparity_mm > options.max_disparity_mm) t.hover = t.disparity_hover = true;
     t.area_mm2 = static_cast<double>(contour_cells) * grid.scale * grid.scale * pixel_area_mm2(lut, pro2);

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <utility>
 
 #include "touchshell/core/log.h"
 
@@ -84,6 +85,7 @@ void SensingPipeline::push(int camera, TimedFrame frame) {
 void SensingPipeline::recapture_background() {
   std::lock_guard lock(mutex_);
   learning_ = true;
+  ++learning_generation_;
   for (auto& f : learning_frames_) f.clear();
 }
 
@@ -135,6 +137,8 @@ void SensingPipeline::fusion_loop() {
   for (;;) {
     Nanoseconds oldest = 0;
     bool learn = false;
+    std::vector<std::vector<cv::Mat>> to_learn;  // taken out under the lock once there are enough
+    uint64_t generation = 0;
     {
       std::unique_lock lock(mutex_);
       ready_.wait(lock, [&] { return stopping_ || std::all_of(slots_.begin(), slots_.end(), [](const auto& s) { return s.has_value(); }); });
@@ -148,19 +152,23 @@ void SensingPipeline::fusion_loop() {
       learn = learning_;
       if (learn) {
         for (size_t c = 0; c < slots_.size(); ++c) learning_frames_[c].push_back(images[c]);
+        if (learning_frames_.front().size() >= static_cast<size_t>(engine_.options().background_frames)) {
+          to_learn = std::exchange(learning_frames_, std::vector<std::vector<cv::Mat>>(slots_.size()));
+          generation = learning_generation_;
+        }
       }
     }
     if (learn) {
-      if (learning_frames_.front().size() < static_cast<size_t>(engine_.options().background_frames)) continue;
-      const Status learnt = engine_.learn_background(learning_frames_);
+      if (to_learn.empty()) continue;
+      const Status learnt = engine_.learn_background(to_learn);
       std::lock_guard lock(mutex_);
-      for (auto& f : learning_frames_) f.clear();
       if (!learnt) {
         ++counters_.processing_errors;
         note_error(learnt.error().message);
         continue;  // learns again from the next frames
       }
-      learning_ = false;
+      // A re-capture asked for while learning starts over with the frames after it.
+      if (generation == learning_generation_) learning_ = false;
       logger().info("background learnt from {} frame sets", engine_.options().background_frames);
       continue;
     }

@@ -78,6 +78,7 @@ class SensingPipeline {
   std::vector<std::optional<TimedFrame>> slots_;
   bool stopping_ = false, learning_ = true;
   std::vector<std::vector<cv::Mat>> learning_frames_;
+  uint64_t learning_generation_ = 0;  // counts re-captures asked for
   std::vector<double> latencies_ms_;  // a ring
   size_t latency_next_ = 0;
   PipelineCounters counters_;
