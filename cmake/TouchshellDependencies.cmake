@@ -15,3 +15,5 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo>=0.31)  # TUIO over OSC/UDP
 pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)        # rendering: EGL (surfaceless offscreen)
 pkg_check_modules(GLESV2 REQUIRED IMPORTED_TARGET glesv2)  # rendering: OpenGL ES 3
+pkg_check_modules(GBM REQUIRED IMPORTED_TARGET gbm)        # rendering: KMS output's buffers
+pkg_check_modules(LIBDRM REQUIRED IMPORTED_TARGET libdrm)  # rendering: KMS modesetting and page flips

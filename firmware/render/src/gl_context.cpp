@@ -8,7 +8,12 @@
 namespace touchshell::render {
 namespace {
 
-std::string egl_error_name(EGLint e) {
+
+Error egl_failure(const char* call) { return Error{fmt::format("render: {} failed: {}", call, egl_error_name(eglGetError()))}; }
+
+}  // namespace
+
+std::string egl_error_name(int e) {
   switch (e) {
     case EGL_NOT_INITIALIZED: return "EGL_NOT_INITIALIZED";
     case EGL_BAD_ACCESS: return "EGL_BAD_ACCESS";
@@ -16,16 +21,17 @@ std::string egl_error_name(EGLint e) {
     case EGL_BAD_ATTRIBUTE: return "EGL_BAD_ATTRIBUTE";
     case EGL_BAD_CONFIG: return "EGL_BAD_CONFIG";
     case EGL_BAD_CONTEXT: return "EGL_BAD_CONTEXT";
+    case EGL_BAD_CURRENT_SURFACE: return "EGL_BAD_CURRENT_SURFACE";
     case EGL_BAD_DISPLAY: return "EGL_BAD_DISPLAY";
     case EGL_BAD_MATCH: return "EGL_BAD_MATCH";
+    case EGL_BAD_NATIVE_PIXMAP: return "EGL_BAD_NATIVE_PIXMAP";
+    case EGL_BAD_NATIVE_WINDOW: return "EGL_BAD_NATIVE_WINDOW";
     case EGL_BAD_PARAMETER: return "EGL_BAD_PARAMETER";
+    case EGL_BAD_SURFACE: return "EGL_BAD_SURFACE";
+    case EGL_CONTEXT_LOST: return "EGL_CONTEXT_LOST";
     default: return fmt::format("EGL error 0x{:x}", e);
   }
 }
-
-Error egl_failure(const char* call) { return Error{fmt::format("render: {} failed: {}", call, egl_error_name(eglGetError()))}; }
-
-}  // namespace
 
 Status gl_finish() {
   glFinish();

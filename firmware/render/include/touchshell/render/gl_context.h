@@ -1,7 +1,7 @@
 #pragma once
 // An OpenGL ES 3 context for rendering without a display: EGL on Mesa's surfaceless platform
 // (llvmpipe in CI, the GPU's driver on the box), drawing into framebuffer objects. The KMS
-// path (GBM, page flips) is not built yet.
+// output (kms_output.h) makes its own context on GBM.
 //
 // A context is current on the thread that created it; create, use and destroy it on the
 // render thread.
@@ -32,6 +32,9 @@ class GlContext {
 
 // Waits until every GL command issued has finished (for timing).
 Status gl_finish();
+
+// EGL's name for an eglGetError() code, e.g. "EGL_BAD_MATCH".
+std::string egl_error_name(int egl_error);
 
 // The GL error state after `call`, as an error naming it (then the state is clear).
 Status gl_check(const char* call);
