@@ -68,5 +68,6 @@ add_test(NAME layers.truth_is_unreachable_from_calib_and_sense
           -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_truth_isolation.cmake)
 
 touchshell_test(render_tests
-  SOURCES render/projector_renderer_test.cpp render/render_loop_test.cpp render/display_mode_test.cpp
-  LIBS touchshell_render touchshell_eval opencv_imgproc)
+  SOURCES render/projector_renderer_test.cpp render/render_loop_test.cpp render/display_mode_test.cpp render/kms_output_test.cpp
+          render/head_content_test.cpp render/head_render_test.cpp
+  LIBS touchshell_render touchshell_eval opencv_imgproc opencv_imgcodecs PkgConfig::LIBDRM)

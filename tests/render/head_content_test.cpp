@@ -1,0 +1,232 @@
+// The head content without drawing it: the default head's parts and morph targets, the glTF
+// round trip and the loader's errors, and fitting content to a scanned surface.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <fstream>
+
+#include "test_support.h"
+#include "touchshell/render/content_fit.h"
+#include "touchshell/render/gltf_content.h"
+#include "touchshell/render/head_generator.h"
+
+namespace touchshell::render {
+namespace {
+
+const HeadContent& head() {
+  static const HeadContent h = generate_default_head();
+  return h;
+}
+
+const ContentPart& part(const HeadContent& c, const std::string& name) {
+  for (const ContentPart& p : c.parts) {
+    if (p.name == name) return p;
+  }
+  throw std::runtime_error("no part " + name);
+}
+
+const MorphTarget& morph(const ContentPart& p, const std::string& name) {
+  for (const MorphTarget& m : p.morphs) {
+    if (m.name == name) return m;
+  }
+  throw std::runtime_error("no morph " + name + " on " + p.name);
+}
+
+// The vertex of a grid part whose texture position is nearest face coordinates (x, y).
+size_t vertex_at(const ContentPart& p, double x, double y, double x0, double x1, double y0, double y1) {
+  const Eigen::Vector2f uv(static_cast<float>((x - x0) / (x1 - x0)), static_cast<float>((y1 - y) / (y1 - y0)));
+  size_t best = 0;
+  for (size_t i = 0; i < p.uvs.size(); ++i) {
+    if ((p.uvs[i] - uv).squaredNorm() < (p.uvs[best] - uv).squaredNorm()) best = i;
+  }
+  return best;
+}
+
+size_t skin_vertex(double x, double y) {
+  const FaceLayout& L = default_face_layout();
+  return vertex_at(part(head(), kSkinPart), x, y, L.x_min, L.x_max, L.y_min, L.y_max);
+}
+
+TEST(DefaultHead, HasEveryPartAndStandardMorphTarget) {
+  ASSERT_TRUE(validate_content(head())) << validate_content(head()).error().message;
+  for (const char* name : {"skin", "eye_L", "eye_R", "mouth", "tongue"}) EXPECT_NO_THROW(part(head(), name)) << name;
+  const auto names = morph_names(head());
+  for (const std::string& m : standard_morph_names()) {
+    EXPECT_NE(std::find(names.begin(), names.end(), m), names.end()) << m;
+    // Each moves something.
+    float most = 0;
+    for (const ContentPart& p : head().parts) {
+      for (const MorphTarget& t : p.morphs) {
+        if (t.name != m) continue;
+        for (const Eigen::Vector3f& d : t.deltas) most = std::max(most, d.norm());
+      }
+    }
+    EXPECT_GT(most, 1.5f) << m << " moves nothing";
+  }
+  EXPECT_FALSE(part(head(), kSkinPart).texture.empty());
+}
+
+TEST(DefaultHead, MorphTargetsMoveTheRightPlacesTheRightWay) {
+  const ContentPart& skin = part(head(), kSkinPart);
+  const FaceLayout& L = default_face_layout();
+  // Content frame: +y up, +x the patient's left.
+  const size_t upper_lip = skin_vertex(0, L.mouth_y + 2.5), lower_lip = skin_vertex(0, L.mouth_y - 2.5);
+  EXPECT_GT(morph(skin, "lip_upper_up").deltas[upper_lip].y(), 3.0f);
+  EXPECT_LT(morph(skin, "lip_lower_down").deltas[lower_lip].y(), -3.0f);
+  EXPECT_LT(morph(skin, "jaw_open").deltas[lower_lip].y(), -6.0f);
+  EXPECT_NEAR(morph(skin, "jaw_open").deltas[upper_lip].norm(), 0.0f, 1e-6f);
+  // The left droop pulls the patient's left mouth corner down, leaves the right one and the
+  // forehead alone (a central palsy spares the forehead).
+  const size_t left_corner = skin_vertex(L.mouth_half_width, L.mouth_y), right_corner = skin_vertex(-L.mouth_half_width, L.mouth_y);
+  EXPECT_LT(morph(skin, "droop_L").deltas[left_corner].y(), -4.0f);
+  EXPECT_LT(morph(skin, "droop_L").deltas[right_corner].norm(), 0.5f);
+  EXPECT_LT(morph(skin, "droop_L").deltas[skin_vertex(30, 40)].norm(), 0.05f);
+  EXPECT_LT(morph(skin, "droop_R").deltas[right_corner].y(), -4.0f);
+  // The upper lid closes down over the eye; the brow lifts.
+  EXPECT_LT(morph(skin, "eyelid_upper_L").deltas[skin_vertex(L.eye_x, L.eye_half_height)].y(), -1.6 * L.eye_half_height);
+  EXPECT_NEAR(morph(skin, "eyelid_upper_L").deltas[skin_vertex(-L.eye_x, L.eye_half_height)].norm(), 0.0f, 1e-6f);
+  EXPECT_GT(morph(skin, "brow_raise_R").deltas[skin_vertex(-30, 16)].y(), 4.0f);
+  // Gaze left moves the irises toward the patient's left.
+  const ContentPart& eye = part(head(), "eye_L");
+  const size_t iris = vertex_at(eye, L.eye_x, 0, L.eye_x - 16, L.eye_x + 16, -10, 10);
+  EXPECT_GT(morph(eye, "gaze_left").deltas[iris].x(), 3.0f);
+  EXPECT_LT(morph(eye, "gaze_right").deltas[iris].x(), -3.0f);
+}
+
+TEST(MorphedPositions, AddWeightedDeltas) {
+  ContentPart p;
+  p.positions = {{0, 0, 0}, {1, 0, 0}};
+  p.morphs = {{"a", {{0, 2, 0}, {0, 0, 0}}}, {"b", {{1, 0, 0}, {0, 0, 4}}}};
+  const auto out = morphed_positions(p, {{"a", 0.5f}, {"b", -1.0f}, {"c", 3.0f}});
+  EXPECT_TRUE(out[0].isApprox(Eigen::Vector3f(-1, 1, 0)));
+  EXPECT_TRUE(out[1].isApprox(Eigen::Vector3f(1, 0, -4)));
+}
+
+TEST(NamedPose, KnowsItsPosesAndNoOthers) {
+  for (const std::string& name : named_pose_names()) EXPECT_TRUE(named_pose(name)) << name;
+  EXPECT_FALSE(named_pose("wink"));
+  EXPECT_EQ(named_pose("droop_left")->at("droop_L"), 1.0f);
+}
+
+TEST(Gltf, RoundTripKeepsPartsMorphsTexturesAndLandmarks) {
+  testing::TempDir dir;
+  ASSERT_TRUE(write_head_glb(head(), dir / "head.glb"));
+  auto back = read_head_glb(dir / "head.glb");
+  ASSERT_TRUE(back) << back.error().message;
+  ASSERT_EQ(back->parts.size(), head().parts.size());
+  for (size_t k = 0; k < head().parts.size(); ++k) {
+    const ContentPart &a = head().parts[k], &b = back->parts[k];
+    EXPECT_EQ(a.name, b.name);
+    ASSERT_EQ(a.positions.size(), b.positions.size());
+    ASSERT_EQ(a.triangles, b.triangles);
+    float worst = 0;
+    for (size_t i = 0; i < a.positions.size(); ++i) worst = std::max(worst, (a.positions[i] - b.positions[i]).norm());
+    EXPECT_LT(worst, 1e-3f) << a.name;
+    ASSERT_EQ(a.morphs.size(), b.morphs.size());
+    for (size_t m = 0; m < a.morphs.size(); ++m) {
+      EXPECT_EQ(a.morphs[m].name, b.morphs[m].name);
+      float d = 0;
+      for (size_t i = 0; i < a.positions.size(); ++i) d = std::max(d, (a.morphs[m].deltas[i] - b.morphs[m].deltas[i]).norm());
+      EXPECT_LT(d, 1e-3f) << a.morphs[m].name;
+    }
+    ASSERT_EQ(a.texture.size(), b.texture.size());
+    EXPECT_EQ(cv::norm(a.texture, b.texture, cv::NORM_INF), 0.0) << a.name;  // PNG is lossless
+  }
+  EXPECT_LT((back->landmarks.nose_tip - head().landmarks.nose_tip).norm(), 1e-3f);
+}
+
+TEST(Gltf, ErrorsNameTheFileAndWhatIsWrong) {
+  testing::TempDir dir;
+  auto missing = read_head_glb(dir / "none.glb");
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("none.glb"), std::string::npos) << missing.error().message;
+  testing::write_file(dir / "junk.glb", "glTF but not really");
+  auto junk = read_head_glb(dir / "junk.glb");
+  ASSERT_FALSE(junk);
+  EXPECT_NE(junk.error().message.find("junk.glb"), std::string::npos);
+  // Content without a skin is refused, and nothing is written.
+  HeadContent no_skin = head();
+  no_skin.parts.erase(no_skin.parts.begin());
+  EXPECT_FALSE(write_head_glb(no_skin, dir / "x.glb"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "x.glb"));
+}
+
+// A "scan": the content's own skin, front part only, moved by a known similarity.
+struct KnownScan {
+  TriangleMesh mesh;
+  double scale;
+  Eigen::Matrix3d rotation;
+  Eigen::Vector3d translation;
+};
+
+KnownScan known_scan() {
+  KnownScan k{{}, 1.08, Eigen::AngleAxisd(0.12, Eigen::Vector3d(0.2, 1, 0.3).normalized()).toRotationMatrix(), {12, -30, 410}};
+  // Content frame to a camera-like frame: x right seen from behind, y down, z forward.
+  const Eigen::Matrix3d to_camera = (Eigen::Matrix3d() << -1, 0, 0, 0, -1, 0, 0, 0, 1).finished();
+  k.rotation = k.rotation * to_camera;
+  const TriangleMesh skin = skin_mesh(head());
+  std::vector<int> index(skin.positions.size(), -1);
+  for (size_t i = 0; i < skin.positions.size(); ++i) {
+    if (skin.positions[i].z() < 30) continue;  // what a projector behind the face would scan
+    index[i] = static_cast<int>(k.mesh.positions.size());
+    k.mesh.positions.push_back((k.scale * (k.rotation * skin.positions[i].cast<double>()) + k.translation).cast<float>());
+  }
+  for (const Triangle& t : skin.triangles) {
+    if (index[t[0]] < 0 || index[t[1]] < 0 || index[t[2]] < 0) continue;
+    k.mesh.triangles.push_back({static_cast<uint32_t>(index[t[0]]), static_cast<uint32_t>(index[t[1]]), static_cast<uint32_t>(index[t[2]])});
+  }
+  k.mesh.normals = vertex_normals(k.mesh.positions, k.mesh.triangles);
+  return k;
+}
+
+TEST(ContentFit, RecoversAKnownPlacementAndPutsTheSkinOnTheScan) {
+  const KnownScan k = known_scan();
+  FaceFrame frame;
+  frame.forward = k.rotation * Eigen::Vector3d::UnitZ();
+  frame.up = k.rotation * Eigen::Vector3d::UnitY();
+  // Start the fit a little off, as a real projector's axis would be.
+  frame.forward = (Eigen::AngleAxisd(0.08, Eigen::Vector3d::UnitX()) * frame.forward).eval();
+  auto fitted = fit_to_surface(head(), k.mesh, frame);
+  ASSERT_TRUE(fitted) << fitted.error().message;
+  EXPECT_NEAR(fitted->report.scale, k.scale, 0.01);
+  EXPECT_LT(fitted->report.icp_rms_mm, 0.1);
+  // Every skin vertex on the scan lands where the known placement puts it.
+  const ContentPart& skin = part(fitted->content, kSkinPart);
+  const ContentPart& original = part(head(), kSkinPart);
+  double worst = 0;
+  size_t checked = 0;
+  for (size_t i = 0; i < skin.positions.size(); ++i) {
+    if (original.positions[i].z() < 45) continue;  // well inside the scan
+    const Eigen::Vector3d expected = k.scale * (k.rotation * original.positions[i].cast<double>()) + k.translation;
+    worst = std::max(worst, (skin.positions[i].cast<double>() - expected).norm());
+    ++checked;
+  }
+  EXPECT_GT(checked, 5000u);
+  EXPECT_LT(worst, 0.5);
+  // A morph target slides over the scan: the moved point is still on it.
+  const size_t lip = skin_vertex(0, default_face_layout().mouth_y + 2.5);
+  const Eigen::Vector3d moved = (skin.positions[lip] + morph(skin, "lip_upper_up").deltas[lip]).cast<double>();
+  const Eigen::Vector3d back = k.rotation.transpose() * (moved - k.translation) / k.scale;
+  EXPECT_GT(morph(skin, "lip_upper_up").deltas[lip].norm(), 4.0f);
+  const TriangleMesh template_skin = skin_mesh(head());
+  double nearest = 1e9;
+  for (const Eigen::Vector3f& p : template_skin.positions) nearest = std::min(nearest, (p.cast<double>() - back).norm());
+  EXPECT_LT(nearest, 1.5);  // within a grid step of the surface's vertices
+}
+
+TEST(ContentFit, RefusesWhatCannotBeFitted) {
+  TriangleMesh tiny;
+  tiny.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  tiny.triangles = {{0, 1, 2}};
+  auto few = fit_to_surface(head(), tiny, {});
+  ASSERT_FALSE(few);
+  EXPECT_NE(few.error().message.find("too few"), std::string::npos);
+  FaceFrame parallel;
+  parallel.up = parallel.forward;
+  auto bad = fit_to_surface(head(), known_scan().mesh, parallel);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("parallel"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace touchshell::render
