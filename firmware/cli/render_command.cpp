@@ -1,9 +1,13 @@
-// touchshell render snapshot: the calibrated surface drawn through the virtual projector,
-// and, on a sim board, what the sim cameras see of it on the shell.
+// touchshell render snapshot: the head (or the calibrated surface, a target, the
+// calibration-needed screen) drawn through the virtual projector, and, on a sim board, what
+// the sim cameras see of it on the shell; touchshell content generate|fit; bench render;
+// eval render.
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -15,15 +19,21 @@
 #include "touchshell/core/mesh_io.h"
 #include "touchshell/devices/ir_mode.h"
 #include "touchshell/eval/render_eval.h"
+#include "touchshell/render/content_fit.h"
 #include "touchshell/render/gl_context.h"
+#include "touchshell/render/gltf_content.h"
+#include "touchshell/render/head_generator.h"
 #include "touchshell/render/projector_renderer.h"
+#include "touchshell/render/scene.h"
 #include "touchshell/sim/rig.h"
 
 namespace touchshell::cli {
 namespace {
 
 struct SnapshotOptions {
-  std::string board, calibration, out;
+  std::string board, calibration, out, content, show = "face", pose = "neutral";
+  std::vector<std::string> weights;  // name=value
+  bool touch_mask = false;
 };
 
 int fail(const std::string& message) {
@@ -52,17 +62,76 @@ Result<CalibratedRenderer> load_calibrated_renderer(const std::filesystem::path&
   return CalibratedRenderer{std::move(*projector), std::move(*surface), std::move(*context), std::move(*renderer)};
 }
 
+// The head content (a .glb, or the default head made here), fitted to the calibration's
+// surface and uploaded to the renderer.
+Result<render::FitReport> load_head(CalibratedRenderer& c, const std::string& content_file) {
+  Result<render::HeadContent> content = content_file.empty() ? Result<render::HeadContent>(render::generate_default_head())
+                                                             : render::read_head_glb(content_file);
+  if (!content) return content.error();
+  auto fitted = render::fit_to_surface(*content, c.surface, render::face_frame_from_projector(c.projector.projector_from_gfx3));
+  if (!fitted) return fitted.error();
+  if (auto s = c.renderer->set_content(fitted->content); !s) return s.error();
+  return fitted->report;
+}
+
+nlohmann::json fit_json(const render::FitReport& r) {
+  return {{"scale", r.scale},
+          {"icp_rms_mm", r.icp_rms_mm},
+          {"icp_pairs", r.icp_pairs},
+          {"skin_vertices", r.skin_vertices},
+          {"skin_on_scan", r.skin_on_scan},
+          {"nose_tip_gfx3", {r.nose_tip_scan.x(), r.nose_tip_scan.y(), r.nose_tip_scan.z()}}};
+}
+
+// "name=value" pairs onto a pose.
+Result<render::MorphWeights> pose_weights(const std::string& pose, const std::vector<std::string>& pairs) {
+  auto weights = render::named_pose(pose);
+  if (!weights) return make_error(fmt::format("--pose {}: not a pose; the poses are {}", pose, fmt::join(render::named_pose_names(), ", ")));
+  for (const std::string& p : pairs) {
+    const auto eq = p.find('=');
+    char* end = nullptr;
+    const float value = eq == std::string::npos ? 0 : std::strtof(p.c_str() + eq + 1, &end);
+    if (eq == std::string::npos || eq == 0 || end == p.c_str() + eq + 1 || *end != '\0' || !std::isfinite(value)) {
+      return make_error(fmt::format("--weight {}: expected name=number, e.g. jaw_open=0.5", p));
+    }
+    (*weights)[p.substr(0, eq)] = value;
+  }
+  return *weights;
+}
+
 int render_snapshot(const SnapshotOptions& o) {
   const std::filesystem::path dir(o.calibration), out(o.out);
   auto loaded = load_calibrated_renderer(dir);
   if (!loaded) return fail(loaded.error().message);
   auto& [projector, surface, context, renderer] = *loaded;
-  // The scanned surface, lit from the projector, with the accuracy test's target on the
-  // middle of the image: what the projector would show if the content were the scan.
   const ImageSize size = projector.model.size();
-  for (const Status& s : {renderer->clear(), renderer->draw_mesh(surface, cv::Scalar(150, 190, 235)),
-                          renderer->draw_target({size.width / 2.0, size.height / 2.0}, cv::Scalar(40, 40, 220))}) {
-    if (!s) return fail(s.error().message);
+  nlohmann::json report = {{"show", o.show}};
+  if (o.show == "surface") {
+    // The scanned surface, lit from the projector, with the accuracy test's target on the
+    // middle of the image: how the scan itself lines up with the shell.
+    for (const Status& s : {renderer->clear(), renderer->draw_mesh(surface, cv::Scalar(150, 190, 235)),
+                            renderer->draw_target({size.width / 2.0, size.height / 2.0}, cv::Scalar(40, 40, 220))}) {
+      if (!s) return fail(s.error().message);
+    }
+  } else {
+    render::SceneState scene;
+    if (o.show == "face") {
+      auto weights = pose_weights(o.pose, o.weights);
+      if (!weights) return fail(weights.error().message);
+      auto fit = load_head(*loaded, o.content);
+      if (!fit) return fail(fit.error().message);
+      report["fit"] = fit_json(*fit);
+      scene.weights = *weights;
+    } else if (o.show == "target") {
+      scene.screen = render::Screen::target;
+      scene.target_pro2 = {size.width / 2.0, size.height / 2.0};
+    } else if (o.show == "calibration-needed") {
+      scene.screen = render::Screen::calibration_needed;
+      scene.reason = "No calibration has been made for this shell yet.";
+    } else {
+      return fail(fmt::format("--show {}: expected face, surface, target or calibration-needed", o.show));
+    }
+    if (auto s = render::draw_scene(*renderer, scene); !s) return fail(s.error().message);
   }
   auto image = renderer->read_back();
   if (!image) return fail(image.error().message);
@@ -72,6 +141,7 @@ int render_snapshot(const SnapshotOptions& o) {
   if (!cv::imwrite((out / "projector.png").string(), *image)) return fail(fmt::format("{}: cannot write", (out / "projector.png").string()));
   fmt::print("wrote {} ({}x{}, {} on {})\n", (out / "projector.png").string(), size.width, size.height, context->version(),
              context->renderer());
+  if (report.contains("fit")) fmt::print("fit: {}\n", report["fit"].dump());
   if (o.board.empty()) return kExitOk;
   auto board = load_board(o.board);
   if (!board) return fail(board.error().message);
@@ -168,16 +238,63 @@ int eval_render(const EvalRenderOptions& o) {
   return px.empty() ? kExitFailure : kExitOk;
 }
 
+struct ContentOptions {
+  std::string out, calibration, content;
+};
+
+int content_generate(const ContentOptions& o) {
+  const render::HeadContent head = render::generate_default_head();
+  if (auto s = render::write_head_glb(head, o.out); !s) return fail(s.error().message);
+  size_t vertices = 0, triangles = 0;
+  for (const auto& p : head.parts) vertices += p.positions.size(), triangles += p.triangles.size();
+  fmt::print("wrote {}: {} parts, {} vertices, {} triangles, morph targets: {}\n", o.out, head.parts.size(), vertices, triangles,
+             fmt::join(render::morph_names(head), " "));
+  return kExitOk;
+}
+
+// The content fitted to the calibration's surface, written as .glb in GFX3 (for a look in
+// Blender), with the fit's figures.
+int content_fit(const ContentOptions& o) {
+  const std::filesystem::path dir(o.calibration);
+  auto projector = calib::read_projector(dir / "calibration.json");
+  if (!projector) return fail(projector.error().message + " (run touchshell calibrate first)");
+  auto surface = read_mesh(dir / "surface.ply");
+  if (!surface) return fail(surface.error().message);
+  Result<render::HeadContent> content = o.content.empty() ? Result<render::HeadContent>(render::generate_default_head()) : render::read_head_glb(o.content);
+  if (!content) return fail(content.error().message);
+  auto fitted = render::fit_to_surface(*content, *surface, render::face_frame_from_projector(projector->projector_from_gfx3));
+  if (!fitted) return fail(fitted.error().message);
+  if (auto s = render::write_head_glb(fitted->content, o.out); !s) return fail(s.error().message);
+  fmt::print("{}\n", nlohmann::json{{"out", o.out}, {"fit", fit_json(fitted->report)}}.dump(2));
+  return kExitOk;
+}
+
 }  // namespace
 
 void add_render_commands(CLI::App& app, int& result) {
+  CLI::App* content = app.add_subcommand("content", "The patient head's content (glTF 2.0)");
+  content->require_subcommand(1);
+  auto c = std::make_shared<ContentOptions>();
+  CLI::App* generate = content->add_subcommand("generate", "Write the default head (meshes, morph targets, textures) as .glb");
+  generate->add_option("--out", c->out, "the .glb to write")->required();
+  generate->callback([c, &result] { result = content_generate(*c); });
+  CLI::App* fit = content->add_subcommand("fit", "Fit head content to a calibration's scanned surface; writes the fitted .glb (GFX3) and prints the fit");
+  fit->add_option("--calibration", c->calibration, "the calibration folder (calibration.json, surface.ply)")->required();
+  fit->add_option("--content", c->content, "the head as .glb (default: the generated default head)");
+  fit->add_option("--out", c->out, "the fitted .glb to write")->required();
+  fit->callback([c, &result] { result = content_fit(*c); });
+
   CLI::App* render = app.add_subcommand("render", "Drawing through the virtual projector");
   render->require_subcommand(1);
   auto o = std::make_shared<SnapshotOptions>();
   CLI::App* snapshot = render->add_subcommand(
-      "snapshot", "The calibration's scanned surface drawn through its projector (projector.png) and, with a sim board, "
+      "snapshot", "The head fitted to the calibration, drawn through its projector (projector.png), and, with a sim board, "
                   "what each camera sees of it on the shell (camera<i>.png)");
   snapshot->add_option("--calibration", o->calibration, "the calibration folder (calibration.json, surface.ply)")->required();
+  snapshot->add_option("--show", o->show, "face, surface (the scan, lit), target or calibration-needed")->capture_default_str();
+  snapshot->add_option("--content", o->content, "the head as .glb (default: the generated default head)");
+  snapshot->add_option("--pose", o->pose, fmt::format("the face's pose: {}", fmt::join(render::named_pose_names(), ", ")))->capture_default_str();
+  snapshot->add_option("--weight", o->weights, "a morph target's weight on top of the pose, name=value (repeatable)");
   snapshot->add_option("--board", o->board, "a sim board: also render the cameras' views");
   snapshot->add_option("--out", o->out, "the folder for the pictures")->required();
   snapshot->callback([o, &result] { result = render_snapshot(*o); });
