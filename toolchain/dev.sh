@@ -4,7 +4,8 @@
 #   toolchain/dev.sh run   [daemon options]   the appliance on the simulated board
 #   toolchain/dev.sh test  [ctest options]    the whole test suite
 #   toolchain/dev.sh build                    only install and build
-#   toolchain/dev.sh bench core|sim|calib|sense [args]  a benchmark program, printing JSON
+#   toolchain/dev.sh bench core|sim|calib|sense|render [args]  a benchmark program, printing JSON
+#                                                 (render needs --calibration DIR)
 #   toolchain/dev.sh fuzz  [seconds]          the LUT loader under libFuzzer (a clang build
 #                                             in build-fuzz/, seeded with a small table)
 #
@@ -74,7 +75,9 @@ case "$command" in
       core|sim|calib) shift ;;
       # Sensing has its own benchmark command, with the OpenCV baseline in the same run.
       sense) shift; exec "$build/firmware/cli/touchshell" bench sense --board "$root/board/sim" "$@" ;;
-      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames), calib (scan, LUT) or sense (per frame set)" >&2; exit 2 ;;
+      # The head at the projector's resolution, on this thread and on the render thread.
+      render) shift; exec "$build/firmware/cli/touchshell" bench render "$@" ;;
+      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames), calib (scan, LUT), sense (per frame set) or render (--calibration DIR)" >&2; exit 2 ;;
     esac
     exec "$build/bench/${which}_bench" --benchmark_format=json "$@"
     ;;

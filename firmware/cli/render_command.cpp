@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <thread>
 
 #include "commands.h"
 #include "touchshell/calib/calibration_stage2.h"
@@ -101,6 +102,12 @@ Result<render::MorphWeights> pose_weights(const std::string& pose, const std::ve
 
 int render_snapshot(const SnapshotOptions& o) {
   const std::filesystem::path dir(o.calibration), out(o.out);
+  // The flags first, before any work.
+  auto weights = pose_weights(o.pose, o.weights);
+  if (!weights) return fail(weights.error().message);
+  if (o.show != "face" && o.show != "surface" && o.show != "target" && o.show != "calibration-needed") {
+    return fail(fmt::format("--show {}: expected face, surface, target or calibration-needed", o.show));
+  }
   auto loaded = load_calibrated_renderer(dir);
   if (!loaded) return fail(loaded.error().message);
   auto& [projector, surface, context, renderer] = *loaded;
@@ -116,8 +123,6 @@ int render_snapshot(const SnapshotOptions& o) {
   } else {
     render::SceneState scene;
     if (o.show == "face") {
-      auto weights = pose_weights(o.pose, o.weights);
-      if (!weights) return fail(weights.error().message);
       auto fit = load_head(*loaded, o.content);
       if (!fit) return fail(fit.error().message);
       report["fit"] = fit_json(*fit);
@@ -125,11 +130,9 @@ int render_snapshot(const SnapshotOptions& o) {
     } else if (o.show == "target") {
       scene.screen = render::Screen::target;
       scene.target_pro2 = {size.width / 2.0, size.height / 2.0};
-    } else if (o.show == "calibration-needed") {
+    } else {
       scene.screen = render::Screen::calibration_needed;
       scene.reason = "No calibration has been made for this shell yet.";
-    } else {
-      return fail(fmt::format("--show {}: expected face, surface, target or calibration-needed", o.show));
     }
     if (auto s = render::draw_scene(*renderer, scene); !s) return fail(s.error().message);
   }
@@ -163,42 +166,122 @@ int render_snapshot(const SnapshotOptions& o) {
 }
 
 struct BenchRenderOptions {
-  std::string calibration;
+  std::string calibration, content;
   int frames = 60;
+  double seconds = 5;
 };
 
-// Frames of the scanned surface at the projector's resolution, offscreen: drawing (until
-// glFinish) and reading back, timed apart.
+// The pose at frame k of the benchmark: the mouth, lids and gaze always moving, so that
+// every frame streams new positions.
+render::MorphWeights animated_pose(int k) {
+  const float t = static_cast<float>(k) / 60.0f;
+  return {{"jaw_open", 0.5f + 0.5f * std::sin(6.0f * t)},
+          {"lip_upper_up", 0.5f + 0.5f * std::sin(4.0f * t)},
+          {"eyelid_upper_L", 0.5f + 0.5f * std::sin(3.0f * t)},
+          {"eyelid_upper_R", 0.5f + 0.5f * std::sin(3.0f * t)},
+          {"gaze_left", 0.5f + 0.5f * std::sin(2.0f * t)},
+          {"smile_L", 0.5f}, {"droop_R", 0.3f}};
+}
+
+// Frames of the fitted head at the projector's resolution, offscreen. First on this thread:
+// clearing alone, then drawing the head (until glFinish) and reading it back, timed apart.
+// Then the render loop on its own thread at the projector's refresh, fed a new pose at 60 Hz
+// through Latest, presenting by read-back (as into the sim projector) and, separately, with
+// no read-back (what a KMS flip costs in its place is a blit).
 int bench_render(const BenchRenderOptions& o) {
   const std::filesystem::path dir(o.calibration);
   auto loaded = load_calibrated_renderer(dir);
   if (!loaded) return fail(loaded.error().message);
   auto& [projector, surface, context, renderer] = *loaded;
+  const auto started = std::chrono::steady_clock::now();
+  Result<render::HeadContent> content = o.content.empty() ? Result<render::HeadContent>(render::generate_default_head()) : render::read_head_glb(o.content);
+  if (!content) return fail(content.error().message);
+  auto fitted = render::fit_to_surface(*content, surface, render::face_frame_from_projector(projector.projector_from_gfx3));
+  if (!fitted) return fail(fitted.error().message);
+  const double fit_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+  if (auto s = renderer->set_content(fitted->content); !s) return fail(s.error().message);
+  size_t triangles = 0, vertices = 0;
+  for (const auto& p : fitted->content.parts) triangles += p.triangles.size(), vertices += p.positions.size();
   using Clock = std::chrono::steady_clock;
-  std::vector<double> draw, readback, whole;
+  const auto ms = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+  std::vector<double> clear_only, draw, readback, whole;
   for (int k = 0; k < o.frames; ++k) {
     const auto t0 = Clock::now();
-    for (const Status& s : {renderer->clear(), renderer->draw_mesh(surface, cv::Scalar(150, 190, 235)), render::gl_finish()}) {
+    for (const Status& s : {renderer->clear(), render::gl_finish()}) {
       if (!s) return fail(s.error().message);
     }
     const auto t1 = Clock::now();
+    render::SceneState scene;
+    scene.weights = animated_pose(k);
+    for (const Status& s : {render::draw_scene(*renderer, scene), render::gl_finish()}) {
+      if (!s) return fail(s.error().message);
+    }
+    const auto t2 = Clock::now();
     auto image = renderer->read_back();
     if (!image) return fail(image.error().message);
-    const auto t2 = Clock::now();
-    draw.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-    readback.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
-    whole.push_back(std::chrono::duration<double, std::milli>(t2 - t0).count());
+    const auto t3 = Clock::now();
+    clear_only.push_back(ms(t0, t1));
+    draw.push_back(ms(t1, t2));
+    readback.push_back(ms(t2, t3));
+    whole.push_back(ms(t1, t3));
   }
+  renderer.reset();  // this thread's context is done; the loops make their own
+  context.reset();
+
+  // The render thread, fed by this one.
+  const auto threaded = [&](bool with_readback) -> Result<nlohmann::json> {
+    Latest<render::SceneState> latest;
+    SteadyClock steady;
+    render::PresentStep present = with_readback ? render::present_by_readback([](const cv::Mat&) { return Status{}; })
+                                                : render::PresentStep([](render::ProjectorRenderer&, const render::FrameInfo&) { return render::gl_finish(); });
+    render::RenderLoop loop(60.0, render::scene_draw_step(latest), std::move(present),
+                            render::PacingClock{[&steady] { return steady.now(); }, [&steady](Nanoseconds t) { steady.sleep_until(t); }});
+    render::SceneState first;
+    first.weights = animated_pose(0);
+    latest.set(first);
+    const render::HeadContent& head = fitted->content;
+    if (auto s = loop.start({projector.model, projector.projector_from_gfx3}, [&head](render::ProjectorRenderer& r) { return r.set_content(head); }); !s) {
+      return s.error();
+    }
+    const auto begin = Clock::now();
+    int k = 0;
+    while (ms(begin, Clock::now()) < o.seconds * 1000) {
+      std::this_thread::sleep_for(std::chrono::microseconds(16667));
+      render::SceneState next;
+      next.weights = animated_pose(++k);
+      latest.set(next);
+    }
+    const render::RenderCounters counters = loop.counters();
+    const double elapsed = ms(begin, Clock::now()) / 1000;
+    loop.stop();
+    if (!loop.last_error().empty()) return make_error(loop.last_error());
+    return nlohmann::json{{"fps", static_cast<double>(counters.frames) / elapsed},
+                          {"frames", counters.frames},
+                          {"late", counters.late},
+                          {"poses_published", k},
+                          {"seconds", elapsed}};
+  };
+  auto with_readback = threaded(true);
+  if (!with_readback) return fail(with_readback.error().message);
+  auto without_readback = threaded(false);
+  if (!without_readback) return fail(without_readback.error().message);
+
   const ImageSize size = projector.model.size();
-  const nlohmann::json out = {{"renderer", context->renderer()},
+  const nlohmann::json out = {{"renderer", loaded->context ? loaded->context->renderer() : std::string("llvmpipe")},
                               {"resolution", fmt::format("{}x{}", size.width, size.height)},
-                              {"triangles", surface.triangles.size()},
-                              {"content", "the calibration's scanned surface, lit (the head content is not built yet)"},
-                              {"draw_ms", {{"median", median_of(draw)}}},
-                              {"readback_ms", {{"median", median_of(readback)}}},
-                              {"frame_ms", {{"median", median_of(whole)}}},
-                              {"fps", 1000.0 / median_of(whole)},
-                              {"frames", o.frames}};
+                              {"content", o.content.empty() ? "the default head, fitted to the calibration's surface" : o.content},
+                              {"vertices", vertices},
+                              {"triangles", triangles},
+                              {"fit_ms", fit_ms},
+                              {"this_thread",
+                               {{"clear_ms", {{"median", median_of(clear_only)}}},
+                                {"draw_head_ms", {{"median", median_of(draw)}}},
+                                {"readback_ms", {{"median", median_of(readback)}}},
+                                {"frame_ms", {{"median", median_of(whole)}}},
+                                {"fps", 1000.0 / median_of(whole)},
+                                {"frames", o.frames}}},
+                              {"render_thread_60hz_readback", *with_readback},
+                              {"render_thread_60hz_no_readback", *without_readback}};
   fmt::print("{}\n", out.dump(2));
   return kExitOk;
 }
@@ -255,13 +338,13 @@ int content_generate(const ContentOptions& o) {
 // The content fitted to the calibration's surface, written as .glb in GFX3 (for a look in
 // Blender), with the fit's figures.
 int content_fit(const ContentOptions& o) {
+  Result<render::HeadContent> content = o.content.empty() ? Result<render::HeadContent>(render::generate_default_head()) : render::read_head_glb(o.content);
+  if (!content) return fail(content.error().message);
   const std::filesystem::path dir(o.calibration);
   auto projector = calib::read_projector(dir / "calibration.json");
   if (!projector) return fail(projector.error().message + " (run touchshell calibrate first)");
   auto surface = read_mesh(dir / "surface.ply");
   if (!surface) return fail(surface.error().message);
-  Result<render::HeadContent> content = o.content.empty() ? Result<render::HeadContent>(render::generate_default_head()) : render::read_head_glb(o.content);
-  if (!content) return fail(content.error().message);
   auto fitted = render::fit_to_surface(*content, *surface, render::face_frame_from_projector(projector->projector_from_gfx3));
   if (!fitted) return fail(fitted.error().message);
   if (auto s = render::write_head_glb(fitted->content, o.out); !s) return fail(s.error().message);
@@ -309,8 +392,10 @@ void add_render_commands(CLI::App& app, int& result) {
 
   CLI::App* bench = app.get_subcommand("bench");  // made by add_sense_commands
   auto b = std::make_shared<BenchRenderOptions>();
-  CLI::App* br = bench->add_subcommand("render", "Offscreen frames at the projector's resolution: draw and read-back times, JSON");
+  CLI::App* br = bench->add_subcommand("render", "The head offscreen at the projector's resolution: draw and read-back times, and the render thread's frame rate, JSON");
   br->add_option("--calibration", b->calibration, "the calibration folder (calibration.json, surface.ply)")->required();
+  br->add_option("--content", b->content, "the head as .glb (default: the generated default head)");
+  br->add_option("--seconds", b->seconds, "seconds for each render-thread run")->capture_default_str()->check(CLI::Range(0.5, 600.0));
   br->add_option("--frames", b->frames, "frames timed")->capture_default_str()->check(CLI::Range(3, 100000));
   br->callback([b, &result] { result = bench_render(*b); });
 }

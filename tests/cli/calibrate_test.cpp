@@ -44,6 +44,20 @@ void expect_touch_within_issue_bounds(const std::string& board, const std::files
 // bound), every dot on the default head (measured: at most 0.45 px), 95 % of them on the
 // scanned heads (Igea 1.06, Suzanne 0.89 px; their worst, 3.5 and 2.3 px, sit where the
 // calibrated table is least sure, docs/rendering.md).
+// `touchshell content fit` on a calibration: the ICP's residual within `rms_mm`, and most
+// of the skin's rays meeting the scan.
+void expect_fit_within(const std::filesystem::path& calibration, const std::string& content, double rms_mm) {
+  std::vector<std::string> args = {TOUCHSHELL_TOOL_PATH, "content", "fit", "--calibration", calibration.string(), "--out",
+                                   (calibration / "fitted.glb").string()};
+  if (!content.empty()) args.insert(args.end(), {"--content", content});
+  auto fit = run_program(args);
+  ASSERT_EQ(fit.exit_code, 0) << fit.err;
+  const json f = json::parse(fit.out).at("fit");
+  EXPECT_LT(f.at("icp_rms_mm").get<double>(), rms_mm) << fit.out;
+  EXPECT_GT(f.at("skin_on_scan").get<double>(), 0.2 * f.at("skin_vertices").get<double>()) << fit.out;
+  EXPECT_TRUE(std::filesystem::exists(calibration / "fitted.glb"));
+}
+
 void expect_render_within_issue_bounds(const std::string& board, const std::filesystem::path& calibration, const char* statistic) {
   auto eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "render", "--board", board, "--calibration", calibration.string()});
   ASSERT_EQ(eval.exit_code, 0) << eval.err;
@@ -104,18 +118,25 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   expect_touch_within_issue_bounds(board, dir.path());
   expect_render_within_issue_bounds(board, dir.path(), "max_px");
 
-  // The calibration drives the virtual projector: the scan drawn through it, and seen.
+  // The head content fits the scan: generated, written, read back and fitted.
+  auto generate = run_program({TOUCHSHELL_TOOL_PATH, "content", "generate", "--out", (dir / "head.glb").string()});
+  ASSERT_EQ(generate.exit_code, 0) << generate.err;
+  expect_fit_within(dir.path(), (dir / "head.glb").string(), 3.0);
+
+  // The calibration drives the virtual projector: the fitted head drawn through it, and seen.
   auto render = run_program({TOUCHSHELL_TOOL_PATH, "render", "snapshot", "--calibration", dir.path().string(), "--board", board, "--out",
-                             (dir / "render").string()});
+                             (dir / "render").string(), "--pose", "smile"});
   ASSERT_EQ(render.exit_code, 0) << render.err;
   const cv::Mat projected = cv::imread((dir / "render/projector.png").string(), cv::IMREAD_GRAYSCALE);
   ASSERT_EQ(projected.cols, 1920);
-  EXPECT_GT(cv::mean(projected(cv::Rect(760, 340, 400, 400)))[0], 60);  // the face, lit, in the middle
+  EXPECT_GT(cv::mean(projected(cv::Rect(760, 340, 400, 400)))[0], 60);  // the face in the middle
   EXPECT_LT(cv::mean(projected(cv::Rect(0, 0, 200, 200)))[0], 1);       // nothing beyond the shell
   EXPECT_TRUE(std::filesystem::exists(dir / "render/camera3.png"));
-  auto bench = run_program({TOUCHSHELL_TOOL_PATH, "bench", "render", "--calibration", dir.path().string(), "--frames", "3"});
+  auto bench = run_program({TOUCHSHELL_TOOL_PATH, "bench", "render", "--calibration", dir.path().string(), "--frames", "3", "--seconds", "0.5"});
   ASSERT_EQ(bench.exit_code, 0) << bench.err;
-  EXPECT_GT(json::parse(bench.out).at("fps").get<double>(), 0);
+  const json timing = json::parse(bench.out);
+  EXPECT_GT(timing.at("this_thread").at("fps").get<double>(), 0);
+  EXPECT_GT(timing.at("render_thread_60hz_readback").at("frames").get<double>(), 0);
 }
 
 // The scanned and the cartoon heads pass every gate of the one command too, and sensing on
@@ -134,6 +155,9 @@ TEST_P(CalibrateShell, PassesItsGates) {
   EXPECT_TRUE(report.at("ok").get<bool>()) << report.at("failures").dump();
   expect_touch_within_issue_bounds(board, dir.path());
   expect_render_within_issue_bounds(board, dir.path(), "p95_px");
+  // The human template fits the scanned human head; Suzanne, a monkey, is only run through
+  // it (docs/rendering.md says how far off it lands).
+  expect_fit_within(dir.path(), "", GetParam() == "sim-igea" ? 3.5 : 1e9);
 }
 
 TEST(RenderSnapshot, NeedsACalibration) {
@@ -141,6 +165,37 @@ TEST(RenderSnapshot, NeedsACalibration) {
   auto run = run_program({TOUCHSHELL_TOOL_PATH, "render", "snapshot", "--calibration", dir.path().string(), "--out", (dir / "out").string()});
   EXPECT_EQ(run.exit_code, 1);
   EXPECT_NE(run.err.find("calibration.json"), std::string::npos) << run.err;
+}
+
+TEST(RenderSnapshot, NamesABadPoseOrWeightBeforeDoingAnything) {
+  testing::TempDir dir;
+  const std::vector<std::string> base = {TOUCHSHELL_TOOL_PATH, "render", "snapshot", "--calibration", dir.path().string(), "--out", (dir / "out").string()};
+  auto args = base;
+  args.insert(args.end(), {"--pose", "wink"});
+  auto pose = run_program(args);
+  EXPECT_EQ(pose.exit_code, 1);
+  EXPECT_NE(pose.err.find("--pose wink"), std::string::npos) << pose.err;
+  EXPECT_NE(pose.err.find("lips_spread"), std::string::npos) << pose.err;  // lists the poses
+  args = base;
+  args.insert(args.end(), {"--weight", "jaw_open=wide"});
+  auto weight = run_program(args);
+  EXPECT_EQ(weight.exit_code, 1);
+  EXPECT_NE(weight.err.find("--weight jaw_open=wide"), std::string::npos) << weight.err;
+  args = base;
+  args.insert(args.end(), {"--show", "movie"});
+  auto show = run_program(args);
+  EXPECT_EQ(show.exit_code, 1);
+  EXPECT_NE(show.err.find("--show movie"), std::string::npos) << show.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+}
+
+TEST(ContentFit, NamesAMissingContentFile) {
+  testing::TempDir dir;
+  auto run = run_program({TOUCHSHELL_TOOL_PATH, "content", "fit", "--calibration", dir.path().string(), "--content",
+                          (dir / "nope.glb").string(), "--out", (dir / "fitted.glb").string()});
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_NE(run.err.find("nope.glb"), std::string::npos) << run.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "fitted.glb"));
 }
 
 TEST(Calibrate, NeedsABoardAndAFolder) {

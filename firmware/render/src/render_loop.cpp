@@ -62,18 +62,21 @@ Status RenderLoop::run(ProjectorRenderer& renderer, uint64_t frames) {
   return {};
 }
 
-Status RenderLoop::start(VirtualProjector projector) {
+Status RenderLoop::start(VirtualProjector projector, std::function<Status(ProjectorRenderer&)> setup) {
   if (thread_.joinable()) return make_error("render: the loop is already running");
   if (!(refresh_hz_ > 0)) return make_error("render: the refresh rate must be above 0 Hz");
   stopping_ = false;
   std::promise<Status> started;
   auto ready = started.get_future();
-  thread_ = std::thread([this, projector, started = std::move(started)]() mutable {
+  thread_ = std::thread([this, projector, setup = std::move(setup), started = std::move(started)]() mutable {
     // The context is current on this thread only: it is made, used and destroyed here.
     auto context = GlContext::create_offscreen();
     if (!context) return started.set_value(context.error());
     auto renderer = ProjectorRenderer::create(projector);
     if (!renderer) return started.set_value(renderer.error());
+    if (setup) {
+      if (auto s = setup(**renderer); !s) return started.set_value(s);
+    }
     started.set_value(Status{});
     Nanoseconds next = clock_.now() + static_cast<Nanoseconds>(std::llround(1e9 / refresh_hz_));
     while (!stopping_) {

@@ -47,8 +47,9 @@ class RenderLoop {
 
   // `frames` frames on this thread, which holds the renderer's context.
   Status run(ProjectorRenderer& renderer, uint64_t frames);
-  // On a render thread of its own, which makes the context and the renderer, until stop().
-  Status start(VirtualProjector projector);
+  // On a render thread of its own, which makes the context and the renderer, runs `setup`
+  // on it there (uploading the content), then draws until stop().
+  Status start(VirtualProjector projector, std::function<Status(ProjectorRenderer&)> setup = {});
   void stop();
   RenderCounters counters() const;
   std::string last_error() const;
