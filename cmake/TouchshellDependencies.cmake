@@ -17,3 +17,4 @@ pkg_check_modules(EGL REQUIRED IMPORTED_TARGET egl)        # rendering: EGL (sur
 pkg_check_modules(GLESV2 REQUIRED IMPORTED_TARGET glesv2)  # rendering: OpenGL ES 3
 pkg_check_modules(GBM REQUIRED IMPORTED_TARGET gbm)        # rendering: KMS output's buffers
 pkg_check_modules(LIBDRM REQUIRED IMPORTED_TARGET libdrm)  # rendering: KMS modesetting and page flips
+pkg_check_modules(ESPEAK_NG REQUIRED IMPORTED_TARGET espeak-ng)  # the patient's voice

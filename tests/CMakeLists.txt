@@ -71,3 +71,8 @@ touchshell_test(render_tests
   SOURCES render/projector_renderer_test.cpp render/render_loop_test.cpp render/display_mode_test.cpp render/kms_output_test.cpp
           render/head_content_test.cpp render/head_render_test.cpp
   LIBS touchshell_render touchshell_eval opencv_imgproc opencv_imgcodecs PkgConfig::LIBDRM)
+
+touchshell_test(patient_tests
+  SOURCES patient/regions_test.cpp patient/findings_test.cpp patient/speech_test.cpp patient/patient_test.cpp patient/patient_chain_test.cpp
+          patient/patient_render_test.cpp
+  LIBS touchshell_patient touchshell_render touchshell_sense touchshell_sim touchshell_eval touchshell_devices opencv_imgproc opencv_imgcodecs)

@@ -1,0 +1,138 @@
+#pragma once
+// The patient: what the trainee touches and the instructor sets. The scenario API is this
+// class: typed commands (set the findings, say a line, act), the state (findings, what is
+// being said, the blendshape weights now), and events on a bus for the store and the web.
+//
+// Touches come in with their region (from the lookup table's region channel). A touch down
+// makes the patient say where it was touched, once per touch and not again for the same
+// region within `repeat_s`; on the affected side with sensory loss the patient says it can't
+// really feel it (1) or says nothing (2). A touch that starts on a lip or an eye and moves
+// drives that blendshape by how far the finger has moved along the blendshape's own
+// displacement there, as the paper did; on release it springs back.
+//
+// Not thread-safe: one thread (the appliance's main loop) calls it; the render thread gets
+// the weights through Latest.
+
+#include <Eigen/Core>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "touchshell/core/event_bus.h"
+#include "touchshell/core/time.h"
+#include "touchshell/patient/findings.h"
+#include "touchshell/patient/regions.h"
+#include "touchshell/patient/speech.h"
+#include "touchshell/render/head_content.h"
+
+namespace touchshell::patient {
+
+enum class TouchPhase { down, move, up };
+
+struct TouchInput {
+  uint32_t id = 0;
+  TouchPhase phase = TouchPhase::down;
+  Nanoseconds t = 0;
+  Eigen::Vector3f gfx3 = Eigen::Vector3f::Zero();
+  Region region = Region::none;
+};
+
+// Nonverbal actions the instructor can trigger.
+enum class Action { happy, surprise, contempt, anger, close_eyes, pupil_dilation, brow_raise, tongue_out };
+const char* to_string(Action action);
+std::optional<Action> action_from_string(const std::string& name);
+
+struct PatientLines {
+  std::map<Region, std::string> touched;  // "That's my forehead." ...; a region missing here says nothing
+  std::string cannot_feel = "I can't really feel that.";
+  std::map<std::string, std::string> named;  // greeting, pain, confusion, month, age, ...
+  double repeat_s = 3.0;  // the same region is not named again within this
+};
+PatientLines default_lines();
+// Lines from JSON ({"touched": {"forehead": "..."}, "cannot_feel": "...", "named": {...},
+// "repeat_s": 3}); keys left out keep the defaults; errors name the key.
+Result<PatientLines> lines_from_json(const std::string& text);
+
+struct PatientEvent {
+  enum class Kind { touched, response_started, response_finished, mode_changed, action_started };
+  Kind kind = Kind::touched;
+  Nanoseconds t = 0;
+  Region region = Region::none;  // touched
+  std::string text;              // what is said; the action's name
+  std::string reason;            // touched: "named", "cannot_feel", "no_sensation", "repeat", "busy", "no_line"
+  Findings findings;             // mode_changed: the new ones
+};
+const char* to_string(PatientEvent::Kind kind);
+
+struct PatientOptions {
+  PatientLines lines = default_lines();
+  double blend_s = 0.5;           // switching findings blends over this
+  double spring_back_s = 0.12;    // a released drag's time constant
+  double drag_pick_mm = 12;       // a drag takes the blendshape's displacement within this of the touch
+};
+
+class Patient {
+ public:
+  // `fitted`: the content as drawn (GFX3), for the drags' directions. `speech` and `audio`
+  // may be null (then lines are published but not heard); `events` may be null.
+  Patient(PatientOptions options, const render::HeadContent& fitted, Speech* speech, AudioSink* audio, EventBus<PatientEvent>* events);
+
+  Status set_findings(const Findings& findings, Nanoseconds now);
+  const Findings& findings() const { return target_; }
+  void touch(const TouchInput& touch);
+  Status say(const std::string& line_id, Nanoseconds now);  // a named line
+  Status say_text(const std::string& text, const std::string& name, Nanoseconds now);
+  Status act(Action action, Nanoseconds now);
+
+  // Every blendshape's weight now: the findings at rest (blended while switching), the
+  // actions' envelopes scaled by each side's strength, the drags, and the mouth while
+  // speaking.
+  render::MorphWeights weights(Nanoseconds now) const;
+  bool speaking(Nanoseconds now) const;
+  // The current utterance, if any (tests and the web's audio).
+  const Utterance* utterance() const { return speech_now_ ? &speech_now_->utterance : nullptr; }
+  // Finishes what has ended by `now` (response_finished events).
+  void tick(Nanoseconds now);
+
+ private:
+  struct Drag {
+    std::string morph;
+    Eigen::Vector3f start, direction;  // the blendshape's displacement at the start point
+    float weight = 0;
+    bool released = false;
+    Nanoseconds released_at = 0;
+    float released_weight = 0;
+    bool lifts_lid = false;  // an eye drag: also opens a closed lid
+    std::string lid;         // eyelid_upper_L/R
+  };
+  struct Speaking {
+    Utterance utterance;
+    Nanoseconds start = 0;
+  };
+  struct Expression {
+    Action action;
+    Nanoseconds start = 0;
+  };
+  void publish(const PatientEvent& e);
+  std::optional<Drag> start_drag(const TouchInput& t) const;
+
+  PatientOptions options_;
+  Speech* speech_;
+  AudioSink* audio_;
+  EventBus<PatientEvent>* events_;
+  Findings from_, target_;
+  Nanoseconds switched_at_ = -1;
+  std::map<uint32_t, Drag> drags_;
+  std::map<Region, Nanoseconds> last_named_;
+  std::optional<Speaking> speech_now_;
+  std::vector<Expression> expressions_;
+  // Per blendshape, the skin's vertices that move and how (GFX3).
+  struct Displacement {
+    std::vector<Eigen::Vector3f> at, delta;
+  };
+  std::map<std::string, Displacement> displacements_;
+};
+
+}  // namespace touchshell::patient

@@ -1,0 +1,340 @@
+#include "touchshell/patient/patient.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "touchshell/core/log.h"
+
+namespace touchshell::patient {
+namespace {
+
+double seconds_between(Nanoseconds a, Nanoseconds b) { return static_cast<double>(b - a) / 1e9; }
+double smoothstep01(double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  return t * t * (3 - 2 * t);
+}
+
+struct ActionInfo {
+  Action action;
+  const char* name;
+  double hold_s;
+};
+constexpr ActionInfo kActions[] = {
+    {Action::happy, "happy", 1.8},          {Action::surprise, "surprise", 1.5},
+    {Action::contempt, "contempt", 1.5},    {Action::anger, "anger", 1.8},
+    {Action::close_eyes, "close_eyes", 2.5}, {Action::pupil_dilation, "pupil_dilation", 3.0},
+    {Action::brow_raise, "brow_raise", 1.5}, {Action::tongue_out, "tongue_out", 2.0},
+};
+constexpr double kAttack = 0.25, kRelease = 0.5;
+
+const ActionInfo& action_info(Action a) {
+  for (const ActionInfo& i : kActions) {
+    if (i.action == a) return i;
+  }
+  return kActions[0];
+}
+
+// An action's blendshapes at full strength, each side scaled by what its muscles can do.
+render::MorphWeights action_weights(Action a, const Findings& f) {
+  const SideStrength l = strength(f, Side::left), r = strength(f, Side::right);
+  switch (a) {
+    case Action::happy:
+      return {{"smile_L", static_cast<float>(l.lower)}, {"smile_R", static_cast<float>(r.lower)},
+              {"lips_wide", static_cast<float>(0.3 * std::min(l.lower, r.lower))},
+              {"eyelid_lower_L", static_cast<float>(0.25 * l.upper)}, {"eyelid_lower_R", static_cast<float>(0.25 * r.upper)}};
+    case Action::surprise:
+      return {{"brow_raise_L", static_cast<float>(l.upper)}, {"brow_raise_R", static_cast<float>(r.upper)},
+              {"eye_wide_L", 1.0f}, {"eye_wide_R", 1.0f}, {"jaw_open", 0.5f}};
+    case Action::contempt:
+      return {{"smile_R", static_cast<float>(0.6 * r.lower)}};
+    case Action::anger:
+      return {{"brow_lower_L", static_cast<float>(l.upper)}, {"brow_lower_R", static_cast<float>(r.upper)}, {"nose_wrinkle", 0.6f}, {"lips_pucker", 0.3f}};
+    case Action::close_eyes:
+      // A complete palsy leaves the lid unable to close fully.
+      return {{"eyelid_upper_L", static_cast<float>(0.5 + 0.5 * l.upper)}, {"eyelid_upper_R", static_cast<float>(0.5 + 0.5 * r.upper)}};
+    case Action::pupil_dilation:
+      return {{"pupil_dilate", 1.0f}};
+    case Action::brow_raise:
+      return {{"brow_raise_L", static_cast<float>(l.upper)}, {"brow_raise_R", static_cast<float>(r.upper)}};
+    case Action::tongue_out:
+      return {{"tongue_out", 1.0f}, {"jaw_open", 0.4f}};
+  }
+  return {};
+}
+
+void add(render::MorphWeights& to, const render::MorphWeights& w, double k) {
+  for (const auto& [name, value] : w) to[name] += static_cast<float>(k * value);
+}
+
+}  // namespace
+
+const char* to_string(Action a) { return action_info(a).name; }
+std::optional<Action> action_from_string(const std::string& name) {
+  for (const ActionInfo& i : kActions) {
+    if (name == i.name) return i.action;
+  }
+  return std::nullopt;
+}
+
+const char* to_string(PatientEvent::Kind k) {
+  switch (k) {
+    case PatientEvent::Kind::touched: return "touched";
+    case PatientEvent::Kind::response_started: return "response_started";
+    case PatientEvent::Kind::response_finished: return "response_finished";
+    case PatientEvent::Kind::mode_changed: return "mode_changed";
+    case PatientEvent::Kind::action_started: return "action_started";
+  }
+  return "?";
+}
+
+PatientLines default_lines() {
+  PatientLines l;
+  l.touched = {{Region::forehead, "That's my forehead."},
+               {Region::chin, "You're touching my chin."},
+               {Region::eye_left, "Careful, that's my left eye."},
+               {Region::eye_right, "Careful, that's my right eye."},
+               {Region::cheek_left, "You're touching my left cheek."},
+               {Region::cheek_right, "You're touching my right cheek."},
+               {Region::nose, "That's my nose."},
+               {Region::lip_upper, "That's my upper lip."},
+               {Region::lip_lower, "That's my lower lip."},
+               {Region::ear_left, "That's my left ear."},
+               {Region::ear_right, "That's my right ear."}};
+  l.named = {{"greeting", "Hello. Are you my nurse today?"},
+             {"pain", "My head hurts. It really hurts."},
+             {"confusion", "I'm sorry, where am I? I don't understand."},
+             {"month", "It's December, I think."},
+             {"age", "I'm sixty seven."},
+             {"name", "My name is Sam Taylor."}};
+  return l;
+}
+
+Result<PatientLines> lines_from_json(const std::string& text) {
+  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return make_error("lines: not a JSON object");
+  PatientLines l = default_lines();
+  for (const auto& [key, value] : j.items()) {
+    if (key == "touched" || key == "named") {
+      if (!value.is_object()) return make_error(fmt::format("lines: {} must be an object of strings", key));
+      for (const auto& [k, v] : value.items()) {
+        if (!v.is_string()) return make_error(fmt::format("lines: {}.{} must be a string", key, k));
+        if (key == "named") {
+          l.named[k] = v.get<std::string>();
+        } else {
+          const auto r = region_from_id(k);
+          if (!r || *r == Region::none) return make_error(fmt::format("lines: touched.{}: not a region", k));
+          l.touched[*r] = v.get<std::string>();
+        }
+      }
+    } else if (key == "cannot_feel") {
+      if (!value.is_string()) return make_error("lines: cannot_feel must be a string");
+      l.cannot_feel = value.get<std::string>();
+    } else if (key == "repeat_s") {
+      if (!value.is_number() || value.get<double>() < 0 || value.get<double>() > 600) return make_error("lines: repeat_s must be a number of seconds, 0 to 600");
+      l.repeat_s = value.get<double>();
+    } else {
+      return make_error(fmt::format("lines: unknown key \"{}\"", key));
+    }
+  }
+  return l;
+}
+
+Patient::Patient(PatientOptions options, const render::HeadContent& fitted, Speech* speech, AudioSink* audio, EventBus<PatientEvent>* events)
+    : options_(std::move(options)), speech_(speech), audio_(audio), events_(events) {
+  for (const render::ContentPart& p : fitted.parts) {
+    if (p.name != render::kSkinPart) continue;
+    for (const render::MorphTarget& m : p.morphs) {
+      if (m.name != "lip_upper_up" && m.name != "lip_lower_down" && m.name != "eye_wide_L" && m.name != "eye_wide_R") continue;
+      Displacement& d = displacements_[m.name];
+      for (size_t i = 0; i < m.deltas.size(); ++i) {
+        if (m.deltas[i].norm() < 1.0f) continue;
+        d.at.push_back(p.positions[i]);
+        d.delta.push_back(m.deltas[i]);
+      }
+    }
+  }
+}
+
+void Patient::publish(const PatientEvent& e) {
+  log::category("patient").debug("{} {} {} {}", to_string(e.kind), region_id(e.region), e.text, e.reason);
+  if (events_ != nullptr) events_->publish(e);
+}
+
+Status Patient::set_findings(const Findings& f, Nanoseconds now) {
+  if (auto s = validate_findings(f); !s) return s;
+  // A switch during a blend starts from where the face is, not where it was heading.
+  from_ = target_;
+  target_ = f;
+  switched_at_ = now;
+  PatientEvent e;
+  e.kind = PatientEvent::Kind::mode_changed;
+  e.t = now;
+  e.findings = f;
+  publish(e);
+  return {};
+}
+
+std::optional<Patient::Drag> Patient::start_drag(const TouchInput& t) const {
+  std::string morph, lid;
+  if (t.region == Region::lip_upper) morph = "lip_upper_up";
+  if (t.region == Region::lip_lower) morph = "lip_lower_down";
+  if (t.region == Region::eye_left) morph = "eye_wide_L", lid = "eyelid_upper_L";
+  if (t.region == Region::eye_right) morph = "eye_wide_R", lid = "eyelid_upper_R";
+  const auto d = displacements_.find(morph);
+  if (morph.empty() || d == displacements_.end()) return std::nullopt;
+  float best = options_.drag_pick_mm * static_cast<float>(options_.drag_pick_mm);
+  std::optional<Drag> out;
+  for (size_t i = 0; i < d->second.at.size(); ++i) {
+    const float dist2 = (d->second.at[i] - t.gfx3).squaredNorm();
+    if (dist2 >= best) continue;
+    best = dist2;
+    Drag drag;
+    drag.morph = morph;
+    drag.start = t.gfx3;
+    drag.direction = d->second.delta[i];
+    drag.lifts_lid = !lid.empty();
+    drag.lid = lid;
+    out = drag;
+  }
+  return out;
+}
+
+void Patient::touch(const TouchInput& t) {
+  tick(t.t);
+  if (t.phase == TouchPhase::move) {
+    const auto d = drags_.find(t.id);
+    if (d != drags_.end() && !d->second.released) {
+      const Eigen::Vector3f& dir = d->second.direction;
+      d->second.weight = std::clamp((t.gfx3 - d->second.start).dot(dir) / dir.squaredNorm(), 0.0f, 1.0f);
+    }
+    return;
+  }
+  if (t.phase == TouchPhase::up) {
+    const auto d = drags_.find(t.id);
+    if (d != drags_.end()) {
+      d->second.released = true;
+      d->second.released_at = t.t;
+      d->second.released_weight = d->second.weight;
+    }
+    return;
+  }
+  if (auto drag = start_drag(t)) drags_[t.id] = *drag;
+  PatientEvent e;
+  e.kind = PatientEvent::Kind::touched;
+  e.t = t.t;
+  e.region = t.region;
+  const Findings f = effective(target_);
+  const int affected = f.affected == Side::left ? 1 : -1;
+  const bool numb = f.mode == Mode::neurological && f.sensory > 0 && region_side(t.region) == affected;
+  const auto line = options_.lines.touched.find(t.region);
+  const auto last = last_named_.find(t.region);
+  if (t.region == Region::none || line == options_.lines.touched.end()) {
+    e.reason = "no_line";
+  } else if (numb && f.sensory >= 2) {
+    e.reason = "no_sensation";  // a severe loss: the touch goes unnoticed
+  } else if (last != last_named_.end() && seconds_between(last->second, t.t) < options_.lines.repeat_s) {
+    e.reason = "repeat";
+  } else if (speaking(t.t)) {
+    e.reason = "busy";
+  } else {
+    e.reason = numb ? "cannot_feel" : "named";
+    e.text = numb ? options_.lines.cannot_feel : line->second;
+  }
+  publish(e);
+  if (e.text.empty()) return;
+  last_named_[t.region] = t.t;
+  if (auto s = say_text(e.text, region_id(t.region), t.t); !s) log::category("patient").warn("{}", s.error().message);
+}
+
+Status Patient::say(const std::string& id, Nanoseconds now) {
+  const auto line = options_.lines.named.find(id);
+  if (line == options_.lines.named.end()) {
+    std::vector<std::string> ids;
+    for (const auto& [k, v] : options_.lines.named) ids.push_back(k);
+    return make_error(fmt::format("patient: no line \"{}\"; the lines are {}", id, fmt::join(ids, ", ")));
+  }
+  return say_text(line->second, id, now);
+}
+
+Status Patient::say_text(const std::string& text, const std::string& name, Nanoseconds now) {
+  tick(now);
+  PatientEvent started;
+  started.kind = PatientEvent::Kind::response_started;
+  started.t = now;
+  started.text = text;
+  started.reason = name;
+  if (speech_ == nullptr) {
+    publish(started);
+    PatientEvent done = started;
+    done.kind = PatientEvent::Kind::response_finished;
+    publish(done);
+    return {};
+  }
+  auto u = speech_->synthesize(text, speech_style(effective(target_).dysarthria));
+  if (!u) return u.error();
+  if (audio_ != nullptr) {
+    if (auto s = audio_->play(*u, name); !s) return s;
+  }
+  speech_now_ = Speaking{std::move(*u), now};
+  publish(started);
+  return {};
+}
+
+Status Patient::act(Action a, Nanoseconds now) {
+  tick(now);
+  expressions_.push_back({a, now});
+  PatientEvent e;
+  e.kind = PatientEvent::Kind::action_started;
+  e.t = now;
+  e.text = to_string(a);
+  publish(e);
+  return {};
+}
+
+bool Patient::speaking(Nanoseconds now) const {
+  return speech_now_ && seconds_between(speech_now_->start, now) < speech_now_->utterance.seconds();
+}
+
+void Patient::tick(Nanoseconds now) {
+  if (speech_now_ && !speaking(now)) {
+    PatientEvent done;
+    done.kind = PatientEvent::Kind::response_finished;
+    done.t = speech_now_->start + static_cast<Nanoseconds>(speech_now_->utterance.seconds() * 1e9);
+    done.text = speech_now_->utterance.text;
+    speech_now_.reset();
+    publish(done);
+  }
+  std::erase_if(expressions_, [&](const Expression& x) { return seconds_between(x.start, now) > kAttack + action_info(x.action).hold_s + kRelease; });
+  std::erase_if(drags_, [&](const auto& d) { return d.second.released && seconds_between(d.second.released_at, now) > 8 * options_.spring_back_s; });
+}
+
+render::MorphWeights Patient::weights(Nanoseconds now) const {
+  render::MorphWeights w;
+  // The findings at rest, blended from the old to the new over blend_s.
+  const double blend = switched_at_ < 0 ? 1.0 : smoothstep01(seconds_between(switched_at_, now) / options_.blend_s);
+  add(w, resting_weights(from_), 1 - blend);
+  add(w, resting_weights(target_), blend);
+  // Actions: attack, hold, release.
+  for (const Expression& x : expressions_) {
+    const double t = seconds_between(x.start, now), hold = action_info(x.action).hold_s;
+    const double k = t < kAttack ? smoothstep01(t / kAttack) : t < kAttack + hold ? 1.0 : 1 - smoothstep01((t - kAttack - hold) / kRelease);
+    if (k > 0) add(w, action_weights(x.action, target_), k);
+  }
+  // The mouth while speaking.
+  if (speaking(now)) add(w, mouth_at(speech_now_->utterance, seconds_between(speech_now_->start, now)), 1.0);
+  // Drags, springing back once released; an eye drag also opens a closed lid.
+  std::map<std::string, float> lift;
+  for (const auto& [id, d] : drags_) {
+    const float k = d.released ? d.released_weight * static_cast<float>(std::exp(-seconds_between(d.released_at, now) / options_.spring_back_s)) : d.weight;
+    w[d.morph] += k;
+    if (d.lifts_lid) lift[d.lid] = std::max(lift[d.lid], k);
+  }
+  for (const auto& [lid, k] : lift) w[lid] *= 1 - k;
+  for (auto& [name, value] : w) value = std::clamp(value, 0.0f, 1.0f);
+  return w;
+}
+
+}  // namespace touchshell::patient

@@ -1,0 +1,77 @@
+// The mode and the NIHSS findings: ranges, JSON, the face at rest, each side's strength.
+#include "touchshell/patient/findings.h"
+
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+namespace touchshell::patient {
+namespace {
+
+TEST(Findings, RangesAreTheScalesAndErrorsNameTheItem) {
+  Findings f;
+  f.facial_palsy = 4;
+  auto s = validate_findings(f);
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("facial_palsy"), std::string::npos);
+  f.facial_palsy = 3;
+  f.best_gaze = -1;
+  EXPECT_FALSE(validate_findings(f));
+  f.best_gaze = 2;
+  EXPECT_TRUE(validate_findings(f));
+}
+
+TEST(Findings, FromJsonKeepsWhatIsLeftOutAndNamesWhatIsWrong) {
+  auto f = findings_from_json(nlohmann::json::parse(R"({"mode": "neurological", "affected": "right", "facial_palsy": 2})"));
+  ASSERT_TRUE(f) << f.error().message;
+  EXPECT_EQ(f->mode, Mode::neurological);
+  EXPECT_EQ(f->affected, Side::right);
+  EXPECT_EQ(f->facial_palsy, 2);
+  auto g = findings_from_json(nlohmann::json::parse(R"({"sensory": 1})"), *f);
+  ASSERT_TRUE(g);
+  EXPECT_EQ(g->facial_palsy, 2);
+  EXPECT_EQ(g->sensory, 1);
+  for (const char* bad : {R"({"facial_palsy": "two"})", R"({"sensory": 3})", R"({"mode": "asleep"})", R"({"colour": 1})", R"({"ptosis": 1})", R"([1])"}) {
+    auto r = findings_from_json(nlohmann::json::parse(bad));
+    EXPECT_FALSE(r) << bad;
+  }
+  auto named = findings_from_json(nlohmann::json::parse(R"({"sensory": 3})"));
+  ASSERT_FALSE(named);
+  EXPECT_NE(named.error().message.find("sensory"), std::string::npos);
+  EXPECT_EQ(findings_from_json(to_json(*g)).value(), *g);
+}
+
+TEST(RestingWeights, FollowTheFindingsOnTheAffectedSide) {
+  Findings f;
+  f.mode = Mode::neurological;
+  f.affected = Side::left;
+  f.facial_palsy = 2;
+  f.best_gaze = 1;
+  f.ptosis = true;
+  const auto w = resting_weights(f);
+  EXPECT_FLOAT_EQ(w.at("droop_L"), 0.7f);
+  EXPECT_EQ(w.count("droop_R"), 0u);
+  EXPECT_EQ(w.count("brow_lower_L"), 0u);  // a central palsy spares the forehead
+  EXPECT_FLOAT_EQ(w.at("gaze_right"), 0.5f);  // toward the lesion, away from the weak side
+  EXPECT_GT(w.at("eyelid_upper_L"), 0.2f);
+  f.facial_palsy = 3;
+  EXPECT_GT(resting_weights(f).at("brow_lower_L"), 0.2f);
+  f.mode = Mode::normal;
+  EXPECT_TRUE(resting_weights(f).empty());
+}
+
+TEST(Strength, TheAffectedSidesLowerFaceWeakensAndTheForeheadIsSparedUntilComplete) {
+  Findings f;
+  f.mode = Mode::neurological;
+  f.affected = Side::right;
+  f.facial_palsy = 2;
+  EXPECT_LT(strength(f, Side::right).lower, 0.5);
+  EXPECT_DOUBLE_EQ(strength(f, Side::right).upper, 1.0);
+  EXPECT_DOUBLE_EQ(strength(f, Side::left).lower, 1.0);
+  f.facial_palsy = 3;
+  EXPECT_DOUBLE_EQ(strength(f, Side::right).lower, 0.0);
+  EXPECT_LT(strength(f, Side::right).upper, 0.5);
+}
+
+}  // namespace
+}  // namespace touchshell::patient
