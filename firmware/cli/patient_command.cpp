@@ -40,7 +40,11 @@ int patient_say(const SayOptions& o) {
   if (!o.line.empty()) {
     const auto lines = patient::default_lines();
     const auto l = lines.named.find(o.line);
-    if (l == lines.named.end()) return fail(fmt::format("--line {}: not a line", o.line));
+    if (l == lines.named.end()) {
+      std::vector<std::string> ids;
+      for (const auto& [id, line] : lines.named) ids.push_back(id);
+      return fail(fmt::format("--line {}: not a line; the lines are {}", o.line, fmt::join(ids, ", ")));
+    }
     text = l->second;
     name = o.line;
   }

@@ -123,6 +123,22 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   ASSERT_EQ(generate.exit_code, 0) << generate.err;
   expect_fit_within(dir.path(), (dir / "head.glb").string(), 3.0);
 
+  // The patient on this calibration: regions baked into its table, then a touch on the left
+  // cheek, felt through the calibrated table, is named.
+  auto regions = run_program({TOUCHSHELL_TOOL_PATH, "patient", "regions", "--board", board, "--calibration", dir.path().string()});
+  ASSERT_EQ(regions.exit_code, 0) << regions.err;
+  const json counts = json::parse(regions.out).at("projector_pixels");
+  for (const char* r : {"forehead", "chin", "eye_left", "eye_right", "cheek_left", "cheek_right", "nose", "lip_upper", "lip_lower"}) {
+    EXPECT_GT(counts.at(r).get<int>(), 1000) << r;
+  }
+  auto demo = run_program({TOUCHSHELL_TOOL_PATH, "patient", "demo", "--board", board, "--calibration", dir.path().string(), "--out",
+                           (dir / "demo").string()});
+  ASSERT_EQ(demo.exit_code, 0) << demo.err;
+  const json answer = json::parse(demo.out);
+  EXPECT_EQ(answer.at("touched_region").get<std::string>(), "cheek_left");
+  EXPECT_EQ(answer.at("answer").get<std::string>(), "You're touching my left cheek.");
+  EXPECT_TRUE(std::filesystem::exists(dir / "demo/mode_switch.png"));
+
   // The calibration drives the virtual projector: the fitted head drawn through it, and seen.
   auto render = run_program({TOUCHSHELL_TOOL_PATH, "render", "snapshot", "--calibration", dir.path().string(), "--board", board, "--out",
                              (dir / "render").string(), "--pose", "smile"});

@@ -59,5 +59,21 @@ TEST(Touchshell, HelpListsTheCommands) {
   EXPECT_NE(result.out.find("mesh"), std::string::npos);
 }
 
+TEST(PatientSay, WritesTheLineAndDysarthriaIsLonger) {
+  testing::TempDir dir;
+  auto normal = run_program({TOUCHSHELL_TOOL_PATH, "patient", "say", "--line", "greeting", "--out", (dir / "a").string()});
+  ASSERT_EQ(normal.exit_code, 0) << normal.err;
+  auto slurred = run_program({TOUCHSHELL_TOOL_PATH, "patient", "say", "--line", "greeting", "--dysarthria", "2", "--out", (dir / "b").string()});
+  ASSERT_EQ(slurred.exit_code, 0) << slurred.err;
+  const auto a = nlohmann::json::parse(normal.out), b = nlohmann::json::parse(slurred.out);
+  EXPECT_GT(b.at("seconds").get<double>(), a.at("seconds").get<double>());
+  EXPECT_TRUE(std::filesystem::exists(a.at("file").get<std::string>()));
+  auto bad = run_program({TOUCHSHELL_TOOL_PATH, "patient", "say", "--line", "weather", "--out", (dir / "c").string()});
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("--line weather"), std::string::npos) << bad.err;
+  auto range = run_program({TOUCHSHELL_TOOL_PATH, "patient", "say", "--line", "pain", "--dysarthria", "3", "--out", (dir / "d").string()});
+  EXPECT_EQ(range.exit_code, 2);  // a flag out of its range is a usage error
+}
+
 }  // namespace
 }  // namespace touchshell
