@@ -18,3 +18,4 @@ pkg_check_modules(GLESV2 REQUIRED IMPORTED_TARGET glesv2)  # rendering: OpenGL E
 pkg_check_modules(GBM REQUIRED IMPORTED_TARGET gbm)        # rendering: KMS output's buffers
 pkg_check_modules(LIBDRM REQUIRED IMPORTED_TARGET libdrm)  # rendering: KMS modesetting and page flips
 pkg_check_modules(ESPEAK_NG REQUIRED IMPORTED_TARGET espeak-ng)  # the patient's voice
+pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)  # sd_notify: READY, WATCHDOG

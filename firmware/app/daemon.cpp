@@ -5,7 +5,9 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cstdlib>
 #include <cstring>
+#include <optional>
 #include <ctime>
 
 #include <atomic>
@@ -14,6 +16,7 @@
 #include <vector>
 
 #include "touchshell/app/device_probe.h"
+#include "touchshell/app/notify.h"
 #include "touchshell/devices/ir_mode.h"
 #include "touchshell/sim/rig.h"
 #include "touchshell/core/board.h"
@@ -167,13 +170,29 @@ int run_daemon(const DaemonOptions& options) {
   logger().info("{} of {} devices available; not there yet in this build: calibration, touch "
                 "sensing, rendering, the patient and the web panel. Waiting for SIGTERM or SIGINT.",
                 available, probes.size());
+  // READY once the devices are open (the calibration joins them when the daemon loads one).
+  SystemdNotifier systemd = SystemdNotifier::from_environment();
+  systemd.ready(fmt::format("running on board '{}', {} of {} devices available", board->name, available, probes.size()));
+  // A test hook: the main loop hangs after this many seconds, so that a test can see the
+  // watchdog pings stop (systemd would then kill and restart the daemon).
+  std::optional<double> stall_after_s;
+  if (const char* stall = std::getenv("TOUCHSHELL_TEST_STALL_AFTER_S"); stall != nullptr) {
+    stall_after_s = std::atof(stall);
+    logger().warn("TOUCHSHELL_TEST_STALL_AFTER_S={}: the main loop will hang on purpose", *stall_after_s);
+  }
 
   const sigset_t set = stop_signals();
   const auto started = std::chrono::steady_clock::now();
   auto last_report = started;
+  // The loop wakes once a second, or at the watchdog's ping interval if that is shorter.
+  const auto ping = systemd.ping_interval();
+  const long tick_ns = ping ? std::min<long>(1'000'000'000L, static_cast<long>(ping->count()) * 1000L) : 1'000'000'000L;
   for (;;) {
-    // The main loop wakes once a second; later work (watchdog pings, health) hangs here.
-    timespec tick{1, 0};
+    systemd.watchdog();
+    if (stall_after_s && std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() > *stall_after_s) {
+      for (;;) std::this_thread::sleep_for(std::chrono::hours(1));
+    }
+    timespec tick{tick_ns / 1'000'000'000L, tick_ns % 1'000'000'000L};
     if (options.run_for_s > 0) {
       const double left = options.run_for_s -
           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
@@ -181,7 +200,7 @@ int run_daemon(const DaemonOptions& options) {
         logger().info("--run-for elapsed; stopping");
         break;
       }
-      if (left < 1.0) tick = {0, static_cast<long>(left * 1e9)};
+      if (left < static_cast<double>(tick_ns) / 1e9) tick = {0, static_cast<long>(left * 1e9)};
     }
     const int signal = sigtimedwait(&set, nullptr, &tick);
     const auto now = std::chrono::steady_clock::now();
@@ -198,6 +217,7 @@ int run_daemon(const DaemonOptions& options) {
       return kExitFailure;
     }
   }
+  systemd.stopping();
   logger().info("stopped cleanly");
   return kExitOk;
 }

@@ -1,0 +1,127 @@
+// touchshelld under systemd: READY=1 and then WATCHDOG=1 pings on the notify socket, the
+// pings stop when the main loop hangs, and the unit file passes systemd-analyze verify.
+#include <gtest/gtest.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <regex>
+#include <thread>
+
+#include "test_support.h"
+#include "touchshell/app/notify.h"
+
+namespace touchshell {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// A datagram socket standing in for systemd's notify socket.
+class NotifySocket {
+ public:
+  explicit NotifySocket(const std::filesystem::path& path) : path_(path) {
+    fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
+    EXPECT_EQ(bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a), 0) << std::strerror(errno);
+    timeval timeout{0, 50'000};
+    setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  }
+  ~NotifySocket() { close(fd_); }
+  // Every message received until `done`, each with when it came.
+  std::vector<std::pair<double, std::string>> receive_until(Clock::time_point start, const std::atomic<bool>& done) const {
+    std::vector<std::pair<double, std::string>> got;
+    char buffer[4096];
+    while (!done) {
+      const ssize_t n = recv(fd_, buffer, sizeof buffer, 0);
+      if (n > 0) got.emplace_back(std::chrono::duration<double>(Clock::now() - start).count(), std::string(buffer, static_cast<size_t>(n)));
+    }
+    return got;
+  }
+
+ private:
+  std::filesystem::path path_;
+  int fd_ = -1;
+};
+
+std::vector<std::pair<double, std::string>> run_under_notify(const testing::TempDir& dir, double run_for_s, const std::string& stall_after_s) {
+  NotifySocket socket(dir / "notify");
+  std::vector<std::string> argv = {"/usr/bin/env", "NOTIFY_SOCKET=" + (dir / "notify").string(), "WATCHDOG_USEC=400000"};
+  if (!stall_after_s.empty()) argv.push_back("TOUCHSHELL_TEST_STALL_AFTER_S=" + stall_after_s);
+  argv.insert(argv.end(), {TOUCHSHELLD_PATH, "--run-for", std::to_string(run_for_s), "--board", (testing::source_dir() / "board/sim").string()});
+  std::vector<std::pair<double, std::string>> messages;
+  const auto start = Clock::now();
+  std::atomic<bool> done{false};
+  std::thread listener([&] { messages = socket.receive_until(start, done); });
+  if (stall_after_s.empty()) {
+    auto result = testing::run_program(argv);
+    EXPECT_EQ(result.exit_code, 0) << result.err;
+  } else {
+    // A hung daemon never stops by itself: stop it with `timeout`, as systemd's watchdog would.
+    argv.insert(argv.begin(), {"/usr/bin/timeout", "-s", "KILL", std::to_string(run_for_s + 2)});
+    testing::run_program(argv);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last datagrams
+  done = true;
+  listener.join();
+  return messages;
+}
+
+TEST(Systemd, ReadyThenWatchdogPingsAtHalfTheInterval) {
+  testing::TempDir dir;
+  const auto messages = run_under_notify(dir, 3.0, "");
+  ASSERT_FALSE(messages.empty());
+  EXPECT_EQ(messages.front().second.rfind("READY=1", 0), 0u) << messages.front().second;
+  std::vector<double> pings;
+  for (const auto& [t, m] : messages) {
+    if (m == "WATCHDOG=1") pings.push_back(t);
+  }
+  // 0.4 s watchdog: a ping every 0.2 s over about 3 s.
+  EXPECT_GE(pings.size(), 10u);
+  for (size_t k = 1; k < pings.size(); ++k) EXPECT_LT(pings[k] - pings[k - 1], 0.4) << "a gap the watchdog would kill for";
+  EXPECT_NE(messages.back().second.find("STOPPING=1"), std::string::npos) << messages.back().second;
+}
+
+TEST(Systemd, PingsStopWhenTheMainLoopHangs) {
+  testing::TempDir dir;
+  const auto messages = run_under_notify(dir, 3.0, "1.0");
+  double ready = -1, last_ping = -1;
+  for (const auto& [t, m] : messages) {
+    if (m.rfind("READY=1", 0) == 0) ready = t;
+    if (m == "WATCHDOG=1") last_ping = t;
+  }
+  ASSERT_GE(ready, 0);
+  ASSERT_GT(last_ping, ready);  // it pinged while the loop ran...
+  const double hung_for = 5.0 - last_ping;  // ...and nothing came after the stall, until it was killed at about 5 s
+  EXPECT_GT(hung_for, 2.0) << "last ping at " << last_ping << " s";
+  for (const auto& [t, m] : messages) EXPECT_EQ(m.find("STOPPING=1"), std::string::npos);  // it never got to stop
+}
+
+TEST(Systemd, PingIntervalIsHalfTheWatchdog) {
+  EXPECT_EQ(app::watchdog_ping_interval(10'000'000).count(), 5'000'000);
+  EXPECT_EQ(app::watchdog_ping_interval(100).count(), 1000);  // at least 1 ms
+}
+
+TEST(Systemd, TheUnitPassesSystemdAnalyzeVerify) {
+  testing::TempDir dir;
+  // The unit as installed runs /usr/bin/touchshelld; verify checks that the program exists,
+  // so point it at the one just built.
+  std::string unit = testing::read_file(testing::source_dir() / "systemd/touchshelld.service");
+  unit = std::regex_replace(unit, std::regex("/usr/bin/touchshelld"), TOUCHSHELLD_PATH);
+  testing::write_file(dir / "touchshelld.service", unit);
+  for (const char* needed : {"Type=notify", "WatchdogSec=", "Restart=on-failure", "ProtectSystem=strict", "StateDirectory=", "DeviceAllow=",
+                             "SupplementaryGroups=", "NoNewPrivileges=yes", "MemoryMax=", "WantedBy=multi-user.target"}) {
+    EXPECT_NE(unit.find(needed), std::string::npos) << needed;
+  }
+  auto result = testing::run_program({"/usr/bin/systemd-analyze", "verify", (dir / "touchshelld.service").string()});
+  EXPECT_EQ(result.exit_code, 0) << result.out << result.err;
+  EXPECT_EQ(result.err, "") << "systemd-analyze warns";
+}
+
+}  // namespace
+}  // namespace touchshell
