@@ -19,3 +19,5 @@ pkg_check_modules(GBM REQUIRED IMPORTED_TARGET gbm)        # rendering: KMS outp
 pkg_check_modules(LIBDRM REQUIRED IMPORTED_TARGET libdrm)  # rendering: KMS modesetting and page flips
 pkg_check_modules(ESPEAK_NG REQUIRED IMPORTED_TARGET espeak-ng)  # the patient's voice
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)  # sd_notify: READY, WATCHDOG
+pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3>=3.35)  # the store (partial indexes, upserts)
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)      # blobs' hashes; later the instructor's password

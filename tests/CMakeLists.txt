@@ -76,3 +76,9 @@ touchshell_test(patient_tests
   SOURCES patient/regions_test.cpp patient/findings_test.cpp patient/speech_test.cpp patient/patient_test.cpp patient/patient_chain_test.cpp
           patient/patient_render_test.cpp
   LIBS touchshell_patient touchshell_render touchshell_sense touchshell_sim touchshell_eval touchshell_devices opencv_imgproc opencv_imgcodecs)
+
+touchshell_test(store_tests
+  SOURCES store/store_test.cpp
+  LIBS touchshell_store PkgConfig::SQLITE3)
+target_compile_definitions(store_tests PRIVATE TOUCHSHELL_TOOL_PATH="$<TARGET_FILE:touchshell>")
+add_dependencies(store_tests touchshell)

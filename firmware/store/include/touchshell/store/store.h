@@ -1,0 +1,118 @@
+#pragma once
+// The appliance's storage: one sqlite3 database in WAL mode with synchronous=FULL, so that a
+// commit is on disk when it returns and a power cut leaves the last committed state. Schema
+// changes go through migrations numbered by PRAGMA user_version. Large files (lookup tables)
+// live beside it as blobs named by their BLAKE2b hash, written atomically (temporary file,
+// fsync, rename, fsync of the folder), and the database refers to them by hash.
+//
+// It holds calibrations (candidate, active or retired, per shell profile, with their metrics
+// and lookup table), settings, training sessions and their events, and accuracy-test runs.
+// A shell has at most one active calibration, enforced by the database itself (a partial
+// unique index), and switching is one transaction: after any crash it has the old one or
+// the new one.
+//
+// Not thread-safe: one thread (the daemon's main loop) owns it.
+
+#include <filesystem>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "touchshell/core/result.h"
+#include "touchshell/core/time.h"
+
+struct sqlite3;
+
+namespace touchshell::store {
+
+inline constexpr int kSchemaVersion = 1;
+
+enum class CalibrationStatus { candidate, active, retired };
+const char* to_string(CalibrationStatus status);
+
+struct CalibrationRecord {
+  int64_t id = 0;
+  std::string shell;
+  Nanoseconds created = 0;  // wall-clock nanoseconds since the epoch
+  CalibrationStatus status = CalibrationStatus::candidate;
+  std::string lut_hash;     // the blob of its lookup table
+  std::string folder;       // where its other files are
+  nlohmann::json metrics;   // its report
+};
+
+struct EventRecord {
+  int64_t id = 0;
+  int64_t session = 0;
+  Nanoseconds t = 0;
+  std::string kind;    // touch, response, mode_change, manual
+  std::string region;  // touches
+  std::string mode;    // normal, neurological
+  nlohmann::json detail;
+};
+
+struct SessionRecord {
+  int64_t id = 0;
+  std::string shell;
+  Nanoseconds started = 0;
+  std::optional<Nanoseconds> ended;
+};
+
+class Store {
+ public:
+  // Opens (creating if need be) <folder>/touchshell.db and <folder>/blobs, and migrates the
+  // schema to kSchemaVersion. A database newer than this build is refused.
+  static Result<std::unique_ptr<Store>> open(const std::filesystem::path& folder);
+  ~Store();
+  Store(const Store&) = delete;
+  Store& operator=(const Store&) = delete;
+
+  int schema_version() const;
+  // "ok", or what sqlite's integrity check found.
+  Result<std::string> integrity_check();
+
+  // Blobs: written atomically, named by their hash (64 hex digits); the hash is returned.
+  Result<std::string> put_blob(std::string_view bytes);
+  Result<std::string> put_blob_file(const std::filesystem::path& file);
+  std::filesystem::path blob_path(const std::string& hash) const;
+  // The blob exists and its content has its hash.
+  Status check_blob(const std::string& hash) const;
+
+  // A new candidate calibration; its blob must be there.
+  Result<int64_t> add_calibration(const std::string& shell, const std::string& lut_hash, const std::string& folder,
+                                  const nlohmann::json& metrics, Nanoseconds created);
+  // Makes a candidate (or a retired one) the shell's active calibration and retires the one
+  // that was, in one transaction.
+  Status activate_calibration(int64_t id);
+  // The most recent retired calibration becomes active again, and the active one retired.
+  Status roll_back(const std::string& shell);
+  Result<std::optional<CalibrationRecord>> active_calibration(const std::string& shell);
+  Result<std::vector<CalibrationRecord>> calibrations(const std::string& shell);  // newest first
+  Result<std::vector<std::string>> shells();
+
+  Result<int64_t> begin_session(const std::string& shell, Nanoseconds started);
+  Status end_session(int64_t session, Nanoseconds ended);
+  // In one transaction.
+  Status add_events(int64_t session, const std::vector<EventRecord>& events);
+  Result<std::vector<EventRecord>> events(int64_t session);
+  Result<std::vector<SessionRecord>> sessions();
+
+  Status set_setting(const std::string& key, const nlohmann::json& value);
+  Result<std::optional<nlohmann::json>> setting(const std::string& key);
+
+  Result<int64_t> add_accuracy_run(std::optional<int64_t> calibration, Nanoseconds started, const nlohmann::json& results);
+  Result<std::vector<nlohmann::json>> accuracy_runs();
+
+ private:
+  Store() = default;
+  Status exec(const char* sql);
+  std::filesystem::path folder_;
+  sqlite3* db_ = nullptr;
+};
+
+// The BLAKE2b-256 of bytes as 64 hex digits (libsodium). Pure.
+std::string content_hash(std::string_view bytes);
+
+}  // namespace touchshell::store

@@ -1,0 +1,176 @@
+// The appliance's store: migrations, calibrations and their one active per shell, blobs,
+// sessions and events, settings, accuracy runs; and the power-loss test: the writer killed
+// with SIGKILL at 50 random points, the store whole and consistent every time.
+#include "touchshell/store/store.h"
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include "test_support.h"
+
+extern char** environ;
+
+namespace touchshell::store {
+namespace {
+
+std::unique_ptr<Store> open_store(const std::filesystem::path& dir) {
+  auto s = Store::open(dir);
+  if (!s) throw std::runtime_error(s.error().message);
+  return std::move(*s);
+}
+
+TEST(Store, CreatesAndMigratesAndRefusesANewerSchema) {
+  testing::TempDir dir;
+  EXPECT_EQ(open_store(dir.path())->schema_version(), kSchemaVersion);
+  EXPECT_EQ(open_store(dir.path())->schema_version(), kSchemaVersion);  // reopening changes nothing
+  EXPECT_EQ(*open_store(dir.path())->integrity_check(), "ok");
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open((dir / "touchshell.db").c_str(), &db), SQLITE_OK);
+  sqlite3_exec(db, "PRAGMA user_version = 99", nullptr, nullptr, nullptr);
+  sqlite3_close(db);
+  auto newer = Store::open(dir.path());
+  ASSERT_FALSE(newer);
+  EXPECT_NE(newer.error().message.find("newer than this build"), std::string::npos) << newer.error().message;
+}
+
+TEST(Store, OneActiveCalibrationPerShellSwitchedAndRolledBack) {
+  testing::TempDir dir;
+  auto s = open_store(dir.path());
+  const std::string a = *s->put_blob("table a"), b = *s->put_blob("table b");
+  EXPECT_FALSE(s->add_calibration("human", std::string(64, '0'), "x", {}, 1));  // its table is not stored
+  const int64_t first = *s->add_calibration("human", a, "cal/1", {{"rms_px", 0.2}}, 100);
+  EXPECT_FALSE(s->active_calibration("human")->has_value());  // a candidate is not active
+  ASSERT_TRUE(s->activate_calibration(first));
+  const int64_t second = *s->add_calibration("human", b, "cal/2", {{"rms_px", 0.3}}, 200);
+  const int64_t other = *s->add_calibration("cartoon", a, "cal/3", {}, 150);
+  ASSERT_TRUE(s->activate_calibration(second));
+  ASSERT_TRUE(s->activate_calibration(other));
+  auto active = s->active_calibration("human");
+  ASSERT_TRUE(active && *active);
+  EXPECT_EQ((*active)->id, second);
+  EXPECT_EQ((*active)->metrics.at("rms_px"), 0.3);
+  const auto history = *s->calibrations("human");
+  ASSERT_EQ(history.size(), 2u);
+  EXPECT_EQ(history[0].status, CalibrationStatus::active);
+  EXPECT_EQ(history[1].status, CalibrationStatus::retired);
+  EXPECT_EQ((*s->active_calibration("cartoon"))->id, other);  // another shell's is its own
+  ASSERT_TRUE(s->roll_back("human"));
+  EXPECT_EQ((*s->active_calibration("human"))->id, first);
+  EXPECT_FALSE(s->roll_back("cartoon"));  // nothing to go back to
+  EXPECT_FALSE(s->activate_calibration(999));
+  EXPECT_EQ(*s->shells(), (std::vector<std::string>{"cartoon", "human"}));
+}
+
+TEST(Store, BlobsAreNamedByTheirHashAndDamageIsFound) {
+  testing::TempDir dir;
+  auto s = open_store(dir.path());
+  const auto hash = s->put_blob("lookup table bytes");
+  ASSERT_TRUE(hash);
+  EXPECT_EQ(hash->size(), 64u);
+  EXPECT_EQ(*hash, content_hash("lookup table bytes"));
+  EXPECT_TRUE(s->check_blob(*hash));
+  EXPECT_EQ(*s->put_blob("lookup table bytes"), *hash);  // the same content, the same blob
+  testing::write_file(s->blob_path(*hash), "lookup table bytez");
+  auto damaged = s->check_blob(*hash);
+  ASSERT_FALSE(damaged);
+  EXPECT_NE(damaged.error().message.find("damaged"), std::string::npos);
+  EXPECT_FALSE(s->check_blob(std::string(64, 'a')));
+  ASSERT_TRUE(s->put_blob("lookup table bytes"));  // a damaged blob is rewritten
+  EXPECT_TRUE(s->check_blob(*hash));
+}
+
+TEST(Store, SessionsEventsSettingsAndAccuracyRuns) {
+  testing::TempDir dir;
+  auto s = open_store(dir.path());
+  const int64_t session = *s->begin_session("human", 1000);
+  ASSERT_TRUE(s->add_events(session, {{0, session, 1100, "touch", "cheek_left", "normal", {{"id", 3}}},
+                                      {0, session, 1200, "response", "cheek_left", "normal", {{"text", "You're touching my left cheek."}}}}));
+  ASSERT_TRUE(s->end_session(session, 2000));
+  EXPECT_FALSE(s->end_session(999, 1));
+  const auto events = *s->events(session);
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_EQ(events[1].detail.at("text"), "You're touching my left cheek.");
+  EXPECT_EQ(events[0].region, "cheek_left");
+  const auto sessions = *s->sessions();
+  ASSERT_EQ(sessions.size(), 1u);
+  EXPECT_EQ(sessions[0].ended, 2000);
+  ASSERT_TRUE(s->set_setting("sense.min_confidence", 0.9));
+  ASSERT_TRUE(s->set_setting("sense.min_confidence", 0.85));
+  EXPECT_EQ(**s->setting("sense.min_confidence"), 0.85);
+  EXPECT_FALSE(s->setting("nothing")->has_value());
+  EXPECT_FALSE(s->set_setting("", 1));
+  ASSERT_TRUE(s->add_accuracy_run(std::nullopt, 5, {{"recall", 1.0}}));
+  EXPECT_EQ(s->accuracy_runs()->at(0).at("results").at("recall"), 1.0);
+  // All of it survives closing and opening again.
+  s.reset();
+  auto again = open_store(dir.path());
+  EXPECT_EQ(again->events(session)->size(), 2u);
+  EXPECT_EQ(**again->setting("sense.min_confidence"), 0.85);
+}
+
+pid_t spawn_stress(const std::filesystem::path& dir, uint64_t seed) {
+  const std::string tool = TOUCHSHELL_TOOL_PATH, store = "store", stress = "stress", d = "--dir", path = dir.string(), s = "--seed", value = std::to_string(seed);
+  std::vector<char*> argv = {const_cast<char*>(tool.c_str()), const_cast<char*>(store.c_str()), const_cast<char*>(stress.c_str()), const_cast<char*>(d.c_str()),
+                             const_cast<char*>(path.c_str()), const_cast<char*>(s.c_str()), const_cast<char*>(value.c_str()), nullptr};
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = -1;
+  EXPECT_EQ(posix_spawn(&pid, tool.c_str(), &actions, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  return pid;
+}
+
+TEST(StorePowerLoss, KilledAtFiftyRandomPointsTheStoreOpensWholeWithOneActiveCalibrationPerShell) {
+  testing::TempDir dir;
+  {
+    // Both shells start with an active calibration.
+    auto s = open_store(dir.path());
+    for (const char* shell : {"human", "cartoon"}) {
+      const int64_t id = *s->add_calibration(shell, *s->put_blob(std::string("first ") + shell), "cal/0", {}, 1);
+      ASSERT_TRUE(s->activate_calibration(id));
+    }
+  }
+  std::mt19937 rng(2026);
+  std::uniform_int_distribution<int> after_ms(5, 250);
+  int64_t calibrations_before = 0;
+  for (int k = 0; k < 50; ++k) {
+    const pid_t pid = spawn_stress(dir.path(), static_cast<uint64_t>(k) + 1);
+    std::this_thread::sleep_for(std::chrono::milliseconds(after_ms(rng)));
+    ASSERT_EQ(kill(pid, SIGKILL), 0);
+    int status = 0;
+    ASSERT_EQ(waitpid(pid, &status, 0), pid);
+    ASSERT_TRUE(WIFSIGNALED(status)) << "the writer ended by itself, before it was killed";
+    auto s = Store::open(dir.path());
+    ASSERT_TRUE(s) << "kill " << k << ": " << s.error().message;
+    ASSERT_EQ(*(*s)->integrity_check(), "ok") << "kill " << k;
+    for (const char* shell : {"human", "cartoon"}) {
+      const auto all = *(*s)->calibrations(shell);
+      int active = 0;
+      for (const auto& c : all) active += c.status == CalibrationStatus::active;
+      ASSERT_EQ(active, 1) << "kill " << k << ", shell " << shell;
+      const auto current = *(*s)->active_calibration(shell);
+      ASSERT_TRUE(current.has_value());
+      EXPECT_TRUE((*s)->check_blob(current->lut_hash)) << "kill " << k << ": the active table is not whole";
+    }
+    const auto sessions = (*s)->sessions();
+    ASSERT_TRUE(sessions) << "kill " << k;
+    for (const auto& session : *sessions) ASSERT_TRUE((*s)->events(session.id)) << "kill " << k;
+    const auto human = (*s)->calibrations("human")->size() + (*s)->calibrations("cartoon")->size();
+    EXPECT_GE(static_cast<int64_t>(human), calibrations_before);  // nothing committed is lost
+    calibrations_before = static_cast<int64_t>(human);
+  }
+  EXPECT_GT(calibrations_before, 50);  // the writer got work done between kills
+}
+
+}  // namespace
+}  // namespace touchshell::store
