@@ -16,7 +16,7 @@ set(TOUCHSHELL_LAYER_USES_sense     "core")
 set(TOUCHSHELL_LAYER_USES_render    "core")
 set(TOUCHSHELL_LAYER_USES_patient   "core;devices;render")
 set(TOUCHSHELL_LAYER_USES_eval      "core;devices;sim;calib;sense;render")
-set(TOUCHSHELL_LAYER_USES_app       "core;devices;hw;sim;calib;sense;render;patient;eval")
+set(TOUCHSHELL_LAYER_USES_app       "core;devices;hw;sim;calib;sense;render;patient;eval;app")  # the daemon, the store and the web are one layer
 set(TOUCHSHELL_LAYERS core devices hw sim calib sense render patient eval app)
 
 # touchshell_library(<target> LAYER <layer> SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])

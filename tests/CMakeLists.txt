@@ -44,10 +44,10 @@ touchshell_test(sense_tests
   LIBS touchshell_sense touchshell_eval opencv_imgproc)
 
 touchshell_test(app_tests
-  SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp app/systemd_test.cpp
-  LIBS touchshell_app)
+  SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp app/systemd_test.cpp app/lifecycle_test.cpp
+  LIBS touchshell_app touchshell_store)
 target_compile_definitions(app_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:touchshelld>")
-add_dependencies(app_tests touchshelld)
+add_dependencies(app_tests touchshelld touchshell)  # the daemon calibrates through the tool
 
 touchshell_test(cli_tests
   SOURCES cli/touchshell_test.cpp cli/calibrate_test.cpp cli/lut_command_test.cpp cli/scan_test.cpp cli/sim_snapshot_test.cpp

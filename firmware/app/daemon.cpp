@@ -11,14 +11,19 @@
 #include <ctime>
 
 #include <atomic>
+#include <future>
 #include <memory>
 #include <thread>
 #include <vector>
 
 #include "touchshell/app/device_probe.h"
 #include "touchshell/app/notify.h"
+#include "touchshell/app/training.h"
+#include "touchshell/render/scene.h"
+#include "touchshell/store/store.h"
 #include "touchshell/devices/ir_mode.h"
 #include "touchshell/sim/rig.h"
+#include <opencv2/imgproc.hpp>
 #include "touchshell/core/board.h"
 #include "touchshell/core/build_info.h"
 #include "touchshell/core/log.h"
@@ -59,8 +64,10 @@ class SimulatedDevices {
     return devices;
   }
 
+  sim::Rig& rig() { return *rig_; }
+
+  // Without training: the cameras run at their rate anyway, counted (the health report).
   void start() {
-    // Training mode: IR-pass filters in, IR light on.
     set_ir(true);
     counters_ = std::make_unique<CaptureCounters>(rig_->camera_count());
     for (size_t i = 0; i < rig_->camera_count(); ++i) {
@@ -70,6 +77,7 @@ class SimulatedDevices {
 
   // Called from the main loop every few seconds.
   void report(double seconds) {
+    if (!counters_) return;
     for (size_t i = 0; i < rig_->camera_count(); ++i) {
       const uint64_t frames = counters_->frames[i].exchange(0);
       const uint64_t dropped = counters_->dropped[i].exchange(0);
@@ -81,6 +89,12 @@ class SimulatedDevices {
     stop_ = true;
     for (auto& t : threads_) t.join();
     set_ir(false);  // safe levels: light off, filters out
+  }
+  // The projector's picture (the calibration-needed screen).
+  void show(const cv::Mat& bgr) {
+    cv::Mat grey;
+    cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+    if (auto s = rig_->projector().show(grey); !s) logger().error("{}", s.error().message);
   }
 
  private:
@@ -156,23 +170,87 @@ int run_daemon(const DaemonOptions& options) {
     logger().log(ok ? spdlog::level::info : spdlog::level::warn, "{} {} ({}): {}: {}", p.kind,
                  p.name, p.backend, to_string(p.status), p.detail);
   }
-  std::unique_ptr<SimulatedDevices> simulated;
-  if (board->sim) {
-    auto opened = SimulatedDevices::open(*board);
-    if (!opened) {
-      logger().error("the simulated rig cannot start: {}", opened.error().message);
+  // The store, and the shell's calibration.
+  const std::filesystem::path state = options.state_dir.empty() ? board->storage.directory : options.state_dir;
+  auto store = store::Store::open(state);
+  if (!store) {
+    logger().error("{}", store.error().message);
+    return kExitFailure;
+  }
+  const std::string shell = board->name;
+  std::optional<sim::Scenario> scenario;
+  if (!options.scenario.empty()) {
+    auto loaded = sim::load_scenario(options.scenario);
+    if (!loaded) {
+      logger().error("{}", loaded.error().message);
       return kExitConfig;
     }
-    simulated = std::move(*opened);
-    simulated->start();
-    logger().info("simulated rig running at real-time pacing");
+    scenario = std::move(*loaded);
   }
-  logger().info("{} of {} devices available; not there yet in this build: calibration, touch "
-                "sensing, rendering, the patient and the web panel. Waiting for SIGTERM or SIGINT.",
-                available, probes.size());
-  // READY once the devices are open (the calibration joins them when the daemon loads one).
   SystemdNotifier systemd = SystemdNotifier::from_environment();
-  systemd.ready(fmt::format("running on board '{}', {} of {} devices available", board->name, available, probes.size()));
+  const auto decide = [&] {
+    auto active = (*store)->active_calibration(shell);
+    auto loaded = load_active_calibration(**store, *board, shell);
+    const bool has_active = active && *active;
+    BootDecision d = decide_boot(has_active, loaded ? Status{} : Status(loaded.error()), board->sim.has_value() && options.first_boot_calibration);
+    return std::pair{d, std::move(loaded)};
+  };
+  auto [decision, calibration] = decide();
+  logger().info("boot: {} ({})", to_string(decision.state), decision.reason);
+  // Calibrating: off the main loop, in a child process, while the loop keeps the watchdog fed.
+  std::future<Status> calibrating;
+  if (decision.state == BootState::calibrating) {
+    const std::filesystem::path out = state / "calibrations" / fmt::format("{}", std::chrono::system_clock::now().time_since_epoch().count());
+    systemd.ready("calibrating (first boot)");
+    calibrating = std::async(std::launch::async, [&, out] {
+      return calibrate_into_store(find_tool(), board->source_file, out, **store, shell, [&](const std::string& line) {
+        logger().info("calibration: {}", line);
+        systemd.status("calibrating: " + line);
+      });
+    });
+  }
+
+  std::unique_ptr<SimulatedDevices> simulated;
+  std::unique_ptr<TrainingMode> training;
+  TrainingOptions training_options;
+  training_options.scenario = scenario;
+  if (board->audio.backend == AudioBackend::wav) {
+    training_options.audio_folder = board->audio.device.empty() ? state / "audio" : std::filesystem::path(board->audio.device);
+  }
+  // Enters the state boot decided (or the calibration ended in).
+  const auto enter = [&]() -> bool {
+    if (!board->sim) {
+      systemd.ready("running; the real device backends are not built yet");
+      return true;
+    }
+    if (!simulated) {
+      auto opened = SimulatedDevices::open(*board);
+      if (!opened) {
+        logger().error("the simulated rig cannot start: {}", opened.error().message);
+        return false;
+      }
+      simulated = std::move(*opened);
+    }
+    if (decision.state == BootState::training && calibration) {
+      auto started = TrainingMode::start(*board, simulated->rig(), *calibration, **store, shell, training_options);
+      if (started) {
+        training = std::move(*started);
+        systemd.ready(fmt::format("training on shell '{}' with calibration {}", shell, calibration->id));
+        return true;
+      }
+      decision = {BootState::calibration_needed, "training could not start: " + started.error().message};
+      logger().error("{}", decision.reason);
+    }
+    simulated->start();
+    simulated->show(render::calibration_needed_picture(board->projectors.front().resolution, decision.reason));
+    logger().warn("calibration needed: {}", decision.reason);
+    systemd.ready("calibration needed: " + decision.reason);
+    return true;
+  };
+  if (decision.state != BootState::calibrating && !enter()) return kExitConfig;
+  logger().info("{} of {} devices available; not there yet in this build: the web panel and the real device backends. "
+                "Waiting for SIGTERM or SIGINT.",
+                available, probes.size());
   // A test hook: the main loop hangs after this many seconds, so that a test can see the
   // watchdog pings stop (systemd would then kill and restart the daemon).
   std::optional<double> stall_after_s;
@@ -184,11 +262,32 @@ int run_daemon(const DaemonOptions& options) {
   const sigset_t set = stop_signals();
   const auto started = std::chrono::steady_clock::now();
   auto last_report = started;
-  // The loop wakes once a second, or at the watchdog's ping interval if that is shorter.
+  // The loop wakes 30 times a second (training's steps), or at the watchdog's ping interval
+  // if that is shorter; it pings at that interval.
   const auto ping = systemd.ping_interval();
-  const long tick_ns = ping ? std::min<long>(1'000'000'000L, static_cast<long>(ping->count()) * 1000L) : 1'000'000'000L;
+  const long tick_ns = ping ? std::min<long>(33'000'000L, static_cast<long>(ping->count()) * 1000L) : 33'000'000L;
+  auto last_ping = std::chrono::steady_clock::now() - std::chrono::hours(1);
+  int exit_code = kExitOk;
   for (;;) {
-    systemd.watchdog();
+    const auto woke = std::chrono::steady_clock::now();
+    if (ping && woke - last_ping >= *ping) {
+      systemd.watchdog();
+      last_ping = woke;
+    }
+    if (calibrating.valid() && calibrating.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+      const Status done = calibrating.get();
+      if (!done) logger().error("{}", done.error().message);
+      std::tie(decision, calibration) = decide();
+      if (!done) decision = {BootState::calibration_needed, done.error().message};
+      logger().info("after calibration: {} ({})", to_string(decision.state), decision.reason);
+      if (!enter()) {
+        exit_code = kExitFailure;
+        break;
+      }
+    }
+    if (training) {
+      if (auto st = training->step(); !st) logger().error("training: {}", st.error().message);
+    }
     if (stall_after_s && std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() > *stall_after_s) {
       for (;;) std::this_thread::sleep_for(std::chrono::hours(1));
     }
@@ -206,6 +305,10 @@ int run_daemon(const DaemonOptions& options) {
     const auto now = std::chrono::steady_clock::now();
     if (simulated && now - last_report >= std::chrono::seconds(5)) {
       simulated->report(std::chrono::duration<double>(now - last_report).count());
+      if (training) {
+        const TrainingStats t = training->stats();
+        logger().info("training: {} frame sets, {} touches, {} answers, {} frames drawn ({} late)", t.frame_sets, t.touches, t.answers, t.rendered, t.late_frames);
+      }
       last_report = now;
     }
     if (signal == SIGTERM || signal == SIGINT) {
@@ -218,8 +321,15 @@ int run_daemon(const DaemonOptions& options) {
     }
   }
   systemd.stopping();
+  if (calibrating.valid()) {
+    logger().warn("stopping during a calibration: waiting for it to end (the old calibration stays until a new one passes)");
+    calibrating.wait();
+  }
+  if (training) training->stop();
+  training.reset();
+  simulated.reset();
   logger().info("stopped cleanly");
-  return kExitOk;
+  return exit_code;
 }
 
 }  // namespace touchshell::app

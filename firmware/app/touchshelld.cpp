@@ -13,8 +13,9 @@ int main(int argc, char** argv) {
   std::string categories;
   for (auto c : touchshell::log::known_categories()) categories += (categories.empty() ? "" : ", ") + std::string(c);
 
-  CLI::App cli{"touchshelld: the touchshell appliance daemon. Loads a board, opens its "
-               "devices and runs until SIGTERM or SIGINT."};
+  CLI::App cli{"touchshelld: the touchshell appliance daemon. Loads a board, opens its devices and its "
+               "store, boots into training with the shell's calibration (calibrating first on a sim board's "
+               "first boot), and runs until SIGTERM or SIGINT."};
   cli.set_version_flag("--version", std::string(touchshell::version()));
   cli.add_option("--board", options.board,
                  "Board file (board.json) or board folder to run on")
@@ -27,6 +28,11 @@ int main(int argc, char** argv) {
                  "Stop by itself after this many seconds (0: run until a signal)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  cli.add_option("--state-dir", options.state_dir, "The store's folder (calibrations, sessions, settings) instead of the board's storage.directory");
+  cli.add_option("--first-boot-calibration", options.first_boot_calibration,
+                 "On a sim board with no calibration, calibrate at boot (true) or show 'calibration needed' (false)")
+      ->capture_default_str();
+  cli.add_option("--scenario", options.scenario, "A sim board's scenario (fingers), played once training starts (docs/scenario.md)");
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

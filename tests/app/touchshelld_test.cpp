@@ -33,8 +33,10 @@ Daemon start(const TempDir& dir, const std::filesystem::path& board) {
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 2, d.log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
   posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-  std::string path = TOUCHSHELLD_PATH, flag = "--board", board_arg = board.string();
-  char* argv[] = {path.data(), flag.data(), board_arg.data(), nullptr};
+  // A store of its own, and no first-boot calibration: these tests are about the process.
+  std::string path = TOUCHSHELLD_PATH, flag = "--board", board_arg = board.string(), state = "--state-dir", state_arg = (dir / "state").string(),
+              first = "--first-boot-calibration", off = "false";
+  char* argv[] = {path.data(), flag.data(), board_arg.data(), state.data(), state_arg.data(), first.data(), off.data(), nullptr};
   EXPECT_EQ(posix_spawn(&d.pid, path.c_str(), &actions, nullptr, argv, environ), 0);
   posix_spawn_file_actions_destroy(&actions);
   return d;
@@ -94,8 +96,9 @@ TEST(Touchshelld, RefusesAMalformedBoardNamingTheField) {
 
 TEST(Touchshelld, DeliversSimulatedFramesInRealTime) {
   // --run-for past the first frame-rate report (every 5 s).
-  auto result = testing::run_program({TOUCHSHELLD_PATH, "--run-for", "7", "--board",
-                                      (testing::source_dir() / "board/sim").string()});
+  TempDir dir;
+  auto result = testing::run_program({TOUCHSHELLD_PATH, "--run-for", "7", "--board", (testing::source_dir() / "board/sim").string(),
+                                      "--state-dir", (dir / "state").string(), "--first-boot-calibration", "false"});
   EXPECT_EQ(result.exit_code, app::kExitOk) << result.err;
   const auto at = result.err.find("camera cam0: ");
   ASSERT_NE(at, std::string::npos) << result.err;
@@ -109,14 +112,15 @@ TEST(Touchshelld, DeliversSimulatedFramesInRealTime) {
 TEST(Touchshelld, HelpExplainsEveryOption) {
   auto result = testing::run_program({TOUCHSHELLD_PATH, "--help"});
   EXPECT_EQ(result.exit_code, 0);
-  for (const char* option : {"--board", "--log", "--run-for", "--version"}) {
+  for (const char* option : {"--board", "--log", "--run-for", "--version", "--state-dir", "--first-boot-calibration", "--scenario"}) {
     EXPECT_NE(result.out.find(option), std::string::npos) << option;
   }
 }
 
 TEST(Touchshelld, BadLogSpecIsAConfigurationError) {
-  auto result = testing::run_program({TOUCHSHELLD_PATH, "--log", "bord:debug", "--run-for", "1",
-                                      "--board", (testing::source_dir() / "board/sim").string()});
+  TempDir dir;
+  auto result = testing::run_program({TOUCHSHELLD_PATH, "--log", "bord:debug", "--run-for", "1", "--board", (testing::source_dir() / "board/sim").string(),
+                                      "--state-dir", (dir / "state").string(), "--first-boot-calibration", "false"});
   EXPECT_EQ(result.exit_code, app::kExitConfig);
   EXPECT_NE(result.err.find("unknown category 'bord'"), std::string::npos) << result.err;
 }

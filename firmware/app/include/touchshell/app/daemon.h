@@ -16,10 +16,17 @@ struct DaemonOptions {
   std::string log_levels;  // "category:level,...", see touchshell/core/log.h
   // Stop after this many seconds even without a signal; 0 runs until SIGTERM/SIGINT.
   double run_for_s = 0;
+  // The store's folder instead of the board's storage.directory.
+  std::filesystem::path state_dir;
+  // On a sim board without a calibration, calibrate at boot (the first boot).
+  bool first_boot_calibration = true;
+  // A sim board's scenario (docs/scenario.md): fingers played once training starts.
+  std::filesystem::path scenario;
 };
 
-// Loads and validates the board, probes its devices, logs what it found, then runs until
-// SIGTERM or SIGINT. SIGTERM and SIGINT must be blocked in every thread before this is called
+// Loads and validates the board, probes its devices, opens the store, and boots: into
+// training with the shell's active calibration, or, on a sim board's first boot, calibrates
+// first, or shows "calibration needed" and says why. Runs until SIGTERM or SIGINT. SIGTERM and SIGINT must be blocked in every thread before this is called
 // (block_stop_signals()), so that they are taken here and nowhere else.
 int run_daemon(const DaemonOptions& options);
 

@@ -1,0 +1,322 @@
+#include "touchshell/app/training.h"
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <deque>
+#include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "touchshell/core/latest.h"
+#include "touchshell/core/log.h"
+#include "touchshell/core/mesh_io.h"
+#include "touchshell/devices/clock.h"
+#include "touchshell/devices/ir_mode.h"
+#include "touchshell/patient/patient.h"
+#include "touchshell/render/content_fit.h"
+#include "touchshell/render/head_generator.h"
+#include "touchshell/render/render_loop.h"
+#include "touchshell/render/scene.h"
+#include "touchshell/sense/engine.h"
+#include "touchshell/sense/pipeline.h"
+
+extern char** environ;
+
+namespace touchshell::app {
+namespace {
+
+spdlog::logger& logger() {
+  static spdlog::logger& l = log::category("daemon");
+  return l;
+}
+
+Nanoseconds wall_now() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+const char* to_string(BootState s) {
+  switch (s) {
+    case BootState::training: return "training";
+    case BootState::calibration_needed: return "calibration_needed";
+    case BootState::calibrating: return "calibrating";
+  }
+  return "?";
+}
+
+BootDecision decide_boot(bool has_active, const Status& loaded, bool may_calibrate) {
+  if (has_active && loaded) return {BootState::training, "the active calibration is loaded"};
+  // Never run on a broken calibration, and never replace one without being asked.
+  if (has_active) return {BootState::calibration_needed, "the active calibration cannot be used: " + loaded.error().message};
+  if (may_calibrate) return {BootState::calibrating, "first boot: this shell has no calibration yet"};
+  return {BootState::calibration_needed, "no calibration has been made for this shell yet"};
+}
+
+Result<LoadedCalibration> load_active_calibration(store::Store& store, const Board& board, const std::string& shell) {
+  auto active = store.active_calibration(shell);
+  if (!active) return active.error();
+  if (!*active) return make_error(fmt::format("shell \"{}\" has no active calibration", shell));
+  const store::CalibrationRecord& c = **active;
+  if (auto s = store.check_blob(c.lut_hash); !s) return make_error(fmt::format("calibration {}: {}", c.id, s.error().message));
+  auto lut = LookupTable::load(store.blob_path(c.lut_hash), {board.name, static_cast<int>(board.cameras.size())});
+  if (!lut) return make_error(fmt::format("calibration {}: {}", c.id, lut.error().message));
+  LoadedCalibration out;
+  out.id = c.id;
+  out.folder = c.folder;
+  auto projector = calib::read_projector(out.folder / "calibration.json");
+  if (!projector) return make_error(fmt::format("calibration {}: {}", c.id, projector.error().message));
+  out.projector = std::move(*projector);
+  auto surface = read_mesh(out.folder / "surface.ply");
+  if (!surface) return make_error(fmt::format("calibration {}: {}", c.id, surface.error().message));
+  out.surface = std::move(*surface);
+  out.lut = std::make_shared<const LookupTable>(std::move(*lut));
+  return out;
+}
+
+std::filesystem::path find_tool() {
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  for (const std::filesystem::path& p : {self.parent_path() / "touchshell", self.parent_path().parent_path() / "cli" / "touchshell",
+                                         std::filesystem::path("/usr/bin/touchshell")}) {
+    if (std::filesystem::exists(p, ec)) return p;
+  }
+  return "touchshell";
+}
+
+Status calibrate_into_store(const std::filesystem::path& tool, const std::filesystem::path& board_file, const std::filesystem::path& out,
+                            store::Store& store, const std::string& shell, const std::function<void(const std::string&)>& progress) {
+  int pipe_fds[2];
+  if (pipe2(pipe_fds, O_CLOEXEC) != 0) return make_error(fmt::format("calibration: pipe failed: {}", std::strerror(errno)));
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], 2);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  std::vector<std::string> args = {tool.string(), "calibrate", "--board", board_file.string(), "--out", out.string()};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  const int spawned = posix_spawn(&pid, tool.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  close(pipe_fds[1]);
+  if (spawned != 0) {
+    close(pipe_fds[0]);
+    return make_error(fmt::format("calibration: cannot run {}: {}", tool.string(), std::strerror(spawned)));
+  }
+  // Its progress, line by line.
+  FILE* in = fdopen(pipe_fds[0], "r");
+  char line[1024];
+  while (in != nullptr && std::fgets(line, sizeof line, in) != nullptr) {
+    std::string l(line);
+    while (!l.empty() && (l.back() == '\n' || l.back() == '\r' || l.back() == ' ')) l.pop_back();
+    // The tool redraws its progress bar with carriage returns: the newest state is the last.
+    if (const auto cr = l.rfind('\r'); cr != std::string::npos) l = l.substr(cr + 1);
+    if (!l.empty()) progress(l);
+  }
+  if (in != nullptr) std::fclose(in);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  nlohmann::json report = nlohmann::json::object();
+  {
+    std::ifstream r(out / "report.json");
+    if (r) report = nlohmann::json::parse(r, nullptr, false);
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || report.is_discarded() || !report.value("ok", false)) {
+    std::string why = WIFSIGNALED(status) ? fmt::format("it was killed by signal {}", WTERMSIG(status)) : "it failed its gates";
+    if (!report.is_discarded() && report.contains("failures")) why += ": " + report["failures"].dump();
+    return make_error(fmt::format("calibration into {} failed ({}); the previous calibration stays active", out.string(), why));
+  }
+  auto hash = store.put_blob_file(out / "lut.bin");
+  if (!hash) return hash.error();
+  auto id = store.add_calibration(shell, *hash, out.string(), report, wall_now());
+  if (!id) return id.error();
+  return store.activate_calibration(*id);
+}
+
+struct TrainingMode::Impl {
+  sim::Rig* rig = nullptr;
+  store::Store* store = nullptr;
+  std::string shell;
+  int64_t session = 0;
+  render::FittedHead fitted;
+  std::shared_ptr<const LookupTable> lut;
+  std::unique_ptr<patient::Speech> speech;
+  std::unique_ptr<patient::WavSink> audio;
+  EventBus<patient::PatientEvent> patient_bus;
+  std::unique_ptr<patient::Patient> patient;
+  std::unique_ptr<sense::SensingPipeline> pipeline;
+  std::vector<CameraSource*> cameras;
+  Latest<render::SceneState> scene;
+  std::unique_ptr<render::RenderLoop> render;
+  SteadyClock clock;
+  std::mutex mutex;
+  std::deque<sense::TouchEvent> touches;        // from the fusion thread
+  std::vector<sense::TouchEvent> active;        // the newest live touches
+  std::vector<patient::PatientEvent> answered;  // from the patient, on the main thread
+  TrainingStats stats;
+  bool stopped = false;
+};
+
+TrainingMode::TrainingMode(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+TrainingMode::~TrainingMode() { stop(); }
+
+Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, sim::Rig& rig, const LoadedCalibration& calibration, store::Store& store,
+                                                          const std::string& shell, const TrainingOptions& options) {
+  auto impl = std::make_unique<Impl>();
+  impl->rig = &rig;
+  impl->store = &store;
+  impl->shell = shell;
+  // The head on the calibrated shell, and its regions in the table.
+  auto fitted = render::fit_to_surface(render::generate_default_head(), calibration.surface,
+                                       render::face_frame_from_projector(calibration.projector.projector_from_gfx3));
+  if (!fitted) return fitted.error();
+  impl->fitted = std::move(*fitted);
+  auto locator = patient::FaceLocator::create(impl->fitted.content);
+  if (!locator) return locator.error();
+  auto baked = patient::with_regions(*calibration.lut, *locator);
+  if (!baked) return baked.error();
+  impl->lut = std::make_shared<const LookupTable>(std::move(*baked));
+  // The patient, with its voice.
+  auto speech = patient::Speech::create();
+  if (!speech) return speech.error();
+  impl->speech = std::move(*speech);
+  impl->audio = std::make_unique<patient::WavSink>(options.audio_folder);
+  Impl* self = impl.get();
+  impl->patient_bus.subscribe([self](const patient::PatientEvent& e) { self->answered.push_back(e); });
+  impl->patient = std::make_unique<patient::Patient>(patient::PatientOptions{}, impl->fitted.content, impl->speech.get(),
+                                                     options.audio_folder.empty() ? nullptr : impl->audio.get(), &impl->patient_bus);
+  // Sensing on the rig's cameras, in IR.
+  sense::SensingOptions sensing;
+  if (!board.sensing_json.empty()) {
+    auto parsed = sense::sensing_options_from_json(nlohmann::json::parse(board.sensing_json), board.source_file.string() + ": sensing");
+    if (!parsed) return parsed.error();
+    sensing = *parsed;
+  }
+  auto engine = sense::SensingEngine::create(impl->lut, sensing);
+  if (!engine) return engine.error();
+  if (auto s = set_ir_mode(rig.gpio_lines(), true); !s) return s.error();
+  impl->pipeline = std::make_unique<sense::SensingPipeline>(std::move(*engine), [self] { return self->clock.now(); });
+  impl->pipeline->bus().subscribe([self](const sense::FrameSetResult& r) {
+    std::lock_guard lock(self->mutex);
+    for (const auto& e : r.events) self->touches.push_back(e);
+    self->active = r.active;
+    ++self->stats.frame_sets;
+  });
+  impl->cameras = rig.camera_sources();
+  if (auto s = start_cameras(impl->cameras); !s) return s.error();
+  std::vector<sense::SensingPipeline::Grabber> grabbers;
+  for (CameraSource* camera : impl->cameras) {
+    grabbers.push_back([camera]() -> Result<sense::TimedFrame> {
+      auto f = camera->next_frame();
+      if (!f) return f.error();
+      return sense::TimedFrame{std::move(f->image), f->timestamp};
+    });
+  }
+  if (auto s = impl->pipeline->start(std::move(grabbers)); !s) return s.error();
+  // The fingers start once the background is learnt.
+  if (options.scenario) {
+    const double fps = board.cameras.front().fps;
+    const Nanoseconds start = impl->clock.now() + static_cast<Nanoseconds>((sensing.background_frames / fps + 0.7) * 1e9);
+    if (auto s = rig.set_scenario(*options.scenario, start); !s) return s.error();
+  }
+  // The face, on its own render thread, into the rig's projector.
+  render::SceneState first;
+  impl->scene.set(first);
+  const double refresh = board.projectors.empty() ? 60.0 : board.projectors.front().refresh_hz;
+  impl->render = std::make_unique<render::RenderLoop>(
+      refresh, render::scene_draw_step(impl->scene),
+      render::present_by_readback([self](const cv::Mat& bgr) {
+        cv::Mat grey;
+        cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);  // the sim projector is monochrome
+        return self->rig->projector().show(grey);
+      }),
+      render::PacingClock{[self] { return self->clock.now(); }, [self](Nanoseconds t) { self->clock.sleep_until(t); }});
+  const render::HeadContent& head = impl->fitted.content;
+  if (auto s = impl->render->start({calibration.projector.model, calibration.projector.projector_from_gfx3},
+                                   [&head](render::ProjectorRenderer& r) { return r.set_content(head); });
+      !s) {
+    return s.error();
+  }
+  auto session = store.begin_session(shell, wall_now());
+  if (!session) return session.error();
+  impl->session = *session;
+  logger().info("training mode: session {} on shell '{}', calibration {}", impl->session, shell, calibration.id);
+  return std::unique_ptr<TrainingMode>(new TrainingMode(std::move(impl)));
+}
+
+Status TrainingMode::step() {
+  Impl& m = *impl_;
+  std::deque<sense::TouchEvent> touches;
+  std::vector<sense::TouchEvent> active;
+  {
+    std::lock_guard lock(m.mutex);
+    touches.swap(m.touches);
+    active = m.active;
+  }
+  const Nanoseconds now = m.clock.now();
+  const char* mode = patient::to_string(m.patient->findings().mode);
+  std::vector<store::EventRecord> records;
+  for (const sense::TouchEvent& e : touches) {
+    const auto region = static_cast<patient::Region>(e.region);
+    const patient::TouchPhase phase = e.phase == sense::TouchPhase::down ? patient::TouchPhase::down
+                                      : e.phase == sense::TouchPhase::up ? patient::TouchPhase::up
+                                                                         : patient::TouchPhase::move;
+    m.patient->touch({e.id, phase, e.timestamp, e.gfx3, region});
+    if (e.phase == sense::TouchPhase::move) continue;  // downs and ups are the session's record
+    if (e.phase == sense::TouchPhase::down) ++m.stats.touches;
+    records.push_back({0, m.session, wall_now(), "touch", patient::region_id(region), mode,
+                       {{"id", e.id}, {"phase", sense::to_string(e.phase)}, {"pro2", {e.pro2.x(), e.pro2.y()}}}});
+  }
+  m.patient->tick(now);
+  for (const patient::PatientEvent& e : m.answered) {
+    if (e.kind == patient::PatientEvent::Kind::response_started) ++m.stats.answers;
+    if (e.kind == patient::PatientEvent::Kind::touched) continue;  // the touch itself is recorded above
+    records.push_back({0, m.session, wall_now(), patient::to_string(e.kind), patient::region_id(e.region), mode, {{"text", e.text}, {"reason", e.reason}}});
+  }
+  m.answered.clear();
+  if (!records.empty()) {
+    if (auto s = m.store->add_events(m.session, records); !s) return s;
+  }
+  // The newest face and touches for the render thread.
+  render::SceneState scene;
+  scene.weights = m.patient->weights(now);
+  for (const auto& t : active) scene.touches.push_back({t.gfx3, 14, 0.0});
+  scene.ripple = true;
+  m.scene.set(std::move(scene));
+  const render::RenderCounters rc = m.render->counters();
+  m.stats.rendered = rc.frames;
+  m.stats.late_frames = rc.late;
+  if (!m.render->last_error().empty()) return make_error("render: " + m.render->last_error());
+  return {};
+}
+
+void TrainingMode::stop() {
+  if (!impl_ || impl_->stopped) return;
+  Impl& m = *impl_;
+  m.stopped = true;
+  m.render->stop();
+  for (CameraSource* c : m.cameras) c->stop();
+  m.pipeline->stop();
+  const auto latency = m.pipeline->latency();
+  m.stats.latency_p50_ms = latency.p50_ms;
+  m.stats.latency_p99_ms = latency.p99_ms;
+  if (auto s = m.store->end_session(m.session, wall_now()); !s) logger().error("{}", s.error().message);
+  if (auto s = set_ir_mode(m.rig->gpio_lines(), false); !s) logger().error("{}", s.error().message);  // safe levels
+  logger().info("training stopped: {} frame sets, {} touches, {} answers, {} frames drawn ({} late), sensing latency p50 {:.1f} ms p99 {:.1f} ms",
+                m.stats.frame_sets, m.stats.touches, m.stats.answers, m.stats.rendered, m.stats.late_frames, m.stats.latency_p50_ms, m.stats.latency_p99_ms);
+}
+
+TrainingStats TrainingMode::stats() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->stats;
+}
+
+}  // namespace touchshell::app

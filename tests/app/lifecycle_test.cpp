@@ -1,0 +1,105 @@
+// touchshelld's life cycle on the sim board: the first boot calibrates and trains, taking
+// touches from a scenario and storing the session; the next boot trains straight away; a
+// damaged lookup table on disk boots into "calibration needed" with the reason; a failed
+// recalibration leaves the old calibration active.
+#include <gtest/gtest.h>
+
+#include "test_support.h"
+#include "touchshell/app/training.h"
+#include "touchshell/store/store.h"
+
+namespace touchshell {
+namespace {
+
+testing::ProgramResult run_daemon(const std::filesystem::path& state, double seconds, bool scenario) {
+  std::vector<std::string> argv = {TOUCHSHELLD_PATH, "--board", (testing::source_dir() / "board/sim").string(), "--state-dir", state.string(),
+                                   "--run-for", std::to_string(seconds)};
+  if (scenario) argv.insert(argv.end(), {"--scenario", (testing::source_dir() / "board/sim/scenarios/drag-and-spread.json").string()});
+  return testing::run_program(argv);
+}
+
+TEST(Lifecycle, FirstBootCalibratesThenTrainsAndTheNextBootTrainsAtOnceAndADamagedTableIsRefused) {
+  testing::TempDir dir;
+  const std::filesystem::path state = dir / "state";
+  // 1. First boot: calibrate (about 20 s here), then train with the scenario's fingers.
+  auto first = run_daemon(state, 40, true);
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  EXPECT_NE(first.err.find("boot: calibrating (first boot"), std::string::npos) << first.err;
+  EXPECT_NE(first.err.find("after calibration: training"), std::string::npos) << first.err;
+  EXPECT_NE(first.err.find("stopped cleanly"), std::string::npos);
+  {
+    auto store = store::Store::open(state);
+    ASSERT_TRUE(store) << store.error().message;
+    const auto calibrations = *(*store)->calibrations("sim");
+    ASSERT_EQ(calibrations.size(), 1u);
+    EXPECT_EQ(calibrations[0].status, store::CalibrationStatus::active);
+    EXPECT_TRUE(calibrations[0].metrics.value("ok", false));
+    const auto sessions = *(*store)->sessions();
+    ASSERT_EQ(sessions.size(), 1u);
+    EXPECT_TRUE(sessions[0].ended.has_value());
+    const auto events = *(*store)->events(sessions[0].id);
+    int downs = 0, answers = 0;
+    for (const auto& e : events) {
+      if (e.kind == "touch" && e.detail.at("phase") == "down") {
+        ++downs;
+        EXPECT_NE(e.region, "none");  // the scenario touches the face
+      }
+      answers += e.kind == "response_started";
+    }
+    EXPECT_GE(downs, 3) << "the scenario's fingers were not felt";
+    EXPECT_GE(answers, 1) << "the patient never answered";
+  }
+  // 2. The next boot goes straight to training with the stored calibration.
+  auto second = run_daemon(state, 6, false);
+  ASSERT_EQ(second.exit_code, 0) << second.err;
+  EXPECT_NE(second.err.find("boot: training"), std::string::npos) << second.err;
+  EXPECT_EQ(second.err.find("calibrating"), std::string::npos);
+  // 3. A damaged table on disk: "calibration needed", with the reason, and nothing changed.
+  std::string hash;
+  {
+    auto store = store::Store::open(state);
+    ASSERT_TRUE(store);
+    hash = (*(*store)->active_calibration("sim"))->lut_hash;
+    std::string bytes = testing::read_file((*store)->blob_path(hash));
+    bytes[bytes.size() / 2] ^= 0x5a;
+    testing::write_file((*store)->blob_path(hash), bytes);
+  }
+  auto third = run_daemon(state, 3, false);
+  ASSERT_EQ(third.exit_code, 0) << third.err;
+  EXPECT_NE(third.err.find("boot: calibration_needed (the active calibration cannot be used"), std::string::npos) << third.err;
+  EXPECT_NE(third.err.find("damaged"), std::string::npos) << third.err;
+  EXPECT_EQ(third.err.find("calibrating"), std::string::npos);  // it does not replace a calibration unasked
+  auto store = store::Store::open(state);
+  ASSERT_TRUE(store);
+  EXPECT_EQ((*(*store)->active_calibration("sim"))->lut_hash, hash);
+  EXPECT_EQ((*store)->sessions()->size(), 2u);  // the refused boot started no session
+}
+
+TEST(Lifecycle, AFailedRecalibrationLeavesTheOldOneActive) {
+  testing::TempDir dir;
+  auto store = store::Store::open(dir / "state");
+  ASSERT_TRUE(store);
+  const int64_t old = *(*store)->add_calibration("sim", *(*store)->put_blob("old table"), "old", {{"ok", true}}, 1);
+  ASSERT_TRUE((*store)->activate_calibration(old));
+  std::vector<std::string> progress;
+  // A calibration that fails: the tool exits non-zero and leaves no passing report.
+  const Status failed = app::calibrate_into_store("/bin/false", testing::source_dir() / "board/sim/board.json", dir / "new", **store, "sim",
+                                                  [&](const std::string& l) { progress.push_back(l); });
+  ASSERT_FALSE(failed);
+  EXPECT_NE(failed.error().message.find("the previous calibration stays active"), std::string::npos) << failed.error().message;
+  EXPECT_EQ((*(*store)->active_calibration("sim"))->id, old);
+  EXPECT_EQ((*store)->calibrations("sim")->size(), 1u);
+}
+
+TEST(Lifecycle, BootDecisions) {
+  using app::BootState;
+  EXPECT_EQ(app::decide_boot(true, {}, true).state, BootState::training);
+  const auto broken = app::decide_boot(true, make_error("lut.bin: checksum mismatch"), true);
+  EXPECT_EQ(broken.state, BootState::calibration_needed);  // never on a broken calibration, never replaced unasked
+  EXPECT_NE(broken.reason.find("checksum mismatch"), std::string::npos);
+  EXPECT_EQ(app::decide_boot(false, make_error("none"), true).state, BootState::calibrating);
+  EXPECT_EQ(app::decide_boot(false, make_error("none"), false).state, BootState::calibration_needed);
+}
+
+}  // namespace
+}  // namespace touchshell
