@@ -44,7 +44,7 @@ touchshell_test(sense_tests
   LIBS touchshell_sense touchshell_eval opencv_imgproc)
 
 touchshell_test(app_tests
-  SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp app/systemd_test.cpp app/lifecycle_test.cpp
+  SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp app/systemd_test.cpp app/lifecycle_test.cpp app/button_test.cpp
   LIBS touchshell_app touchshell_store)
 target_compile_definitions(app_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:touchshelld>")
 add_dependencies(app_tests touchshelld touchshell)  # the daemon calibrates through the tool

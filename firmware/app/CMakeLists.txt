@@ -1,6 +1,6 @@
 # firmware/app: the daemon, touchshelld.
 touchshell_library(touchshell_app LAYER app
-  SOURCES daemon.cpp device_probe.cpp notify.cpp training.cpp
+  SOURCES daemon.cpp device_probe.cpp notify.cpp training.cpp button.cpp
   PUBLIC_DEPS touchshell_core touchshell_store touchshell_calib touchshell_sim
   PRIVATE_DEPS touchshell_sense touchshell_render touchshell_patient Threads::Threads PkgConfig::LIBSYSTEMD opencv_imgproc)
 

@@ -1,7 +1,8 @@
 // touchshelld's life cycle on the sim board: the first boot calibrates and trains, taking
-// touches from a scenario and storing the session; the next boot trains straight away; a
-// damaged lookup table on disk boots into "calibration needed" with the reason; a failed
-// recalibration leaves the old calibration active.
+// touches from a scenario and storing the session; the next boot trains straight away; the
+// recalibrate button's long press recalibrates in the field; a damaged lookup table on disk
+// boots into "calibration needed" with the reason; a failed recalibration leaves the old
+// calibration active.
 #include <gtest/gtest.h>
 
 #include "test_support.h"
@@ -11,14 +12,15 @@
 namespace touchshell {
 namespace {
 
-testing::ProgramResult run_daemon(const std::filesystem::path& state, double seconds, bool scenario) {
+testing::ProgramResult run_daemon(const std::filesystem::path& state, double seconds, bool scenario, const std::string& env = "") {
   std::vector<std::string> argv = {TOUCHSHELLD_PATH, "--board", (testing::source_dir() / "board/sim").string(), "--state-dir", state.string(),
                                    "--run-for", std::to_string(seconds)};
   if (scenario) argv.insert(argv.end(), {"--scenario", (testing::source_dir() / "board/sim/scenarios/drag-and-spread.json").string()});
+  if (!env.empty()) argv.insert(argv.begin(), {"/usr/bin/env", env});
   return testing::run_program(argv);
 }
 
-TEST(Lifecycle, FirstBootCalibratesThenTrainsAndTheNextBootTrainsAtOnceAndADamagedTableIsRefused) {
+TEST(Lifecycle, FirstBootCalibratesTheNextTrainsAtOnceTheButtonRecalibratesADamagedTableIsRefused) {
   testing::TempDir dir;
   const std::filesystem::path state = dir / "state";
   // 1. First boot: calibrate (about 20 s here), then train with the scenario's fingers.
@@ -54,7 +56,21 @@ TEST(Lifecycle, FirstBootCalibratesThenTrainsAndTheNextBootTrainsAtOnceAndADamag
   ASSERT_EQ(second.exit_code, 0) << second.err;
   EXPECT_NE(second.err.find("boot: training"), std::string::npos) << second.err;
   EXPECT_EQ(second.err.find("calibrating"), std::string::npos);
-  // 3. A damaged table on disk: "calibration needed", with the reason, and nothing changed.
+  // 3. The recalibrate button held for 2.5 s (the sim line driven by a test hook): training
+  // pauses for a field recalibration and resumes on the new calibration once it passes.
+  auto third_boot = run_daemon(state, 40, false, "TOUCHSHELL_TEST_PRESS_BUTTON_AT_S=2");
+  ASSERT_EQ(third_boot.exit_code, 0) << third_boot.err;
+  EXPECT_NE(third_boot.err.find("recalibration requested by the button"), std::string::npos) << third_boot.err;
+  EXPECT_NE(third_boot.err.find("after calibration: training"), std::string::npos) << third_boot.err;
+  {
+    auto store = store::Store::open(state);
+    ASSERT_TRUE(store);
+    const auto calibrations = *(*store)->calibrations("sim");
+    ASSERT_EQ(calibrations.size(), 2u);
+    EXPECT_EQ(calibrations[0].status, store::CalibrationStatus::active);  // the new one
+    EXPECT_EQ(calibrations[1].status, store::CalibrationStatus::retired);
+  }
+  // 4. A damaged table on disk: "calibration needed", with the reason, and nothing changed.
   std::string hash;
   {
     auto store = store::Store::open(state);
@@ -72,7 +88,7 @@ TEST(Lifecycle, FirstBootCalibratesThenTrainsAndTheNextBootTrainsAtOnceAndADamag
   auto store = store::Store::open(state);
   ASSERT_TRUE(store);
   EXPECT_EQ((*(*store)->active_calibration("sim"))->lut_hash, hash);
-  EXPECT_EQ((*store)->sessions()->size(), 2u);  // the refused boot started no session
+  EXPECT_EQ((*store)->sessions()->size(), 4u);  // two sessions on the third boot (before and after the swap); the refused boot started none
 }
 
 TEST(Lifecycle, AFailedRecalibrationLeavesTheOldOneActive) {

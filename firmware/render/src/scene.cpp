@@ -43,19 +43,23 @@ std::vector<std::string> wrap(const std::string& text, double scale, int thickne
 }  // namespace
 
 cv::Mat calibration_needed_picture(ImageSize size, const std::string& reason) {
+  return status_picture(size, "Calibration needed", reason, "Hold the recalibrate button for 2 s, or start a calibration on the panel.");
+}
+
+cv::Mat status_picture(ImageSize size, const std::string& headline, const std::string& detail, const std::string& hint) {
   cv::Mat picture(size.height, size.width, CV_8UC3, cv::Scalar(40, 28, 20));
   const double unit = size.height / 1080.0;
   const auto centred = [&](const std::string& text, double y, double scale, int thickness, const cv::Scalar& colour) {
     const cv::Size t = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, thickness, nullptr);
     cv::putText(picture, text, cv::Point((size.width - t.width) / 2, static_cast<int>(y)), cv::FONT_HERSHEY_SIMPLEX, scale, colour, thickness, cv::LINE_AA);
   };
-  centred("Calibration needed", 0.36 * size.height, 2.6 * unit, std::max(1, static_cast<int>(5 * unit)), cv::Scalar(110, 200, 250));
+  centred(headline, 0.36 * size.height, 2.6 * unit, std::max(1, static_cast<int>(5 * unit)), cv::Scalar(110, 200, 250));
   double y = 0.46 * size.height;
-  for (const std::string& line : wrap(reason, 1.2 * unit, std::max(1, static_cast<int>(2 * unit)), static_cast<int>(0.7 * size.width))) {
+  for (const std::string& line : wrap(detail, 1.2 * unit, std::max(1, static_cast<int>(2 * unit)), static_cast<int>(0.7 * size.width))) {
     centred(line, y, 1.2 * unit, std::max(1, static_cast<int>(2 * unit)), cv::Scalar(230, 230, 230));
     y += 52 * unit;
   }
-  centred("Hold the recalibrate button for 2 s, or start a calibration on the panel.", y + 40 * unit, 0.9 * unit,
+  centred(hint, y + 40 * unit, 0.9 * unit,
           std::max(1, static_cast<int>(2 * unit)), cv::Scalar(180, 180, 180));
   return picture;
 }

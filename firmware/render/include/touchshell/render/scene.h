@@ -39,6 +39,8 @@ struct SceneState {
 // The "calibration needed" screen at the projector's size: a calm dark screen with the
 // headline, the reason and what to do. Pure.
 cv::Mat calibration_needed_picture(ImageSize size, const std::string& reason);
+// The same kind of screen with any headline, detail and hint (e.g. "Recalibrating"). Pure.
+cv::Mat status_picture(ImageSize size, const std::string& headline, const std::string& detail, const std::string& hint);
 
 // Draws `state` (after clearing). The face needs set_content first.
 Status draw_scene(ProjectorRenderer& renderer, const SceneState& state);
