@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "touchshell/app/device_probe.h"
+#include "touchshell/app/button.h"
 #include "touchshell/app/notify.h"
 #include "touchshell/app/training.h"
 #include "touchshell/render/scene.h"
@@ -70,14 +71,19 @@ class SimulatedDevices {
   void start() {
     set_ir(true);
     counters_ = std::make_unique<CaptureCounters>(rig_->camera_count());
+    window_start_ = std::chrono::steady_clock::now();
     for (size_t i = 0; i < rig_->camera_count(); ++i) {
       threads_.emplace_back([this, i] { capture(i); });
     }
   }
 
   // Called from the main loop every few seconds.
-  void report(double seconds) {
+  // The frame rates since the cameras started or the last report.
+  void report() {
     if (!counters_) return;
+    const auto now = std::chrono::steady_clock::now();
+    const double seconds = std::chrono::duration<double>(now - window_start_).count();
+    window_start_ = now;
     for (size_t i = 0; i < rig_->camera_count(); ++i) {
       const uint64_t frames = counters_->frames[i].exchange(0);
       const uint64_t dropped = counters_->dropped[i].exchange(0);
@@ -128,6 +134,7 @@ class SimulatedDevices {
   SteadyClock clock_;
   std::unique_ptr<sim::Rig> rig_;
   std::unique_ptr<CaptureCounters> counters_;
+  std::chrono::steady_clock::time_point window_start_;
   std::vector<std::thread> threads_;
   std::atomic<bool> stop_{false};
 };
@@ -199,15 +206,18 @@ int run_daemon(const DaemonOptions& options) {
   logger().info("boot: {} ({})", to_string(decision.state), decision.reason);
   // Calibrating: off the main loop, in a child process, while the loop keeps the watchdog fed.
   std::future<Status> calibrating;
-  if (decision.state == BootState::calibrating) {
+  const auto start_calibration = [&] {
     const std::filesystem::path out = state / "calibrations" / fmt::format("{}", std::chrono::system_clock::now().time_since_epoch().count());
-    systemd.ready("calibrating (first boot)");
     calibrating = std::async(std::launch::async, [&, out] {
       return calibrate_into_store(find_tool(), board->source_file, out, **store, shell, [&](const std::string& line) {
         logger().info("calibration: {}", line);
         systemd.status("calibrating: " + line);
       });
     });
+  };
+  if (decision.state == BootState::calibrating) {
+    systemd.ready("calibrating (first boot)");
+    start_calibration();
   }
 
   std::unique_ptr<SimulatedDevices> simulated;
@@ -241,8 +251,8 @@ int run_daemon(const DaemonOptions& options) {
       decision = {BootState::calibration_needed, "training could not start: " + started.error().message};
       logger().error("{}", decision.reason);
     }
-    simulated->start();
     simulated->show(render::calibration_needed_picture(board->projectors.front().resolution, decision.reason));
+    simulated->start();
     logger().warn("calibration needed: {}", decision.reason);
     systemd.ready("calibration needed: " + decision.reason);
     return true;
@@ -258,6 +268,18 @@ int run_daemon(const DaemonOptions& options) {
     stall_after_s = std::atof(stall);
     logger().warn("TOUCHSHELL_TEST_STALL_AFTER_S={}: the main loop will hang on purpose", *stall_after_s);
   }
+
+  // The recalibrate button: a long press starts a field recalibration.
+  LongPressButton long_press;
+  double press_at_s = -1;  // a test hook: the sim button is held for 2.5 s from this time (negative: never)
+  if (const char* press = std::getenv("TOUCHSHELL_TEST_PRESS_BUTTON_AT_S"); press != nullptr && board->sim) press_at_s = std::atof(press);
+  const auto button = [&]() -> GpioLine* {
+    if (!simulated) return nullptr;
+    for (GpioLine* l : simulated->rig().gpio_lines()) {
+      if (l->role() == "recalibrate_button") return l;
+    }
+    return nullptr;
+  };
 
   const sigset_t set = stop_signals();
   const auto started = std::chrono::steady_clock::now();
@@ -277,12 +299,40 @@ int run_daemon(const DaemonOptions& options) {
     if (calibrating.valid() && calibrating.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
       const Status done = calibrating.get();
       if (!done) logger().error("{}", done.error().message);
+      // Passed: the new calibration is active. Failed: the old one still is (if any), and
+      // training resumes on it.
       std::tie(decision, calibration) = decide();
-      if (!done) decision = {BootState::calibration_needed, done.error().message};
+      if (!done && decision.state == BootState::calibration_needed) decision.reason = done.error().message;
+      if (!done && decision.state == BootState::training) systemd.status("training; the last recalibration failed: " + done.error().message);
       logger().info("after calibration: {} ({})", to_string(decision.state), decision.reason);
       if (!enter()) {
         exit_code = kExitFailure;
         break;
+      }
+    }
+    if (GpioLine* line = button(); line != nullptr) {
+      const double since = std::chrono::duration<double>(woke - started).count();
+      if (press_at_s >= 0 && since >= press_at_s && since < press_at_s + 2.5) (void)line->set_active(true);
+      if (press_at_s >= 0 && since >= press_at_s + 2.5) {
+        (void)line->set_active(false);
+        press_at_s = -1;
+      }
+      const auto level = line->is_active();
+      const Nanoseconds t = std::chrono::duration_cast<std::chrono::nanoseconds>(woke.time_since_epoch()).count();
+      if (level && long_press.sample(*level, t)) {
+        if (calibrating.valid()) {
+          logger().warn("the recalibrate button was held, but a calibration is already running");
+        } else {
+          // The calibration needs the cameras and the projector: training pauses, and resumes
+          // on the new calibration if it passes, on the old one if not.
+          logger().info("recalibration requested by the button; training pauses until it ends");
+          systemd.status("recalibrating (button)");
+          if (training) training->stop();
+          training.reset();
+          simulated->show(render::status_picture(board->projectors.front().resolution, "Recalibrating", "Please keep your hands off the head.",
+                                                 "This takes about half a minute; the patient comes back after."));
+          start_calibration();
+        }
       }
     }
     if (training) {
@@ -304,7 +354,7 @@ int run_daemon(const DaemonOptions& options) {
     const int signal = sigtimedwait(&set, nullptr, &tick);
     const auto now = std::chrono::steady_clock::now();
     if (simulated && now - last_report >= std::chrono::seconds(5)) {
-      simulated->report(std::chrono::duration<double>(now - last_report).count());
+      simulated->report();
       if (training) {
         const TrainingStats t = training->stats();
         logger().info("training: {} frame sets, {} touches, {} answers, {} frames drawn ({} late)", t.frame_sets, t.touches, t.answers, t.rendered, t.late_frames);

@@ -3,12 +3,15 @@
 #include <fcntl.h>
 #include <fmt/format.h>
 #include <spawn.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
 #include <deque>
+#include <map>
 #include <fstream>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -103,8 +106,17 @@ Status calibrate_into_store(const std::filesystem::path& tool, const std::filesy
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
+  // The daemon blocks SIGTERM and SIGINT in every thread; the child must not inherit that,
+  // or stopping the daemon (or Ctrl-C) could never stop a calibration.
+  posix_spawnattr_t attributes;
+  posix_spawnattr_init(&attributes);
+  sigset_t none;
+  sigemptyset(&none);
+  posix_spawnattr_setsigmask(&attributes, &none);
+  posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETSIGMASK);
   pid_t pid = -1;
-  const int spawned = posix_spawn(&pid, tool.c_str(), &actions, nullptr, argv.data(), environ);
+  const int spawned = posix_spawnp(&pid, tool.c_str(), &actions, &attributes, argv.data(), environ);
+  posix_spawnattr_destroy(&attributes);
   posix_spawn_file_actions_destroy(&actions);
   close(pipe_fds[1]);
   if (spawned != 0) {
@@ -113,6 +125,7 @@ Status calibrate_into_store(const std::filesystem::path& tool, const std::filesy
   }
   // Its progress, line by line.
   FILE* in = fdopen(pipe_fds[0], "r");
+  if (in == nullptr) close(pipe_fds[0]);  // the child then gets SIGPIPE rather than blocking on a full pipe
   char line[1024];
   while (in != nullptr && std::fgets(line, sizeof line, in) != nullptr) {
     std::string l(line);
@@ -123,7 +136,11 @@ Status calibrate_into_store(const std::filesystem::path& tool, const std::filesy
   }
   if (in != nullptr) std::fclose(in);
   int status = 0;
-  waitpid(pid, &status, 0);
+  pid_t waited = -1;
+  do {
+    waited = waitpid(pid, &status, 0);
+  } while (waited < 0 && errno == EINTR);
+  if (waited != pid) return make_error(fmt::format("calibration: waitpid failed: {}", std::strerror(errno)));
   nlohmann::json report = nlohmann::json::object();
   {
     std::ifstream r(out / "report.json");
@@ -142,6 +159,15 @@ Status calibrate_into_store(const std::filesystem::path& tool, const std::filesy
 }
 
 struct TrainingMode::Impl {
+  // Declared first, so destroyed last: the threads below use these until they are joined.
+  SteadyClock clock;
+  std::mutex mutex;
+  std::deque<sense::TouchEvent> touches;        // from the fusion thread
+  std::vector<sense::TouchEvent> active;        // the newest live touches
+  std::vector<patient::PatientEvent> answered;  // from the patient, on the main thread
+  std::map<uint32_t, Nanoseconds> down_at;      // when each live touch came down (the ripple)
+  std::vector<store::EventRecord> unsaved;      // records a failed write keeps for the next step
+  TrainingStats stats;
   sim::Rig* rig = nullptr;
   store::Store* store = nullptr;
   std::string shell;
@@ -152,16 +178,12 @@ struct TrainingMode::Impl {
   std::unique_ptr<patient::WavSink> audio;
   EventBus<patient::PatientEvent> patient_bus;
   std::unique_ptr<patient::Patient> patient;
-  std::unique_ptr<sense::SensingPipeline> pipeline;
-  std::vector<CameraSource*> cameras;
   Latest<render::SceneState> scene;
+  std::vector<CameraSource*> cameras;
+  bool cameras_started = false, ir_on = false, render_failed = false;
+  // Last, so destroyed first.
+  std::unique_ptr<sense::SensingPipeline> pipeline;
   std::unique_ptr<render::RenderLoop> render;
-  SteadyClock clock;
-  std::mutex mutex;
-  std::deque<sense::TouchEvent> touches;        // from the fusion thread
-  std::vector<sense::TouchEvent> active;        // the newest live touches
-  std::vector<patient::PatientEvent> answered;  // from the patient, on the main thread
-  TrainingStats stats;
   bool stopped = false;
 };
 
@@ -170,7 +192,9 @@ TrainingMode::~TrainingMode() { stop(); }
 
 Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, sim::Rig& rig, const LoadedCalibration& calibration, store::Store& store,
                                                           const std::string& shell, const TrainingOptions& options) {
-  auto impl = std::make_unique<Impl>();
+  // The mode exists from the start, so that a failure part way stops what had started.
+  std::unique_ptr<TrainingMode> mode(new TrainingMode(std::make_unique<Impl>()));
+  Impl* impl = mode->impl_.get();
   impl->rig = &rig;
   impl->store = &store;
   impl->shell = shell;
@@ -189,7 +213,7 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, si
   if (!speech) return speech.error();
   impl->speech = std::move(*speech);
   impl->audio = std::make_unique<patient::WavSink>(options.audio_folder);
-  Impl* self = impl.get();
+  Impl* self = impl;
   impl->patient_bus.subscribe([self](const patient::PatientEvent& e) { self->answered.push_back(e); });
   impl->patient = std::make_unique<patient::Patient>(patient::PatientOptions{}, impl->fitted.content, impl->speech.get(),
                                                      options.audio_folder.empty() ? nullptr : impl->audio.get(), &impl->patient_bus);
@@ -203,6 +227,7 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, si
   auto engine = sense::SensingEngine::create(impl->lut, sensing);
   if (!engine) return engine.error();
   if (auto s = set_ir_mode(rig.gpio_lines(), true); !s) return s.error();
+  impl->ir_on = true;
   impl->pipeline = std::make_unique<sense::SensingPipeline>(std::move(*engine), [self] { return self->clock.now(); });
   impl->pipeline->bus().subscribe([self](const sense::FrameSetResult& r) {
     std::lock_guard lock(self->mutex);
@@ -212,6 +237,7 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, si
   });
   impl->cameras = rig.camera_sources();
   if (auto s = start_cameras(impl->cameras); !s) return s.error();
+  impl->cameras_started = true;
   std::vector<sense::SensingPipeline::Grabber> grabbers;
   for (CameraSource* camera : impl->cameras) {
     grabbers.push_back([camera]() -> Result<sense::TimedFrame> {
@@ -249,7 +275,7 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, si
   if (!session) return session.error();
   impl->session = *session;
   logger().info("training mode: session {} on shell '{}', calibration {}", impl->session, shell, calibration.id);
-  return std::unique_ptr<TrainingMode>(new TrainingMode(std::move(impl)));
+  return mode;
 }
 
 Status TrainingMode::step() {
@@ -263,13 +289,16 @@ Status TrainingMode::step() {
   }
   const Nanoseconds now = m.clock.now();
   const char* mode = patient::to_string(m.patient->findings().mode);
-  std::vector<store::EventRecord> records;
+  std::vector<store::EventRecord> records = std::move(m.unsaved);
+  m.unsaved.clear();
   for (const sense::TouchEvent& e : touches) {
     const auto region = static_cast<patient::Region>(e.region);
     const patient::TouchPhase phase = e.phase == sense::TouchPhase::down ? patient::TouchPhase::down
                                       : e.phase == sense::TouchPhase::up ? patient::TouchPhase::up
                                                                          : patient::TouchPhase::move;
     m.patient->touch({e.id, phase, e.timestamp, e.gfx3, region});
+    if (e.phase == sense::TouchPhase::down) m.down_at[e.id] = e.timestamp;
+    if (e.phase == sense::TouchPhase::up) m.down_at.erase(e.id);
     if (e.phase == sense::TouchPhase::move) continue;  // downs and ups are the session's record
     if (e.phase == sense::TouchPhase::down) ++m.stats.touches;
     records.push_back({0, m.session, wall_now(), "touch", patient::region_id(region), mode,
@@ -282,19 +311,28 @@ Status TrainingMode::step() {
     records.push_back({0, m.session, wall_now(), patient::to_string(e.kind), patient::region_id(e.region), mode, {{"text", e.text}, {"reason", e.reason}}});
   }
   m.answered.clear();
-  if (!records.empty()) {
-    if (auto s = m.store->add_events(m.session, records); !s) return s;
-  }
-  // The newest face and touches for the render thread.
+  // The newest face and touches for the render thread, before anything can fail.
   render::SceneState scene;
   scene.weights = m.patient->weights(now);
-  for (const auto& t : active) scene.touches.push_back({t.gfx3, 14, 0.0});
+  for (const auto& t : active) {
+    const auto down = m.down_at.find(t.id);
+    scene.touches.push_back({t.gfx3, 14, down == m.down_at.end() ? 0.0 : static_cast<double>(now - down->second) / 1e9});
+  }
   scene.ripple = true;
   m.scene.set(std::move(scene));
   const render::RenderCounters rc = m.render->counters();
   m.stats.rendered = rc.frames;
   m.stats.late_frames = rc.late;
-  if (!m.render->last_error().empty()) return make_error("render: " + m.render->last_error());
+  if (!m.render->last_error().empty() && !m.render_failed) {
+    m.render_failed = true;  // said once: the render thread has stopped
+    logger().error("render: {}; the projector shows the last frame", m.render->last_error());
+  }
+  if (!records.empty()) {
+    if (auto s = m.store->add_events(m.session, records); !s) {
+      m.unsaved = std::move(records);  // kept for the next step
+      return s;
+    }
+  }
   return {};
 }
 
@@ -302,14 +340,25 @@ void TrainingMode::stop() {
   if (!impl_ || impl_->stopped) return;
   Impl& m = *impl_;
   m.stopped = true;
-  m.render->stop();
-  for (CameraSource* c : m.cameras) c->stop();
-  m.pipeline->stop();
-  const auto latency = m.pipeline->latency();
-  m.stats.latency_p50_ms = latency.p50_ms;
-  m.stats.latency_p99_ms = latency.p99_ms;
-  if (auto s = m.store->end_session(m.session, wall_now()); !s) logger().error("{}", s.error().message);
-  if (auto s = set_ir_mode(m.rig->gpio_lines(), false); !s) logger().error("{}", s.error().message);  // safe levels
+  if (m.render) m.render->stop();
+  if (m.cameras_started) {
+    for (CameraSource* c : m.cameras) c->stop();
+  }
+  if (m.pipeline) {
+    m.pipeline->stop();
+    const auto latency = m.pipeline->latency();
+    m.stats.latency_p50_ms = latency.p50_ms;
+    m.stats.latency_p99_ms = latency.p99_ms;
+  }
+  if (m.session != 0) {
+    if (!m.unsaved.empty()) {
+      if (auto s = m.store->add_events(m.session, m.unsaved); !s) logger().error("{} ({} events lost)", s.error().message, m.unsaved.size());
+    }
+    if (auto s = m.store->end_session(m.session, wall_now()); !s) logger().error("{}", s.error().message);
+  }
+  if (m.ir_on) {
+    if (auto s = set_ir_mode(m.rig->gpio_lines(), false); !s) logger().error("{}", s.error().message);  // safe levels
+  }
   logger().info("training stopped: {} frame sets, {} touches, {} answers, {} frames drawn ({} late), sensing latency p50 {:.1f} ms p99 {:.1f} ms",
                 m.stats.frame_sets, m.stats.touches, m.stats.answers, m.stats.rendered, m.stats.late_frames, m.stats.latency_p50_ms, m.stats.latency_p99_ms);
 }

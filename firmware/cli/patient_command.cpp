@@ -231,7 +231,7 @@ int patient_demo(const DemoOptions& o) {
   cv::Mat ir_bgr;
   cv::cvtColor(ir, ir_bgr, cv::COLOR_GRAY2BGR);
   caption(ir_bgr, fmt::format("IR camera 0: touch {} on the {}", down->id, patient::region_name(static_cast<patient::Region>(down->region))), 0.5);
-  cv::imwrite((out / "touch_1_ir.png").string(), ir_bgr);
+  if (!cv::imwrite((out / "touch_1_ir.png").string(), ir_bgr)) return fail(fmt::format("{}: cannot write", (out / "touch_1_ir.png").string()));
 
   // The face answering, with the touch mask, through the projector and as a camera sees it.
   render::SceneState scene;
@@ -249,7 +249,7 @@ int patient_demo(const DemoOptions& o) {
   cv::Mat seen;
   cv::cvtColor((*rig)->render(0, clock.now(), sequence++), seen, cv::COLOR_GRAY2BGR);
   caption(seen, fmt::format("\"{}\"", answer), 0.55);
-  cv::imwrite((out / "touch_2_answer.png").string(), seen);
+  if (!cv::imwrite((out / "touch_2_answer.png").string(), seen)) return fail(fmt::format("{}: cannot write", (out / "touch_2_answer.png").string()));
 
   // The mode switch: normal to a left facial palsy of 2, blended over half a second.
   patient::Findings f;
@@ -270,12 +270,12 @@ int patient_demo(const DemoOptions& o) {
     cv::Mat small;
     cv::resize((*image)(face & cv::Rect(0, 0, image->cols, image->rows)), small, cv::Size(), 0.4, 0.4, cv::INTER_AREA);
     caption(small, fmt::format("{} ms", k * 120), 0.6);
-    cv::imwrite((out / fmt::format("mode_switch_{}.png", k)).string(), small);
+    if (!cv::imwrite((out / fmt::format("mode_switch_{}.png", k)).string(), small)) return fail(fmt::format("{}: cannot write", out.string()));
     strip.push_back(small);
   }
   cv::Mat sheet;
   cv::hconcat(strip, sheet);
-  cv::imwrite((out / "mode_switch.png").string(), sheet);
+  if (!cv::imwrite((out / "mode_switch.png").string(), sheet)) return fail(fmt::format("{}: cannot write", (out / "mode_switch.png").string()));
   fmt::print("{}\n", nlohmann::json{{"touched_region", patient::region_id(static_cast<patient::Region>(down->region))},
                                     {"answer", answer},
                                     {"audio", audio.last_file().string()},

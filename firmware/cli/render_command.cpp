@@ -225,6 +225,7 @@ int bench_render(const BenchRenderOptions& o) {
     readback.push_back(ms(t2, t3));
     whole.push_back(ms(t1, t3));
   }
+  const std::string renderer_name = context->renderer();
   renderer.reset();  // this thread's context is done; the loops make their own
   context.reset();
 
@@ -267,7 +268,7 @@ int bench_render(const BenchRenderOptions& o) {
   if (!without_readback) return fail(without_readback.error().message);
 
   const ImageSize size = projector.model.size();
-  const nlohmann::json out = {{"renderer", loaded->context ? loaded->context->renderer() : std::string("llvmpipe")},
+  const nlohmann::json out = {{"renderer", renderer_name},
                               {"resolution", fmt::format("{}x{}", size.width, size.height)},
                               {"content", o.content.empty() ? "the default head, fitted to the calibration's surface" : o.content},
                               {"vertices", vertices},

@@ -40,8 +40,8 @@ int store_check(const std::string& dir) {
   for (const std::string& shell : *shells) {
     auto all = (*store)->calibrations(shell);
     if (!all) return fail(all.error().message);
-    int active = 0;
-    for (const auto& c : *all) active += c.status == store::CalibrationStatus::active;
+    int active = 0, retired = 0;
+    for (const auto& c : *all) active += c.status == store::CalibrationStatus::active, retired += c.status == store::CalibrationStatus::retired;
     auto current = (*store)->active_calibration(shell);
     if (!current) return fail(current.error().message);
     nlohmann::json s = {{"calibrations", all->size()}, {"active", active}};
@@ -51,7 +51,8 @@ int store_check(const std::string& dir) {
       s["active_lut"] = blob ? "ok" : blob.error().message;
       ok = ok && static_cast<bool>(blob);
     }
-    ok = ok && active == 1;
+    // Exactly one active, or none yet when nothing was ever activated (only candidates).
+    ok = ok && (active == 1 || (active == 0 && retired == 0));
     out["shells"][shell] = s;
   }
   auto sessions = (*store)->sessions();

@@ -64,7 +64,7 @@ std::vector<std::pair<double, std::string>> run_under_notify(const testing::Temp
     EXPECT_EQ(result.exit_code, 0) << result.err;
   } else {
     // A hung daemon never stops by itself: stop it with `timeout`, as systemd's watchdog would.
-    argv.insert(argv.begin(), {"/usr/bin/timeout", "-s", "KILL", std::to_string(run_for_s + 2)});
+    argv.insert(argv.begin(), {"/usr/bin/timeout", "-s", "KILL", std::to_string(run_for_s + 5)});
     testing::run_program(argv);
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last datagrams
@@ -98,8 +98,10 @@ TEST(Systemd, PingsStopWhenTheMainLoopHangs) {
   }
   ASSERT_GE(ready, 0);
   ASSERT_GT(last_ping, ready);  // it pinged while the loop ran...
-  const double hung_for = 5.0 - last_ping;  // ...and nothing came after the stall, until it was killed at about 5 s
-  EXPECT_GT(hung_for, 2.0) << "last ping at " << last_ping << " s";
+  // ...the loop hangs about 1 s after READY (however long the start took on a loaded
+  // machine), and nothing came after that until it was killed, at 8 s.
+  EXPECT_LT(last_ping - ready, 1.6) << "ready at " << ready << " s, last ping at " << last_ping << " s";
+  EXPECT_GT(8.0 - last_ping, 2.0) << "last ping at " << last_ping << " s";
   for (const auto& [t, m] : messages) EXPECT_EQ(m.find("STOPPING=1"), std::string::npos);  // it never got to stop
 }
 

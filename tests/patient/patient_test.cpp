@@ -160,6 +160,15 @@ TEST(Patient, SwitchingModesBlendsOverHalfASecondAndTheDrooppingFaceStillMoves) 
   EXPECT_GT(mid, 0.1f);
   EXPECT_LT(mid, 0.6f);
   EXPECT_FLOAT_EQ(end, 0.7f);
+  // Switching again part way through a blend starts from where the face is: no jump.
+  {
+    Patient q({}, head(), nullptr, nullptr, nullptr);
+    ASSERT_TRUE(q.set_findings(f, kS));
+    const float before = q.weights(kS + kS / 4).at("droop_L");
+    ASSERT_TRUE(q.set_findings(Findings{}, kS + kS / 4));
+    EXPECT_NEAR(q.weights(kS + kS / 4).at("droop_L"), before, 1e-5f);
+    EXPECT_LT(q.weights(3 * kS).count("droop_L") ? q.weights(3 * kS).at("droop_L") : 0.0f, 1e-5f);
+  }
   // A smile on the drooping face: the left side barely, the right fully.
   ASSERT_TRUE(p.act(Action::happy, 2 * kS));
   const auto smile = p.weights(2 * kS + kS);

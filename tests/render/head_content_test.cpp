@@ -149,6 +149,12 @@ TEST(Gltf, ErrorsNameTheFileAndWhatIsWrong) {
   no_skin.parts.erase(no_skin.parts.begin());
   EXPECT_FALSE(write_head_glb(no_skin, dir / "x.glb"));
   EXPECT_FALSE(std::filesystem::exists(dir / "x.glb"));
+  // Two parts of one name would be ambiguous (which skin?): refused.
+  HeadContent twice = head();
+  twice.parts.push_back(twice.parts.front());
+  auto dup = validate_content(twice);
+  ASSERT_FALSE(dup);
+  EXPECT_NE(dup.error().message.find("two parts"), std::string::npos);
 }
 
 // A "scan": the content's own skin, front part only, moved by a known similarity.

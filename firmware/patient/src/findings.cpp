@@ -47,7 +47,9 @@ Result<Findings> findings_from_json(const nlohmann::json& j, const Findings& bas
       f.ptosis = value.get<bool>();
     } else if (key == "facial_palsy" || key == "sensory" || key == "dysarthria" || key == "best_gaze") {
       if (!value.is_number_integer()) return make_error(fmt::format("findings: {} must be a whole number", key));
-      const int v = value.get<int>();
+      const int64_t wide = value.get<int64_t>();
+      if (wide < -1000 || wide > 1000) return make_error(fmt::format("findings: {} is {}; out of its range", key, wide));
+      const int v = static_cast<int>(wide);
       (key == "facial_palsy" ? f.facial_palsy : key == "sensory" ? f.sensory : key == "dysarthria" ? f.dysarthria : f.best_gaze) = v;
     } else {
       return make_error(fmt::format("findings: unknown key \"{}\"", key));

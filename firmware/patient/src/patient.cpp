@@ -166,7 +166,7 @@ void Patient::publish(const PatientEvent& e) {
 Status Patient::set_findings(const Findings& f, Nanoseconds now) {
   if (auto s = validate_findings(f); !s) return s;
   // A switch during a blend starts from where the face is, not where it was heading.
-  from_ = target_;
+  from_rest_ = resting_now(now);
   target_ = f;
   switched_at_ = now;
   PatientEvent e;
@@ -278,6 +278,15 @@ Status Patient::say_text(const std::string& text, const std::string& name, Nanos
   if (audio_ != nullptr) {
     if (auto s = audio_->play(*u, name); !s) return s;
   }
+  if (speech_now_) {
+    // A line said over another (the instructor's) ends the one before.
+    PatientEvent cut;
+    cut.kind = PatientEvent::Kind::response_finished;
+    cut.t = now;
+    cut.text = speech_now_->utterance.text;
+    cut.reason = "interrupted";
+    publish(cut);
+  }
   speech_now_ = Speaking{std::move(*u), now};
   publish(started);
   return {};
@@ -311,12 +320,17 @@ void Patient::tick(Nanoseconds now) {
   std::erase_if(drags_, [&](const auto& d) { return d.second.released && seconds_between(d.second.released_at, now) > 8 * options_.spring_back_s; });
 }
 
-render::MorphWeights Patient::weights(Nanoseconds now) const {
-  render::MorphWeights w;
-  // The findings at rest, blended from the old to the new over blend_s.
+render::MorphWeights Patient::resting_now(Nanoseconds now) const {
+  // The findings at rest, blended from where the face was to the new findings over blend_s.
   const double blend = switched_at_ < 0 ? 1.0 : smoothstep01(seconds_between(switched_at_, now) / options_.blend_s);
-  add(w, resting_weights(from_), 1 - blend);
+  render::MorphWeights w;
+  add(w, from_rest_, 1 - blend);
   add(w, resting_weights(target_), blend);
+  return w;
+}
+
+render::MorphWeights Patient::weights(Nanoseconds now) const {
+  render::MorphWeights w = resting_now(now);
   // Actions: attack, hold, release.
   for (const Expression& x : expressions_) {
     const double t = seconds_between(x.start, now), hold = action_info(x.action).hold_s;

@@ -24,6 +24,7 @@ std::mutex& espeak_mutex() {
   static std::mutex m;
   return m;
 }
+int g_sample_rate = 22050;  // espeak_Initialize's answer
 
 // What the synthesis callback collects.
 struct Collect {
@@ -66,6 +67,7 @@ Result<std::unique_ptr<Speech>> Speech::create(const std::string& voice) {
     tried = true;
     rate = espeak_Initialize(AUDIO_OUTPUT_SYNCHRONOUS, 200, nullptr, espeakINITIALIZE_PHONEME_EVENTS | espeakINITIALIZE_DONT_EXIT);
     if (rate <= 0) error = "speech: espeak_Initialize failed (is espeak-ng-data installed?)";
+    if (rate > 0) g_sample_rate = rate;
     espeak_SetSynthCallback(on_synth);
   }
   if (!error.empty()) return make_error(error);
@@ -78,7 +80,7 @@ Result<Utterance> Speech::synthesize(const std::string& text, const SpeechStyle&
   std::lock_guard lock(espeak_mutex());
   Utterance u;
   u.text = text;
-  u.sample_rate = 22050;
+  u.sample_rate = g_sample_rate;
   Collect collect{&u.pcm, &u.phonemes};
   espeak_SetParameter(espeakRATE, std::clamp(style.rate_wpm, espeakRATE_MINIMUM, espeakRATE_MAXIMUM), 0);
   espeak_SetParameter(espeakPITCH, std::clamp(style.pitch, 0, 100), 0);

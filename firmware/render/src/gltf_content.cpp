@@ -37,14 +37,24 @@ struct Reader {
     if (tinygltf::GetNumComponentsInType(static_cast<uint32_t>(a.type)) != components) {
       return fail(fmt::format("{}: {} components per element, expected {}", what, tinygltf::GetNumComponentsInType(static_cast<uint32_t>(a.type)), components));
     }
-    std::vector<float> out(a.count * static_cast<size_t>(components), 0.0f);
-    if (a.bufferView < 0) return out;  // all zeros, as the spec says
-    const tinygltf::BufferView& v = model.bufferViews[static_cast<size_t>(a.bufferView)];
-    const tinygltf::Buffer& b = model.buffers[static_cast<size_t>(v.buffer)];
     const size_t element = sizeof(float) * static_cast<size_t>(components);
+    if (a.bufferView < 0) {
+      if (a.count > (1u << 26)) return fail(fmt::format("{}: accessor {} has {} elements", what, index, a.count));
+      return std::vector<float>(a.count * static_cast<size_t>(components), 0.0f);  // all zeros, as the spec says
+    }
+    if (static_cast<size_t>(a.bufferView) >= model.bufferViews.size()) return fail(fmt::format("{}: buffer view {} does not exist", what, a.bufferView));
+    const tinygltf::BufferView& v = model.bufferViews[static_cast<size_t>(a.bufferView)];
+    if (v.buffer < 0 || static_cast<size_t>(v.buffer) >= model.buffers.size()) return fail(fmt::format("{}: buffer {} does not exist", what, v.buffer));
+    const tinygltf::Buffer& b = model.buffers[static_cast<size_t>(v.buffer)];
     const size_t stride = v.byteStride != 0 ? v.byteStride : element;
+    if (stride < element) return fail(fmt::format("{}: a stride of {} bytes is shorter than an element", what, stride));
     const size_t start = v.byteOffset + a.byteOffset;
-    if (a.count > 0 && start + stride * (a.count - 1) + element > b.data.size()) return fail(fmt::format("{}: accessor {} runs past its buffer", what, index));
+    // Checked before anything is allocated, and without overflow: every element must lie
+    // inside the buffer.
+    if (a.count > 0 && (start > b.data.size() || b.data.size() - start < element || (a.count - 1) > (b.data.size() - start - element) / stride)) {
+      return fail(fmt::format("{}: accessor {} runs past its buffer", what, index));
+    }
+    std::vector<float> out(a.count * static_cast<size_t>(components), 0.0f);
     for (size_t i = 0; i < a.count; ++i) std::memcpy(&out[i * components], b.data.data() + start + i * stride, element);
     return out;
   }
@@ -56,12 +66,18 @@ struct Reader {
                      : a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ? 2
                      : a.componentType == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT   ? 4
                                                                                  : 0;
-    if (size == 0 || a.bufferView < 0) return fail(fmt::format("{}: indices are not unsigned integers in a buffer", what));
+    if (size == 0 || a.bufferView < 0 || static_cast<size_t>(a.bufferView) >= model.bufferViews.size()) {
+      return fail(fmt::format("{}: indices are not unsigned integers in a buffer", what));
+    }
     const tinygltf::BufferView& v = model.bufferViews[static_cast<size_t>(a.bufferView)];
+    if (v.buffer < 0 || static_cast<size_t>(v.buffer) >= model.buffers.size()) return fail(fmt::format("{}: buffer {} does not exist", what, v.buffer));
     const tinygltf::Buffer& b = model.buffers[static_cast<size_t>(v.buffer)];
-    const size_t stride = v.byteStride != 0 ? v.byteStride : static_cast<size_t>(size);
+    const auto element = static_cast<size_t>(size);
+    const size_t stride = v.byteStride != 0 ? v.byteStride : element;
     const size_t start = v.byteOffset + a.byteOffset;
-    if (a.count > 0 && start + stride * (a.count - 1) + static_cast<size_t>(size) > b.data.size()) return fail(fmt::format("{}: indices run past their buffer", what));
+    if (stride < element || (a.count > 0 && (start > b.data.size() || b.data.size() - start < element || (a.count - 1) > (b.data.size() - start - element) / stride))) {
+      return fail(fmt::format("{}: indices run past their buffer", what));
+    }
     std::vector<uint32_t> out(a.count);
     for (size_t i = 0; i < a.count; ++i) {
       const unsigned char* p = b.data.data() + start + i * stride;
@@ -265,8 +281,11 @@ Result<HeadContent> read_head_glb(const std::filesystem::path& file) {
   const Reader reader{model, file.string()};
   HeadContent content;
   bool centre = false, nose = false;
+  std::vector<char> on_path(model.nodes.size(), 0);  // a node that is its own ancestor is a cycle, not a tree
   std::function<Status(int, const Eigen::Affine3f&)> visit = [&](int index, const Eigen::Affine3f& parent) -> Status {
     if (index < 0 || static_cast<size_t>(index) >= model.nodes.size()) return reader.fail(fmt::format("node {} does not exist", index));
+    if (on_path[static_cast<size_t>(index)]) return reader.fail(fmt::format("node {} is its own ancestor", index));
+    on_path[static_cast<size_t>(index)] = 1;
     const tinygltf::Node& node = model.nodes[static_cast<size_t>(index)];
     const Eigen::Affine3f world = parent * node_transform(node);
     if (node.name == kLandmarkCentre) { content.landmarks.centre = world.translation(); centre = true; }
@@ -286,11 +305,13 @@ Result<HeadContent> read_head_glb(const std::filesystem::path& file) {
     for (int child : node.children) {
       if (auto s = visit(child, world); !s) return s;
     }
+    on_path[static_cast<size_t>(index)] = 0;
     return {};
   };
   std::vector<int> roots;
   if (!model.scenes.empty()) {
-    roots = model.scenes[static_cast<size_t>(std::max(0, model.defaultScene))].nodes;
+    const int scene = model.defaultScene >= 0 && static_cast<size_t>(model.defaultScene) < model.scenes.size() ? model.defaultScene : 0;
+    roots = model.scenes[static_cast<size_t>(scene)].nodes;
   } else {
     for (size_t i = 0; i < model.nodes.size(); ++i) roots.push_back(static_cast<int>(i));
   }

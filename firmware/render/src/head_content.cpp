@@ -41,7 +41,9 @@ std::vector<Eigen::Vector3f> morphed_positions(const ContentPart& part, const Mo
 
 Status validate_content(const HeadContent& content) {
   bool skin = false;
+  std::set<std::string> seen;
   for (const ContentPart& p : content.parts) {
+    if (!seen.insert(p.name).second) return make_error(fmt::format("content: two parts are named \"{}\"; join them into one", p.name));
     if (p.name == kSkinPart) skin = true;
     if (p.positions.empty() || p.triangles.empty()) return make_error(fmt::format("content: part \"{}\" has no triangles", p.name));
     if (p.uvs.size() != p.positions.size()) {

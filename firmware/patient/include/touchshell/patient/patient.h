@@ -116,13 +116,15 @@ class Patient {
     Nanoseconds start = 0;
   };
   void publish(const PatientEvent& e);
+  render::MorphWeights resting_now(Nanoseconds now) const;
   std::optional<Drag> start_drag(const TouchInput& t) const;
 
   PatientOptions options_;
   Speech* speech_;
   AudioSink* audio_;
   EventBus<PatientEvent>* events_;
-  Findings from_, target_;
+  render::MorphWeights from_rest_;  // the face at rest when the findings last changed
+  Findings target_;
   Nanoseconds switched_at_ = -1;
   std::map<uint32_t, Drag> drags_;
   std::map<Region, Nanoseconds> last_named_;
