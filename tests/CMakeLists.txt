@@ -2,9 +2,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(touchshell_test_support STATIC support/test_support.cpp)
+add_library(touchshell_test_support STATIC support/test_support.cpp support/golden_image.cpp)
 target_include_directories(touchshell_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}/support")
-target_link_libraries(touchshell_test_support PUBLIC GTest::gtest touchshell_warnings)
+target_link_libraries(touchshell_test_support PUBLIC GTest::gtest touchshell_warnings opencv_core PRIVATE opencv_imgproc opencv_imgcodecs)
 target_compile_definitions(touchshell_test_support PRIVATE
   TOUCHSHELL_SHARED_DIR="${TOUCHSHELL_SHARED_DIR}"
   TOUCHSHELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

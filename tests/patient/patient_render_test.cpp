@@ -6,6 +6,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "golden_image.h"
 #include "test_support.h"
 #include "touchshell/core/board.h"
 #include "touchshell/patient/patient.h"
@@ -83,33 +84,6 @@ cv::Rect face_box(double x0, double x1, double y0, double y1) {
   return cv::Rect(box) & cv::Rect(0, 0, 480, 270);
 }
 
-double mean_difference(const cv::Mat& a, const cv::Mat& b, const cv::Rect& box) {
-  cv::Mat d;
-  cv::absdiff(a(box), b(box), d);
-  const cv::Scalar m = cv::mean(d);
-  return (m[0] + m[1] + m[2]) / 3;
-}
-
-// As tests/render/head_render_test.cpp: stored in tests/patient/golden, remade with
-// TOUCHSHELL_UPDATE_GOLDEN=1; mean difference under 1.5 levels, under 0.5 % of pixels off by
-// more than 48 (there: why).
-void expect_matches_golden(const std::string& name, const cv::Mat& image) {
-  const std::filesystem::path file = testing::source_dir() / "tests/patient/golden" / (name + ".png");
-  if (const char* update = std::getenv("TOUCHSHELL_UPDATE_GOLDEN"); update != nullptr && std::string(update) == "1") {
-    std::filesystem::create_directories(file.parent_path());
-    ASSERT_TRUE(cv::imwrite(file.string(), image));
-    return;
-  }
-  const cv::Mat golden = cv::imread(file.string(), cv::IMREAD_COLOR);
-  ASSERT_FALSE(golden.empty()) << file << " is missing (make it with TOUCHSHELL_UPDATE_GOLDEN=1)";
-  ASSERT_EQ(golden.size(), image.size());
-  cv::Mat d, grey;
-  cv::absdiff(golden, image, d);
-  cv::cvtColor(d, grey, cv::COLOR_BGR2GRAY);
-  EXPECT_LT(cv::mean(grey)[0], 1.5) << name;
-  EXPECT_LT(static_cast<double>(cv::countNonZero(grey > 48)) / static_cast<double>(grey.total()), 0.005) << name;
-}
-
 TEST(PatientFace, PalsyTwoOnTheLeftChangesTheLeftLowerFaceAndSparesTheForehead) {
   Patient patient({}, fixture().fitted.content, nullptr, nullptr, nullptr);
   const cv::Mat normal = draw(patient.weights(0));
@@ -119,15 +93,15 @@ TEST(PatientFace, PalsyTwoOnTheLeftChangesTheLeftLowerFaceAndSparesTheForehead) 
   f.facial_palsy = 2;
   ASSERT_TRUE(patient.set_findings(f, kS));
   const cv::Mat palsy = draw(patient.weights(3 * kS));  // the blend is over
-  expect_matches_golden("normal", normal);
-  expect_matches_golden("palsy2_left", palsy);
+  testing::expect_matches_golden(testing::source_dir() / "tests/patient/golden/normal.png", normal);
+  testing::expect_matches_golden(testing::source_dir() / "tests/patient/golden/palsy2_left.png", palsy);
   const render::FaceLayout& L = render::default_face_layout();
   const cv::Rect left_lower = face_box(5, 60, L.mouth_y - 30, L.mouth_y + 15), right_lower = face_box(-60, -5, L.mouth_y - 30, L.mouth_y + 15);
   const cv::Rect forehead = face_box(-60, 60, 25, 70);
   ASSERT_GT(left_lower.area(), 100);
-  EXPECT_GT(mean_difference(palsy, normal, left_lower), 2.0);
-  EXPECT_GT(mean_difference(palsy, normal, left_lower), 3 * mean_difference(palsy, normal, right_lower));
-  EXPECT_LT(mean_difference(palsy, normal, forehead), 0.05);  // a central palsy spares the forehead
+  EXPECT_GT(testing::mean_difference(palsy, normal, left_lower), 2.0);
+  EXPECT_GT(testing::mean_difference(palsy, normal, left_lower), 3 * testing::mean_difference(palsy, normal, right_lower));
+  EXPECT_LT(testing::mean_difference(palsy, normal, forehead), 0.05);  // a central palsy spares the forehead
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "golden_image.h"
 #include "test_support.h"
 #include "touchshell/core/board.h"
 #include "touchshell/render/content_fit.h"
@@ -88,42 +89,11 @@ cv::Rect face_box(double x0, double x1, double y0, double y1) {
   return {};
 }
 
-double mean_difference(const cv::Mat& a, const cv::Mat& b, const cv::Rect& box) {
-  cv::Mat d;
-  cv::absdiff(a(box), b(box), d);
-  const cv::Scalar m = cv::mean(d);
-  return (m[0] + m[1] + m[2]) / 3;
-}
-
-// Golden images: tests/render/golden/<pose>.png, remade with TOUCHSHELL_UPDATE_GOLDEN=1.
-// Tolerance: llvmpipe is deterministic, so on this Mesa the image is the same to the bit; a
-// different Mesa or GPU may round texture filtering and triangle edges differently, which
-// moves edges by up to a pixel, a quarter pixel here. So: the mean difference under 1.5 grey
-// levels, and under 0.5 % of pixels off by more than 48 levels. A feature moved by a couple
-// of millimetres (a lid, a lip, an iris) changes far more than that.
-void expect_matches_golden(const std::string& pose, const cv::Mat& image) {
-  const std::filesystem::path file = testing::source_dir() / "tests/render/golden" / (pose + ".png");
-  if (const char* update = std::getenv("TOUCHSHELL_UPDATE_GOLDEN"); update != nullptr && std::string(update) == "1") {
-    std::filesystem::create_directories(file.parent_path());
-    ASSERT_TRUE(cv::imwrite(file.string(), image));
-    return;
-  }
-  const cv::Mat golden = cv::imread(file.string(), cv::IMREAD_COLOR);
-  ASSERT_FALSE(golden.empty()) << file << " is missing (make it with TOUCHSHELL_UPDATE_GOLDEN=1)";
-  ASSERT_EQ(golden.size(), image.size());
-  cv::Mat d, grey;
-  cv::absdiff(golden, image, d);
-  cv::cvtColor(d, grey, cv::COLOR_BGR2GRAY);
-  const double mean = cv::mean(grey)[0];
-  const double far = static_cast<double>(cv::countNonZero(grey > 48)) / static_cast<double>(grey.total());
-  EXPECT_LT(mean, 1.5) << pose;
-  EXPECT_LT(far, 0.005) << pose;
-  if (mean >= 1.5 || far >= 0.005) cv::imwrite((std::filesystem::temp_directory_path() / (pose + "-actual.png")).string(), image);
-}
-
+// Golden images in tests/render/golden, a quarter of the projector's size; the tolerance and
+// how to remake them: tests/support/golden_image.h.
 TEST(HeadGolden, PosesMatchTheirGoldenImages) {
   for (const char* pose : {"neutral", "lips_spread", "eyes_closed", "gaze_left", "gaze_right", "droop_left"}) {
-    expect_matches_golden(pose, render_pose(pose));
+    testing::expect_matches_golden(testing::source_dir() / "tests/render/golden" / (std::string(pose) + ".png"), render_pose(pose));
   }
 }
 
@@ -138,8 +108,8 @@ TEST(HeadRender, EachPoseChangesItsOwnPartOfTheFace) {
   ASSERT_GT(left_eye.area(), 20);
 
   const cv::Mat lips = render_pose("lips_spread");
-  EXPECT_GT(mean_difference(lips, neutral, mouth), 8.0);
-  EXPECT_LT(mean_difference(lips, neutral, forehead), 0.01);
+  EXPECT_GT(testing::mean_difference(lips, neutral, mouth), 8.0);
+  EXPECT_LT(testing::mean_difference(lips, neutral, forehead), 0.01);
   // Teeth show: bright pixels appear in the mouth.
   cv::Mat lips_grey, neutral_grey;
   cv::cvtColor(lips(mouth), lips_grey, cv::COLOR_BGR2GRAY);
@@ -175,8 +145,8 @@ TEST(HeadRender, EachPoseChangesItsOwnPartOfTheFace) {
   const cv::Mat droop = render_pose("droop_left");
   const cv::Rect patient_left = left_lower.x < right_lower.x ? left_lower : right_lower;
   EXPECT_LT(left_lower.x, right_lower.x) << "the patient's left is on the image's left";
-  EXPECT_GT(mean_difference(droop, neutral, patient_left), 3 * mean_difference(droop, neutral, right_lower));
-  EXPECT_LT(mean_difference(droop, neutral, forehead), 0.01);
+  EXPECT_GT(testing::mean_difference(droop, neutral, patient_left), 3 * testing::mean_difference(droop, neutral, right_lower));
+  EXPECT_LT(testing::mean_difference(droop, neutral, forehead), 0.01);
 }
 
 TEST(Scene, TouchMaskAndRippleDrawOverTheFace) {
