@@ -79,7 +79,7 @@ Result<CalibratedPatient> load_calibrated_patient(const Board& board, const std:
   if (!projector) return make_error(projector.error().message + " (run touchshell calibrate first)");
   auto surface = read_mesh(dir / "surface.ply");
   if (!surface) return surface.error();
-  Result<render::HeadContent> content = content_file.empty() ? Result<render::HeadContent>(render::generate_default_head()) : render::read_head_glb(content_file);
+  auto content = render::load_head_content(content_file);
   if (!content) return content.error();
   auto fitted = render::fit_to_surface(*content, *surface, render::face_frame_from_projector(projector->projector_from_gfx3));
   if (!fitted) return fitted.error();
@@ -134,11 +134,6 @@ struct DemoOptions {
 
 constexpr Nanoseconds kMs = 1'000'000, kFrame = 16'666'667;
 
-std::vector<cv::Mat> render_set(const sim::Rig& rig, Nanoseconds t, uint64_t sequence) {
-  std::vector<cv::Mat> frames(rig.camera_count());
-  for (size_t c = 0; c < frames.size(); ++c) frames[c] = rig.render(c, t, sequence);
-  return frames;
-}
 
 void caption(cv::Mat& image, const std::string& text, double scale) {
   const int thickness = std::max(1, static_cast<int>(2 * scale));
@@ -186,7 +181,7 @@ int patient_demo(const DemoOptions& o) {
   clock.sleep_until(clock.now() + 200 * kMs);
   std::vector<std::vector<cv::Mat>> background((*rig)->camera_count());
   for (int k = 0; k < sense::SensingOptions{}.background_frames; ++k) {
-    const auto set = render_set(**rig, clock.now() + k * kFrame, sequence++);
+    const auto set = sim::render_frame_set(**rig, clock.now() + k * kFrame, sequence++);
     for (size_t c = 0; c < set.size(); ++c) background[c].push_back(set[c]);
   }
   if (auto s = engine->learn_background(background); !s) return fail(s.error().message);
@@ -214,7 +209,7 @@ int patient_demo(const DemoOptions& o) {
   cv::Mat ir;
   for (int k = 0; k < 3 && !down; ++k) {
     const Nanoseconds t = t0 + 100 * kMs + k * kFrame;
-    const auto set = render_set(**rig, t, sequence++);
+    const auto set = sim::render_frame_set(**rig, t, sequence++);
     ir = set[0];
     auto r = engine->process(set, t);
     if (!r) return fail(r.error().message);

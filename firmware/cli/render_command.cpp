@@ -66,8 +66,7 @@ Result<CalibratedRenderer> load_calibrated_renderer(const std::filesystem::path&
 // The head content (a .glb, or the default head made here), fitted to the calibration's
 // surface and uploaded to the renderer.
 Result<render::FitReport> load_head(CalibratedRenderer& c, const std::string& content_file) {
-  Result<render::HeadContent> content = content_file.empty() ? Result<render::HeadContent>(render::generate_default_head())
-                                                             : render::read_head_glb(content_file);
+  auto content = render::load_head_content(content_file);
   if (!content) return content.error();
   auto fitted = render::fit_to_surface(*content, c.surface, render::face_frame_from_projector(c.projector.projector_from_gfx3));
   if (!fitted) return fitted.error();
@@ -194,7 +193,7 @@ int bench_render(const BenchRenderOptions& o) {
   if (!loaded) return fail(loaded.error().message);
   auto& [projector, surface, context, renderer] = *loaded;
   const auto started = std::chrono::steady_clock::now();
-  Result<render::HeadContent> content = o.content.empty() ? Result<render::HeadContent>(render::generate_default_head()) : render::read_head_glb(o.content);
+  auto content = render::load_head_content(o.content);
   if (!content) return fail(content.error().message);
   auto fitted = render::fit_to_surface(*content, surface, render::face_frame_from_projector(projector.projector_from_gfx3));
   if (!fitted) return fail(fitted.error().message);
@@ -339,7 +338,7 @@ int content_generate(const ContentOptions& o) {
 // The content fitted to the calibration's surface, written as .glb in GFX3 (for a look in
 // Blender), with the fit's figures.
 int content_fit(const ContentOptions& o) {
-  Result<render::HeadContent> content = o.content.empty() ? Result<render::HeadContent>(render::generate_default_head()) : render::read_head_glb(o.content);
+  auto content = render::load_head_content(o.content);
   if (!content) return fail(content.error().message);
   const std::filesystem::path dir(o.calibration);
   auto projector = calib::read_projector(dir / "calibration.json");

@@ -23,11 +23,6 @@ namespace {
 
 constexpr Nanoseconds kMs = 1'000'000, kFrame = 16'666'667;
 
-std::vector<cv::Mat> render_set(const sim::Rig& rig, Nanoseconds t, uint64_t sequence) {
-  std::vector<cv::Mat> frames(rig.camera_count());
-  for (size_t c = 0; c < frames.size(); ++c) frames[c] = rig.render(c, t, sequence);
-  return frames;
-}
 
 struct Chain {
   SteppedClock clock;
@@ -72,7 +67,7 @@ Chain& chain() {
     x->clock.sleep_until(x->clock.now() + 200 * kMs);
     std::vector<std::vector<cv::Mat>> frames(x->rig->camera_count());
     for (int k = 0; k < sense::SensingOptions{}.background_frames; ++k) {
-      const auto set = render_set(*x->rig, x->clock.now() + k * kFrame, x->sequence++);
+      const auto set = sim::render_frame_set(*x->rig, x->clock.now() + k * kFrame, x->sequence++);
       for (size_t cam = 0; cam < set.size(); ++cam) frames[cam].push_back(set[cam]);
     }
     if (auto s = x->engine->learn_background(frames); !s) throw std::runtime_error(s.error().message);
@@ -98,7 +93,7 @@ std::optional<Felt> touch_at(const Eigen::Vector2d& pro2, uint64_t seed) {
   Felt felt;
   for (int k = 0; k < 2; ++k) {
     const Nanoseconds t = t0 + 100 * kMs + k * kFrame;
-    auto r = c.engine->process(render_set(*c.rig, t, c.sequence++), t);
+    auto r = c.engine->process(sim::render_frame_set(*c.rig, t, c.sequence++), t);
     if (!r) throw std::runtime_error(r.error().message);
     for (const auto& e : r->events) {
       if (e.phase == sense::TouchPhase::down) felt.downs.push_back(e);

@@ -31,13 +31,6 @@ constexpr int kEdgeMarginPx = 40;           // targets keep this far (about 6 mm
 constexpr float kFingertipSpacingMm = 15;   // the least distance between two fingertips of a hand
 
 // Camera frames at time t, one thread per camera (the rig's render is const and thread-safe).
-std::vector<cv::Mat> render_set(const sim::Rig& rig, Nanoseconds t, uint64_t sequence) {
-  std::vector<cv::Mat> frames(rig.camera_count());
-  std::vector<std::thread> threads;
-  for (size_t c = 0; c < frames.size(); ++c) threads.emplace_back([&, c] { frames[c] = rig.render(c, t, sequence); });
-  for (auto& th : threads) th.join();
-  return frames;
-}
 
 int cameras_seeing(const ProjectorSample& s) {
   return static_cast<int>(std::count_if(s.cam2.begin(), s.cam2.end(), [](const auto& c) { return c.has_value(); }));
@@ -165,7 +158,7 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
   {
     std::vector<std::vector<cv::Mat>> frames(rig.camera_count());
     for (int k = 0; k < options.sensing.background_frames; ++k) {
-      const auto set = render_set(rig, clock.now() + k * kFrame, sequence++);
+      const auto set = sim::render_frame_set(rig, clock.now() + k * kFrame, sequence++);
       for (size_t c = 0; c < set.size(); ++c) frames[c].push_back(set[c]);
     }
     if (auto s = engine->learn_background(frames); !s) return s.error();
@@ -208,7 +201,7 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
     std::optional<sense::FrameSetResult> last;
     for (int k = 0; k < 2; ++k) {
       const Nanoseconds t = t0 + 100 * kMs + k * kFrame;
-      auto r = engine->process(render_set(rig, t, sequence++), t);
+      auto r = engine->process(sim::render_frame_set(rig, t, sequence++), t);
       if (!r) return r.error();
       last = std::move(*r);
     }
@@ -284,7 +277,7 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
       engine->reset_tracking();
       for (int k = 0; k < 2; ++k) {
         const Nanoseconds t = t0 + 50 * kMs + k * kFrame;
-        auto r = engine->process(render_set(rig, t, sequence++), t);
+        auto r = engine->process(sim::render_frame_set(rig, t, sequence++), t);
         if (!r) return r.error();
         ++frames;
         false_frames += !r->fusion.touches.empty();
@@ -375,7 +368,7 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
     const int frames = static_cast<int>(options.drag_s / 1.0 * 60);
     for (int k = 0; k <= frames; ++k) {
       const Nanoseconds t = t0 + k * kFrame;
-      auto r = sense_through_pipeline(render_set(rig, t, sequence++));
+      auto r = sense_through_pipeline(sim::render_frame_set(rig, t, sequence++));
       if (!r) return r.error();
       const auto actors = truth.actors_at(t);
       std::vector<bool> used(r->active.size(), false);
@@ -410,7 +403,7 @@ Result<TouchEvalResult> evaluate_touch(sim::Rig& rig, std::shared_ptr<const Look
     // Hands off: the tracks end before the next trial.
     if (auto st = rig.set_scenario(sim::Scenario{}, clock.now()); !st) return st.error();
     for (int k = 0; k < options.sensing.tracking.frames_to_up + 1; ++k) {
-      auto r = sense_through_pipeline(render_set(rig, clock.now() + (k + 1) * kFrame, sequence++));
+      auto r = sense_through_pipeline(sim::render_frame_set(rig, clock.now() + (k + 1) * kFrame, sequence++));
       if (!r) return r.error();
     }
     clock.sleep_until(t0 + static_cast<Nanoseconds>((options.drag_s + 0.5) * 1e9));

@@ -12,6 +12,7 @@
 
 #include "touchshell/core/atomic_file.h"
 #include "touchshell/core/log.h"
+#include "touchshell/render/head_generator.h"
 
 namespace touchshell::render {
 namespace {
@@ -323,6 +324,11 @@ Result<HeadContent> read_head_glb(const std::filesystem::path& file) {
   }
   if (auto s = validate_content(content); !s) return reader.fail(s.error().message);
   return content;
+}
+
+Result<HeadContent> load_head_content(const std::filesystem::path& file) {
+  if (file.empty()) return generate_default_head();
+  return read_head_glb(file);
 }
 
 Status write_head_glb(const HeadContent& content, const std::filesystem::path& file) {

@@ -12,6 +12,7 @@
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 #include <random>
+#include <thread>
 
 #include "touchshell/core/log.h"
 #include "touchshell/core/ray_caster.h"
@@ -829,6 +830,14 @@ Result<std::unique_ptr<Rig>> Rig::create(const Board& board, Clock& clock) {
   auto rig = std::make_unique<RigImpl>(board, clock);
   if (auto status = rig->build(); !status) return status.error();
   return std::unique_ptr<Rig>(std::move(rig));
+}
+
+std::vector<cv::Mat> render_frame_set(const Rig& rig, Nanoseconds t, uint64_t sequence) {
+  std::vector<cv::Mat> frames(rig.camera_count());
+  std::vector<std::thread> threads;
+  for (size_t c = 0; c < frames.size(); ++c) threads.emplace_back([&, c] { frames[c] = rig.render(c, t, sequence); });
+  for (auto& th : threads) th.join();
+  return frames;
 }
 
 }  // namespace touchshell::sim

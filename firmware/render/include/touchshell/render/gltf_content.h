@@ -17,6 +17,9 @@ namespace touchshell::render {
 
 Result<HeadContent> read_head_glb(const std::filesystem::path& file);
 
+// The head from `file`, or the generated default head when `file` is empty.
+Result<HeadContent> load_head_content(const std::filesystem::path& file);
+
 // Written atomically; textures as embedded PNG.
 Status write_head_glb(const HeadContent& content, const std::filesystem::path& file);
 

@@ -58,4 +58,8 @@ class Rig {
   virtual const Truth& truth() const = 0;
 };
 
+// Every camera's frame at time t (Rig::render), one thread per camera: a frame set as
+// sensing takes it, for tests, evaluation and demonstrations.
+std::vector<cv::Mat> render_frame_set(const Rig& rig, Nanoseconds t, uint64_t sequence);
+
 }  // namespace touchshell::sim
