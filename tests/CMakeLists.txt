@@ -9,6 +9,11 @@ target_compile_definitions(touchshell_test_support PRIVATE
   TOUCHSHELL_SHARED_DIR="${TOUCHSHELL_SHARED_DIR}"
   TOUCHSHELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# The default head on the sim board's true shell, drawn: shared by render_tests and
+# patient_tests (their golden images).
+add_library(touchshell_true_head_scene STATIC support/true_head_scene.cpp)
+target_link_libraries(touchshell_true_head_scene PUBLIC touchshell_test_support touchshell_render touchshell_sim opencv_imgproc touchshell_warnings)
+
 # touchshell_test(<name> SOURCES ... LIBS ...): one gtest program, each test case its own
 # ctest test.
 function(touchshell_test name)
@@ -70,12 +75,12 @@ add_test(NAME layers.truth_is_unreachable_from_calib_and_sense
 touchshell_test(render_tests
   SOURCES render/projector_renderer_test.cpp render/render_loop_test.cpp render/display_mode_test.cpp render/kms_output_test.cpp
           render/head_content_test.cpp render/head_render_test.cpp
-  LIBS touchshell_render touchshell_eval opencv_imgproc opencv_imgcodecs PkgConfig::LIBDRM)
+  LIBS touchshell_render touchshell_eval touchshell_true_head_scene opencv_imgproc opencv_imgcodecs PkgConfig::LIBDRM)
 
 touchshell_test(patient_tests
   SOURCES patient/regions_test.cpp patient/findings_test.cpp patient/speech_test.cpp patient/patient_test.cpp patient/patient_chain_test.cpp
           patient/patient_render_test.cpp
-  LIBS touchshell_patient touchshell_render touchshell_sense touchshell_sim touchshell_eval touchshell_devices opencv_imgproc opencv_imgcodecs)
+  LIBS touchshell_patient touchshell_render touchshell_sense touchshell_sim touchshell_eval touchshell_devices touchshell_true_head_scene opencv_imgproc opencv_imgcodecs)
 
 touchshell_test(store_tests
   SOURCES store/store_test.cpp

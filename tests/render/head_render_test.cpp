@@ -3,91 +3,22 @@
 // board's true ones, so these pictures do not depend on a calibration.
 #include <gtest/gtest.h>
 
-#include <cstdlib>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "golden_image.h"
 #include "test_support.h"
-#include "touchshell/core/board.h"
-#include "touchshell/render/content_fit.h"
-#include "touchshell/render/gl_context.h"
 #include "touchshell/render/head_generator.h"
-#include "touchshell/render/projector_renderer.h"
 #include "touchshell/render/scene.h"
-#include "touchshell/sim/rig.h"
+#include "true_head_scene.h"
 
 namespace touchshell::render {
 namespace {
 
-struct Fixture {
-  std::unique_ptr<GlContext> context;
-  VirtualProjector projector;
-  FittedHead fitted;
-  std::unique_ptr<ProjectorRenderer> renderer;
-};
+using testing::face_box_quarter;
 
-Fixture& fixture() {
-  static Fixture f = [] {
-    Fixture x;
-    auto context = GlContext::create_offscreen();
-    if (!context) throw std::runtime_error(context.error().message);
-    x.context = std::move(*context);
-    auto board = load_board(testing::source_dir() / "board/sim");
-    if (!board) throw std::runtime_error(board.error().message);
-    SteppedClock clock;
-    auto rig = sim::Rig::create(*board, clock);
-    if (!rig) throw std::runtime_error(rig.error().message);
-    const sim::Truth& truth = (*rig)->truth();
-    x.projector.model = truth.projector().model;
-    x.projector.projector_from_gfx3 = truth.projector().projector_from_rig * truth.gfx3_from_rig().inverse();
-    const TriangleMesh shell = transformed(truth.surface_rig(), 1.0, truth.gfx3_from_rig());
-    auto fitted = fit_to_surface(generate_default_head(), shell, face_frame_from_projector(x.projector.projector_from_gfx3));
-    if (!fitted) throw std::runtime_error(fitted.error().message);
-    x.fitted = std::move(*fitted);
-    auto renderer = ProjectorRenderer::create(x.projector);
-    if (!renderer) throw std::runtime_error(renderer.error().message);
-    x.renderer = std::move(*renderer);
-    if (auto s = x.renderer->set_content(x.fitted.content); !s) throw std::runtime_error(s.error().message);
-    return x;
-  }();
-  return f;
-}
+testing::TrueHeadScene& fixture() { return testing::true_head_scene(); }
 
-// The projector image of a pose, as stored: a quarter of the projector's size each way.
-cv::Mat render_pose(const std::string& pose) {
-  Fixture& f = fixture();
-  SceneState scene;
-  scene.weights = *named_pose(pose);
-  if (auto s = draw_scene(*f.renderer, scene); !s) throw std::runtime_error(s.error().message);
-  auto image = f.renderer->read_back();
-  if (!image) throw std::runtime_error(image.error().message);
-  cv::Mat small;
-  cv::resize(*image, small, cv::Size(), 0.25, 0.25, cv::INTER_AREA);
-  return small;
-}
-
-// The box of the quarter-size image that holds the skin within a face-coordinate box.
-cv::Rect face_box(double x0, double x1, double y0, double y1) {
-  Fixture& f = fixture();
-  const FaceLayout& L = default_face_layout();
-  for (const ContentPart& p : f.fitted.content.parts) {
-    if (p.name != kSkinPart) continue;
-    cv::Rect2d box;
-    bool any = false;
-    for (size_t i = 0; i < p.positions.size(); ++i) {
-      const double x = L.x_min + p.uvs[i].x() * (L.x_max - L.x_min), y = L.y_max - p.uvs[i].y() * (L.y_max - L.y_min);
-      if (x < x0 || x > x1 || y < y0 || y > y1) continue;
-      const auto px = f.projector.model.project(f.projector.projector_from_gfx3 * p.positions[i].cast<double>());
-      if (!px) continue;
-      const cv::Rect2d r(px->x() / 4, px->y() / 4, 1, 1);
-      box = any ? (box | r) : r;
-      any = true;
-    }
-    if (any) return cv::Rect(box) & cv::Rect(0, 0, 480, 270);
-  }
-  return {};
-}
+cv::Mat render_pose(const std::string& pose) { return testing::draw_face_quarter(*named_pose(pose)); }
 
 // Golden images in tests/render/golden, a quarter of the projector's size; the tolerance and
 // how to remake them: tests/support/golden_image.h.
@@ -101,9 +32,9 @@ TEST(HeadGolden, PosesMatchTheirGoldenImages) {
 TEST(HeadRender, EachPoseChangesItsOwnPartOfTheFace) {
   const FaceLayout& L = default_face_layout();
   const cv::Mat neutral = render_pose("neutral");
-  const cv::Rect mouth = face_box(-30, 30, L.mouth_y - 12, L.mouth_y + 12), forehead = face_box(-40, 40, 30, 60);
-  const cv::Rect left_eye = face_box(L.eye_x - 14, L.eye_x + 14, -7, 7), right_eye = face_box(-L.eye_x - 14, -L.eye_x + 14, -7, 7);
-  const cv::Rect left_lower = face_box(10, 55, L.mouth_y - 25, L.mouth_y + 10), right_lower = face_box(-55, -10, L.mouth_y - 25, L.mouth_y + 10);
+  const cv::Rect mouth = face_box_quarter(-30, 30, L.mouth_y - 12, L.mouth_y + 12), forehead = face_box_quarter(-40, 40, 30, 60);
+  const cv::Rect left_eye = face_box_quarter(L.eye_x - 14, L.eye_x + 14, -7, 7), right_eye = face_box_quarter(-L.eye_x - 14, -L.eye_x + 14, -7, 7);
+  const cv::Rect left_lower = face_box_quarter(10, 55, L.mouth_y - 25, L.mouth_y + 10), right_lower = face_box_quarter(-55, -10, L.mouth_y - 25, L.mouth_y + 10);
   ASSERT_GT(mouth.area(), 50);
   ASSERT_GT(left_eye.area(), 20);
 
@@ -150,7 +81,7 @@ TEST(HeadRender, EachPoseChangesItsOwnPartOfTheFace) {
 }
 
 TEST(Scene, TouchMaskAndRippleDrawOverTheFace) {
-  Fixture& f = fixture();
+  testing::TrueHeadScene& f = fixture();
   SceneState scene;
   const Eigen::Vector3f nose = f.fitted.content.landmarks.nose_tip;
   const auto px = f.projector.model.project(f.projector.projector_from_gfx3 * nose.cast<double>());
@@ -177,7 +108,7 @@ TEST(Scene, TouchMaskAndRippleDrawOverTheFace) {
 }
 
 TEST(Scene, CalibrationNeededAndTargetScreens) {
-  Fixture& f = fixture();
+  testing::TrueHeadScene& f = fixture();
   SceneState scene;
   scene.screen = Screen::calibration_needed;
   scene.reason = "The lookup table on disk is damaged.";
@@ -198,7 +129,7 @@ TEST(Scene, CalibrationNeededAndTargetScreens) {
 }
 
 TEST(Scene, DrawStepShowsTheNewestStateAndCalibrationNeededBeforeAny) {
-  Fixture& f = fixture();
+  testing::TrueHeadScene& f = fixture();
   Latest<SceneState> latest;
   DrawStep step = scene_draw_step(latest, "waiting for the first frame");
   ASSERT_TRUE(step(*f.renderer, {}));
