@@ -28,6 +28,7 @@ add_subdirectory(firmware/render)
 add_subdirectory(firmware/patient)
 add_subdirectory(firmware/eval)
 add_subdirectory(firmware/store)
+add_subdirectory(firmware/web)
 add_subdirectory(firmware/app)
 add_subdirectory(firmware/cli)
 

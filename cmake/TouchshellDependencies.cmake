@@ -20,4 +20,5 @@ pkg_check_modules(LIBDRM REQUIRED IMPORTED_TARGET libdrm)  # rendering: KMS mode
 pkg_check_modules(ESPEAK_NG REQUIRED IMPORTED_TARGET espeak-ng)  # the patient's voice
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)  # sd_notify: READY, WATCHDOG
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3>=3.35)  # the store (partial indexes, upserts)
-pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)      # blobs' hashes; later the instructor's password
+pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)      # blobs' hashes, the instructor's password
+pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)  # the web API

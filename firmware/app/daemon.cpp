@@ -20,6 +20,16 @@
 #include "touchshell/app/button.h"
 #include "touchshell/app/notify.h"
 #include "touchshell/app/training.h"
+#include "touchshell/app/accuracy_test.h"
+#include "touchshell/patient/patient.h"
+#include "touchshell/web/request.h"
+#include "touchshell/web/server.h"
+#include "touchshell/web/settings.h"
+#include <deque>
+#include <mutex>
+#include <random>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include "touchshell/render/scene.h"
 #include "touchshell/store/store.h"
 #include "touchshell/devices/ir_mode.h"
@@ -50,7 +60,9 @@ sigset_t stop_signals() {
 struct CaptureCounters {
   std::vector<std::atomic<uint64_t>> frames;
   std::vector<std::atomic<uint64_t>> dropped;
-  explicit CaptureCounters(size_t n) : frames(n), dropped(n) {}
+  std::vector<std::atomic<uint64_t>> frames_total;
+  std::vector<uint64_t> frames_reported;  // the main loop's
+  explicit CaptureCounters(size_t n) : frames(n), dropped(n), frames_total(n), frames_reported(n, 0) {}
 };
 
 // Runs the simulated rig's cameras at their real rate, one capture thread per camera (the
@@ -66,16 +78,39 @@ class SimulatedDevices {
   }
 
   sim::Rig& rig() { return *rig_; }
+  // The last picture show() put on the projector.
+  cv::Mat picture() const {
+    std::lock_guard lock(picture_mutex_);
+    return picture_;
+  }
 
   // Without training: the cameras run at their rate anyway, counted (the health report).
   void start() {
     set_ir(true);
     counters_ = std::make_unique<CaptureCounters>(rig_->camera_count());
     window_start_ = std::chrono::steady_clock::now();
+    health_start_ = window_start_;
     for (size_t i = 0; i < rig_->camera_count(); ++i) {
       threads_.emplace_back([this, i] { capture(i); });
     }
   }
+
+  // Frames a second per camera since the last call (the status), while the cameras run
+  // without training.
+  std::vector<CameraHealth> health() {
+    std::vector<CameraHealth> out;
+    if (!counters_) return out;
+    const auto now = std::chrono::steady_clock::now();
+    const double seconds = std::max(1e-3, std::chrono::duration<double>(now - health_start_).count());
+    health_start_ = now;
+    for (size_t i = 0; i < rig_->camera_count(); ++i) {
+      const uint64_t total = counters_->frames_total[i].load();
+      out.push_back({rig_->camera(i).name(), static_cast<double>(total - counters_->frames_reported[i]) / seconds, total});
+      counters_->frames_reported[i] = total;
+    }
+    return out;
+  }
+  bool running() const { return counters_ != nullptr; }
 
   // Called from the main loop every few seconds.
   // The frame rates since the cameras started or the last report.
@@ -91,13 +126,22 @@ class SimulatedDevices {
     }
   }
 
-  ~SimulatedDevices() {
+  ~SimulatedDevices() { stop_cameras(); }
+  // Stops the capture threads (training or a calibration takes the cameras).
+  void stop_cameras() {
     stop_ = true;
     for (auto& t : threads_) t.join();
+    threads_.clear();
+    counters_.reset();
+    stop_ = false;
     set_ir(false);  // safe levels: light off, filters out
   }
   // The projector's picture (the calibration-needed screen).
   void show(const cv::Mat& bgr) {
+    {
+      std::lock_guard lock(picture_mutex_);
+      picture_ = bgr.clone();
+    }
     cv::Mat grey;
     cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
     if (auto s = rig_->projector().show(grey); !s) logger().error("{}", s.error().message);
@@ -125,6 +169,7 @@ class SimulatedDevices {
         return;
       }
       counters_->frames[i]++;
+      counters_->frames_total[i]++;
       if (frame->sequence > expected) counters_->dropped[i] += frame->sequence - expected;
       expected = frame->sequence + 1;
     }
@@ -134,10 +179,797 @@ class SimulatedDevices {
   SteadyClock clock_;
   std::unique_ptr<sim::Rig> rig_;
   std::unique_ptr<CaptureCounters> counters_;
-  std::chrono::steady_clock::time_point window_start_;
+  std::chrono::steady_clock::time_point window_start_, health_start_;
   std::vector<std::thread> threads_;
   std::atomic<bool> stop_{false};
+  mutable std::mutex picture_mutex_;
+  cv::Mat picture_;
 };
+
+// Main-loop work the web server's threads ask for: each task runs on the main loop, which
+// owns the devices, training and the store's calibrations; the asking thread waits.
+class MainLoopTasks {
+ public:
+  // Runs `f` on the main loop and returns its value, or rethrows what it threw. 503 when the
+  // daemon is stopping or the loop does not get to it within 5 s.
+  nlohmann::json run(std::function<nlohmann::json()> f) {
+    auto task = std::make_shared<std::packaged_task<nlohmann::json()>>(std::move(f));
+    auto done = task->get_future();
+    {
+      std::lock_guard lock(mutex_);
+      if (stopping_) throw web::ApiError{503, "the appliance is stopping"};
+      tasks_.push_back(task);
+    }
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    while (done.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready) {
+      if (stopping_ || std::chrono::steady_clock::now() > deadline) throw web::ApiError{503, "the appliance is busy or stopping; try again"};
+    }
+    return done.get();
+  }
+  // On the main loop.
+  void drain() {
+    std::deque<std::shared_ptr<std::packaged_task<nlohmann::json()>>> tasks;
+    {
+      std::lock_guard lock(mutex_);
+      tasks.swap(tasks_);
+    }
+    for (auto& t : tasks) (*t)();
+  }
+  void stop() {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+    tasks_.clear();  // their waiters see stopping_
+  }
+
+ private:
+  std::mutex mutex_;
+  std::deque<std::shared_ptr<std::packaged_task<nlohmann::json()>>> tasks_;
+  std::atomic<bool> stopping_{false};
+};
+
+// A picture for the panel, encoded at most `fps` times a second.
+class JpegCache {
+ public:
+  std::optional<std::string> get(const cv::Mat& newest_if_due, double fps, int quality, const std::function<cv::Mat()>& source) {
+    (void)newest_if_due;
+    std::lock_guard lock(mutex_);
+    const auto now = std::chrono::steady_clock::now();
+    if (jpeg_.empty() || now - at_ >= std::chrono::duration<double>(1.0 / std::max(0.1, fps))) {
+      cv::Mat picture = source();
+      if (!picture.empty()) {
+        std::vector<uchar> bytes;
+        if (cv::imencode(".jpg", picture, bytes, {cv::IMWRITE_JPEG_QUALITY, quality})) {
+          jpeg_.assign(bytes.begin(), bytes.end());
+          at_ = now;
+        }
+      }
+    }
+    if (jpeg_.empty()) return std::nullopt;
+    return jpeg_;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::string jpeg_;
+  std::chrono::steady_clock::time_point at_;
+};
+
+// A camera delivers when it keeps up with a quarter of the best camera's rate (and at least
+// one frame a second): on a loaded machine every camera slows down together, while an
+// unplugged one stops alone.
+bool camera_delivers(const std::vector<CameraHealth>& health, size_t i) {
+  double best = 0;
+  for (const auto& h : health) best = std::max(best, h.fps);
+  return i < health.size() && health[i].fps >= std::max(1.0, 0.25 * best);
+}
+
+std::string camera_problems(const std::vector<CameraHealth>& health) {
+  std::string out;
+  for (size_t i = 0; i < health.size(); ++i) {
+    if (!camera_delivers(health, i)) out += fmt::format("{}camera {} delivers {:.1f} fps", out.empty() ? "" : "; ", health[i].name, health[i].fps);
+  }
+  return out;
+}
+
+std::optional<CalibrationProgressLine> parse_line(const std::string& line) { return parse_calibration_progress(line); }
+
+nlohmann::json event_json(const store::EventRecord& r) {
+  nlohmann::json j = r.detail.is_object() ? r.detail : nlohmann::json::object();
+  j["region"] = r.region;
+  j["mode"] = r.mode;
+  j["t_s"] = static_cast<double>(r.t) / 1e9;
+  if (r.kind == "touch" && j.contains("pro2") && j["pro2"].is_array() && j["pro2"].size() == 2) {
+    j["u"] = j["pro2"][0];
+    j["v"] = j["pro2"][1];
+  }
+  return j;
+}
+
+// The daemon: the state machine of DESIGN.md §5 on the main loop, and the web panel's
+// Appliance.
+class Daemon final : public web::Appliance {
+ public:
+  Daemon(const DaemonOptions& options, Board board, std::unique_ptr<store::Store> store, std::optional<sim::Scenario> scenario,
+         std::filesystem::path state)
+      : options_(options), board_(std::move(board)), store_(std::move(store)), scenario_(std::move(scenario)), state_(std::move(state)),
+        shell_(board_.name), systemd_(SystemdNotifier::from_environment()), started_(std::chrono::steady_clock::now()) {
+    if (board_.audio.backend == AudioBackend::wav) {
+      audio_folder_ = board_.audio.device.empty() ? state_ / "audio" : std::filesystem::path(board_.audio.device);
+    }
+    load_settings();
+  }
+
+  int run();
+
+  // web::Appliance
+  nlohmann::json status() override {
+    std::lock_guard lock(status_mutex_);
+    nlohmann::json s = status_;
+    s["uptime_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+    return s;
+  }
+  std::string shell() override { return shell_; }
+  bool simulated() override { return board_.sim.has_value(); }
+
+  nlohmann::json set_findings(const nlohmann::json& request) override {
+    return tasks_.run([&]() -> nlohmann::json {
+      auto findings = patient::findings_from_json(request, findings_);
+      if (!findings) throw web::ApiError{422, findings.error().message, first_word(findings.error().message)};
+      if (!training_) throw web::ApiError{409, fmt::format("the patient is not running (the appliance is {})", state_name())};
+      if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
+      if (auto s = training_->set_findings(*findings); !s) throw web::ApiError{422, s.error().message};
+      findings_ = *findings;
+      const nlohmann::json j = patient::to_json(findings_);
+      hub_.publish("findings", j);
+      logger().info("findings from the panel: {}", j.dump());
+      return j;
+    });
+  }
+  nlohmann::json responses() override {
+    nlohmann::json actions = nlohmann::json::array();
+    for (const char* a : {"happy", "surprise", "contempt", "anger", "close_eyes", "pupil_dilation", "brow_raise", "tongue_out"}) actions.push_back(a);
+    nlohmann::json lines = nlohmann::json::array();
+    for (const auto& [id, text] : patient::default_lines().named) lines.push_back({{"id", id}, {"text", text}});
+    return {{"actions", actions}, {"lines", lines}};
+  }
+  void respond(const std::string& action, const std::string& line) override {
+    tasks_.run([&]() -> nlohmann::json {
+      if (!training_) throw web::ApiError{409, fmt::format("the patient is not running (the appliance is {})", state_name())};
+      if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
+      if (!action.empty() && !patient::action_from_string(action)) throw web::ApiError{422, fmt::format("no action '{}' (GET /api/responses lists them)", action), "action"};
+      if (!line.empty() && !patient::default_lines().named.contains(line)) throw web::ApiError{422, fmt::format("no line '{}' (GET /api/responses lists them)", line), "line"};
+      const Status s = action.empty() ? training_->respond_line(line) : training_->respond_action(action);
+      if (!s) throw web::ApiError{409, s.error().message};
+      return nullptr;
+    });
+  }
+  std::optional<std::string> latest_speech_wav() override {
+    std::lock_guard lock(speech_mutex_);
+    return speech_wav_;
+  }
+
+  void start_calibration() override {
+    tasks_.run([&]() -> nlohmann::json {
+      if (calibrating_.valid()) throw web::ApiError{409, "a calibration is already running"};
+      if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
+      if (!board_.sim) throw web::ApiError{409, "calibrating on the real devices is not built yet (only sim boards calibrate)"};
+      logger().info("recalibration requested from the panel");
+      begin_recalibration("panel");
+      return nullptr;
+    });
+  }
+  nlohmann::json calibration_progress() override {
+    std::lock_guard lock(progress_mutex_);
+    return progress_;
+  }
+  nlohmann::json activate_calibration(std::optional<int64_t> id) override {
+    return tasks_.run([&]() -> nlohmann::json {
+      if (calibrating_.valid()) throw web::ApiError{409, "a calibration is running; wait for it to end"};
+      if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
+      const Status s = id ? store_->activate_calibration(*id) : store_->roll_back(shell_);
+      if (!s) throw web::ApiError{409, s.error().message};
+      auto [decision, loaded] = decide();
+      const int64_t active = loaded ? loaded->id : 0;
+      if (!training_ || !calibration_ || calibration_->id != active) {
+        logger().info("calibration {} made active from the panel; training restarts on it", active);
+        if (training_) training_->stop();
+        training_.reset();
+        decision_ = decision;
+        calibration_ = std::move(loaded);
+        if (!enter()) throw web::ApiError{500, "the appliance could not restart; see its log"};
+      }
+      return {{"active", active}};
+    });
+  }
+
+  void start_accuracy_test(int targets, double aim_noise_mm) override {
+    tasks_.run([&]() -> nlohmann::json {
+      if (!training_ || !calibration_) throw web::ApiError{409, fmt::format("the accuracy test needs training mode (the appliance is {})", state_name())};
+      if (accuracy_) throw web::ApiError{409, "an accuracy test is already running"};
+      auto list = accuracy_targets(*calibration_->lut, targets);
+      if (list.empty()) throw web::ApiError{409, "the calibration covers no projector pixel that two cameras see"};
+      accuracy_noise_mm_ = aim_noise_mm;
+      accuracy_started_ = wall_now_ns();
+      accuracy_.emplace(std::move(list), rig_now());
+      logger().info("accuracy test: {} targets", accuracy_->total());
+      show_accuracy_target();
+      publish_accuracy();
+      return nullptr;
+    });
+  }
+  void stop_accuracy_test() override {
+    tasks_.run([&]() -> nlohmann::json {
+      if (!accuracy_) throw web::ApiError{409, "no accuracy test is running"};
+      accuracy_->stop();
+      finish_accuracy_test();
+      return nullptr;
+    });
+  }
+  nlohmann::json accuracy_test() override {
+    std::lock_guard lock(accuracy_mutex_);
+    return accuracy_json_;
+  }
+
+  std::optional<std::string> jpeg(web::Picture picture, int index) override {
+    const double fps = preview_fps_.load();
+    const int quality = jpeg_quality_.load();
+    if (picture == web::Picture::projector) {
+      return projector_jpeg_.get({}, fps, quality, [this] {
+        std::lock_guard lock(pictures_mutex_);
+        return training_view_ ? training_view_->projector_picture() : (simulated_view_ ? simulated_view_->picture() : cv::Mat());
+      });
+    }
+    if (index < 0 || static_cast<size_t>(index) >= board_.cameras.size()) return std::nullopt;
+    return camera_jpegs_[static_cast<size_t>(index)].get({}, fps, quality, [this, index] {
+      std::lock_guard lock(pictures_mutex_);
+      return training_view_ ? training_view_->camera_picture(static_cast<size_t>(index)) : cv::Mat();
+    });
+  }
+
+  void sim_finger(const std::vector<web::FingerPoint>& points, bool hover) override {
+    tasks_.run([&]() -> nlohmann::json {
+      if (!simulated_ || !training_) throw web::ApiError{409, fmt::format("the sim finger needs training mode (the appliance is {})", state_name())};
+      if (accuracy_) throw web::ApiError{409, "an accuracy test is running; its finger is busy"};
+      if (auto s = simulated_->rig().set_scenario(finger_scenario(points, hover), rig_now() + 50'000'000); !s) {
+        throw web::ApiError{422, s.error().message, "points"};
+      }
+      return nullptr;
+    });
+  }
+
+  void settings_changed(const nlohmann::json& values) override { apply_settings(values); }
+
+ private:
+  static std::string first_word(const std::string& message) {
+    // findings_from_json's errors start with the key ("facial_palsy: ...").
+    const auto end = message.find_first_of(": ");
+    return message.substr(0, end);
+  }
+  static Nanoseconds wall_now_ns() {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+  }
+  Nanoseconds rig_now() { return simulated_ ? simulated_->rig().clock().now() : SteadyClock().now(); }
+
+  void load_settings() {
+    auto stored = store_->setting("panel.settings");
+    apply_settings(web::settings_with_defaults(stored && *stored ? **stored : nlohmann::json::object()));
+  }
+  void apply_settings(const nlohmann::json& values) {
+    preview_fps_ = values.value("preview_fps", 4.0);
+    jpeg_quality_ = values.value("jpeg_quality", 80);
+    blend_s_ = values.value("blend_s", 0.5);
+  }
+
+  std::pair<BootDecision, Result<LoadedCalibration>> decide() {
+    auto active = store_->active_calibration(shell_);
+    auto loaded = load_active_calibration(*store_, board_, shell_);
+    const bool has_active = active && *active;
+    BootDecision d = decide_boot(has_active, loaded ? Status{} : Status(loaded.error()), board_.sim.has_value() && options_.first_boot_calibration);
+    return {d, std::move(loaded)};
+  }
+
+  std::string state_name() const {
+    if (calibrating_.valid()) return "calibrating";
+    if (accuracy_) return "accuracy_test";
+    if (training_) return degraded_.empty() ? "training" : "degraded";
+    if (decision_.state == BootState::calibration_needed && entered_) return "calibration_needed";
+    return "booting";
+  }
+  std::string state_reason() const {
+    const std::string s = state_name();
+    if (s == "calibration_needed") return decision_.reason;
+    if (s == "degraded") return degraded_;
+    if (s == "calibrating") return calibration_reason_;
+    return "";
+  }
+
+  void show(const cv::Mat& picture) {
+    if (simulated_) simulated_->show(picture);
+  }
+
+  // Calibrating: off the main loop, in a child process, while the loop keeps the watchdog fed.
+  void start_calibration_child() {
+    const std::filesystem::path out = state_ / "calibrations" / fmt::format("{}", std::chrono::system_clock::now().time_since_epoch().count());
+    {
+      std::lock_guard lock(progress_mutex_);
+      progress_ = {{"running", true}, {"percent", 0}, {"step", "starting"}, {"result", nullptr}};
+    }
+    hub_.publish("progress", {{"percent", 0}, {"step", "starting"}});
+    calibrating_ = std::async(std::launch::async, [this, out] {
+      std::string last_step;
+      int last_percent = -1;
+      return calibrate_into_store(find_tool(), board_.source_file, out, *store_, shell_, [&](const std::string& line) {
+        const auto p = parse_line(line);
+        if (!p) {
+          logger().info("calibration: {}", line);
+          return;
+        }
+        const int percent = static_cast<int>(p->percent);
+        if (percent == last_percent && p->step == last_step) return;
+        if (p->step != last_step) {
+          logger().info("calibration: {:.0f}% {}", p->percent, p->step);
+          systemd_.status(fmt::format("calibrating: {:.0f}% {}", p->percent, p->step));
+        }
+        last_percent = percent;
+        last_step = p->step;
+        {
+          std::lock_guard lock(progress_mutex_);
+          progress_["percent"] = percent;
+          progress_["step"] = p->step;
+        }
+        hub_.publish("progress", {{"percent", percent}, {"step", p->step}});
+      });
+    });
+  }
+
+  // The cameras and the projector are the calibration's now: training pauses, and resumes
+  // on the new calibration if it passes, on the old one if not.
+  void begin_recalibration(const std::string& by) {
+    systemd_.status("recalibrating (" + by + ")");
+    calibration_reason_ = "recalibration requested from the " + by;
+    stop_training();
+    if (simulated_) {
+      simulated_->stop_cameras();
+      show(render::status_picture(board_.projectors.front().resolution, "Recalibrating", "Please keep your hands off the head.",
+                                  "This takes about half a minute; the patient comes back after."));
+    }
+    start_calibration_child();
+    publish_state();
+  }
+
+  void stop_training() {
+    if (accuracy_) {
+      accuracy_->stop();
+      finish_accuracy_test();
+    }
+    {
+      std::lock_guard lock(pictures_mutex_);
+      training_view_ = nullptr;
+    }
+    if (training_) training_->stop();
+    training_.reset();
+  }
+
+  // Enters the state boot decided (or the calibration ended in).
+  bool enter() {
+    entered_ = true;
+    degraded_.clear();
+    if (!board_.sim) {
+      systemd_.ready("running; the real device backends are not built yet");
+      publish_state();
+      return true;
+    }
+    if (!simulated_) {
+      auto opened = SimulatedDevices::open(board_);
+      if (!opened) {
+        logger().error("the simulated rig cannot start: {}", opened.error().message);
+        return false;
+      }
+      simulated_ = std::move(*opened);
+      std::lock_guard lock(pictures_mutex_);
+      simulated_view_ = simulated_.get();
+    }
+    if (decision_.state == BootState::training && calibration_) {
+      simulated_->stop_cameras();  // training's threads read them now
+      TrainingOptions training_options;
+      training_options.scenario = scenario_;
+      scenario_.reset();  // played once
+      training_options.audio_folder = audio_folder_;
+      training_options.blend_s = blend_s_.load();
+      training_options.on_event = [this](const store::EventRecord& r) { on_training_event(r); };
+      auto started = TrainingMode::start(board_, simulated_->rig(), *calibration_, *store_, shell_, training_options);
+      if (started) {
+        training_ = std::move(*started);
+        if (findings_ != patient::Findings{}) {
+          if (auto s = training_->set_findings(findings_); !s) logger().error("{}", s.error().message);
+        }
+        {
+          std::lock_guard lock(pictures_mutex_);
+          training_view_ = training_.get();
+        }
+        systemd_.ready(fmt::format("training on shell '{}' with calibration {}", shell_, calibration_->id));
+        publish_state();
+        return true;
+      }
+      decision_ = {BootState::calibration_needed, "training could not start: " + started.error().message};
+      logger().error("{}", decision_.reason);
+    }
+    show(render::calibration_needed_picture(board_.projectors.front().resolution, decision_.reason));
+    if (!simulated_->running()) simulated_->start();
+    logger().warn("calibration needed: {}", decision_.reason);
+    systemd_.ready("calibration needed: " + decision_.reason);
+    publish_state();
+    return true;
+  }
+
+  void on_training_event(const store::EventRecord& r) {
+    nlohmann::json j = event_json(r);
+    if (r.kind == "response_started" && training_) {
+      if (auto speech = training_->latest_speech()) {
+        std::lock_guard lock(speech_mutex_);
+        speech_wav_ = std::move(speech->second);
+      }
+    }
+    hub_.publish(r.kind, j);
+  }
+
+  void publish_state() {
+    const std::string s = state_name(), reason = state_reason();
+    if (s == published_state_ && reason == published_reason_) return;
+    published_state_ = s;
+    published_reason_ = reason;
+    hub_.publish("state", {{"state", s}, {"reason", reason}});
+    refresh_status();
+  }
+
+  // The status snapshot the web reads, rebuilt a few times a second on the main loop.
+  void refresh_status() {
+    nlohmann::json s;
+    s["state"] = state_name();
+    s["reason"] = state_reason();
+    s["board"] = board_.name;
+    s["sim"] = board_.sim.has_value();
+    s["shell"] = shell_;
+    s["findings"] = patient::to_json(findings_);
+    s["cameras"] = nlohmann::json::array();
+    for (size_t i = 0; i < board_.cameras.size(); ++i) {
+      const CameraHealth* h = i < health_.size() ? &health_[i] : nullptr;
+      const double fps = h ? h->fps : 0;
+      s["cameras"].push_back({{"name", board_.cameras[i].name}, {"fps", fps}, {"nominal_fps", board_.cameras[i].fps},
+                              {"healthy", h != nullptr && camera_delivers(health_, i)}});
+    }
+    if (!board_.projectors.empty()) {
+      const auto& p = board_.projectors.front();
+      s["projector"] = {{"name", p.name}, {"width", p.resolution.width}, {"height", p.resolution.height}, {"refresh_hz", p.refresh_hz}};
+    }
+    s["calibration"] = nullptr;
+    if (calibration_) {
+      auto active = store_->active_calibration(shell_);
+      if (active && *active) {
+        nlohmann::json metrics = nlohmann::json::object();
+        for (const auto& [k, v] : (*active)->metrics.items()) {
+          if (v.is_primitive()) metrics[k] = v;  // the headline numbers; GET /api/calibrations has it all
+        }
+        s["calibration"] = {{"id", (*active)->id}, {"age_s", static_cast<double>(wall_now_ns() - (*active)->created) / 1e9}, {"metrics", metrics}};
+      }
+    }
+    s["calibrating"] = calibration_progress();
+    {
+      std::lock_guard lock(accuracy_mutex_);
+      s["accuracy"] = {{"running", accuracy_json_.value("running", false)}, {"done", accuracy_json_.value("done", 0)}, {"total", accuracy_json_.value("total", 0)}};
+    }
+    if (training_) {
+      const TrainingStats t = training_->stats();
+      s["training"] = {{"frame_sets", t.frame_sets}, {"touches", t.touches}, {"answers", t.answers}, {"frames_drawn", t.rendered}, {"late_frames", t.late_frames}};
+      s["speaking"] = training_->speaking();
+    } else {
+      s["training"] = nullptr;
+      s["speaking"] = false;
+    }
+    std::lock_guard lock(status_mutex_);
+    status_ = std::move(s);
+  }
+
+  // The accuracy test, on the main loop.
+  void show_accuracy_target() {
+    const AccuracyTarget* target = accuracy_ ? accuracy_->current() : nullptr;
+    training_->show_target(target ? std::optional<Eigen::Vector2d>(target->pro2) : std::nullopt);
+    if (!target || !simulated_) return;  // on hardware a person touches it
+    // The sim finger lands on the target (missing it by the aim noise), holds, and lifts.
+    Eigen::Vector2d aim = target->pro2;
+    if (accuracy_noise_mm_ > 0 && target->mm_per_px > 0) {
+      std::normal_distribution<double> noise(0, accuracy_noise_mm_ / target->mm_per_px);
+      aim += Eigen::Vector2d(noise(accuracy_rng_), noise(accuracy_rng_));
+    }
+    sim::Scenario scenario;
+    sim::Actor finger;
+    finger.name = "accuracy-test";
+    finger.keys = {{0.0, sim::Pro2Target{aim}, 20.0}, {0.3, std::nullopt, 0.0}, {0.9, std::nullopt, 0.0}, {1.1, std::nullopt, 20.0}};
+    scenario.actors.push_back(finger);
+    if (auto s = simulated_->rig().set_scenario(scenario, accuracy_->current_since() + 200'000'000); !s) logger().error("accuracy test: {}", s.error().message);
+  }
+
+  void publish_accuracy() {
+    nlohmann::json results = nlohmann::json::array();
+    for (const auto& r : accuracy_->results()) results.push_back(r.to_json());
+    nlohmann::json j{{"running", !accuracy_->done()}, {"done", accuracy_->results().size()}, {"total", accuracy_->total()},
+                     {"results", results}, {"summary", accuracy_summary(accuracy_->results())}, {"run_id", nullptr}};
+    if (const AccuracyTarget* t = accuracy_->current()) j["current"] = {t->pro2.x(), t->pro2.y()};
+    std::lock_guard lock(accuracy_mutex_);
+    accuracy_json_ = std::move(j);
+  }
+
+  void step_accuracy_test() {
+    for (const ProbeTouch& p : training_->take_probe_touches()) accuracy_->touched(p.t, p.pro2, p.gfx3);
+    if (accuracy_->advance(rig_now())) {
+      const AccuracyResult& r = accuracy_->results().back();
+      hub_.publish("accuracy", r.to_json());
+      logger().info("accuracy test: target {}/{} {}", accuracy_->results().size(), accuracy_->total(),
+                    r.missed ? std::string("missed") : fmt::format("{:.2f} mm ({:.1f} px)", r.error_mm, r.error_px));
+      if (accuracy_->done()) {
+        finish_accuracy_test();
+        return;
+      }
+      show_accuracy_target();
+      publish_accuracy();
+    }
+  }
+
+  void finish_accuracy_test() {
+    publish_accuracy();
+    if (training_) training_->show_target(std::nullopt);
+    nlohmann::json run;
+    {
+      std::lock_guard lock(accuracy_mutex_);
+      accuracy_json_["running"] = false;
+      run = {{"results", accuracy_json_["results"]}, {"summary", accuracy_json_["summary"]}, {"stopped_early", accuracy_json_["done"] != accuracy_json_["total"]}};
+    }
+    auto id = store_->add_accuracy_run(calibration_ ? std::optional<int64_t>(calibration_->id) : std::nullopt, accuracy_started_, run);
+    if (!id) {
+      logger().error("accuracy test: {}", id.error().message);
+    } else {
+      std::lock_guard lock(accuracy_mutex_);
+      accuracy_json_["run_id"] = *id;
+    }
+    logger().info("accuracy test done: {}", run["summary"].dump());
+    hub_.publish("accuracy_done", accuracy_test());
+    accuracy_.reset();
+    publish_state();
+  }
+
+  // The sim finger's path for the panel's virtual finger: down onto the first point, along
+  // the rest, up after the last (at least 0.3 s on the shell, so that sensing sees it).
+  static sim::Scenario finger_scenario(const std::vector<web::FingerPoint>& points, bool hover) {
+    const double on = hover ? 10.0 : 0.0, off = 25.0, land_s = 0.15;
+    sim::Actor finger;
+    finger.name = "panel";
+    finger.keys.push_back({0.0, sim::Pro2Target{Eigen::Vector2d(points.front().u, points.front().v)}, off});
+    for (const auto& p : points) finger.keys.push_back({land_s + p.t_s, sim::Pro2Target{Eigen::Vector2d(p.u, p.v)}, on});
+    const double last = land_s + std::max(points.back().t_s, 0.3);
+    if (last > finger.keys.back().t_s) finger.keys.push_back({last, std::nullopt, on});
+    finger.keys.push_back({last + land_s, std::nullopt, off});
+    sim::Scenario scenario;
+    scenario.actors.push_back(std::move(finger));
+    return scenario;
+  }
+
+  DaemonOptions options_;
+  Board board_;
+  std::unique_ptr<store::Store> store_;
+  std::optional<sim::Scenario> scenario_;
+  std::filesystem::path state_, audio_folder_;
+  std::string shell_;
+  SystemdNotifier systemd_;
+  std::chrono::steady_clock::time_point started_;
+
+  BootDecision decision_;
+  Result<LoadedCalibration> calibration_ = make_error("not loaded yet");
+  bool entered_ = false;
+  std::string degraded_, calibration_reason_;
+  patient::Findings findings_;
+  std::unique_ptr<SimulatedDevices> simulated_;
+  std::unique_ptr<TrainingMode> training_;
+  std::future<Status> calibrating_;
+  std::vector<CameraHealth> health_;
+
+  // Shared with the web's threads.
+  MainLoopTasks tasks_;
+  web::EventHub hub_;
+  std::mutex status_mutex_;
+  nlohmann::json status_ = nlohmann::json{{"state", "booting"}, {"reason", ""}};
+  std::mutex progress_mutex_;
+  nlohmann::json progress_ = nlohmann::json{{"running", false}, {"percent", 0}, {"step", ""}, {"result", nullptr}};
+  std::mutex accuracy_mutex_;
+  nlohmann::json accuracy_json_ = nlohmann::json{{"running", false}, {"done", 0}, {"total", 0}, {"results", nlohmann::json::array()}};
+  std::mutex speech_mutex_;
+  std::optional<std::string> speech_wav_;
+  std::mutex pictures_mutex_;  // guards the two views below against the main loop replacing them
+  TrainingMode* training_view_ = nullptr;
+  SimulatedDevices* simulated_view_ = nullptr;
+  JpegCache projector_jpeg_;
+  std::deque<JpegCache> camera_jpegs_{board_.cameras.size()};
+  std::atomic<double> preview_fps_{4}, blend_s_{0.5};
+  std::atomic<int> jpeg_quality_{80};
+  std::string published_state_, published_reason_;
+
+  std::optional<AccuracyTest> accuracy_;
+  double accuracy_noise_mm_ = 0;
+  Nanoseconds accuracy_started_ = 0;
+  std::mt19937 accuracy_rng_{7};
+};
+
+int Daemon::run() {
+  std::unique_ptr<web::WebServer> web;
+  if (options_.web) {
+    web::ServerOptions w;
+    w.bind = board_.web.bind;
+    w.port = options_.web_port.value_or(board_.web.port);
+    w.panel_root = options_.web_root;
+    auto started = web::WebServer::start(w, *this, *store_, hub_);
+    if (!started) {
+      logger().error("{} (the board's web address is {}:{})", started.error().message, board_.web.bind, board_.web.port);
+      return kExitConfig;
+    }
+    web = std::move(*started);
+    logger().info("web panel: http://{}:{}/", w.bind, web->port());
+  }
+  auto [decision, calibration] = decide();
+  decision_ = decision;
+  calibration_ = std::move(calibration);
+  logger().info("boot: {} ({})", to_string(decision_.state), decision_.reason);
+  if (decision_.state == BootState::calibrating) {
+    systemd_.ready("calibrating (first boot)");
+    calibration_reason_ = "first boot: this shell has no calibration yet";
+    start_calibration_child();
+  } else if (!enter()) {
+    return kExitConfig;
+  }
+  refresh_status();
+  logger().info("not there yet in this build: the real device backends. Waiting for SIGTERM or SIGINT.");
+  // A test hook: the main loop hangs after this many seconds, so that a test can see the
+  // watchdog pings stop (systemd would then kill and restart the daemon).
+  std::optional<double> stall_after_s;
+  if (const char* stall = std::getenv("TOUCHSHELL_TEST_STALL_AFTER_S"); stall != nullptr) {
+    stall_after_s = std::atof(stall);
+    logger().warn("TOUCHSHELL_TEST_STALL_AFTER_S={}: the main loop will hang on purpose", *stall_after_s);
+  }
+  // The recalibrate button: a long press starts a field recalibration.
+  LongPressButton long_press;
+  double press_at_s = -1;  // a test hook: the sim button is held for 2.5 s from this time (negative: never)
+  if (const char* press = std::getenv("TOUCHSHELL_TEST_PRESS_BUTTON_AT_S"); press != nullptr && board_.sim) press_at_s = std::atof(press);
+  const auto button = [&]() -> GpioLine* {
+    if (!simulated_) return nullptr;
+    for (GpioLine* l : simulated_->rig().gpio_lines()) {
+      if (l->role() == "recalibrate_button") return l;
+    }
+    return nullptr;
+  };
+
+  const sigset_t set = stop_signals();
+  auto last_report = started_, last_status = started_, last_health = started_;
+  // The loop wakes 30 times a second (training's steps), or at the watchdog's ping interval
+  // if that is shorter; it pings at that interval.
+  const auto ping = systemd_.ping_interval();
+  const long tick_ns = ping ? std::min<long>(33'000'000L, static_cast<long>(ping->count()) * 1000L) : 33'000'000L;
+  auto last_ping = std::chrono::steady_clock::now() - std::chrono::hours(1);
+  int exit_code = kExitOk;
+  for (;;) {
+    const auto woke = std::chrono::steady_clock::now();
+    if (ping && woke - last_ping >= *ping) {
+      systemd_.watchdog();
+      last_ping = woke;
+    }
+    tasks_.drain();
+    if (calibrating_.valid() && calibrating_.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+      const Status done = calibrating_.get();
+      if (!done) logger().error("{}", done.error().message);
+      // Passed: the new calibration is active. Failed: the old one still is (if any), and
+      // training resumes on it.
+      std::tie(decision_, calibration_) = decide();
+      if (!done && decision_.state == BootState::calibration_needed) decision_.reason = done.error().message;
+      if (!done && decision_.state == BootState::training) systemd_.status("training; the last recalibration failed: " + done.error().message);
+      logger().info("after calibration: {} ({})", to_string(decision_.state), decision_.reason);
+      nlohmann::json result = done ? nlohmann::json{{"ok", true}, {"id", calibration_ ? calibration_->id : 0}, {"message", ""}}
+                                   : nlohmann::json{{"ok", false}, {"message", done.error().message}};
+      {
+        std::lock_guard lock(progress_mutex_);
+        progress_["running"] = false;
+        if (done) progress_["percent"] = 100;
+        progress_["result"] = result;
+      }
+      hub_.publish("calibration_done", result);
+      if (!enter()) {
+        exit_code = kExitFailure;
+        break;
+      }
+    }
+    if (GpioLine* line = button(); line != nullptr) {
+      const double since = std::chrono::duration<double>(woke - started_).count();
+      if (press_at_s >= 0 && since >= press_at_s && since < press_at_s + 2.5) (void)line->set_active(true);
+      if (press_at_s >= 0 && since >= press_at_s + 2.5) {
+        (void)line->set_active(false);
+        press_at_s = -1;
+      }
+      const auto level = line->is_active();
+      const Nanoseconds t = std::chrono::duration_cast<std::chrono::nanoseconds>(woke.time_since_epoch()).count();
+      if (level && long_press.sample(*level, t)) {
+        if (calibrating_.valid()) {
+          logger().warn("the recalibrate button was held, but a calibration is already running");
+        } else {
+          logger().info("recalibration requested by the button; training pauses until it ends");
+          begin_recalibration("button");
+        }
+      }
+    }
+    if (training_) {
+      if (auto st = training_->step(); !st) logger().error("training: {}", st.error().message);
+      if (accuracy_) step_accuracy_test();
+    }
+    if (woke - last_health >= std::chrono::seconds(1)) {
+      health_ = training_ ? training_->camera_health() : (simulated_ ? simulated_->health() : std::vector<CameraHealth>{});
+      last_health = woke;
+      // A camera that stopped delivering: sensing goes on with the rest, and the state says
+      // which one.
+      const std::string degraded = training_ && woke - started_ > std::chrono::seconds(3) ? camera_problems(health_) : std::string();
+      if (degraded != degraded_) {
+        if (!degraded.empty()) logger().warn("degraded: {}", degraded);
+        if (degraded.empty() && !degraded_.empty()) logger().info("every camera delivers again");
+        degraded_ = degraded;
+      }
+    }
+    if (woke - last_status >= std::chrono::milliseconds(250)) {
+      refresh_status();
+      last_status = woke;
+    }
+    publish_state();
+    if (stall_after_s && std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count() > *stall_after_s) {
+      for (;;) std::this_thread::sleep_for(std::chrono::hours(1));
+    }
+    timespec tick{tick_ns / 1'000'000'000L, tick_ns % 1'000'000'000L};
+    if (options_.run_for_s > 0) {
+      const double left = options_.run_for_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+      if (left <= 0) {
+        logger().info("--run-for elapsed; stopping");
+        break;
+      }
+      if (left < static_cast<double>(tick_ns) / 1e9) tick = {0, static_cast<long>(left * 1e9)};
+    }
+    const int signal = sigtimedwait(&set, nullptr, &tick);
+    const auto now = std::chrono::steady_clock::now();
+    if (simulated_ && now - last_report >= std::chrono::seconds(5)) {
+      simulated_->report();
+      if (training_) {
+        const TrainingStats t = training_->stats();
+        logger().info("training: {} frame sets, {} touches, {} answers, {} frames drawn ({} late)", t.frame_sets, t.touches, t.answers, t.rendered, t.late_frames);
+      }
+      last_report = now;
+    }
+    if (signal == SIGTERM || signal == SIGINT) {
+      logger().info("{} received; stopping", signal == SIGTERM ? "SIGTERM" : "SIGINT");
+      break;
+    }
+    if (signal < 0 && errno != EAGAIN && errno != EINTR) {
+      logger().error("sigtimedwait failed: {}", std::strerror(errno));
+      exit_code = kExitFailure;
+      break;
+    }
+  }
+  systemd_.stopping();
+  tasks_.stop();
+  if (web) web->stop();
+  if (calibrating_.valid()) {
+    logger().warn("stopping during a calibration: waiting for it to end (the old calibration stays until a new one passes)");
+    calibrating_.wait();
+  }
+  stop_training();
+  {
+    std::lock_guard lock(pictures_mutex_);
+    simulated_view_ = nullptr;
+  }
+  simulated_.reset();
+  logger().info("stopped cleanly");
+  return exit_code;
+}
 
 }  // namespace
 
@@ -155,17 +987,14 @@ int run_daemon(const DaemonOptions& options) {
   for (const auto& backend : hardware_backends()) {
     logger().debug("backend {}: {}", backend.name, backend.built ? "built" : "not in this build");
   }
-
   auto board = load_board(options.board);
   if (!board) {
     // One problem per line, so that each names its file and field.
     logger().error("the board is invalid; not starting:\n{}", board.error().message);
     return kExitConfig;
   }
-  logger().info("board '{}': {} camera(s), {} projector(s), {} GPIO line(s), storage {}",
-                board->name, board->cameras.size(), board->projectors.size(), board->gpio.size(),
-                board->storage.directory.string());
-
+  logger().info("board '{}': {} camera(s), {} projector(s), {} GPIO line(s), storage {}", board->name, board->cameras.size(),
+                board->projectors.size(), board->gpio.size(), board->storage.directory.string());
   const auto probes = probe_devices(*board, [](const std::filesystem::path& p) {
     std::error_code ec;
     return std::filesystem::exists(p, ec);
@@ -174,9 +1003,9 @@ int run_daemon(const DaemonOptions& options) {
   for (const auto& p : probes) {
     const bool ok = p.status == ProbeStatus::available;
     available += ok ? 1 : 0;
-    logger().log(ok ? spdlog::level::info : spdlog::level::warn, "{} {} ({}): {}: {}", p.kind,
-                 p.name, p.backend, to_string(p.status), p.detail);
+    logger().log(ok ? spdlog::level::info : spdlog::level::warn, "{} {} ({}): {}: {}", p.kind, p.name, p.backend, to_string(p.status), p.detail);
   }
+  logger().info("{} of {} devices available", available, probes.size());
   // The store, and the shell's calibration.
   const std::filesystem::path state = options.state_dir.empty() ? board->storage.directory : options.state_dir;
   auto store = store::Store::open(state);
@@ -184,7 +1013,6 @@ int run_daemon(const DaemonOptions& options) {
     logger().error("{}", store.error().message);
     return kExitFailure;
   }
-  const std::string shell = board->name;
   std::optional<sim::Scenario> scenario;
   if (!options.scenario.empty()) {
     auto loaded = sim::load_scenario(options.scenario);
@@ -194,192 +1022,8 @@ int run_daemon(const DaemonOptions& options) {
     }
     scenario = std::move(*loaded);
   }
-  SystemdNotifier systemd = SystemdNotifier::from_environment();
-  const auto decide = [&] {
-    auto active = (*store)->active_calibration(shell);
-    auto loaded = load_active_calibration(**store, *board, shell);
-    const bool has_active = active && *active;
-    BootDecision d = decide_boot(has_active, loaded ? Status{} : Status(loaded.error()), board->sim.has_value() && options.first_boot_calibration);
-    return std::pair{d, std::move(loaded)};
-  };
-  auto [decision, calibration] = decide();
-  logger().info("boot: {} ({})", to_string(decision.state), decision.reason);
-  // Calibrating: off the main loop, in a child process, while the loop keeps the watchdog fed.
-  std::future<Status> calibrating;
-  const auto start_calibration = [&] {
-    const std::filesystem::path out = state / "calibrations" / fmt::format("{}", std::chrono::system_clock::now().time_since_epoch().count());
-    calibrating = std::async(std::launch::async, [&, out] {
-      return calibrate_into_store(find_tool(), board->source_file, out, **store, shell, [&](const std::string& line) {
-        logger().info("calibration: {}", line);
-        systemd.status("calibrating: " + line);
-      });
-    });
-  };
-  if (decision.state == BootState::calibrating) {
-    systemd.ready("calibrating (first boot)");
-    start_calibration();
-  }
-
-  std::unique_ptr<SimulatedDevices> simulated;
-  std::unique_ptr<TrainingMode> training;
-  TrainingOptions training_options;
-  training_options.scenario = scenario;
-  if (board->audio.backend == AudioBackend::wav) {
-    training_options.audio_folder = board->audio.device.empty() ? state / "audio" : std::filesystem::path(board->audio.device);
-  }
-  // Enters the state boot decided (or the calibration ended in).
-  const auto enter = [&]() -> bool {
-    if (!board->sim) {
-      systemd.ready("running; the real device backends are not built yet");
-      return true;
-    }
-    if (!simulated) {
-      auto opened = SimulatedDevices::open(*board);
-      if (!opened) {
-        logger().error("the simulated rig cannot start: {}", opened.error().message);
-        return false;
-      }
-      simulated = std::move(*opened);
-    }
-    if (decision.state == BootState::training && calibration) {
-      auto started = TrainingMode::start(*board, simulated->rig(), *calibration, **store, shell, training_options);
-      if (started) {
-        training = std::move(*started);
-        systemd.ready(fmt::format("training on shell '{}' with calibration {}", shell, calibration->id));
-        return true;
-      }
-      decision = {BootState::calibration_needed, "training could not start: " + started.error().message};
-      logger().error("{}", decision.reason);
-    }
-    simulated->show(render::calibration_needed_picture(board->projectors.front().resolution, decision.reason));
-    simulated->start();
-    logger().warn("calibration needed: {}", decision.reason);
-    systemd.ready("calibration needed: " + decision.reason);
-    return true;
-  };
-  if (decision.state != BootState::calibrating && !enter()) return kExitConfig;
-  logger().info("{} of {} devices available; not there yet in this build: the web panel and the real device backends. "
-                "Waiting for SIGTERM or SIGINT.",
-                available, probes.size());
-  // A test hook: the main loop hangs after this many seconds, so that a test can see the
-  // watchdog pings stop (systemd would then kill and restart the daemon).
-  std::optional<double> stall_after_s;
-  if (const char* stall = std::getenv("TOUCHSHELL_TEST_STALL_AFTER_S"); stall != nullptr) {
-    stall_after_s = std::atof(stall);
-    logger().warn("TOUCHSHELL_TEST_STALL_AFTER_S={}: the main loop will hang on purpose", *stall_after_s);
-  }
-
-  // The recalibrate button: a long press starts a field recalibration.
-  LongPressButton long_press;
-  double press_at_s = -1;  // a test hook: the sim button is held for 2.5 s from this time (negative: never)
-  if (const char* press = std::getenv("TOUCHSHELL_TEST_PRESS_BUTTON_AT_S"); press != nullptr && board->sim) press_at_s = std::atof(press);
-  const auto button = [&]() -> GpioLine* {
-    if (!simulated) return nullptr;
-    for (GpioLine* l : simulated->rig().gpio_lines()) {
-      if (l->role() == "recalibrate_button") return l;
-    }
-    return nullptr;
-  };
-
-  const sigset_t set = stop_signals();
-  const auto started = std::chrono::steady_clock::now();
-  auto last_report = started;
-  // The loop wakes 30 times a second (training's steps), or at the watchdog's ping interval
-  // if that is shorter; it pings at that interval.
-  const auto ping = systemd.ping_interval();
-  const long tick_ns = ping ? std::min<long>(33'000'000L, static_cast<long>(ping->count()) * 1000L) : 33'000'000L;
-  auto last_ping = std::chrono::steady_clock::now() - std::chrono::hours(1);
-  int exit_code = kExitOk;
-  for (;;) {
-    const auto woke = std::chrono::steady_clock::now();
-    if (ping && woke - last_ping >= *ping) {
-      systemd.watchdog();
-      last_ping = woke;
-    }
-    if (calibrating.valid() && calibrating.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
-      const Status done = calibrating.get();
-      if (!done) logger().error("{}", done.error().message);
-      // Passed: the new calibration is active. Failed: the old one still is (if any), and
-      // training resumes on it.
-      std::tie(decision, calibration) = decide();
-      if (!done && decision.state == BootState::calibration_needed) decision.reason = done.error().message;
-      if (!done && decision.state == BootState::training) systemd.status("training; the last recalibration failed: " + done.error().message);
-      logger().info("after calibration: {} ({})", to_string(decision.state), decision.reason);
-      if (!enter()) {
-        exit_code = kExitFailure;
-        break;
-      }
-    }
-    if (GpioLine* line = button(); line != nullptr) {
-      const double since = std::chrono::duration<double>(woke - started).count();
-      if (press_at_s >= 0 && since >= press_at_s && since < press_at_s + 2.5) (void)line->set_active(true);
-      if (press_at_s >= 0 && since >= press_at_s + 2.5) {
-        (void)line->set_active(false);
-        press_at_s = -1;
-      }
-      const auto level = line->is_active();
-      const Nanoseconds t = std::chrono::duration_cast<std::chrono::nanoseconds>(woke.time_since_epoch()).count();
-      if (level && long_press.sample(*level, t)) {
-        if (calibrating.valid()) {
-          logger().warn("the recalibrate button was held, but a calibration is already running");
-        } else {
-          // The calibration needs the cameras and the projector: training pauses, and resumes
-          // on the new calibration if it passes, on the old one if not.
-          logger().info("recalibration requested by the button; training pauses until it ends");
-          systemd.status("recalibrating (button)");
-          if (training) training->stop();
-          training.reset();
-          simulated->show(render::status_picture(board->projectors.front().resolution, "Recalibrating", "Please keep your hands off the head.",
-                                                 "This takes about half a minute; the patient comes back after."));
-          start_calibration();
-        }
-      }
-    }
-    if (training) {
-      if (auto st = training->step(); !st) logger().error("training: {}", st.error().message);
-    }
-    if (stall_after_s && std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() > *stall_after_s) {
-      for (;;) std::this_thread::sleep_for(std::chrono::hours(1));
-    }
-    timespec tick{tick_ns / 1'000'000'000L, tick_ns % 1'000'000'000L};
-    if (options.run_for_s > 0) {
-      const double left = options.run_for_s -
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-      if (left <= 0) {
-        logger().info("--run-for elapsed; stopping");
-        break;
-      }
-      if (left < static_cast<double>(tick_ns) / 1e9) tick = {0, static_cast<long>(left * 1e9)};
-    }
-    const int signal = sigtimedwait(&set, nullptr, &tick);
-    const auto now = std::chrono::steady_clock::now();
-    if (simulated && now - last_report >= std::chrono::seconds(5)) {
-      simulated->report();
-      if (training) {
-        const TrainingStats t = training->stats();
-        logger().info("training: {} frame sets, {} touches, {} answers, {} frames drawn ({} late)", t.frame_sets, t.touches, t.answers, t.rendered, t.late_frames);
-      }
-      last_report = now;
-    }
-    if (signal == SIGTERM || signal == SIGINT) {
-      logger().info("{} received; stopping", signal == SIGTERM ? "SIGTERM" : "SIGINT");
-      break;
-    }
-    if (signal < 0 && errno != EAGAIN && errno != EINTR) {
-      logger().error("sigtimedwait failed: {}", std::strerror(errno));
-      return kExitFailure;
-    }
-  }
-  systemd.stopping();
-  if (calibrating.valid()) {
-    logger().warn("stopping during a calibration: waiting for it to end (the old calibration stays until a new one passes)");
-    calibrating.wait();
-  }
-  if (training) training->stop();
-  training.reset();
-  simulated.reset();
-  logger().info("stopped cleanly");
-  return exit_code;
+  Daemon daemon(options, std::move(*board), std::move(*store), std::move(scenario), state);
+  return daemon.run();
 }
 
 }  // namespace touchshell::app

@@ -33,8 +33,16 @@ int main(int argc, char** argv) {
                  "On a sim board with no calibration, calibrate at boot (true) or show 'calibration needed' (false)")
       ->capture_default_str();
   cli.add_option("--scenario", options.scenario, "A sim board's scenario (fingers), played once training starts (docs/scenario.md)");
+  std::optional<int> web_port;
+  cli.add_option("--web-port", web_port, "Serve the panel on this port instead of the board's web.port (0: any free port; the log says which)")
+      ->check(CLI::Range(0, 65535));
+  cli.add_option("--web-root", options.web_root, "The panel's files (default: /usr/share/touchshell/web if installed, else the source tree's web/)");
+  bool no_web = false;
+  cli.add_flag("--no-web", no_web, "Run without the web panel and API");
   try {
     cli.parse(argc, argv);
+    options.web_port = web_port;
+    options.web = !no_web;
   } catch (const CLI::ParseError& e) {
     const int code = cli.exit(e);
     return code == 0 ? 0 : touchshell::app::kExitConfig;

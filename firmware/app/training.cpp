@@ -14,6 +14,7 @@
 #include <map>
 #include <fstream>
 #include <mutex>
+#include <regex>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -84,6 +85,15 @@ Result<LoadedCalibration> load_active_calibration(store::Store& store, const Boa
   return out;
 }
 
+std::optional<CalibrationProgressLine> parse_calibration_progress(const std::string& line) {
+  static const std::regex progress(R"(^\[\s*[0-9.]+ s\]\s+([0-9]+(?:\.[0-9]+)?)% (.*)$)");
+  std::smatch m;
+  if (!std::regex_match(line, m, progress)) return std::nullopt;
+  std::string step = m[2];
+  while (!step.empty() && step.back() == ' ') step.pop_back();
+  return CalibrationProgressLine{std::min(100.0, std::stod(m[1])), step};
+}
+
 std::filesystem::path find_tool() {
   std::error_code ec;
   const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
@@ -126,14 +136,22 @@ Status calibrate_into_store(const std::filesystem::path& tool, const std::filesy
   // Its progress, line by line.
   FILE* in = fdopen(pipe_fds[0], "r");
   if (in == nullptr) close(pipe_fds[0]);  // the child then gets SIGPIPE rather than blocking on a full pipe
-  char line[1024];
-  while (in != nullptr && std::fgets(line, sizeof line, in) != nullptr) {
-    std::string l(line);
-    while (!l.empty() && (l.back() == '\n' || l.back() == '\r' || l.back() == ' ')) l.pop_back();
-    // The tool redraws its progress bar with carriage returns: the newest state is the last.
-    if (const auto cr = l.rfind('\r'); cr != std::string::npos) l = l.substr(cr + 1);
+  // The tool redraws its progress bar with carriage returns: each redraw is a line here,
+  // so that progress arrives as it happens.
+  std::string l;
+  const auto flush = [&] {
+    while (!l.empty() && l.back() == ' ') l.pop_back();
     if (!l.empty()) progress(l);
+    l.clear();
+  };
+  for (int c = in != nullptr ? std::fgetc(in) : EOF; c != EOF; c = std::fgetc(in)) {
+    if (c == '\n' || c == '\r') {
+      flush();
+    } else if (l.size() < 1024) {
+      l += static_cast<char>(c);
+    }
   }
+  flush();
   if (in != nullptr) std::fclose(in);
   int status = 0;
   pid_t waited = -1;
@@ -181,6 +199,25 @@ struct TrainingMode::Impl {
   Latest<render::SceneState> scene;
   std::vector<CameraSource*> cameras;
   bool cameras_started = false, ir_on = false, render_failed = false;
+  std::function<void(const store::EventRecord&)> on_event;
+  // The accuracy test's target, and the touches seen while it is shown.
+  std::optional<Eigen::Vector2d> target;
+  std::vector<ProbeTouch> probes;
+  // The panel's pictures and the cameras' rates, written by the render and capture threads.
+  mutable std::mutex pictures_mutex;
+  cv::Mat projector_picture;
+  std::vector<cv::Mat> camera_pictures;
+  std::vector<Nanoseconds> camera_picture_at;
+  Nanoseconds projector_picture_at = 0;
+  std::unique_ptr<std::atomic<uint64_t>[]> camera_frames;
+  std::vector<uint64_t> camera_frames_reported;
+  Nanoseconds health_at = 0;
+  // The last utterance, for the panel's audio.
+  mutable std::mutex speech_mutex;
+  uint64_t speech_count = 0;
+  std::string speech_wav;
+  // A change from the panel, published now and stored with the next step's events.
+  void record_now(const std::string& kind, nlohmann::json detail);
   // Last, so destroyed first.
   std::unique_ptr<sense::SensingPipeline> pipeline;
   std::unique_ptr<render::RenderLoop> render;
@@ -215,7 +252,10 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, si
   impl->audio = std::make_unique<patient::WavSink>(options.audio_folder);
   Impl* self = impl;
   impl->patient_bus.subscribe([self](const patient::PatientEvent& e) { self->answered.push_back(e); });
-  impl->patient = std::make_unique<patient::Patient>(patient::PatientOptions{}, impl->fitted.content, impl->speech.get(),
+  impl->on_event = options.on_event;
+  patient::PatientOptions patient_options;
+  patient_options.blend_s = options.blend_s;
+  impl->patient = std::make_unique<patient::Patient>(patient_options, impl->fitted.content, impl->speech.get(),
                                                      options.audio_folder.empty() ? nullptr : impl->audio.get(), &impl->patient_bus);
   // Sensing on the rig's cameras, in IR.
   sense::SensingOptions sensing;
@@ -239,10 +279,24 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, si
   if (auto s = start_cameras(impl->cameras); !s) return s.error();
   impl->cameras_started = true;
   std::vector<sense::SensingPipeline::Grabber> grabbers;
-  for (CameraSource* camera : impl->cameras) {
-    grabbers.push_back([camera]() -> Result<sense::TimedFrame> {
+  impl->camera_frames = std::make_unique<std::atomic<uint64_t>[]>(impl->cameras.size());
+  impl->camera_frames_reported.assign(impl->cameras.size(), 0);
+  impl->camera_pictures.resize(impl->cameras.size());
+  impl->camera_picture_at.assign(impl->cameras.size(), 0);
+  impl->health_at = impl->clock.now();
+  for (size_t i = 0; i < impl->cameras.size(); ++i) {
+    CameraSource* camera = impl->cameras[i];
+    grabbers.push_back([camera, self, i]() -> Result<sense::TimedFrame> {
       auto f = camera->next_frame();
       if (!f) return f.error();
+      self->camera_frames[i]++;
+      // A copy for the panel a few times a second, not every frame.
+      if (f->timestamp - self->camera_picture_at[i] >= 200'000'000) {
+        cv::Mat copy = f->image.clone();
+        std::lock_guard lock(self->pictures_mutex);
+        self->camera_pictures[i] = std::move(copy);
+        self->camera_picture_at[i] = f->timestamp;
+      }
       return sense::TimedFrame{std::move(f->image), f->timestamp};
     });
   }
@@ -262,6 +316,13 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, si
       render::present_by_readback([self](const cv::Mat& bgr) {
         cv::Mat grey;
         cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);  // the sim projector is monochrome
+        const Nanoseconds now = self->clock.now();
+        if (now - self->projector_picture_at >= 100'000'000) {  // the panel's copy, 10 a second at most
+          cv::Mat copy = bgr.clone();
+          std::lock_guard lock(self->pictures_mutex);
+          self->projector_picture = std::move(copy);
+          self->projector_picture_at = now;
+        }
         return self->rig->projector().show(grey);
       }),
       render::PacingClock{[self] { return self->clock.now(); }, [self](Nanoseconds t) { self->clock.sleep_until(t); }});
@@ -291,11 +352,16 @@ Status TrainingMode::step() {
   const char* mode = patient::to_string(m.patient->findings().mode);
   std::vector<store::EventRecord> records = std::move(m.unsaved);
   m.unsaved.clear();
+  const size_t first_new = records.size();  // the ones before were published already
   for (const sense::TouchEvent& e : touches) {
     const auto region = static_cast<patient::Region>(e.region);
     const patient::TouchPhase phase = e.phase == sense::TouchPhase::down ? patient::TouchPhase::down
                                       : e.phase == sense::TouchPhase::up ? patient::TouchPhase::up
                                                                          : patient::TouchPhase::move;
+    if (m.target) {  // the accuracy test's: not the patient's, and not the session's
+      if (e.phase == sense::TouchPhase::down) m.probes.push_back({e.timestamp, e.pro2.cast<double>(), e.gfx3});
+      continue;
+    }
     m.patient->touch({e.id, phase, e.timestamp, e.gfx3, region});
     if (e.phase == sense::TouchPhase::down) m.down_at[e.id] = e.timestamp;
     if (e.phase == sense::TouchPhase::up) m.down_at.erase(e.id);
@@ -306,9 +372,17 @@ Status TrainingMode::step() {
   }
   m.patient->tick(now);
   for (const patient::PatientEvent& e : m.answered) {
-    if (e.kind == patient::PatientEvent::Kind::response_started) ++m.stats.answers;
-    if (e.kind == patient::PatientEvent::Kind::touched) continue;  // the touch itself is recorded above
-    records.push_back({0, m.session, wall_now(), patient::to_string(e.kind), patient::region_id(e.region), mode, {{"text", e.text}, {"reason", e.reason}}});
+    nlohmann::json detail = {{"text", e.text}, {"reason", e.reason}};
+    if (e.kind == patient::PatientEvent::Kind::response_started) {
+      ++m.stats.answers;
+      if (const patient::Utterance* u = m.patient->utterance(); u != nullptr) {
+        std::string wav = patient::wav_bytes(*u);
+        std::lock_guard lock(m.speech_mutex);
+        m.speech_wav = std::move(wav);
+        detail["speech_id"] = ++m.speech_count;
+      }
+    }
+    records.push_back({0, m.session, wall_now(), patient::to_string(e.kind), patient::region_id(e.region), mode, detail});
   }
   m.answered.clear();
   // The newest face and touches for the render thread, before anything can fail.
@@ -319,6 +393,10 @@ Status TrainingMode::step() {
     scene.touches.push_back({t.gfx3, 14, down == m.down_at.end() ? 0.0 : static_cast<double>(now - down->second) / 1e9});
   }
   scene.ripple = true;
+  if (m.target) {
+    scene.screen = render::Screen::target;
+    scene.target_pro2 = *m.target;
+  }
   m.scene.set(std::move(scene));
   const render::RenderCounters rc = m.render->counters();
   m.stats.rendered = rc.frames;
@@ -326,6 +404,9 @@ Status TrainingMode::step() {
   if (!m.render->last_error().empty() && !m.render_failed) {
     m.render_failed = true;  // said once: the render thread has stopped
     logger().error("render: {}; the projector shows the last frame", m.render->last_error());
+  }
+  if (m.on_event) {
+    for (size_t i = first_new; i < records.size(); ++i) m.on_event(records[i]);
   }
   if (!records.empty()) {
     if (auto s = m.store->add_events(m.session, records); !s) {
@@ -361,6 +442,80 @@ void TrainingMode::stop() {
   }
   logger().info("training stopped: {} frame sets, {} touches, {} answers, {} frames drawn ({} late), sensing latency p50 {:.1f} ms p99 {:.1f} ms",
                 m.stats.frame_sets, m.stats.touches, m.stats.answers, m.stats.rendered, m.stats.late_frames, m.stats.latency_p50_ms, m.stats.latency_p99_ms);
+}
+
+void TrainingMode::Impl::record_now(const std::string& kind, nlohmann::json detail) {
+  store::EventRecord r{0, session, wall_now(), kind, "none", patient::to_string(patient->findings().mode), std::move(detail)};
+  if (on_event) on_event(r);
+  unsaved.push_back(std::move(r));  // stored with the next step's
+}
+
+Status TrainingMode::set_findings(const patient::Findings& findings) {
+  Impl& m = *impl_;
+  if (auto s = m.patient->set_findings(findings, m.clock.now()); !s) return s;
+  m.record_now("mode_change", {{"findings", patient::to_json(findings)}});
+  return {};
+}
+
+const patient::Findings& TrainingMode::findings() const { return impl_->patient->findings(); }
+
+Status TrainingMode::respond_action(const std::string& name) {
+  Impl& m = *impl_;
+  const auto action = patient::action_from_string(name);
+  if (!action) return make_error(fmt::format("no action '{}'", name));
+  if (auto s = m.patient->act(*action, m.clock.now()); !s) return s;
+  m.record_now("manual", {{"action", name}});
+  return {};
+}
+
+Status TrainingMode::respond_line(const std::string& line) {
+  Impl& m = *impl_;
+  if (auto s = m.patient->say(line, m.clock.now()); !s) return s;
+  m.record_now("manual", {{"line", line}});
+  return {};
+}
+
+bool TrainingMode::speaking() const { return impl_->patient->speaking(impl_->clock.now()); }
+
+std::optional<std::pair<uint64_t, std::string>> TrainingMode::latest_speech() const {
+  std::lock_guard lock(impl_->speech_mutex);
+  if (impl_->speech_count == 0) return std::nullopt;
+  return std::pair{impl_->speech_count, impl_->speech_wav};
+}
+
+void TrainingMode::show_target(std::optional<Eigen::Vector2d> pro2) {
+  impl_->target = pro2;
+  impl_->probes.clear();
+}
+
+std::vector<ProbeTouch> TrainingMode::take_probe_touches() {
+  std::vector<ProbeTouch> out;
+  out.swap(impl_->probes);
+  return out;
+}
+
+cv::Mat TrainingMode::projector_picture() const {
+  std::lock_guard lock(impl_->pictures_mutex);
+  return impl_->projector_picture;
+}
+
+cv::Mat TrainingMode::camera_picture(size_t camera) const {
+  std::lock_guard lock(impl_->pictures_mutex);
+  return camera < impl_->camera_pictures.size() ? impl_->camera_pictures[camera] : cv::Mat();
+}
+
+std::vector<CameraHealth> TrainingMode::camera_health() {
+  Impl& m = *impl_;
+  const Nanoseconds now = m.clock.now();
+  const double seconds = std::max(1e-3, static_cast<double>(now - m.health_at) / 1e9);
+  m.health_at = now;
+  std::vector<CameraHealth> out;
+  for (size_t i = 0; i < m.cameras.size(); ++i) {
+    const uint64_t frames = m.camera_frames[i].load();
+    out.push_back({m.cameras[i]->name(), static_cast<double>(frames - m.camera_frames_reported[i]) / seconds, frames});
+    m.camera_frames_reported[i] = frames;
+  }
+  return out;
 }
 
 TrainingStats TrainingMode::stats() const {

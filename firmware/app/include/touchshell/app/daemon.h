@@ -2,6 +2,7 @@
 // touchshelld's life cycle. Called from main() on the main thread.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 
 namespace touchshell::app {
@@ -22,6 +23,10 @@ struct DaemonOptions {
   bool first_boot_calibration = true;
   // A sim board's scenario (docs/scenario.md): fingers played once training starts.
   std::filesystem::path scenario;
+  // The web panel and API: the board's address, unless these say otherwise.
+  bool web = true;
+  std::optional<int> web_port;       // 0: any free port (tests read it from the log)
+  std::filesystem::path web_root;    // the panel's files; empty: installed, else the source tree's web/
 };
 
 // Loads and validates the board, probes its devices, opens the store, and boots: into

@@ -15,6 +15,10 @@
 #include "touchshell/core/mesh.h"
 #include "touchshell/sim/rig.h"
 #include "touchshell/store/store.h"
+#include "touchshell/patient/findings.h"
+#include <functional>
+#include <opencv2/core.hpp>
+#include <Eigen/Core>
 
 namespace touchshell::app {
 
@@ -48,12 +52,37 @@ Result<LoadedCalibration> load_active_calibration(store::Store& store, const Boa
 Status calibrate_into_store(const std::filesystem::path& tool, const std::filesystem::path& board_file, const std::filesystem::path& out,
                             store::Store& store, const std::string& shell, const std::function<void(const std::string&)>& progress);
 
+// One progress line of `touchshell calibrate` ("[ 12.3 s]  42% decoding camera 2"): the
+// percent of the whole job and the step. nullopt for any other line. Pure.
+struct CalibrationProgressLine {
+  double percent = 0;
+  std::string step;
+};
+std::optional<CalibrationProgressLine> parse_calibration_progress(const std::string& line);
+
 // The touchshell tool beside the daemon (installed) or in the build tree.
 std::filesystem::path find_tool();
 
 struct TrainingOptions {
   std::optional<sim::Scenario> scenario;  // sim boards: fingers to play once sensing is ready
   std::filesystem::path audio_folder;     // the patient's speech as WAV (the board's wav audio)
+  double blend_s = 0.5;                   // the face's blend into new findings
+  // Each event as it is stored (touches, answers, mode changes, manual responses), on the
+  // thread that calls step(): the web's event stream.
+  std::function<void(const store::EventRecord&)> on_event;
+};
+
+// A touch seen while a target is shown (the accuracy test), in projector pixels and GFX3.
+struct ProbeTouch {
+  Nanoseconds t = 0;
+  Eigen::Vector2d pro2 = Eigen::Vector2d::Zero();
+  Eigen::Vector3f gfx3 = Eigen::Vector3f::Zero();
+};
+
+struct CameraHealth {
+  std::string name;
+  double fps = 0;
+  uint64_t frames = 0;
 };
 
 struct TrainingStats {
@@ -74,6 +103,27 @@ class TrainingMode {
   // Stops the threads, releases the cameras, ends the session.
   void stop();
   TrainingStats stats() const;
+
+  // The patient, from the main loop. Each change is stored as a session event.
+  Status set_findings(const patient::Findings& findings);
+  const patient::Findings& findings() const;
+  Status respond_action(const std::string& action);  // an error names an unknown action
+  Status respond_line(const std::string& line);      // an error names an unknown line
+  bool speaking() const;
+  // The last utterance as WAV and its number; nullopt before the first. Thread-safe.
+  std::optional<std::pair<uint64_t, std::string>> latest_speech() const;
+
+  // Shows a target at this projector pixel instead of the face (nullopt: the face again).
+  // While one is shown, touches go to take_probe_touches() instead of the patient.
+  void show_target(std::optional<Eigen::Vector2d> pro2);
+  std::vector<ProbeTouch> take_probe_touches();
+
+  // The newest pictures (thread-safe, shared, not copied): what the projector shows, and
+  // each camera's newest frame; empty before the first.
+  cv::Mat projector_picture() const;
+  cv::Mat camera_picture(size_t camera) const;
+  // Frames a second per camera since the last call.
+  std::vector<CameraHealth> camera_health();
 
  private:
   struct Impl;

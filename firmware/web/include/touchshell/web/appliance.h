@@ -1,0 +1,61 @@
+#pragma once
+// What the web server asks of the running appliance. touchshelld implements it; its calls
+// come from the server's threads, so every one is thread-safe, and every one that changes
+// something checks the request against the appliance's state first and throws ApiError
+// (409 when the state does not allow it) without changing anything.
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace touchshell::web {
+
+struct FingerPoint {
+  double u = 0, v = 0;  // projector pixels
+  double t_s = 0;       // from the first point
+};
+
+enum class Picture { projector, camera };
+
+class Appliance {
+ public:
+  virtual ~Appliance() = default;
+  // docs/api.md's GET /api/status. A snapshot: cheap, it may be called under load.
+  virtual nlohmann::json status() = 0;
+  virtual std::string shell() = 0;
+  virtual bool simulated() = 0;
+
+  // The patient. `request`: the findings' keys (validated by the appliance); returns them all.
+  virtual nlohmann::json set_findings(const nlohmann::json& request) = 0;
+  virtual nlohmann::json responses() = 0;  // {"actions": [...], "lines": [...]}
+  // Exactly one of `action` and `line` is non-empty (checked by the caller).
+  virtual void respond(const std::string& action, const std::string& line) = 0;
+  virtual std::optional<std::string> latest_speech_wav() = 0;
+
+  // Calibration.
+  virtual void start_calibration() = 0;
+  virtual nlohmann::json calibration_progress() = 0;
+  // Makes calibration `id` the shell's active one (nullopt: the one active before), and
+  // trains on it. Returns {"active": id}.
+  virtual nlohmann::json activate_calibration(std::optional<int64_t> id) = 0;
+
+  // The accuracy test.
+  virtual void start_accuracy_test(int targets, double aim_noise_mm) = 0;
+  virtual void stop_accuracy_test() = 0;
+  virtual nlohmann::json accuracy_test() = 0;
+
+  // The newest picture as JPEG, at most `preview_fps` new encodes a second; nullopt when
+  // there is none (no such camera, nothing shown yet).
+  virtual std::optional<std::string> jpeg(Picture picture, int index) = 0;
+
+  // The sim finger (sim boards only): lands at the first point, follows the rest, lifts.
+  virtual void sim_finger(const std::vector<FingerPoint>& points, bool hover) = 0;
+
+  // The panel's settings changed (all of them, with defaults).
+  virtual void settings_changed(const nlohmann::json& values) = 0;
+};
+
+}  // namespace touchshell::web

@@ -1,0 +1,42 @@
+#pragma once
+// The HTTP server inside touchshelld: the panel's static files, the JSON API of
+// docs/api.md and the event stream, on cpp-httplib's thread pool.
+
+#include <filesystem>
+#include <memory>
+#include <string>
+
+#include "touchshell/core/result.h"
+#include "touchshell/store/store.h"
+#include "touchshell/web/appliance.h"
+#include "touchshell/web/event_stream.h"
+
+namespace touchshell::web {
+
+struct ServerOptions {
+  std::string bind = "127.0.0.1";
+  int port = 8080;  // 0: any free port (tests)
+  std::filesystem::path panel_root;  // empty: default_panel_root()
+  size_t max_body_bytes = 64 * 1024;
+  // Threads for requests; each event-stream client holds one while it listens.
+  int threads = 48;
+  int max_event_clients = 32;
+};
+
+class WebServer {
+ public:
+  // Binds (an error names the address when it cannot) and starts serving.
+  static Result<std::unique_ptr<WebServer>> start(const ServerOptions& options, Appliance& appliance, store::Store& store, EventHub& events);
+  ~WebServer();
+  int port() const;
+  // Stops listening, ends the event streams and waits for the server's threads.
+  void stop();
+
+  struct Impl;
+
+ private:
+  explicit WebServer(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace touchshell::web

@@ -1,0 +1,113 @@
+#include "touchshell/web/auth.h"
+
+#include <fmt/format.h>
+#include <sodium.h>
+
+#include <algorithm>
+#include <vector>
+
+namespace touchshell::web {
+namespace {
+
+bool sodium_ready() {
+  static const bool ready = sodium_init() >= 0;
+  return ready;
+}
+
+}  // namespace
+
+Status validate_new_password(std::string_view password) {
+  if (password.size() < 8) return make_error(fmt::format("password: at least 8 characters (this one has {})", password.size()));
+  if (password.size() > 256) return make_error("password: at most 256 characters");
+  return {};
+}
+
+Result<std::string> hash_password(std::string_view password) {
+  if (!sodium_ready()) return make_error("libsodium could not be initialised");
+  char out[crypto_pwhash_STRBYTES];
+  if (crypto_pwhash_str(out, password.data(), password.size(), crypto_pwhash_OPSLIMIT_INTERACTIVE, crypto_pwhash_MEMLIMIT_INTERACTIVE) != 0) {
+    return make_error("hashing the password ran out of memory");
+  }
+  return std::string(out);
+}
+
+bool verify_password(const std::string& hash, std::string_view password) {
+  if (!sodium_ready() || hash.empty()) return false;
+  return crypto_pwhash_str_verify(hash.c_str(), password.data(), password.size()) == 0;
+}
+
+std::string random_token() {
+  (void)sodium_ready();
+  unsigned char bytes[32];
+  randombytes_buf(bytes, sizeof bytes);
+  char hex[sizeof bytes * 2 + 1];
+  sodium_bin2hex(hex, sizeof hex, bytes, sizeof bytes);
+  return hex;
+}
+
+bool same_secret(std::string_view a, std::string_view b) {
+  if (a.size() != b.size() || a.empty()) return false;
+  (void)sodium_ready();
+  return sodium_memcmp(a.data(), b.data(), a.size()) == 0;
+}
+
+LoginSession SessionTable::create(WallSeconds now) {
+  LoginSession s{random_token(), random_token(), now + lifetime_s_};
+  std::lock_guard lock(mutex_);
+  std::erase_if(sessions_, [now](const auto& kv) { return kv.second.expires <= now; });
+  while (sessions_.size() >= capacity_) {
+    auto oldest = std::min_element(sessions_.begin(), sessions_.end(), [](const auto& a, const auto& b) { return a.second.expires < b.second.expires; });
+    sessions_.erase(oldest);
+  }
+  sessions_[s.token] = s;
+  return s;
+}
+
+std::optional<LoginSession> SessionTable::find(const std::string& token, WallSeconds now) {
+  std::lock_guard lock(mutex_);
+  auto it = sessions_.find(token);
+  if (it == sessions_.end()) return std::nullopt;
+  if (it->second.expires <= now) {
+    sessions_.erase(it);
+    return std::nullopt;
+  }
+  return it->second;
+}
+
+void SessionTable::remove(const std::string& token) {
+  std::lock_guard lock(mutex_);
+  sessions_.erase(token);
+}
+
+void LoginLimiter::forget_old(const std::string& address, WallSeconds now) {
+  auto it = failures_.find(address);
+  if (it == failures_.end()) return;
+  std::erase_if(it->second, [&](WallSeconds t) { return t <= now - window_s_; });
+  if (it->second.empty()) failures_.erase(it);
+}
+
+std::optional<double> LoginLimiter::retry_after(const std::string& address, WallSeconds now) {
+  std::lock_guard lock(mutex_);
+  forget_old(address, now);
+  auto it = failures_.find(address);
+  if (it == failures_.end() || static_cast<int>(it->second.size()) < max_failures_) return std::nullopt;
+  // Allowed again once enough failures have aged out of the window.
+  const WallSeconds oldest_that_counts = it->second[it->second.size() - static_cast<size_t>(max_failures_)];
+  return std::max(0.0, oldest_that_counts + window_s_ - now);
+}
+
+void LoginLimiter::failed(const std::string& address, WallSeconds now) {
+  std::lock_guard lock(mutex_);
+  forget_old(address, now);
+  auto& list = failures_[address];
+  list.push_back(now);
+  // Only the newest max_failures matter; a flood of tries does not grow memory.
+  if (list.size() > static_cast<size_t>(max_failures_)) list.erase(list.begin(), list.end() - max_failures_);
+}
+
+void LoginLimiter::succeeded(const std::string& address) {
+  std::lock_guard lock(mutex_);
+  failures_.erase(address);
+}
+
+}  // namespace touchshell::web
