@@ -49,9 +49,20 @@ touchshell_test(sense_tests
   LIBS touchshell_sense touchshell_eval opencv_imgproc)
 
 touchshell_test(app_tests
-  SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp app/systemd_test.cpp app/lifecycle_test.cpp app/button_test.cpp
+  SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp app/systemd_test.cpp app/lifecycle_test.cpp app/button_test.cpp app/accuracy_test_test.cpp
   LIBS touchshell_app touchshell_store)
 target_compile_definitions(app_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:touchshelld>")
+
+touchshell_test(web_tests
+  SOURCES web/auth_test.cpp web/request_test.cpp web/static_files_test.cpp web/settings_test.cpp web/event_stream_test.cpp
+  LIBS touchshell_web)
+
+# The API over real HTTP against touchshelld on the sim board (docs/api.md, every route).
+touchshell_test(api_tests
+  SOURCES web/api_test.cpp
+  LIBS touchshell_store nlohmann_json::nlohmann_json PkgConfig::CPP_HTTPLIB)
+target_compile_definitions(api_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:touchshelld>")
+add_dependencies(api_tests touchshelld touchshell)
 add_dependencies(app_tests touchshelld touchshell)  # the daemon calibrates through the tool
 
 touchshell_test(cli_tests

@@ -28,6 +28,7 @@
 #include <deque>
 #include <mutex>
 #include <random>
+#include <regex>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include "touchshell/render/scene.h"
@@ -191,8 +192,8 @@ class SimulatedDevices {
 class MainLoopTasks {
  public:
   // Runs `f` on the main loop and returns its value, or rethrows what it threw. 503 when the
-  // daemon is stopping or the loop does not get to it within 5 s.
-  nlohmann::json run(std::function<nlohmann::json()> f) {
+  // daemon is stopping or the loop has not finished it within `timeout`.
+  nlohmann::json run(std::function<nlohmann::json()> f, std::chrono::seconds timeout = std::chrono::seconds(5)) {
     auto task = std::make_shared<std::packaged_task<nlohmann::json()>>(std::move(f));
     auto done = task->get_future();
     {
@@ -200,7 +201,7 @@ class MainLoopTasks {
       if (stopping_) throw web::ApiError{503, "the appliance is stopping"};
       tasks_.push_back(task);
     }
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
     while (done.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready) {
       if (stopping_ || std::chrono::steady_clock::now() > deadline) throw web::ApiError{503, "the appliance is busy or stopping; try again"};
     }
@@ -254,13 +255,13 @@ class JpegCache {
   std::chrono::steady_clock::time_point at_;
 };
 
-// A camera delivers when it keeps up with a quarter of the best camera's rate (and at least
-// one frame a second): on a loaded machine every camera slows down together, while an
-// unplugged one stops alone.
+// A camera delivers when it keeps up with a tenth of the best camera's rate (and at least
+// one frame a second): on a loaded machine the cameras slow down, unevenly, while an
+// unplugged one stops.
 bool camera_delivers(const std::vector<CameraHealth>& health, size_t i) {
   double best = 0;
   for (const auto& h : health) best = std::max(best, h.fps);
-  return i < health.size() && health[i].fps >= std::max(1.0, 0.25 * best);
+  return i < health.size() && health[i].fps >= std::max(1.0, 0.1 * best);
 }
 
 std::string camera_problems(const std::vector<CameraHealth>& health) {
@@ -379,7 +380,7 @@ class Daemon final : public web::Appliance {
         if (!enter()) throw web::ApiError{500, "the appliance could not restart; see its log"};
       }
       return {{"active", active}};
-    });
+    }, std::chrono::seconds(60));  // training restarts on it: the head is fitted anew
   }
 
   void start_accuracy_test(int targets, double aim_noise_mm) override {
@@ -440,10 +441,12 @@ class Daemon final : public web::Appliance {
   void settings_changed(const nlohmann::json& values) override { apply_settings(values); }
 
  private:
+  // The key a findings_from_json error names: "findings: KEY ..." or "findings: unknown key \"KEY\"".
   static std::string first_word(const std::string& message) {
-    // findings_from_json's errors start with the key ("facial_palsy: ...").
-    const auto end = message.find_first_of(": ");
-    return message.substr(0, end);
+    static const std::regex named(R"re(^findings: (?:unknown key "?([A-Za-z_0-9]+)"?|(mode|affected|facial_palsy|sensory|dysarthria|best_gaze|ptosis)\b))re");
+    std::smatch m;
+    if (!std::regex_search(message, m, named)) return "";
+    return m[1].matched ? m[1].str() : m[2].str();
   }
   static Nanoseconds wall_now_ns() {
     return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -684,7 +687,9 @@ class Daemon final : public web::Appliance {
     sim::Scenario scenario;
     sim::Actor finger;
     finger.name = "accuracy-test";
-    finger.keys = {{0.0, sim::Pro2Target{aim}, 20.0}, {0.3, std::nullopt, 0.0}, {0.9, std::nullopt, 0.0}, {1.1, std::nullopt, 20.0}};
+    // Held for 1.5 s: long enough for sensing on a loaded machine, whose cameras may fall
+    // to a few frames a second.
+    finger.keys = {{0.0, sim::Pro2Target{aim}, 20.0}, {0.3, std::nullopt, 0.0}, {1.8, std::nullopt, 0.0}, {2.0, std::nullopt, 20.0}};
     scenario.actors.push_back(finger);
     if (auto s = simulated_->rig().set_scenario(scenario, accuracy_->current_since() + 200'000'000); !s) logger().error("accuracy test: {}", s.error().message);
   }

@@ -14,7 +14,7 @@ namespace {
 
 testing::ProgramResult run_daemon(const std::filesystem::path& state, double seconds, bool scenario, const std::string& env = "") {
   std::vector<std::string> argv = {TOUCHSHELLD_PATH, "--board", (testing::source_dir() / "board/sim").string(), "--state-dir", state.string(),
-                                   "--run-for", std::to_string(seconds)};
+                                   "--run-for", std::to_string(seconds), "--web-port", "0"};
   if (scenario) argv.insert(argv.end(), {"--scenario", (testing::source_dir() / "board/sim/scenarios/drag-and-spread.json").string()});
   if (!env.empty()) argv.insert(argv.begin(), {"/usr/bin/env", env});
   return testing::run_program(argv);

@@ -54,7 +54,7 @@ std::vector<std::pair<double, std::string>> run_under_notify(const testing::Temp
   std::vector<std::string> argv = {"/usr/bin/env", "NOTIFY_SOCKET=" + (dir / "notify").string(), "WATCHDOG_USEC=400000"};
   if (!stall_after_s.empty()) argv.push_back("TOUCHSHELL_TEST_STALL_AFTER_S=" + stall_after_s);
   argv.insert(argv.end(), {TOUCHSHELLD_PATH, "--run-for", std::to_string(run_for_s), "--board", (testing::source_dir() / "board/sim").string(),
-                           "--state-dir", (dir / "state").string(), "--first-boot-calibration", "false"});
+                           "--state-dir", (dir / "state").string(), "--first-boot-calibration", "false", "--web-port", "0"});
   std::vector<std::pair<double, std::string>> messages;
   const auto start = Clock::now();
   std::atomic<bool> done{false};

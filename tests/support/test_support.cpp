@@ -9,6 +9,8 @@
 #include <cstdlib>
 #include <fstream>
 #include <random>
+#include <signal.h>
+#include <thread>
 #include <sstream>
 #include <stdexcept>
 
@@ -87,6 +89,63 @@ ProgramResult run_program(const std::vector<std::string>& argv) {
   result.out = read_file(out_path);
   result.err = read_file(err_path);
   return result;
+}
+
+BackgroundProgram::BackgroundProgram(const std::vector<std::string>& argv, std::filesystem::path log) : log_(std::move(log)) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 2, log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+  std::vector<std::string> args = argv;
+  std::vector<char*> pointers;
+  for (auto& a : args) pointers.push_back(a.data());
+  pointers.push_back(nullptr);
+  pid_t pid = -1;
+  if (posix_spawnp(&pid, pointers[0], &actions, nullptr, pointers.data(), environ) != 0) pid = -1;
+  posix_spawn_file_actions_destroy(&actions);
+  pid_ = pid;
+  reaped_ = pid_ < 0;
+}
+
+BackgroundProgram::~BackgroundProgram() {
+  if (!reaped_) {
+    kill(pid_, SIGKILL);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+  }
+}
+
+std::string BackgroundProgram::log() const {
+  std::error_code ec;
+  return std::filesystem::exists(log_, ec) ? read_file(log_) : std::string();
+}
+
+bool BackgroundProgram::wait_for_log(const std::string& text, std::chrono::milliseconds timeout) const {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (log().find(text) != std::string::npos) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return false;
+}
+
+bool BackgroundProgram::signal(int number) { return !reaped_ && kill(pid_, number) == 0; }
+
+int BackgroundProgram::wait_exit(std::chrono::milliseconds timeout) {
+  if (reaped_) return -1;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  int status = 0;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {
+      reaped_ = true;
+      return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  kill(pid_, SIGKILL);
+  waitpid(pid_, &status, 0);
+  reaped_ = true;
+  return -1;
 }
 
 }  // namespace touchshell::testing

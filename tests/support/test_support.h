@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -55,5 +56,29 @@ struct ProgramResult {
 
 // Runs a program to completion with stdout and stderr captured.
 ProgramResult run_program(const std::vector<std::string>& argv);
+
+// A program running in the background (a daemon under test), its stderr in `log` and its
+// stdout discarded; killed if it still runs when this goes out of scope.
+class BackgroundProgram {
+ public:
+  BackgroundProgram(const std::vector<std::string>& argv, std::filesystem::path log);
+  ~BackgroundProgram();
+  BackgroundProgram(const BackgroundProgram&) = delete;
+  BackgroundProgram& operator=(const BackgroundProgram&) = delete;
+  int pid() const { return pid_; }
+  std::string log() const;
+  // Whether the log came to contain `text` within `timeout`.
+  bool wait_for_log(const std::string& text, std::chrono::milliseconds timeout) const;
+  // Sends a signal; false if the program is gone.
+  bool signal(int number);
+  // The exit status (128 + the signal when killed by one), or -1 if it was still running
+  // after `timeout` (then it is killed).
+  int wait_exit(std::chrono::milliseconds timeout);
+
+ private:
+  int pid_ = -1;
+  bool reaped_ = false;
+  std::filesystem::path log_;
+};
 
 }  // namespace touchshell::testing

@@ -237,9 +237,9 @@ std::string iso_time(Nanoseconds t) {
 }
 
 void get_session_export(Call& c) {
+  const auto events = events_of(c);
   const std::string format = c.request.has_param("format") ? c.request.get_param_value("format") : "csv";
   if (format != "csv" && format != "json") throw ApiError{422, fmt::format("format is '{}'; it must be csv or json", format), "format"};
-  const auto events = events_of(c);
   const std::string id = c.params[1];
   if (format == "json") {
     nlohmann::json list = nlohmann::json::array();

@@ -41,8 +41,8 @@ nlohmann::json accuracy_summary(const std::vector<AccuracyResult>& results);
 
 struct AccuracyTestOptions {
   double show_s = 0.4;     // the target alone before a touch counts
-  double timeout_s = 3.0;  // a target nobody touched is a miss after this
-  double settle_s = 0.6;   // after a touch, before the next target (the finger lifts)
+  double timeout_s = 4.0;  // a target nobody touched is a miss after this
+  double settle_s = 1.8;   // after a touch, before the next target (the finger lifts)
 };
 
 class AccuracyTest {

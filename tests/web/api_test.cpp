@@ -1,0 +1,403 @@
+// The API of docs/api.md over real HTTP on loopback, against touchshelld on the sim board:
+// every route, and for each kind of bad input the right 4xx with nothing changed.
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <signal.h>
+
+#include <atomic>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <thread>
+
+#include "test_support.h"
+
+namespace touchshell {
+namespace {
+
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+struct Reply {
+  int status = 0;
+  std::string body;
+  httplib::Headers headers;
+  json j() const { return json::parse(body, nullptr, false); }
+  std::string header(const std::string& name) const {
+    auto it = headers.find(name);
+    return it == headers.end() ? "" : it->second;
+  }
+};
+
+// touchshelld on the sim board with a store of its own, on a free port, and a browser-like
+// client that keeps the session cookie and the CSRF token.
+class Appliance {
+ public:
+  explicit Appliance(bool first_boot_calibration) {
+    daemon_ = std::make_unique<testing::BackgroundProgram>(
+        std::vector<std::string>{TOUCHSHELLD_PATH, "--board", (testing::source_dir() / "board/sim").string(), "--state-dir", (dir_ / "state").string(),
+                                 "--first-boot-calibration", first_boot_calibration ? "true" : "false", "--web-port", "0"},
+        dir_ / "daemon.log");
+    const std::string marker = "web panel: http://127.0.0.1:";
+    if (!daemon_->wait_for_log(marker, 60s)) throw std::runtime_error("the daemon did not start its web server:\n" + daemon_->log());
+    const std::string log = daemon_->log();
+    port_ = std::stoi(log.substr(log.find(marker) + marker.size()));
+  }
+  int port() const { return port_; }
+  testing::BackgroundProgram& daemon() { return *daemon_; }
+
+  Reply call(const std::string& method, const std::string& path, const std::string& body = "", bool with_csrf = true,
+             const std::string& content_type = "application/json") {
+    httplib::Client client("127.0.0.1", port_);
+    client.set_read_timeout(30, 0);
+    httplib::Headers headers;
+    if (!cookie_.empty()) headers.emplace("Cookie", cookie_);
+    if (with_csrf && !csrf_.empty()) headers.emplace("X-CSRF-Token", csrf_);
+    httplib::Result r = method == "GET"      ? client.Get(path, headers)
+                        : method == "POST"   ? client.Post(path, headers, body, content_type)
+                        : method == "PUT"    ? client.Put(path, headers, body, content_type)
+                        : method == "DELETE" ? client.Delete(path, headers, body, content_type)
+                                             : client.Patch(path, headers, body, content_type);
+    if (!r) return {0, "no reply: " + httplib::to_string(r.error()), {}};
+    Reply reply{r->status, r->body, r->headers};
+    const std::string set_cookie = reply.header("Set-Cookie");
+    if (!set_cookie.empty()) {
+      const std::string pair = set_cookie.substr(0, set_cookie.find(';'));
+      cookie_ = pair.substr(pair.find('=') + 1).empty() ? "" : pair;
+    }
+    if (reply.status == 200 && reply.j().is_object() && reply.j().contains("csrf")) csrf_ = reply.j()["csrf"];
+    return reply;
+  }
+  void forget_session() {
+    cookie_.clear();
+    csrf_.clear();
+  }
+  std::string csrf() const { return csrf_; }
+  void set_csrf(std::string token) { csrf_ = std::move(token); }
+
+  json status() { return call("GET", "/api/status").j(); }
+  // Polls the status until `pred` holds; fails with the last status otherwise.
+  json wait_status(const std::function<bool(const json&)>& pred, std::chrono::seconds timeout, const std::string& what) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    json s;
+    while (std::chrono::steady_clock::now() < deadline) {
+      s = status();
+      if (pred(s)) return s;
+      std::this_thread::sleep_for(200ms);
+    }
+    ADD_FAILURE() << "timed out waiting for " << what << "; last status: " << s.dump() << "\n" << daemon_->log();
+    return s;
+  }
+
+ private:
+  testing::TempDir dir_;
+  std::unique_ptr<testing::BackgroundProgram> daemon_;
+  int port_ = 0;
+  std::string cookie_, csrf_;
+};
+
+// The live event stream, read on a thread of its own.
+class EventListener {
+ public:
+  EventListener(int port, std::string cookie) : thread_([this, port, cookie] {
+      httplib::Client client("127.0.0.1", port);
+      client.set_read_timeout(60, 0);
+      client.Get("/api/events", {{"Cookie", cookie}}, [this](const char* data, size_t size) {
+        std::lock_guard lock(mutex_);
+        text_.append(data, size);
+        return !stop_;
+      });
+    }) {}
+  ~EventListener() {
+    stop_ = true;
+    thread_.join();
+  }
+  std::string text() {
+    std::lock_guard lock(mutex_);
+    return text_;
+  }
+  bool wait_for(const std::string& needle, std::chrono::seconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (text().find(needle) != std::string::npos) return true;
+      std::this_thread::sleep_for(50ms);
+    }
+    return false;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::string text_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+std::string concrete(const std::string& pattern) {
+  std::string p = std::regex_replace(pattern, std::regex("\\{id\\}"), "1");
+  p = std::regex_replace(p, std::regex("\\{index\\}"), "0");
+  return std::regex_replace(p, std::regex("\\{name\\}"), "x.png");
+}
+
+TEST(Api, BadInputGetsTheRight4xxAndChangesNothing) {
+  Appliance a(false);  // "calibration needed": no calibration, none made at boot
+  // First boot: no password yet.
+  EXPECT_EQ(a.call("GET", "/api/setup").j()["password_set"], false);
+  EXPECT_EQ(a.call("GET", "/api/status").status, 401);  // a missing session
+  EXPECT_EQ(a.call("POST", "/api/login", R"({"password": "whatever1"})").status, 409);
+  // A bad first password: nothing stored.
+  auto r = a.call("POST", "/api/setup", R"({"password": "short"})");
+  EXPECT_EQ(r.status, 422);
+  EXPECT_EQ(r.j()["field"], "password");
+  EXPECT_EQ(a.call("POST", "/api/setup", R"({"password": )").status, 400);
+  EXPECT_EQ(a.call("POST", "/api/setup", "password=correct+horse", true, "application/x-www-form-urlencoded").status, 415);
+  EXPECT_EQ(a.call("POST", "/api/setup", R"({"password": 12345678})").status, 422);
+  EXPECT_EQ(a.call("POST", "/api/setup", R"({"password": "correct horse", "admin": true})").status, 422);
+  EXPECT_EQ(a.call("GET", "/api/setup").j()["password_set"], false);
+  // The first password, and with it a session.
+  r = a.call("POST", "/api/setup", R"({"password": "correct horse"})");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_NE(r.header("Set-Cookie").find("HttpOnly"), std::string::npos);
+  EXPECT_NE(r.header("Set-Cookie").find("SameSite=Strict"), std::string::npos);
+  EXPECT_EQ(a.call("POST", "/api/setup", R"({"password": "another one"})").status, 409);
+  EXPECT_EQ(a.call("GET", "/api/session").j()["logged_in"], true);
+
+  // Every route: without a session, 401; each known path with a wrong method, 405 with Allow.
+  const json routes = a.call("GET", "/api/routes").j();
+  ASSERT_GE(routes.size(), 30u) << routes.dump();
+  const std::string csrf = a.csrf();
+  for (const auto& route : routes) {
+    const std::string method = route["method"], path = concrete(route["path"]);
+    if (route["login"]) {
+      a.forget_session();
+      EXPECT_EQ(a.call(method, path, "{}").status, 401) << method << " " << path;
+    }
+  }
+  r = a.call("POST", "/api/login", R"({"password": "correct horse"})");
+  ASSERT_EQ(r.status, 200);
+  for (const auto& [path, wrong] : std::vector<std::pair<std::string, std::string>>{
+           {"/api/status", "DELETE"}, {"/api/logout", "GET"}, {"/api/findings", "PATCH"}, {"/api/settings", "POST"}, {"/api/events", "PUT"}, {"/api/setup", "DELETE"}}) {
+    r = a.call(wrong, path, "{}");
+    EXPECT_EQ(r.status, 405) << wrong << " " << path;
+    EXPECT_FALSE(r.header("Allow").empty()) << wrong << " " << path;
+  }
+  EXPECT_EQ(a.call("GET", "/api/nothing-here").status, 404);
+
+  // A change without the CSRF token, or with a wrong one: 403, and nothing changed.
+  const json settings = a.call("GET", "/api/settings").j()["values"];
+  EXPECT_EQ(a.call("PUT", "/api/settings", R"({"preview_fps": 2})", false).status, 403);
+  a.set_csrf(std::string(64, '0'));
+  EXPECT_EQ(a.call("PUT", "/api/settings", R"({"preview_fps": 2})").status, 403);
+  a.set_csrf(csrf);
+  r = a.call("PUT", "/api/settings", R"({"preview_fps": 2})");
+  EXPECT_EQ(r.status, 403) << "the token of the session before this login must not work";
+  a.set_csrf(a.call("GET", "/api/session").j()["csrf"]);
+  EXPECT_EQ(a.call("GET", "/api/settings").j()["values"], settings);
+
+  // Settings: malformed JSON, a wrong type, an unknown key, an oversized body: rejected whole.
+  EXPECT_EQ(a.call("PUT", "/api/settings", R"({"preview_fps": )").status, 400);
+  r = a.call("PUT", "/api/settings", R"({"preview_fps": 2, "jpeg_quality": "high"})");
+  EXPECT_EQ(r.status, 422);
+  EXPECT_EQ(r.j()["field"], "jpeg_quality");
+  EXPECT_EQ(a.call("PUT", "/api/settings", R"({"preview_fps": 2, "volume": 3})").j()["field"], "volume");
+  EXPECT_EQ(a.call("PUT", "/api/settings", json{{"preview_fps", 2}, {"pad", std::string(100 * 1024, 'x')}}.dump()).status, 413);
+  EXPECT_EQ(a.call("GET", "/api/settings").j()["values"], settings);
+  // Out of range: clamped, and said so.
+  r = a.call("PUT", "/api/settings", R"({"preview_fps": 40})");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.j()["values"]["preview_fps"], 10.0);
+  EXPECT_EQ(r.j()["adjusted"][0]["key"], "preview_fps");
+
+  // The patient's findings: checked before the state (not training here).
+  EXPECT_EQ(a.call("PUT", "/api/findings", R"({"mode": "neurological",)").status, 400);
+  r = a.call("PUT", "/api/findings", R"({"mode": "neurological", "facial_palsy": "two"})");
+  EXPECT_EQ(r.status, 422);
+  EXPECT_EQ(r.j()["field"], "facial_palsy") << r.body;
+  r = a.call("PUT", "/api/findings", R"({"mode": "neurological", "facial_palsy": 7})");
+  EXPECT_EQ(r.status, 422);
+  EXPECT_EQ(r.j()["field"], "facial_palsy") << r.body;
+  EXPECT_EQ(a.call("PUT", "/api/findings", R"({"mode": "neurological", "facial_palsy": 2})").status, 409);  // no patient runs
+  EXPECT_EQ(a.status()["findings"]["mode"], "normal");
+  EXPECT_EQ(a.status()["state"], "calibration_needed");
+  // Other routes' inputs.
+  EXPECT_EQ(a.call("POST", "/api/responses", R"({"action": "happy", "line": "pain"})").status, 422);
+  EXPECT_EQ(a.call("POST", "/api/responses", R"({})").status, 422);
+  EXPECT_EQ(a.call("POST", "/api/responses", R"({"action": "happy"})").status, 409);
+  EXPECT_EQ(a.call("POST", "/api/accuracy", R"({"targets": 1000})").j()["field"], "targets");
+  EXPECT_EQ(a.call("POST", "/api/accuracy", R"({"targets": 5})").status, 409);
+  EXPECT_EQ(a.call("DELETE", "/api/accuracy").status, 409);
+  EXPECT_EQ(a.call("POST", "/api/sim/finger", R"({"points": []})").j()["field"], "points");
+  EXPECT_EQ(a.call("POST", "/api/sim/finger", R"({"points": [{"u": 1, "v": "x"}]})").j()["field"], "points[0].v");
+  EXPECT_EQ(a.call("POST", "/api/sim/finger", R"({"points": [{"u": 1, "v": 2}]})").status, 409);
+  EXPECT_EQ(a.call("GET", "/api/sessions/abc/events").status, 404);
+  EXPECT_EQ(a.call("GET", "/api/sessions/999/events").status, 404);
+  EXPECT_EQ(a.call("GET", "/api/sessions/999/export?format=xml").status, 404);
+  EXPECT_EQ(a.call("GET", "/api/calibrations/1/pictures/x.png").status, 404);
+  EXPECT_EQ(a.call("GET", "/api/cameras/99/frame.jpg").status, 404);
+  EXPECT_EQ(a.call("POST", "/api/calibrations/1/accept").status, 404);
+  EXPECT_EQ(a.call("POST", "/api/calibrations/rollback").status, 409);
+  EXPECT_EQ(a.call("GET", "/api/speech/latest.wav").status, 404);
+
+  // Static files: the panel with the usual headers, and no way out of web/.
+  r = a.call("GET", "/");
+  EXPECT_EQ(r.status, 200);
+  EXPECT_NE(r.header("Content-Security-Policy").find("default-src 'self'"), std::string::npos);
+  EXPECT_EQ(r.header("X-Content-Type-Options"), "nosniff");
+  EXPECT_EQ(r.header("X-Frame-Options"), "DENY");
+  for (const char* bad : {"/../CMakeLists.txt", "/%2e%2e/CMakeLists.txt", "/..%2fCMakeLists.txt", "/.%2e/README.md", "/README.md/../../CMakeLists.txt"}) {
+    r = a.call("GET", bad);
+    EXPECT_EQ(r.status, 404) << bad;
+    EXPECT_EQ(r.body.find("cmake_minimum_required"), std::string::npos) << bad;
+  }
+  EXPECT_EQ(a.call("POST", "/index.html", "{}").status, 405);
+
+  // Logging out ends the session.
+  EXPECT_EQ(a.call("POST", "/api/logout").status, 200);
+  EXPECT_EQ(a.call("GET", "/api/status").status, 401);
+  // Too many failed logins: 429 with Retry-After, even for the right password.
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(a.call("POST", "/api/login", R"({"password": "wrong password"})").status, 401) << i;
+  r = a.call("POST", "/api/login", R"({"password": "correct horse"})");
+  EXPECT_EQ(r.status, 429);
+  EXPECT_GT(std::stoi(r.header("Retry-After").empty() ? "0" : r.header("Retry-After")), 0);
+
+  ASSERT_TRUE(a.daemon().signal(SIGTERM));
+  EXPECT_EQ(a.daemon().wait_exit(5s), 0) << a.daemon().log();
+}
+
+TEST(Api, EveryRouteOnATrainingAppliance) {
+  Appliance a(true);  // the first boot calibrates, then trains
+  ASSERT_EQ(a.call("POST", "/api/setup", R"({"password": "correct horse"})").status, 200);
+  json s = a.wait_status([](const json& st) { return st["state"] == "calibrating" || st["state"] == "training"; }, 30s, "calibrating");
+  s = a.wait_status([](const json& st) { return st["state"] == "training" || st["state"] == "degraded"; }, 180s, "training");
+  ASSERT_TRUE(s["state"] == "training" || s["state"] == "degraded") << s.dump();
+  EXPECT_EQ(s["sim"], true);
+  EXPECT_EQ(s["cameras"].size(), 4u);
+  EXPECT_EQ(s["projector"]["width"], 1920);
+  ASSERT_TRUE(s["calibration"].is_object()) << s.dump();
+  const int64_t first_calibration = s["calibration"]["id"];
+  EXPECT_EQ(s["calibration"]["metrics"]["ok"], true);
+
+  std::string cookie;
+  {
+    // The listener needs the session cookie: log in once more to read it from the reply.
+    httplib::Client client("127.0.0.1", a.port());
+    auto login = client.Post("/api/login", R"({"password": "correct horse"})", "application/json");
+    ASSERT_TRUE(login);
+    const std::string set_cookie = login->get_header_value("Set-Cookie");
+    cookie = set_cookie.substr(0, set_cookie.find(';'));
+  }
+  EventListener events(a.port(), cookie);
+  ASSERT_TRUE(events.wait_for("event: state", 10s)) << events.text();
+
+  // The patient: findings, responses, speech.
+  auto r = a.call("PUT", "/api/findings", R"({"mode": "neurological", "affected": "left", "facial_palsy": 2})");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.j()["findings"]["facial_palsy"], 2);
+  a.wait_status([](const json& st) { return st["findings"]["mode"] == "neurological"; }, 5s, "the findings in the status");
+  EXPECT_TRUE(events.wait_for("event: findings", 5s));
+  EXPECT_TRUE(events.wait_for("event: mode_change", 5s));
+  const json responses = a.call("GET", "/api/responses").j();
+  EXPECT_GE(responses["actions"].size(), 8u);
+  EXPECT_GE(responses["lines"].size(), 6u);
+  EXPECT_EQ(a.call("POST", "/api/responses", R"({"action": "happy"})").status, 202);
+  EXPECT_EQ(a.call("POST", "/api/responses", R"({"action": "dance"})").j()["field"], "action");
+  EXPECT_EQ(a.call("POST", "/api/responses", R"({"line": "pain"})").status, 202);
+  ASSERT_TRUE(events.wait_for("My head hurts", 10s)) << events.text();
+  ASSERT_TRUE(events.wait_for("event: response_finished", 20s)) << events.text();  // a busy patient would not answer the touch
+  r = a.call("GET", "/api/speech/latest.wav");
+  EXPECT_EQ(r.status, 200);
+  EXPECT_EQ(r.header("Content-Type"), "audio/wav");
+  EXPECT_EQ(r.body.substr(0, 4), "RIFF");
+
+  // The virtual finger on the left cheek: the cameras see it, sensing finds it, the patient
+  // answers (a palsy: the left side still feels; sensory is 0).
+  r = a.call("POST", "/api/sim/finger", R"({"points": [{"u": 830, "v": 600, "t_s": 0}]})");
+  ASSERT_EQ(r.status, 202) << r.body;
+  ASSERT_TRUE(events.wait_for("\"region\":\"cheek_left\"", 15s)) << events.text();
+  EXPECT_TRUE(events.wait_for("left cheek", 10s)) << events.text();
+
+  // Pictures.
+  r = a.call("GET", "/api/projector/preview.jpg");
+  EXPECT_EQ(r.status, 200);
+  EXPECT_EQ(r.body.substr(0, 2), "\xff\xd8");
+  r = a.call("GET", "/api/cameras/3/frame.jpg");
+  EXPECT_EQ(r.status, 200);
+  EXPECT_EQ(r.body.substr(0, 2), "\xff\xd8");
+  EXPECT_EQ(a.call("GET", "/api/cameras/4/frame.jpg").status, 404);
+
+  // The accuracy test: targets one at a time, the sim finger on each.
+  r = a.call("POST", "/api/accuracy", R"({"targets": 4})");
+  ASSERT_EQ(r.status, 202) << r.body;
+  EXPECT_EQ(a.call("POST", "/api/accuracy", R"({"targets": 4})").status, 409);
+  EXPECT_EQ(a.call("PUT", "/api/findings", R"({"facial_palsy": 1})").status, 409);
+  a.wait_status([](const json& st) { return st["state"] == "accuracy_test"; }, 5s, "the accuracy test's state");
+  json accuracy;
+  for (int i = 0; i < 300; ++i) {
+    accuracy = a.call("GET", "/api/accuracy").j();
+    if (!accuracy["running"] && accuracy["done"] == 4) break;
+    std::this_thread::sleep_for(200ms);
+  }
+  ASSERT_EQ(accuracy["done"], 4) << accuracy.dump();
+  EXPECT_EQ(accuracy["summary"]["missed"], 0) << accuracy.dump();
+  EXPECT_LT(accuracy["summary"]["mean_mm"].get<double>(), 5.0) << accuracy.dump();
+  EXPECT_TRUE(accuracy["run_id"].is_number());
+  EXPECT_EQ(a.call("GET", "/api/accuracy/runs").j().size(), 1u);
+  EXPECT_TRUE(events.wait_for("event: accuracy_done", 5s));
+  EXPECT_EQ(a.call("DELETE", "/api/accuracy").status, 409);
+
+  // Sessions: the finger's touch is in the record, and in the export.
+  const json sessions = a.call("GET", "/api/sessions").j();
+  ASSERT_GE(sessions.size(), 1u);
+  const std::string session = std::to_string(sessions[0]["id"].get<int64_t>());
+  const json session_events = a.call("GET", "/api/sessions/" + session + "/events").j();
+  bool touched_cheek = false;
+  for (const auto& e : session_events) touched_cheek = touched_cheek || (e["kind"] == "touch" && e["region"] == "cheek_left");
+  EXPECT_TRUE(touched_cheek) << session_events.dump();
+  r = a.call("GET", "/api/sessions/" + session + "/export?format=csv");
+  EXPECT_EQ(r.status, 200);
+  EXPECT_EQ(r.body.rfind("time,kind,region,mode,detail\r\n", 0), 0u) << r.body.substr(0, 100);
+  EXPECT_NE(r.body.find(",touch,cheek_left,neurological,"), std::string::npos) << r.body;
+  EXPECT_NE(r.header("Content-Disposition").find("session-" + session + ".csv"), std::string::npos);
+  EXPECT_EQ(a.call("GET", "/api/sessions/" + session + "/export?format=json").j().size(), session_events.size());
+  EXPECT_EQ(a.call("GET", "/api/sessions/" + session + "/export?format=xml").status, 422);
+
+  // Calibrations, their pictures, a recalibration with progress, accept and roll back.
+  json calibrations = a.call("GET", "/api/calibrations").j();
+  ASSERT_EQ(calibrations.size(), 1u);
+  ASSERT_FALSE(calibrations[0]["pictures"].empty());
+  r = a.call("GET", "/api/calibrations/" + std::to_string(first_calibration) + "/pictures/" + calibrations[0]["pictures"][0].get<std::string>());
+  EXPECT_EQ(r.status, 200);
+  EXPECT_EQ(r.body.substr(1, 3), "PNG");
+  EXPECT_EQ(a.call("GET", "/api/calibrations/" + std::to_string(first_calibration) + "/pictures/..%2F..%2Fstore.sqlite").status, 404);
+  ASSERT_EQ(a.call("POST", "/api/calibration").status, 202);
+  EXPECT_EQ(a.call("POST", "/api/calibration").status, 409);
+  EXPECT_EQ(a.call("GET", "/api/calibration").j()["running"], true);
+  ASSERT_TRUE(events.wait_for("event: calibration_done", 240s)) << events.text();
+  EXPECT_TRUE(events.wait_for("event: progress", 1s));
+  const json progress = a.call("GET", "/api/calibration").j();
+  EXPECT_EQ(progress["running"], false);
+  EXPECT_EQ(progress["percent"], 100);
+  EXPECT_EQ(progress["result"]["ok"], true) << progress.dump();
+  const int64_t second_calibration = progress["result"]["id"];
+  EXPECT_NE(second_calibration, first_calibration);
+  calibrations = a.call("GET", "/api/calibrations").j();
+  ASSERT_EQ(calibrations.size(), 2u);
+  EXPECT_EQ(calibrations[0]["status"], "active");
+  a.wait_status([](const json& st) { return st["state"] == "training" || st["state"] == "degraded"; }, 60s, "training after the recalibration");
+  r = a.call("POST", "/api/calibrations/" + std::to_string(second_calibration) + "/accept");
+  EXPECT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.j()["active"], second_calibration);
+  r = a.call("POST", "/api/calibrations/rollback");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.j()["active"], first_calibration);
+  s = a.wait_status([&](const json& st) { return st["calibration"].is_object() && st["calibration"]["id"] == first_calibration; }, 60s,
+                    "training on the calibration rolled back to");
+
+  // The rest, and stopping with an event-stream client connected.
+  EXPECT_EQ(a.call("GET", "/api/settings").j()["schema"].size(), 3u);
+  EXPECT_EQ(a.call("POST", "/api/logout").status, 200);
+  ASSERT_TRUE(a.daemon().signal(SIGTERM));
+  EXPECT_EQ(a.daemon().wait_exit(5s), 0) << a.daemon().log();
+}
+
+}  // namespace
+}  // namespace touchshell

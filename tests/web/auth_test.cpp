@@ -1,0 +1,80 @@
+// The instructor's password, login sessions and the login rate limit.
+#include "touchshell/web/auth.h"
+
+#include <gtest/gtest.h>
+
+namespace touchshell::web {
+namespace {
+
+TEST(Auth, APasswordIsKeptOnlyAsAHashThatVerifiesItAndNothingElse) {
+  auto hash = hash_password("correct horse");
+  ASSERT_TRUE(hash) << hash.error().message;
+  EXPECT_EQ(hash->find("correct horse"), std::string::npos);
+  EXPECT_EQ(hash->rfind("$argon2id$", 0), 0u) << *hash;
+  EXPECT_TRUE(verify_password(*hash, "correct horse"));
+  EXPECT_FALSE(verify_password(*hash, "correct horsE"));
+  EXPECT_FALSE(verify_password(*hash, ""));
+  EXPECT_FALSE(verify_password("", "correct horse"));
+  // Salted: the same password hashes differently twice.
+  EXPECT_NE(*hash, *hash_password("correct horse"));
+}
+
+TEST(Auth, NewPasswordsHaveALengthBetween8And256) {
+  EXPECT_FALSE(validate_new_password("short"));
+  EXPECT_NE(validate_new_password("short").error().message.find("at least 8"), std::string::npos);
+  EXPECT_TRUE(validate_new_password("eight ch"));
+  EXPECT_FALSE(validate_new_password(std::string(257, 'x')));
+}
+
+TEST(Auth, TokensAreRandomAndComparedInConstantTime) {
+  const std::string a = random_token(), b = random_token();
+  EXPECT_EQ(a.size(), 64u);
+  EXPECT_NE(a, b);
+  EXPECT_TRUE(same_secret(a, a));
+  EXPECT_FALSE(same_secret(a, b));
+  EXPECT_FALSE(same_secret(a, a.substr(1)));
+  EXPECT_FALSE(same_secret("", ""));  // a missing header never matches
+}
+
+TEST(SessionTable, SessionsAreFoundUntilTheyExpireOrAreRemoved) {
+  SessionTable table(100, 3);
+  const LoginSession s = table.create(0);
+  ASSERT_TRUE(table.find(s.token, 50));
+  EXPECT_EQ(table.find(s.token, 50)->csrf, s.csrf);
+  EXPECT_NE(s.token, s.csrf);
+  EXPECT_FALSE(table.find(s.token, 100));  // expired
+  const LoginSession t = table.create(200);
+  table.remove(t.token);
+  EXPECT_FALSE(table.find(t.token, 201));
+  EXPECT_FALSE(table.find("not a token", 201));
+}
+
+TEST(SessionTable, PastItsCapacityTheSessionClosestToExpiryGoes) {
+  SessionTable table(100, 2);
+  const LoginSession first = table.create(0), second = table.create(1), third = table.create(2);
+  EXPECT_FALSE(table.find(first.token, 3));
+  EXPECT_TRUE(table.find(second.token, 3));
+  EXPECT_TRUE(table.find(third.token, 3));
+}
+
+TEST(LoginLimiter, FiveFailuresInAMinuteLockTheAddressUntilTheOldestAgesOut) {
+  LoginLimiter limiter(5, 60);
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_FALSE(limiter.retry_after("10.0.0.1", i)) << i;
+    limiter.failed("10.0.0.1", i);
+  }
+  EXPECT_FALSE(limiter.retry_after("10.0.0.1", 4));
+  limiter.failed("10.0.0.1", 4);
+  ASSERT_TRUE(limiter.retry_after("10.0.0.1", 5));
+  EXPECT_DOUBLE_EQ(*limiter.retry_after("10.0.0.1", 5), 55.0);  // the failure at 0 counts until 60
+  EXPECT_FALSE(limiter.retry_after("10.0.0.2", 5));             // per address
+  EXPECT_FALSE(limiter.retry_after("10.0.0.1", 60.5));           // the first has aged out
+  // A success forgets the failures.
+  limiter.failed("10.0.0.3", 0);
+  limiter.succeeded("10.0.0.3");
+  for (int i = 0; i < 4; ++i) limiter.failed("10.0.0.3", 1);
+  EXPECT_FALSE(limiter.retry_after("10.0.0.3", 2));
+}
+
+}  // namespace
+}  // namespace touchshell::web
