@@ -98,3 +98,10 @@ touchshell_test(store_tests
   LIBS touchshell_store PkgConfig::SQLITE3)
 target_compile_definitions(store_tests PRIVATE TOUCHSHELL_TOOL_PATH="$<TARGET_FILE:touchshell>")
 add_dependencies(store_tests touchshell)
+
+# The panel in a real browser: Playwright (npm playwright-core, installed by run.sh from
+# tests/browser/package-lock.json) drives Debian's chromium headless against touchshelld on
+# the sim board.
+add_test(NAME Browser.Panel COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh")
+set_tests_properties(Browser.Panel PROPERTIES TIMEOUT 600
+  ENVIRONMENT "TOUCHSHELLD=$<TARGET_FILE:touchshelld>;TOUCHSHELL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")

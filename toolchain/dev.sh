@@ -4,7 +4,7 @@
 #   toolchain/dev.sh run   [daemon options]   the appliance on the simulated board
 #   toolchain/dev.sh test  [ctest options]    the whole test suite
 #   toolchain/dev.sh build                    only install and build
-#   toolchain/dev.sh bench core|sim|calib|sense|render [args]  a benchmark program, printing JSON
+#   toolchain/dev.sh bench core|sim|calib|sense|render|web [args]  a benchmark, printing JSON
 #                                                 (render needs --calibration DIR)
 #   toolchain/dev.sh fuzz  [seconds]          the LUT loader under libFuzzer (a clang build
 #                                             in build-fuzz/, seeded with a small table)
@@ -77,7 +77,9 @@ case "$command" in
       sense) shift; exec "$build/firmware/cli/touchshell" bench sense --board "$root/board/sim" "$@" ;;
       # The head at the projector's resolution, on this thread and on the render thread.
       render) shift; exec "$build/firmware/cli/touchshell" bench render "$@" ;;
-      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames), calib (scan, LUT), sense (per frame set) or render (--calibration DIR)" >&2; exit 2 ;;
+      # The web panel under load (10 event streams and wrk on loopback) against sensing.
+      web) shift; TOUCHSHELL_BUILD_DIR="$build" exec python3 "$root/bench/web/load_bench.py" "$@" ;;
+      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames), calib (scan, LUT), sense (per frame set), render (--calibration DIR) or web (the panel under load)" >&2; exit 2 ;;
     esac
     exec "$build/bench/${which}_bench" --benchmark_format=json "$@"
     ;;

@@ -36,6 +36,12 @@ if $list_only; then
   exit 0
 fi
 
+# npm: bundled with some builds of the nodejs package (then Debian's npm package would fight
+# it), a package of its own in Debian's.
+if ! command -v npm >/dev/null 2>&1 && ! printf '%s\n' "${missing[@]}" | grep -qx npm; then
+  missing+=(npm)
+fi
+
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup-host: all ${#wanted[@]} Debian packages present"
   exit 0

@@ -663,7 +663,9 @@ class Daemon final : public web::Appliance {
     }
     if (training_) {
       const TrainingStats t = training_->stats();
-      s["training"] = {{"frame_sets", t.frame_sets}, {"touches", t.touches}, {"answers", t.answers}, {"frames_drawn", t.rendered}, {"late_frames", t.late_frames}};
+      s["training"] = {{"frame_sets", t.frame_sets}, {"touches", t.touches}, {"answers", t.answers}, {"frames_drawn", t.rendered},
+                       {"late_frames", t.late_frames}, {"sensing_fps", t.recent_fps}, {"latency_p50_ms", t.recent_p50_ms},
+                       {"latency_p99_ms", t.recent_p99_ms}};
       s["speaking"] = training_->speaking();
     } else {
       s["training"] = nullptr;

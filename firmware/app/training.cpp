@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <map>
@@ -185,6 +186,7 @@ struct TrainingMode::Impl {
   std::vector<patient::PatientEvent> answered;  // from the patient, on the main thread
   std::map<uint32_t, Nanoseconds> down_at;      // when each live touch came down (the ripple)
   std::vector<store::EventRecord> unsaved;      // records a failed write keeps for the next step
+  std::deque<std::pair<Nanoseconds, double>> recent;  // (when, latency ms) of the last 10 s of frame sets
   TrainingStats stats;
   sim::Rig* rig = nullptr;
   store::Store* store = nullptr;
@@ -274,6 +276,9 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, si
     for (const auto& e : r.events) self->touches.push_back(e);
     self->active = r.active;
     ++self->stats.frame_sets;
+    const Nanoseconds now = self->clock.now();
+    self->recent.emplace_back(now, static_cast<double>(now - r.timestamp) / 1e6);
+    while (!self->recent.empty() && self->recent.front().first < now - 10'000'000'000) self->recent.pop_front();
   });
   impl->cameras = rig.camera_sources();
   if (auto s = start_cameras(impl->cameras); !s) return s.error();
@@ -284,11 +289,34 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, si
   impl->camera_pictures.resize(impl->cameras.size());
   impl->camera_picture_at.assign(impl->cameras.size(), 0);
   impl->health_at = impl->clock.now();
+  // A test hook: "NAME:FROM:TO" unplugs camera NAME from FROM to TO seconds after training
+  // starts: its frames are dropped as if it had gone, so that a test can watch the state go
+  // degraded and come back.
+  struct Unplug {
+    std::string camera;
+    Nanoseconds from = 0, to = 0;
+  };
+  std::optional<Unplug> unplug;
+  if (const char* hook = std::getenv("TOUCHSHELL_TEST_UNPLUG_CAMERA"); hook != nullptr) {
+    std::smatch m;
+    const std::string text = hook;
+    if (std::regex_match(text, m, std::regex(R"(([^:]+):([0-9.]+):([0-9.]+))"))) {
+      const Nanoseconds t0 = impl->clock.now();
+      unplug = Unplug{m[1], t0 + static_cast<Nanoseconds>(std::stod(m[2]) * 1e9), t0 + static_cast<Nanoseconds>(std::stod(m[3]) * 1e9)};
+      logger().warn("TOUCHSHELL_TEST_UNPLUG_CAMERA={}: camera {} will stop delivering for a while", text, unplug->camera);
+    }
+  }
   for (size_t i = 0; i < impl->cameras.size(); ++i) {
     CameraSource* camera = impl->cameras[i];
-    grabbers.push_back([camera, self, i]() -> Result<sense::TimedFrame> {
+    const bool unplugged = unplug && unplug->camera == camera->name();
+    const Nanoseconds from = unplug ? unplug->from : 0, to = unplug ? unplug->to : 0;
+    grabbers.push_back([camera, self, i, unplugged, from, to]() -> Result<sense::TimedFrame> {
       auto f = camera->next_frame();
       if (!f) return f.error();
+      while (unplugged && f->timestamp >= from && f->timestamp < to) {
+        f = camera->next_frame();
+        if (!f) return f.error();
+      }
       self->camera_frames[i]++;
       // A copy for the panel a few times a second, not every frame.
       if (f->timestamp - self->camera_picture_at[i] >= 200'000'000) {
@@ -519,8 +547,20 @@ std::vector<CameraHealth> TrainingMode::camera_health() {
 }
 
 TrainingStats TrainingMode::stats() const {
-  std::lock_guard lock(impl_->mutex);
-  return impl_->stats;
+  std::vector<double> latencies;
+  TrainingStats stats;
+  double span_s = 0;
+  {
+    std::lock_guard lock(impl_->mutex);
+    stats = impl_->stats;
+    for (const auto& [t, ms] : impl_->recent) latencies.push_back(ms);
+    if (impl_->recent.size() > 1) span_s = static_cast<double>(impl_->recent.back().first - impl_->recent.front().first) / 1e9;
+  }
+  if (span_s > 0) stats.recent_fps = static_cast<double>(latencies.size() - 1) / span_s;
+  const sense::LatencyStats recent = sense::latency_stats(std::move(latencies));
+  stats.recent_p50_ms = recent.p50_ms;
+  stats.recent_p99_ms = recent.p99_ms;
+  return stats;
 }
 
 }  // namespace touchshell::app

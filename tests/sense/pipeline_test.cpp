@@ -8,6 +8,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <functional>
+
 #include "sim_bench.h"
 
 namespace touchshell::sense {
@@ -117,6 +119,31 @@ TEST(LatencyStats, MedianAndTail) {
   EXPECT_EQ(latency_stats({}).samples, 0u);
 }
 
+void wait_for(const std::function<bool()>& done) {
+  for (int k = 0; k < 500 && !done(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+}
+
+// Every camera's frame in `frames` (an empty one is not pushed: that camera is silent).
+void push_frames(SensingPipeline& pipeline, const Clock& clock, const std::vector<cv::Mat>& frames) {
+  const Nanoseconds now = clock.now();
+  for (size_t c = 0; c < frames.size(); ++c) {
+    if (!frames[c].empty()) pipeline.push(static_cast<int>(c), {frames[c], now});
+  }
+}
+
+// Sets with no touch until the background is learnt (four, unless one was replaced before
+// the fusion thread took it).
+void learn_background(SensingPipeline& pipeline, const Clock& clock) {
+  ASSERT_TRUE(bench().rig->set_scenario(sim::Scenario{}, 0));
+  std::vector<std::vector<cv::Mat>> empty;
+  for (uint64_t k = 0; k < 4; ++k) empty.push_back(frame_set(0, 800 + k));
+  for (int k = 0; k < 40 && pipeline.learning_background(); ++k) {
+    push_frames(pipeline, clock, empty[static_cast<size_t>(k) % empty.size()]);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  wait_for([&] { return !pipeline.learning_background(); });
+}
+
 TEST(SensingPipeline, LearnsTheBackgroundThenPublishesTouchesWithTheirLatency) {
   SensingOptions options;
   options.background_frames = 4;
@@ -131,23 +158,8 @@ TEST(SensingPipeline, LearnsTheBackgroundThenPublishesTouchesWithTheirLatency) {
     results.push_back(r);
   });
   ASSERT_TRUE(pipeline.start({}));
-  auto push_set = [&](const std::vector<cv::Mat>& frames) {
-    const Nanoseconds now = clock.now();
-    for (size_t c = 0; c < frames.size(); ++c) pipeline.push(static_cast<int>(c), {frames[c], now});
-  };
-  auto wait_for = [&](auto done) {
-    for (int k = 0; k < 500 && !done(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  };
-  // Sets with no touch until the background is learnt (four, unless one was replaced
-  // before the fusion thread took it).
-  ASSERT_TRUE(bench().rig->set_scenario(sim::Scenario{}, 0));
-  std::vector<std::vector<cv::Mat>> empty;
-  for (uint64_t k = 0; k < 4; ++k) empty.push_back(frame_set(0, 800 + k));
-  for (int k = 0; k < 40 && pipeline.learning_background(); ++k) {
-    push_set(empty[static_cast<size_t>(k) % empty.size()]);
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  wait_for([&] { return !pipeline.learning_background(); });
+  auto push_set = [&](const std::vector<cv::Mat>& frames) { push_frames(pipeline, clock, frames); };
+  learn_background(pipeline, clock);
   ASSERT_FALSE(pipeline.learning_background()) << pipeline.last_error();
   // A set pushed while the background was being learnt is sensed as an ordinary set.
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
@@ -174,6 +186,46 @@ TEST(SensingPipeline, LearnsTheBackgroundThenPublishesTouchesWithTheirLatency) {
   EXPECT_EQ(latency.samples, after_learning + 3);
   EXPECT_GT(latency.p50_ms, 0);
   EXPECT_EQ(pipeline.counters().processing_errors, 0u);
+}
+
+TEST(SensingPipeline, ACameraThatStopsDeliveringIsLeftOutAndTheRestStillSense) {
+  SensingOptions options;
+  options.background_frames = 4;
+  auto engine = SensingEngine::create(bench().lut, options);
+  ASSERT_TRUE(engine);
+  std::mutex m;
+  std::vector<FrameSetResult> results;
+  SteadyClock clock;
+  SensingPipeline pipeline(std::move(*engine), [&] { return clock.now(); });
+  pipeline.bus().subscribe([&](const FrameSetResult& r) {
+    std::lock_guard lock(m);
+    results.push_back(r);
+  });
+  ASSERT_TRUE(pipeline.start({}));
+  learn_background(pipeline, clock);
+  ASSERT_FALSE(pipeline.learning_background()) << pipeline.last_error();
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const uint64_t before = pipeline.counters().frame_sets;
+  {
+    std::lock_guard lock(m);
+    results.clear();
+  }
+  // A finger on the chin; camera 3 delivers nothing (unplugged).
+  ASSERT_TRUE(bench().rig->set_scenario(fingers({{"chin", 0.0}}), 0));
+  auto frames = frame_set(100'000'000, 950);
+  frames[3] = cv::Mat();
+  push_frames(pipeline, clock, frames);
+  // Not at once: the pipeline waits a little for the silent camera...
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  EXPECT_EQ(pipeline.counters().frame_sets, before);
+  // ...then senses with the other three.
+  wait_for([&] { return pipeline.counters().frame_sets > before; });
+  pipeline.stop();
+  std::lock_guard lock(m);
+  ASSERT_EQ(results.size(), 1u) << pipeline.last_error();
+  ASSERT_EQ(results[0].events.size(), 1u) << results[0].fusion.touches.size() << " touches, " << results[0].fusion.rejected.size() << " rejected";
+  EXPECT_EQ(results[0].events[0].phase, TouchPhase::down);
+  EXPECT_EQ(pipeline.counters().processing_errors, 0u) << pipeline.last_error();
 }
 
 TEST(SensingPipeline, KeepsOnlyTheNewestFrameOfEachCamera) {

@@ -33,11 +33,12 @@ struct Reply {
 // client that keeps the session cookie and the CSRF token.
 class Appliance {
  public:
-  explicit Appliance(bool first_boot_calibration) {
-    daemon_ = std::make_unique<testing::BackgroundProgram>(
-        std::vector<std::string>{TOUCHSHELLD_PATH, "--board", (testing::source_dir() / "board/sim").string(), "--state-dir", (dir_ / "state").string(),
-                                 "--first-boot-calibration", first_boot_calibration ? "true" : "false", "--web-port", "0"},
-        dir_ / "daemon.log");
+  // `environment`: NAME=VALUE for the daemon (its test hooks).
+  explicit Appliance(bool first_boot_calibration, const std::string& environment = "") {
+    std::vector<std::string> argv = {TOUCHSHELLD_PATH, "--board", (testing::source_dir() / "board/sim").string(), "--state-dir", (dir_ / "state").string(),
+                                     "--first-boot-calibration", first_boot_calibration ? "true" : "false", "--web-port", "0"};
+    if (!environment.empty()) argv.insert(argv.begin(), {"/usr/bin/env", environment});
+    daemon_ = std::make_unique<testing::BackgroundProgram>(argv, dir_ / "daemon.log");
     const std::string marker = "web panel: http://127.0.0.1:";
     if (!daemon_->wait_for_log(marker, 60s)) throw std::runtime_error("the daemon did not start its web server:\n" + daemon_->log());
     const std::string log = daemon_->log();
@@ -395,6 +396,39 @@ TEST(Api, EveryRouteOnATrainingAppliance) {
   // The rest, and stopping with an event-stream client connected.
   EXPECT_EQ(a.call("GET", "/api/settings").j()["schema"].size(), 3u);
   EXPECT_EQ(a.call("POST", "/api/logout").status, 200);
+  ASSERT_TRUE(a.daemon().signal(SIGTERM));
+  EXPECT_EQ(a.daemon().wait_exit(5s), 0) << a.daemon().log();
+}
+
+TEST(Api, ACameraThatStopsDeliveringDegradesTheStateSensingGoesOnAndItRecovers) {
+  // Camera cam2 delivers nothing from 8 s to 20 s after training starts (a test hook that
+  // drops its frames, as an unplugged camera would).
+  Appliance a(true, "TOUCHSHELL_TEST_UNPLUG_CAMERA=cam2:8:20");
+  ASSERT_EQ(a.call("POST", "/api/setup", R"({"password": "correct horse"})").status, 200);
+  json s = a.wait_status([](const json& st) { return st["state"] == "training" || st["state"] == "degraded"; }, 180s, "training");
+  s = a.wait_status([](const json& st) { return st["state"] == "degraded"; }, 30s, "the degraded state");
+  ASSERT_EQ(s["state"], "degraded") << s.dump();
+  EXPECT_NE(s["reason"].get<std::string>().find("camera cam2"), std::string::npos) << s.dump();
+  EXPECT_EQ(s["cameras"][2]["healthy"], false) << s.dump();
+  EXPECT_EQ(s["cameras"][0]["healthy"], true) << s.dump();
+  // Sensing goes on with the other three: the virtual finger on the left cheek is felt.
+  ASSERT_EQ(a.call("POST", "/api/sim/finger", R"({"points": [{"u": 830, "v": 600, "t_s": 0}, {"u": 830, "v": 600, "t_s": 0.5}]})").status, 202);
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  bool felt = false;
+  while (!felt && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(300ms);
+    const json sessions = a.call("GET", "/api/sessions").j();
+    if (sessions.empty()) continue;
+    for (const auto& e : a.call("GET", "/api/sessions/" + std::to_string(sessions[0]["id"].get<int64_t>()) + "/events").j()) {
+      felt = felt || (e["kind"] == "touch" && e["region"] == "cheek_left");
+    }
+  }
+  EXPECT_TRUE(felt) << "no touch sensed while cam2 was out\n" << a.daemon().log();
+  EXPECT_EQ(a.status()["state"], "degraded") << "the finger should have come while cam2 was still out";
+  // It comes back.
+  s = a.wait_status([](const json& st) { return st["state"] == "training"; }, 30s, "training again");
+  EXPECT_EQ(s["reason"], "");
+  EXPECT_NE(a.daemon().log().find("every camera delivers again"), std::string::npos);
   ASSERT_TRUE(a.daemon().signal(SIGTERM));
   EXPECT_EQ(a.daemon().wait_exit(5s), 0) << a.daemon().log();
 }

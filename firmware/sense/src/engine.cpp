@@ -148,6 +148,7 @@ Result<FrameSetResult> SensingEngine::process(std::span<const cv::Mat> frames, N
   std::vector<ProjectedBlob> blobs;
   const bool adapt_now = options_.adapt_every > 0 && ++frame_sets_ % static_cast<uint64_t>(options_.adapt_every) == 0;
   for (size_t c = 0; c < frames.size(); ++c) {
+    if (frames[c].empty()) continue;  // a camera left out of this frame set: the others sense
     auto seg = segment(frames[c], backgrounds_[c], options_.blobs);
     if (!seg) return make_error(fmt::format("camera {}: {}", c, seg.error().message));
     for (const Blob& b : seg->blobs) {

@@ -1,5 +1,7 @@
 #include "touchshell/sense/pipeline.h"
 
+#include <limits>
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -141,10 +143,27 @@ void SensingPipeline::fusion_loop() {
     uint64_t generation = 0;
     {
       std::unique_lock lock(mutex_);
-      ready_.wait(lock, [&] { return stopping_ || std::all_of(slots_.begin(), slots_.end(), [](const auto& s) { return s.has_value(); }); });
-      if (stopping_) return;
-      oldest = slots_.front()->timestamp;
+      // A frame set is every camera's newest frame. A camera that has delivered nothing for
+      // kMissingCameraAfter while another has (unplugged, or stalled) is left out, with an
+      // empty image, so that sensing goes on with the rest; the background is learnt from
+      // whole sets only.
+      for (;;) {
+        if (stopping_) return;
+        const bool all = std::all_of(slots_.begin(), slots_.end(), [](const auto& s) { return s.has_value(); });
+        if (all) break;
+        Nanoseconds waiting_since = std::numeric_limits<Nanoseconds>::max();
+        for (const auto& s : slots_) {
+          if (s) waiting_since = std::min(waiting_since, s->timestamp);
+        }
+        if (!learning_ && waiting_since != std::numeric_limits<Nanoseconds>::max() && now_() - waiting_since >= kMissingCameraAfter) break;
+        ready_.wait_for(lock, std::chrono::milliseconds(20));
+      }
+      oldest = std::numeric_limits<Nanoseconds>::max();
       for (size_t c = 0; c < slots_.size(); ++c) {
+        if (!slots_[c]) {
+          images[c] = cv::Mat();
+          continue;
+        }
         images[c] = std::move(slots_[c]->image);
         oldest = std::min(oldest, slots_[c]->timestamp);
         slots_[c].reset();

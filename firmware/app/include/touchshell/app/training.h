@@ -87,7 +87,10 @@ struct CameraHealth {
 
 struct TrainingStats {
   uint64_t frame_sets = 0, touches = 0, answers = 0, rendered = 0, late_frames = 0;
-  double latency_p50_ms = 0, latency_p99_ms = 0;
+  double latency_p50_ms = 0, latency_p99_ms = 0;  // the whole run's, after stop()
+  // Over the last 10 s: frame sets a second, and the latency from a frame set's capture to
+  // its touches (the web's status, the load benchmark).
+  double recent_fps = 0, recent_p50_ms = 0, recent_p99_ms = 0;
 };
 
 class TrainingMode {

@@ -49,7 +49,8 @@ class SensingEngine {
   Status learn_background(const std::vector<std::vector<cv::Mat>>& frames);
   bool has_background() const { return !backgrounds_.empty(); }
 
-  // One frame per camera, in the table's camera order.
+  // One frame per camera, in the table's camera order; an empty one leaves that camera out
+  // (it delivered nothing: the others still sense).
   Result<FrameSetResult> process(std::span<const cv::Mat> frames, Nanoseconds timestamp);
 
   const LookupTable& lut() const { return *lut_; }
