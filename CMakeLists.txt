@@ -32,6 +32,8 @@ add_subdirectory(firmware/web)
 add_subdirectory(firmware/app)
 add_subdirectory(firmware/cli)
 
+include(TouchshellPackaging)
+
 include(CTest)
 if(BUILD_TESTING)
   add_subdirectory(tests)

@@ -105,3 +105,8 @@ add_dependencies(store_tests touchshell)
 add_test(NAME Browser.Panel COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh")
 set_tests_properties(Browser.Panel PROPERTIES TIMEOUT 600
   ENVIRONMENT "TOUCHSHELLD=$<TARGET_FILE:touchshelld>;TOUCHSHELL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+
+# The Debian package (CPack): its layout, the installed board, and the installed unit
+# through systemd-analyze verify.
+add_test(NAME Package.DebianPackage COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.sh" "${PROJECT_BINARY_DIR}")
+set_tests_properties(Package.DebianPackage PROPERTIES TIMEOUT 600)

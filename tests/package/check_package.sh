@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# The Debian package: CPack makes it from the build, its files are where DESIGN.md and the
+# unit expect them, the installed board is valid, the daemon and the tool run from the
+# unpacked tree, and systemd-analyze verify passes on the installed unit.
+#
+#   tests/package/check_package.sh BUILD_DIR
+set -euo pipefail
+build=$(cd "$1" && pwd)
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "package: $*" >&2; exit 1; }
+
+cpack --config "$build/CPackConfig.cmake" -B "$work/out" >"$work/cpack.log" 2>&1 || { cat "$work/cpack.log" >&2; fail "cpack failed"; }
+deb=$(ls "$work"/out/*.deb 2>/dev/null | head -1)
+[ -n "$deb" ] || fail "cpack made no .deb (see above)"
+echo "package: $(basename "$deb"), $(du -h "$deb" | cut -f1)"
+info=$(dpkg-deb --info "$deb")
+arch=$(dpkg --print-architecture)
+grep -q "Architecture: $arch" <<<"$info" || fail "not built for $arch:\n$info"
+depends=$(sed -n 's/^ Depends: //p' <<<"$info")
+for needed in libopencv libsqlite3 libsodium libcpp-httplib libespeak-ng libsystemd espeak-ng-data; do
+  grep -q "$needed" <<<"$depends" || fail "Depends lacks $needed: $depends"
+done
+for script in postinst prerm conffiles; do
+  dpkg-deb --ctrl-tarfile "$deb" | tar -t | grep -q "$script" || fail "no $script in the control files"
+done
+
+root="$work/root"
+dpkg-deb -x "$deb" "$root"
+for f in usr/bin/touchshelld usr/bin/touchshell usr/share/touchshell/web/index.html usr/share/touchshell/web/app.js \
+         usr/share/touchshell/boards/sim/board.json etc/touchshell/board.json lib/systemd/system/touchshelld.service \
+         usr/share/doc/touchshell/api.md; do
+  [ -e "$root/$f" ] || fail "missing /$f"
+done
+grep -q '"directory": "/var/lib/touchshell"' "$root/etc/touchshell/board.json" || fail "/etc/touchshell/board.json does not keep its store in /var/lib/touchshell"
+"$root/usr/bin/touchshell" board check "$root/etc/touchshell/board.json" >/dev/null || fail "the installed board does not pass board check"
+"$root/usr/bin/touchshelld" --version >/dev/null || fail "the installed daemon does not run"
+# The unit as installed, its ExecStart pointed at the unpacked daemon (verify checks that the
+# program exists; --root would need a whole system's units in the tree).
+mkdir -p "$work/units"
+sed "s|/usr/bin/touchshelld|$root/usr/bin/touchshelld|" "$root/lib/systemd/system/touchshelld.service" >"$work/units/touchshelld.service"
+systemd-analyze verify "$work/units/touchshelld.service" || fail "systemd-analyze verify failed on the installed unit"
+echo "package: ok"
