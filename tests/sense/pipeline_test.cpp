@@ -144,23 +144,37 @@ void learn_background(SensingPipeline& pipeline, const Clock& clock) {
   wait_for([&] { return !pipeline.learning_background(); });
 }
 
-TEST(SensingPipeline, LearnsTheBackgroundThenPublishesTouchesWithTheirLatency) {
+// A started pipeline on the sim rig's table, collecting what it publishes, its background
+// learnt from sets with no touch.
+struct LearntPipeline {
+  SteadyClock clock;
+  std::mutex m;
+  std::vector<FrameSetResult> results;
+  std::unique_ptr<SensingPipeline> pipeline;
+};
+
+void start_learnt(LearntPipeline& p) {
   SensingOptions options;
   options.background_frames = 4;
   auto engine = SensingEngine::create(bench().lut, options);
   ASSERT_TRUE(engine);
-  std::mutex m;
-  std::vector<FrameSetResult> results;
-  SteadyClock clock;
-  SensingPipeline pipeline(std::move(*engine), [&] { return clock.now(); });
-  pipeline.bus().subscribe([&](const FrameSetResult& r) {
-    std::lock_guard lock(m);
-    results.push_back(r);
+  p.pipeline = std::make_unique<SensingPipeline>(std::move(*engine), [&p] { return p.clock.now(); });
+  p.pipeline->bus().subscribe([&p](const FrameSetResult& r) {
+    std::lock_guard lock(p.m);
+    p.results.push_back(r);
   });
-  ASSERT_TRUE(pipeline.start({}));
-  auto push_set = [&](const std::vector<cv::Mat>& frames) { push_frames(pipeline, clock, frames); };
-  learn_background(pipeline, clock);
-  ASSERT_FALSE(pipeline.learning_background()) << pipeline.last_error();
+  ASSERT_TRUE(p.pipeline->start({}));
+  learn_background(*p.pipeline, p.clock);
+  ASSERT_FALSE(p.pipeline->learning_background()) << p.pipeline->last_error();
+}
+
+TEST(SensingPipeline, LearnsTheBackgroundThenPublishesTouchesWithTheirLatency) {
+  LearntPipeline p;
+  ASSERT_NO_FATAL_FAILURE(start_learnt(p));
+  SensingPipeline& pipeline = *p.pipeline;
+  auto& m = p.m;
+  auto& results = p.results;
+  auto push_set = [&](const std::vector<cv::Mat>& frames) { push_frames(pipeline, p.clock, frames); };
   // A set pushed while the background was being learnt is sensed as an ordinary set.
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   const uint64_t after_learning = pipeline.counters().frame_sets;
@@ -189,21 +203,11 @@ TEST(SensingPipeline, LearnsTheBackgroundThenPublishesTouchesWithTheirLatency) {
 }
 
 TEST(SensingPipeline, ACameraThatStopsDeliveringIsLeftOutAndTheRestStillSense) {
-  SensingOptions options;
-  options.background_frames = 4;
-  auto engine = SensingEngine::create(bench().lut, options);
-  ASSERT_TRUE(engine);
-  std::mutex m;
-  std::vector<FrameSetResult> results;
-  SteadyClock clock;
-  SensingPipeline pipeline(std::move(*engine), [&] { return clock.now(); });
-  pipeline.bus().subscribe([&](const FrameSetResult& r) {
-    std::lock_guard lock(m);
-    results.push_back(r);
-  });
-  ASSERT_TRUE(pipeline.start({}));
-  learn_background(pipeline, clock);
-  ASSERT_FALSE(pipeline.learning_background()) << pipeline.last_error();
+  LearntPipeline p;
+  ASSERT_NO_FATAL_FAILURE(start_learnt(p));
+  SensingPipeline& pipeline = *p.pipeline;
+  auto& m = p.m;
+  auto& results = p.results;
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   const uint64_t before = pipeline.counters().frame_sets;
   {
@@ -214,7 +218,7 @@ TEST(SensingPipeline, ACameraThatStopsDeliveringIsLeftOutAndTheRestStillSense) {
   ASSERT_TRUE(bench().rig->set_scenario(fingers({{"chin", 0.0}}), 0));
   auto frames = frame_set(100'000'000, 950);
   frames[3] = cv::Mat();
-  push_frames(pipeline, clock, frames);
+  push_frames(pipeline, p.clock, frames);
   // Not at once: the pipeline waits a little for the silent camera...
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   EXPECT_EQ(pipeline.counters().frame_sets, before);
