@@ -75,6 +75,24 @@ cv::Mat coverage_picture(const LookupTable& lut, double& hole_fraction, double& 
   return small;
 }
 
+// The projector calibration's error map: each decoded circle at its projector pixel,
+// coloured by how far the calibrated projector puts its surface point from it (green
+// under 0.25 px, through yellow at 0.5 px, to red at 1 px and over), at half size.
+cv::Mat reprojection_error_picture(const std::vector<ProjectorCorrespondence>& points, const ProjectorCalibration& projector, ImageSize size) {
+  cv::Mat picture(size.height / 2, size.width / 2, CV_8UC3, cv::Scalar(30, 30, 30));
+  for (const auto& p : points) {
+    const auto at = projector.model.project(projector.projector_from_gfx3 * p.gfx3);
+    if (!at) continue;
+    const double error = (*at - p.pro2).norm();
+    const double t = std::clamp((error - 0.25) / 0.75, 0.0, 1.0);  // 0 green, 0.33 yellow, 1 red
+    const cv::Scalar colour = t < 1.0 / 3 ? cv::Scalar(60, 200, 60 + 3 * t * 170) : cv::Scalar(40, 220 * (1 - (t - 1.0 / 3) * 1.5), 230);
+    cv::circle(picture, cv::Point(static_cast<int>(p.pro2.x() / 2), static_cast<int>(p.pro2.y() / 2)), 3, colour, cv::FILLED, cv::LINE_AA);
+  }
+  cv::putText(picture, fmt::format("projector reprojection error: RMS {:.2f} px; green < 0.25 px, yellow 0.5 px, red >= 1 px", projector.rms_px),
+              cv::Point(12, 28), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(230, 230, 230), 1, cv::LINE_AA);
+  return picture;
+}
+
 // A camera's view of the table: each covered pixel shaded by its viewing confidence.
 cv::Mat camera_confidence_picture(const LookupTable& lut, int camera) {
   const ImageSize size = lut.camera_size(camera);
@@ -225,6 +243,7 @@ Result<Stage2Result> run_stage2(const std::filesystem::path& dir, const Stage2Op
   std::filesystem::create_directories(dir / "pictures");
   const cv::Mat coverage = coverage_picture(*lut, out.hole_fraction, out.largest_hole_fraction);
   cv::imwrite((dir / "pictures" / "lut_projector_coverage.png").string(), coverage);
+  cv::imwrite((dir / "pictures" / "projector_error.png").string(), reprojection_error_picture(*points, *projector, lut->projector_size()));
   for (int c = 0; c < lut->camera_count(); ++c) {
     cv::imwrite((dir / "pictures" / fmt::format("lut_confidence_{}.png", (*cameras)[static_cast<size_t>(c)].name)).string(),
                 camera_confidence_picture(*lut, c));

@@ -323,6 +323,7 @@ class Daemon final : public web::Appliance {
       const nlohmann::json j = patient::to_json(findings_);
       hub_.publish("findings", j);
       logger().info("findings from the panel: {}", j.dump());
+      refresh_status();  // a status read after this reply has them
       return j;
     });
   }
@@ -379,6 +380,7 @@ class Daemon final : public web::Appliance {
         calibration_ = std::move(loaded);
         if (!enter()) throw web::ApiError{500, "the appliance could not restart; see its log"};
       }
+      refresh_status();
       return {{"active", active}};
     }, std::chrono::seconds(60));  // training restarts on it: the head is fitted anew
   }
@@ -395,6 +397,7 @@ class Daemon final : public web::Appliance {
       logger().info("accuracy test: {} targets", accuracy_->total());
       show_accuracy_target();
       publish_accuracy();
+      publish_state();
       return nullptr;
     });
   }

@@ -400,6 +400,7 @@ Status TrainingMode::step() {
   }
   m.patient->tick(now);
   for (const patient::PatientEvent& e : m.answered) {
+    if (e.kind == patient::PatientEvent::Kind::mode_changed) continue;  // set_findings() records it, with the findings
     nlohmann::json detail = {{"text", e.text}, {"reason", e.reason}};
     if (e.kind == patient::PatientEvent::Kind::response_started) {
       ++m.stats.answers;
