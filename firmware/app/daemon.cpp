@@ -188,14 +188,17 @@ class SimulatedDevices {
 };
 
 // Main-loop work the web server's threads ask for: each task runs on the main loop, which
-// owns the devices, training and the store's calibrations; the asking thread waits.
+// owns the devices, training and the store's calibrations; the asking thread waits. A task
+// that has not started when its caller gives up is cancelled, never run later: the caller's
+// 503 means that nothing changed, and the task's references to the caller's request stay
+// valid for as long as it can run.
 class MainLoopTasks {
  public:
   // Runs `f` on the main loop and returns its value, or rethrows what it threw. 503 when the
-  // daemon is stopping or the loop has not finished it within `timeout`.
+  // daemon is stopping or the loop has not started it within `timeout`.
   nlohmann::json run(std::function<nlohmann::json()> f, std::chrono::seconds timeout = std::chrono::seconds(5)) {
-    auto task = std::make_shared<std::packaged_task<nlohmann::json()>>(std::move(f));
-    auto done = task->get_future();
+    auto task = std::make_shared<Task>(std::move(f));
+    auto done = task->work.get_future();
     {
       std::lock_guard lock(mutex_);
       if (stopping_) throw web::ApiError{503, "the appliance is stopping"};
@@ -203,46 +206,57 @@ class MainLoopTasks {
     }
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     while (done.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready) {
-      if (stopping_ || std::chrono::steady_clock::now() > deadline) throw web::ApiError{503, "the appliance is busy or stopping; try again"};
+      if (!stopping_ && std::chrono::steady_clock::now() <= deadline) continue;
+      int pending = kPending;
+      if (task->state.compare_exchange_strong(pending, kCancelled)) throw web::ApiError{503, "the appliance is busy or stopping; nothing was changed; try again"};
+      // It runs now: wait for its end.
     }
     return done.get();
   }
   // On the main loop.
   void drain() {
-    std::deque<std::shared_ptr<std::packaged_task<nlohmann::json()>>> tasks;
+    std::deque<std::shared_ptr<Task>> tasks;
     {
       std::lock_guard lock(mutex_);
       tasks.swap(tasks_);
     }
-    for (auto& t : tasks) (*t)();
+    for (auto& t : tasks) {
+      int pending = kPending;
+      if (t->state.compare_exchange_strong(pending, kRunning)) t->work();
+    }
   }
   void stop() {
     std::lock_guard lock(mutex_);
     stopping_ = true;
-    tasks_.clear();  // their waiters see stopping_
+    tasks_.clear();  // never run: their callers cancel them and answer 503
   }
 
  private:
+  static constexpr int kPending = 0, kRunning = 1, kCancelled = 2;
+  struct Task {
+    explicit Task(std::function<nlohmann::json()> f) : work(std::move(f)) {}
+    std::packaged_task<nlohmann::json()> work;
+    std::atomic<int> state{kPending};
+  };
   std::mutex mutex_;
-  std::deque<std::shared_ptr<std::packaged_task<nlohmann::json()>>> tasks_;
+  std::deque<std::shared_ptr<Task>> tasks_;
   std::atomic<bool> stopping_{false};
 };
 
 // A picture for the panel, encoded at most `fps` times a second.
 class JpegCache {
  public:
-  std::optional<std::string> get(const cv::Mat& newest_if_due, double fps, int quality, const std::function<cv::Mat()>& source) {
-    (void)newest_if_due;
+  std::optional<std::string> get(double fps, int quality, const std::function<cv::Mat()>& source) {
     std::lock_guard lock(mutex_);
     const auto now = std::chrono::steady_clock::now();
     if (jpeg_.empty() || now - at_ >= std::chrono::duration<double>(1.0 / std::max(0.1, fps))) {
       cv::Mat picture = source();
-      if (!picture.empty()) {
-        std::vector<uchar> bytes;
-        if (cv::imencode(".jpg", picture, bytes, {cv::IMWRITE_JPEG_QUALITY, quality})) {
-          jpeg_.assign(bytes.begin(), bytes.end());
-          at_ = now;
-        }
+      std::vector<uchar> bytes;
+      if (picture.empty()) {
+        jpeg_.clear();  // nothing to show now (training stopped): not the last picture forever
+      } else if (cv::imencode(".jpg", picture, bytes, {cv::IMWRITE_JPEG_QUALITY, quality})) {
+        jpeg_.assign(bytes.begin(), bytes.end());
+        at_ = now;
       }
     }
     if (jpeg_.empty()) return std::nullopt;
@@ -374,8 +388,7 @@ class Daemon final : public web::Appliance {
       const int64_t active = loaded ? loaded->id : 0;
       if (!training_ || !calibration_ || calibration_->id != active) {
         logger().info("calibration {} made active from the panel; training restarts on it", active);
-        if (training_) training_->stop();
-        training_.reset();
+        stop_training();
         decision_ = decision;
         calibration_ = std::move(loaded);
         if (!enter()) throw web::ApiError{500, "the appliance could not restart; see its log"};
@@ -418,13 +431,13 @@ class Daemon final : public web::Appliance {
     const double fps = preview_fps_.load();
     const int quality = jpeg_quality_.load();
     if (picture == web::Picture::projector) {
-      return projector_jpeg_.get({}, fps, quality, [this] {
+      return projector_jpeg_.get(fps, quality, [this] {
         std::lock_guard lock(pictures_mutex_);
         return training_view_ ? training_view_->projector_picture() : (simulated_view_ ? simulated_view_->picture() : cv::Mat());
       });
     }
     if (index < 0 || static_cast<size_t>(index) >= board_.cameras.size()) return std::nullopt;
-    return camera_jpegs_[static_cast<size_t>(index)].get({}, fps, quality, [this, index] {
+    return camera_jpegs_[static_cast<size_t>(index)].get(fps, quality, [this, index] {
       std::lock_guard lock(pictures_mutex_);
       return training_view_ ? training_view_->camera_picture(static_cast<size_t>(index)) : cv::Mat();
     });
@@ -856,7 +869,9 @@ int Daemon::run() {
   };
 
   const sigset_t set = stop_signals();
-  auto last_report = started_, last_status = started_, last_health = started_;
+  // --run-for, the test hooks and the degraded check count from here: the loop's start.
+  const auto loop_started = std::chrono::steady_clock::now();
+  auto last_report = loop_started, last_status = loop_started, last_health = loop_started;
   // The loop wakes 30 times a second (training's steps), or at the watchdog's ping interval
   // if that is shorter; it pings at that interval.
   const auto ping = systemd_.ping_interval();
@@ -894,7 +909,7 @@ int Daemon::run() {
       }
     }
     if (GpioLine* line = button(); line != nullptr) {
-      const double since = std::chrono::duration<double>(woke - started_).count();
+      const double since = std::chrono::duration<double>(woke - loop_started).count();
       if (press_at_s >= 0 && since >= press_at_s && since < press_at_s + 2.5) (void)line->set_active(true);
       if (press_at_s >= 0 && since >= press_at_s + 2.5) {
         (void)line->set_active(false);
@@ -920,7 +935,7 @@ int Daemon::run() {
       last_health = woke;
       // A camera that stopped delivering: sensing goes on with the rest, and the state says
       // which one.
-      const std::string degraded = training_ && woke - started_ > std::chrono::seconds(3) ? camera_problems(health_) : std::string();
+      const std::string degraded = training_ && woke - loop_started > std::chrono::seconds(3) ? camera_problems(health_) : std::string();
       if (degraded != degraded_) {
         if (!degraded.empty()) logger().warn("degraded: {}", degraded);
         if (degraded.empty() && !degraded_.empty()) logger().info("every camera delivers again");
@@ -932,12 +947,12 @@ int Daemon::run() {
       last_status = woke;
     }
     publish_state();
-    if (stall_after_s && std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count() > *stall_after_s) {
+    if (stall_after_s && std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_started).count() > *stall_after_s) {
       for (;;) std::this_thread::sleep_for(std::chrono::hours(1));
     }
     timespec tick{tick_ns / 1'000'000'000L, tick_ns % 1'000'000'000L};
     if (options_.run_for_s > 0) {
-      const double left = options_.run_for_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+      const double left = options_.run_for_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_started).count();
       if (left <= 0) {
         logger().info("--run-for elapsed; stopping");
         break;

@@ -214,21 +214,26 @@ TEST(SensingPipeline, ACameraThatStopsDeliveringIsLeftOutAndTheRestStillSense) {
     std::lock_guard lock(m);
     results.clear();
   }
-  // A finger on the chin; camera 3 delivers nothing (unplugged).
+  // Every camera delivers a set with nothing on the shell...
+  ASSERT_TRUE(bench().rig->set_scenario(sim::Scenario{}, 0));
+  push_frames(pipeline, p.clock, frame_set(0, 940));
+  wait_for([&] { return pipeline.counters().frame_sets > before; });
+  // ...then a finger on the chin, and camera 3 delivers nothing (unplugged).
   ASSERT_TRUE(bench().rig->set_scenario(fingers({{"chin", 0.0}}), 0));
   auto frames = frame_set(100'000'000, 950);
   frames[3] = cv::Mat();
   push_frames(pipeline, p.clock, frames);
-  // Not at once: the pipeline waits a little for the silent camera...
+  // Not at once: the pipeline waits a little for the camera that delivered just now...
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  EXPECT_EQ(pipeline.counters().frame_sets, before);
+  EXPECT_EQ(pipeline.counters().frame_sets, before + 1);
   // ...then senses with the other three.
-  wait_for([&] { return pipeline.counters().frame_sets > before; });
+  wait_for([&] { return pipeline.counters().frame_sets > before + 1; });
   pipeline.stop();
   std::lock_guard lock(m);
-  ASSERT_EQ(results.size(), 1u) << pipeline.last_error();
-  ASSERT_EQ(results[0].events.size(), 1u) << results[0].fusion.touches.size() << " touches, " << results[0].fusion.rejected.size() << " rejected";
-  EXPECT_EQ(results[0].events[0].phase, TouchPhase::down);
+  ASSERT_EQ(results.size(), 2u) << pipeline.last_error();
+  EXPECT_TRUE(results[0].events.empty());
+  ASSERT_EQ(results[1].events.size(), 1u) << results[1].fusion.touches.size() << " touches, " << results[1].fusion.rejected.size() << " rejected";
+  EXPECT_EQ(results[1].events[0].phase, TouchPhase::down);
   EXPECT_EQ(pipeline.counters().processing_errors, 0u) << pipeline.last_error();
 }
 

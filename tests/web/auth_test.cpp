@@ -76,5 +76,20 @@ TEST(LoginLimiter, FiveFailuresInAMinuteLockTheAddressUntilTheOldestAgesOut) {
   EXPECT_FALSE(limiter.retry_after("10.0.0.3", 2));
 }
 
+TEST(LoginLimiter, AttemptsCountWhenTheyStartSoThatManyAtOnceCannotSlipPast) {
+  LoginLimiter limiter(5, 60);
+  for (int i = 0; i < 5; ++i) EXPECT_FALSE(limiter.attempt("10.0.0.1", 0)) << i;  // five in flight at once
+  EXPECT_TRUE(limiter.attempt("10.0.0.1", 0));                                     // the sixth waits
+  limiter.succeeded("10.0.0.1");                                                   // one of them was right
+  EXPECT_FALSE(limiter.attempt("10.0.0.1", 1));
+}
+
+TEST(LoginLimiter, AFloodOfAddressesIsBounded) {
+  LoginLimiter limiter(5, 60, 3);
+  for (int i = 0; i < 10; ++i) limiter.failed("10.0.0." + std::to_string(i), 0);
+  for (int k = 0; k < 5; ++k) limiter.failed("10.0.1.1", 0);
+  EXPECT_TRUE(limiter.retry_after("10.0.1.1", 1));  // the newest is remembered
+}
+
 }  // namespace
 }  // namespace touchshell::web

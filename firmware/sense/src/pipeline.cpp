@@ -37,7 +37,8 @@ LatencyStats latency_stats(std::vector<double> latencies_ms) {
 }
 
 SensingPipeline::SensingPipeline(SensingEngine engine, Now now)
-    : engine_(std::move(engine)), now_(std::move(now)), slots_(static_cast<size_t>(engine_.camera_count())) {
+    : engine_(std::move(engine)), now_(std::move(now)), slots_(static_cast<size_t>(engine_.camera_count())),
+      last_delivery_(slots_.size(), 0) {
   learning_frames_.resize(slots_.size());
   learning_ = !engine_.has_background();  // an engine given with a background senses at once
 }
@@ -79,6 +80,7 @@ void SensingPipeline::push(int camera, TimedFrame frame) {
     std::lock_guard lock(mutex_);
     auto& slot = slots_[static_cast<size_t>(camera)];
     if (slot) ++counters_.frames_dropped;  // the fusion thread never took it: stale now
+    last_delivery_[static_cast<size_t>(camera)] = frame.timestamp;
     slot = std::move(frame);
   }
   ready_.notify_one();
@@ -151,11 +153,15 @@ void SensingPipeline::fusion_loop() {
         if (stopping_) return;
         const bool all = std::all_of(slots_.begin(), slots_.end(), [](const auto& s) { return s.has_value(); });
         if (all) break;
-        Nanoseconds waiting_since = std::numeric_limits<Nanoseconds>::max();
-        for (const auto& s : slots_) {
-          if (s) waiting_since = std::min(waiting_since, s->timestamp);
+        // Every camera still missing has been silent that long (measured from its last
+        // frame, not from the others', which a running camera keeps renewing).
+        bool any = false, silent = true;
+        const Nanoseconds now = now_();
+        for (size_t c = 0; c < slots_.size(); ++c) {
+          any = any || slots_[c].has_value();
+          if (!slots_[c] && now - last_delivery_[c] < kMissingCameraAfter) silent = false;
         }
-        if (!learning_ && waiting_since != std::numeric_limits<Nanoseconds>::max() && now_() - waiting_since >= kMissingCameraAfter) break;
+        if (!learning_ && any && silent) break;
         ready_.wait_for(lock, std::chrono::milliseconds(20));
       }
       oldest = std::numeric_limits<Nanoseconds>::max();

@@ -200,6 +200,7 @@ int Store::schema_version() const {
 }
 
 Result<std::string> Store::integrity_check() {
+  std::lock_guard lock(mutex_);
   Statement s(db_, "PRAGMA integrity_check");
   if (auto st = s.ok("integrity_check"); !st) return st.error();
   std::string out;
@@ -235,6 +236,7 @@ Status Store::check_blob(const std::string& hash) const {
 
 Result<int64_t> Store::add_calibration(const std::string& shell, const std::string& lut_hash, const std::string& folder,
                                        const nlohmann::json& metrics, Nanoseconds created) {
+  std::lock_guard lock(mutex_);
   if (shell.empty()) return make_error("store: a calibration needs a shell profile");
   if (auto s = check_blob(lut_hash); !s) return make_error(s.error().message + " (store the lookup table first)");
   Statement s(db_, "INSERT INTO calibrations (shell, created_ns, status, lut_hash, folder, metrics) VALUES (?, ?, 'candidate', ?, ?, ?)");
@@ -244,6 +246,7 @@ Result<int64_t> Store::add_calibration(const std::string& shell, const std::stri
 }
 
 Status Store::activate_calibration(int64_t id) {
+  std::lock_guard lock(mutex_);
   Transaction t(db_);
   if (auto s = t.begun(); !s) return s;
   Statement find(db_, "SELECT shell, status FROM calibrations WHERE id = ?");
@@ -262,6 +265,7 @@ Status Store::activate_calibration(int64_t id) {
 }
 
 Status Store::roll_back(const std::string& shell) {
+  std::lock_guard lock(mutex_);
   Statement previous(db_, "SELECT id FROM calibrations WHERE shell = ? AND status = 'retired' ORDER BY created_ns DESC, id DESC LIMIT 1");
   previous.bind(1, shell);
   if (auto s = previous.ok("finding the previous calibration"); !s) return s;
@@ -270,6 +274,7 @@ Status Store::roll_back(const std::string& shell) {
 }
 
 Result<std::optional<CalibrationRecord>> Store::active_calibration(const std::string& shell) {
+  std::lock_guard lock(mutex_);
   Statement s(db_, fmt::format("SELECT {} FROM calibrations WHERE shell = ? AND status = 'active'", kCalibrationColumns).c_str());
   s.bind(1, shell);
   if (auto st = s.ok("reading the active calibration"); !st) return st.error();
@@ -280,6 +285,7 @@ Result<std::optional<CalibrationRecord>> Store::active_calibration(const std::st
 }
 
 Result<std::vector<CalibrationRecord>> Store::calibrations(const std::string& shell) {
+  std::lock_guard lock(mutex_);
   Statement s(db_, fmt::format("SELECT {} FROM calibrations WHERE shell = ? ORDER BY created_ns DESC, id DESC", kCalibrationColumns).c_str());
   s.bind(1, shell);
   if (auto st = s.ok("listing calibrations"); !st) return st.error();
@@ -293,6 +299,7 @@ Result<std::vector<CalibrationRecord>> Store::calibrations(const std::string& sh
 }
 
 Result<std::vector<std::string>> Store::shells() {
+  std::lock_guard lock(mutex_);
   Statement s(db_, "SELECT DISTINCT shell FROM calibrations ORDER BY shell");
   if (auto st = s.ok("listing shells"); !st) return st.error();
   std::vector<std::string> out;
@@ -301,6 +308,7 @@ Result<std::vector<std::string>> Store::shells() {
 }
 
 Result<int64_t> Store::begin_session(const std::string& shell, Nanoseconds started) {
+  std::lock_guard lock(mutex_);
   Statement s(db_, "INSERT INTO sessions (shell, started_ns) VALUES (?, ?)");
   s.bind(1, shell).bind(2, started);
   if (auto st = s.run("starting a session"); !st) return st.error();
@@ -308,6 +316,7 @@ Result<int64_t> Store::begin_session(const std::string& shell, Nanoseconds start
 }
 
 Status Store::end_session(int64_t session, Nanoseconds ended) {
+  std::lock_guard lock(mutex_);
   Statement s(db_, "UPDATE sessions SET ended_ns = ? WHERE id = ?");
   s.bind(1, ended).bind(2, session);
   if (auto st = s.run("ending a session"); !st) return st;
@@ -316,6 +325,7 @@ Status Store::end_session(int64_t session, Nanoseconds ended) {
 }
 
 Status Store::add_events(int64_t session, const std::vector<EventRecord>& events) {
+  std::lock_guard lock(mutex_);
   Transaction t(db_);
   if (auto s = t.begun(); !s) return s;
   for (const EventRecord& e : events) {
@@ -327,6 +337,7 @@ Status Store::add_events(int64_t session, const std::vector<EventRecord>& events
 }
 
 Result<std::vector<EventRecord>> Store::events(int64_t session) {
+  std::lock_guard lock(mutex_);
   Statement s(db_, "SELECT id, session_id, t_ns, kind, region, mode, detail FROM events WHERE session_id = ? ORDER BY t_ns, id");
   s.bind(1, session);
   if (auto st = s.ok("reading events"); !st) return st.error();
@@ -340,6 +351,7 @@ Result<std::vector<EventRecord>> Store::events(int64_t session) {
 }
 
 Result<std::vector<SessionRecord>> Store::sessions() {
+  std::lock_guard lock(mutex_);
   Statement s(db_, "SELECT id, shell, started_ns, ended_ns FROM sessions ORDER BY started_ns DESC, id DESC");
   if (auto st = s.ok("listing sessions"); !st) return st.error();
   std::vector<SessionRecord> out;
@@ -352,6 +364,7 @@ Result<std::vector<SessionRecord>> Store::sessions() {
 }
 
 Status Store::set_setting(const std::string& key, const nlohmann::json& value) {
+  std::lock_guard lock(mutex_);
   if (key.empty()) return make_error("store: a setting needs a key");
   Statement s(db_, "INSERT INTO settings (key, value) VALUES (?, ?) ON CONFLICT (key) DO UPDATE SET value = excluded.value");
   s.bind(1, key).bind(2, value.dump());
@@ -359,6 +372,7 @@ Status Store::set_setting(const std::string& key, const nlohmann::json& value) {
 }
 
 Result<std::optional<nlohmann::json>> Store::setting(const std::string& key) {
+  std::lock_guard lock(mutex_);
   Statement s(db_, "SELECT value FROM settings WHERE key = ?");
   s.bind(1, key);
   if (auto st = s.ok("reading a setting"); !st) return st.error();
@@ -369,6 +383,7 @@ Result<std::optional<nlohmann::json>> Store::setting(const std::string& key) {
 }
 
 Result<int64_t> Store::add_accuracy_run(std::optional<int64_t> calibration, Nanoseconds started, const nlohmann::json& results) {
+  std::lock_guard lock(mutex_);
   Statement s(db_, "INSERT INTO accuracy_runs (calibration_id, started_ns, results) VALUES (?, ?, ?)");
   if (calibration) {
     s.bind(1, *calibration);
@@ -381,6 +396,7 @@ Result<int64_t> Store::add_accuracy_run(std::optional<int64_t> calibration, Nano
 }
 
 Result<std::vector<nlohmann::json>> Store::accuracy_runs() {
+  std::lock_guard lock(mutex_);
   Statement s(db_, "SELECT id, calibration_id, started_ns, results FROM accuracy_runs ORDER BY started_ns DESC, id DESC");
   if (auto st = s.ok("listing accuracy runs"); !st) return st.error();
   std::vector<nlohmann::json> out;

@@ -86,8 +86,7 @@ void LoginLimiter::forget_old(const std::string& address, WallSeconds now) {
   if (it->second.empty()) failures_.erase(it);
 }
 
-std::optional<double> LoginLimiter::retry_after(const std::string& address, WallSeconds now) {
-  std::lock_guard lock(mutex_);
+std::optional<double> LoginLimiter::locked_for(const std::string& address, WallSeconds now) {
   forget_old(address, now);
   auto it = failures_.find(address);
   if (it == failures_.end() || static_cast<int>(it->second.size()) < max_failures_) return std::nullopt;
@@ -96,13 +95,28 @@ std::optional<double> LoginLimiter::retry_after(const std::string& address, Wall
   return std::max(0.0, oldest_that_counts + window_s_ - now);
 }
 
+std::optional<double> LoginLimiter::retry_after(const std::string& address, WallSeconds now) {
+  std::lock_guard lock(mutex_);
+  return locked_for(address, now);
+}
+
 void LoginLimiter::failed(const std::string& address, WallSeconds now) {
   std::lock_guard lock(mutex_);
   forget_old(address, now);
+  if (!failures_.contains(address) && failures_.size() >= max_addresses_) failures_.erase(failures_.begin());  // a flood of addresses
   auto& list = failures_[address];
   list.push_back(now);
   // Only the newest max_failures matter; a flood of tries does not grow memory.
   if (list.size() > static_cast<size_t>(max_failures_)) list.erase(list.begin(), list.end() - max_failures_);
+}
+
+std::optional<double> LoginLimiter::attempt(const std::string& address, WallSeconds now) {
+  {
+    std::lock_guard lock(mutex_);
+    if (auto wait = locked_for(address, now)) return wait;
+  }
+  failed(address, now);  // counted now; a success forgets it
+  return std::nullopt;
 }
 
 void LoginLimiter::succeeded(const std::string& address) {

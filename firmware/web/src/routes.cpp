@@ -63,18 +63,19 @@ void post_setup(Call& c) {
 
 void post_login(Call& c) {
   const std::string address = c.request.remote_addr;
-  const double now = c.state.now();
-  if (auto wait = c.state.limiter.retry_after(address, now)) {
-    c.response.set_header("Retry-After", fmt::format("{}", static_cast<int>(std::ceil(*wait))));
-    throw ApiError{429, fmt::format("too many failed logins; try again in {:.0f} s", std::ceil(*wait))};
-  }
   const std::string password = password_of(c);
   const auto hash = stored_password_hash(c.state);
   if (!hash) throw ApiError{409, "no instructor password is set yet; set one first (POST /api/setup)"};
-  if (!verify_password(*hash, password)) {
-    c.state.limiter.failed(address, now);
-    throw ApiError{401, "wrong password"};
+  if (auto wait = c.state.limiter.attempt(address, c.state.now())) {
+    c.response.set_header("Retry-After", fmt::format("{}", static_cast<int>(std::ceil(*wait))));
+    throw ApiError{429, fmt::format("too many failed logins; try again in {:.0f} s", std::ceil(*wait))};
   }
+  bool right = false;
+  {
+    std::lock_guard lock(c.state.verify_mutex);
+    right = verify_password(*hash, password);
+  }
+  if (!right) throw ApiError{401, "wrong password"};
   c.state.limiter.succeeded(address);
   start_session(c);
 }
@@ -267,6 +268,7 @@ void get_settings(Call& c) {
 
 void put_settings(Call& c) {
   const nlohmann::json body = body_of(c);
+  std::lock_guard lock(c.state.settings_mutex);
   const SettingsChange change = apply_settings(stored_settings(c.state), body);
   checked(c.state.store->set_setting(kSettingsKey, change.values));
   c.state.appliance->settings_changed(change.values);
@@ -319,23 +321,25 @@ void post_sim_finger(Call& c) {
 }
 
 void get_events(Call& c) {
-  auto subscriber = c.state.events->subscribe();
-  if (!subscriber) throw ApiError{503, "too many event-stream clients; close one"};
+  const nlohmann::json first = c.state.appliance->status();
+  auto greeting = std::make_shared<std::string>(sse_message("state", {{"state", first.value("state", "")}, {"reason", first.value("reason", "")}}));
   EventHub* hub = c.state.events;
   ServerState* state = &c.state;
-  const nlohmann::json first = c.state.appliance->status();
+  const std::string token = c.session->token;
+  auto subscriber = c.state.events->subscribe();  // nothing below throws: the releaser frees it
+  if (!subscriber) throw ApiError{503, "too many event-stream clients; close one"};
   c.response.set_header("Cache-Control", "no-store");
   c.response.set_header("X-Accel-Buffering", "no");
-  auto greeting = std::make_shared<std::string>(sse_message("state", {{"state", first.value("state", "")}, {"reason", first.value("reason", "")}}));
   c.response.set_chunked_content_provider(
       "text/event-stream",
-      [subscriber, state, greeting](size_t, httplib::DataSink& sink) {
+      [subscriber, state, greeting, token](size_t, httplib::DataSink& sink) {
         if (!greeting->empty()) {
           const bool ok = sink.write(greeting->data(), greeting->size());
           greeting->clear();
           return ok;
         }
-        if (state->stopping || subscriber->closed()) {
+        // The stream ends with the server, or with its session (logged out, expired).
+        if (state->stopping || subscriber->closed() || !state->sessions.find(token, state->now())) {
           sink.done();
           return true;
         }

@@ -128,6 +128,25 @@ Result<std::unique_ptr<WebServer>> WebServer::start(const ServerOptions& options
                               {"X-Content-Type-Options", "nosniff"},
                               {"X-Frame-Options", "DENY"},
                               {"Referrer-Policy", "no-referrer"}});
+  // Before httplib reads a body: it limits only a declared Content-Length (0.11), so a
+  // chunked or undeclared body, or a compressed one, could grow without bound. Only plain
+  // bodies of a declared length are read.
+  server.set_pre_routing_handler([](const httplib::Request& request, httplib::Response& response) {
+    if (request.has_header("Transfer-Encoding")) {
+      reply_json(response, ApiError{411, "send the body with a Content-Length, not chunked"}.to_json(), 411);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    if (request.has_header("Content-Encoding")) {
+      reply_json(response, ApiError{415, "compressed bodies are not accepted"}.to_json(), 415);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    const bool may_have_body = request.method == "POST" || request.method == "PUT" || request.method == "PATCH";
+    if (may_have_body && !request.has_header("Content-Length")) {
+      reply_json(response, ApiError{411, "a Content-Length is required"}.to_json(), 411);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    return httplib::Server::HandlerResponse::Unhandled;
+  });
   const auto handler = [state](const httplib::Request& request, httplib::Response& response) { dispatch(*state, request, response); };
   server.Get(".*", handler).Post(".*", handler).Put(".*", handler).Delete(".*", handler).Patch(".*", handler).Options(".*", handler);
   // Errors that httplib answers itself (a body over the limit, a bad request line) get a
@@ -146,6 +165,9 @@ Result<std::unique_ptr<WebServer>> WebServer::start(const ServerOptions& options
   }
   impl->port = port;
   impl->thread = std::thread([s = &server] { s->listen_after_bind(); });
+  // stop() does nothing until the server runs: wait for it, so that a stop right after a
+  // start cannot leave the listening thread behind.
+  for (int i = 0; i < 500 && !server.is_running(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(2));
   logger().info("web: serving the panel from {} and the API on http://{}:{}/", impl->state.options.panel_root.string(), options.bind, port);
   return std::unique_ptr<WebServer>(new WebServer(std::move(impl)));
 }

@@ -79,6 +79,7 @@ class SensingPipeline {
   bool stopping_ = false, learning_ = true;
   // A camera silent this long while others deliver is left out of the frame set.
   static constexpr Nanoseconds kMissingCameraAfter = 250'000'000;
+  std::vector<Nanoseconds> last_delivery_;  // each camera's newest frame's timestamp
   std::vector<std::vector<cv::Mat>> learning_frames_;
   uint64_t learning_generation_ = 0;  // counts re-captures asked for
   std::vector<double> latencies_ms_;  // a ring

@@ -11,9 +11,11 @@
 // unique index), and switching is one transaction: after any crash it has the old one or
 // the new one.
 //
-// Not thread-safe: one thread (the daemon's main loop) owns it.
+// Thread-safe: each call holds the store's lock for its whole transaction (the main loop,
+// the calibration thread and the web's threads share one).
 
 #include <filesystem>
+#include <mutex>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -108,6 +110,7 @@ class Store {
  private:
   Store() = default;
   Status exec(const char* sql);
+  std::recursive_mutex mutex_;  // recursive: a call may use another (a transaction and its reads)
   std::filesystem::path folder_;
   sqlite3* db_ = nullptr;
 };

@@ -49,23 +49,31 @@ class SessionTable {
   size_t capacity_;
 };
 
-// Failed logins per client address: after `max_failures` within `window_s`, logins are
-// refused until the oldest of them is older than the window. Pure apart from its own state;
-// thread-safe.
+// Login attempts per client address: after `max_failures` attempts without a success within
+// `window_s`, logins are refused until the oldest of them is older than the window. An
+// attempt counts when it starts (attempt()), so that many at once cannot slip past the
+// limit while their passwords are being checked; a success forgets the address. Pure apart
+// from its own state; thread-safe. At most `max_addresses` are remembered.
 class LoginLimiter {
  public:
-  LoginLimiter(int max_failures = 5, double window_s = 60) : max_failures_(max_failures), window_s_(window_s) {}
+  LoginLimiter(int max_failures = 5, double window_s = 60, size_t max_addresses = 4096)
+      : max_failures_(max_failures), window_s_(window_s), max_addresses_(max_addresses) {}
   // Seconds until this address may try again; nullopt: it may now.
   std::optional<double> retry_after(const std::string& address, WallSeconds now);
+  // Checks and counts an attempt in one step: nullopt when it may go ahead (and it is
+  // counted), else the seconds to wait (and it is not).
+  std::optional<double> attempt(const std::string& address, WallSeconds now);
   void failed(const std::string& address, WallSeconds now);
   void succeeded(const std::string& address);
 
  private:
   void forget_old(const std::string& address, WallSeconds now);
   std::mutex mutex_;
+  std::optional<double> locked_for(const std::string& address, WallSeconds now);  // with mutex_ held
   std::map<std::string, std::vector<WallSeconds>> failures_;
   int max_failures_;
   double window_s_;
+  size_t max_addresses_;
 };
 
 // Constant-time comparison (tokens).

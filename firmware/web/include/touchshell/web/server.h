@@ -18,9 +18,9 @@ struct ServerOptions {
   int port = 8080;  // 0: any free port (tests)
   std::filesystem::path panel_root;  // empty: default_panel_root()
   size_t max_body_bytes = 64 * 1024;
-  // Threads for requests; each event-stream client holds one while it listens.
+  // Threads for requests; each event-stream client holds one while it listens (the hub
+  // limits how many listen).
   int threads = 48;
-  int max_event_clients = 32;
 };
 
 class WebServer {
