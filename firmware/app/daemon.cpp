@@ -506,6 +506,17 @@ class Daemon final : public web::Appliance {
     if (simulated_) simulated_->show(picture);
   }
 
+  // An error for the log and the panel's event stream; the same message again within 5 s
+  // is logged but not sent again (a step that fails 30 times a second).
+  void report_error(const std::string& message) {
+    logger().error("{}", message);
+    const auto now = std::chrono::steady_clock::now();
+    if (message == last_error_ && now - last_error_at_ < std::chrono::seconds(5)) return;
+    last_error_ = message;
+    last_error_at_ = now;
+    hub_.publish("error", {{"message", message}});
+  }
+
   // Calibrating: off the main loop, in a child process, while the loop keeps the watchdog fed.
   void start_calibration_child() {
     const std::filesystem::path out = state_ / "calibrations" / fmt::format("{}", std::chrono::system_clock::now().time_since_epoch().count());
@@ -581,7 +592,7 @@ class Daemon final : public web::Appliance {
     if (!simulated_) {
       auto opened = SimulatedDevices::open(board_);
       if (!opened) {
-        logger().error("the simulated rig cannot start: {}", opened.error().message);
+        report_error("the simulated rig cannot start: " + opened.error().message);
         return false;
       }
       simulated_ = std::move(*opened);
@@ -600,7 +611,7 @@ class Daemon final : public web::Appliance {
       if (started) {
         training_ = std::move(*started);
         if (findings_ != patient::Findings{}) {
-          if (auto s = training_->set_findings(findings_); !s) logger().error("{}", s.error().message);
+          if (auto s = training_->set_findings(findings_); !s) report_error(s.error().message);
         }
         {
           std::lock_guard lock(pictures_mutex_);
@@ -611,7 +622,7 @@ class Daemon final : public web::Appliance {
         return true;
       }
       decision_ = {BootState::calibration_needed, "training could not start: " + started.error().message};
-      logger().error("{}", decision_.reason);
+      report_error(decision_.reason);
     }
     show(render::calibration_needed_picture(board_.projectors.front().resolution, decision_.reason));
     if (!simulated_->running()) simulated_->start();
@@ -709,7 +720,7 @@ class Daemon final : public web::Appliance {
     // to a few frames a second.
     finger.keys = {{0.0, sim::Pro2Target{aim}, 20.0}, {0.3, std::nullopt, 0.0}, {1.8, std::nullopt, 0.0}, {2.0, std::nullopt, 20.0}};
     scenario.actors.push_back(finger);
-    if (auto s = simulated_->rig().set_scenario(scenario, accuracy_->current_since() + 200'000'000); !s) logger().error("accuracy test: {}", s.error().message);
+    if (auto s = simulated_->rig().set_scenario(scenario, accuracy_->current_since() + 200'000'000); !s) report_error("accuracy test: " + s.error().message);
   }
 
   void publish_accuracy() {
@@ -749,7 +760,7 @@ class Daemon final : public web::Appliance {
     }
     auto id = store_->add_accuracy_run(calibration_ ? std::optional<int64_t>(calibration_->id) : std::nullopt, accuracy_started_, run);
     if (!id) {
-      logger().error("accuracy test: {}", id.error().message);
+      report_error("accuracy test: " + id.error().message);
     } else {
       std::lock_guard lock(accuracy_mutex_);
       accuracy_json_["run_id"] = *id;
@@ -814,6 +825,8 @@ class Daemon final : public web::Appliance {
   std::atomic<double> preview_fps_{4}, blend_s_{0.5};
   std::atomic<int> jpeg_quality_{80};
   std::string published_state_, published_reason_;
+  std::string last_error_;
+  std::chrono::steady_clock::time_point last_error_at_;
 
   std::optional<AccuracyTest> accuracy_;
   double accuracy_noise_mm_ = 0;
@@ -887,7 +900,7 @@ int Daemon::run() {
     tasks_.drain();
     if (calibrating_.valid() && calibrating_.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
       const Status done = calibrating_.get();
-      if (!done) logger().error("{}", done.error().message);
+      if (!done) report_error(done.error().message);
       // Passed: the new calibration is active. Failed: the old one still is (if any), and
       // training resumes on it.
       std::tie(decision_, calibration_) = decide();
@@ -927,7 +940,7 @@ int Daemon::run() {
       }
     }
     if (training_) {
-      if (auto st = training_->step(); !st) logger().error("training: {}", st.error().message);
+      if (auto st = training_->step(); !st) report_error("training: " + st.error().message);
       if (accuracy_) step_accuracy_test();
     }
     if (woke - last_health >= std::chrono::seconds(1)) {
