@@ -654,6 +654,9 @@ function onEvent(kind, d) {
       break;
     }
     case 'progress':
+      // The stream may deliver the end of a run after the poll has shown its result: those
+      // late events are not a new run (a new run starts at 0 %).
+      if (calib.phase === 'result' && Number(d.percent) > 0) break;
       if (calib.phase !== 'running') calibRunning();
       showCalibProgress(d.percent, d.step);
       break;

@@ -439,7 +439,8 @@ step('a calibration from the wizard: progress to 100 %, the result pictures, acc
   values.add(Number(await page.getAttribute('#calib-progress', 'value')));
   const seen = [...values].sort((a, b) => a - b);
   t.diagnostic(`progress values seen: ${seen.join(', ')}`);
-  assert.match(await text('#calib-result'), /finished/, `the calibration succeeded: ${await text('#calib-result')}`);
+  await waitFor('the result to say the calibration finished', async () => /finished/.test(await text('#calib-result')),
+    { timeoutMs: 10 * SECOND }).catch(async () => assert.fail(`the calibration succeeded: ${await text('#calib-result')}`));
   assert.equal(Number(await page.getAttribute('#calib-progress', 'value')), 100, 'the progress bar ends at 100');
   assert.ok(seen.some((v) => v > 0 && v < 100), `the progress bar moved through values between 0 and 100 (seen: ${seen.join(', ')})`);
   await waitFor('the result pictures to load', () => page.evaluate(() => {
