@@ -286,8 +286,6 @@ std::string camera_problems(const std::vector<CameraHealth>& health) {
   return out;
 }
 
-std::optional<CalibrationProgressLine> parse_line(const std::string& line) { return parse_calibration_progress(line); }
-
 nlohmann::json event_json(const store::EventRecord& r) {
   nlohmann::json j = r.detail.is_object() ? r.detail : nlohmann::json::object();
   j["region"] = r.region;
@@ -483,6 +481,8 @@ class Daemon final : public web::Appliance {
     auto active = store_->active_calibration(shell_);
     auto loaded = load_active_calibration(*store_, board_, shell_);
     const bool has_active = active && *active;
+    // The status reads it a few times a second: kept here, not asked of the store each time.
+    active_record_ = has_active ? std::optional<store::CalibrationRecord>(**active) : std::nullopt;
     BootDecision d = decide_boot(has_active, loaded ? Status{} : Status(loaded.error()), board_.sim.has_value() && options_.first_boot_calibration);
     return {d, std::move(loaded)};
   }
@@ -529,7 +529,7 @@ class Daemon final : public web::Appliance {
       std::string last_step;
       int last_percent = -1;
       return calibrate_into_store(find_tool(), board_.source_file, out, *store_, shell_, [&](const std::string& line) {
-        const auto p = parse_line(line);
+        const auto p = parse_calibration_progress(line);
         if (!p) {
           logger().info("calibration: {}", line);
           return;
@@ -673,15 +673,12 @@ class Daemon final : public web::Appliance {
       s["projector"] = {{"name", p.name}, {"width", p.resolution.width}, {"height", p.resolution.height}, {"refresh_hz", p.refresh_hz}};
     }
     s["calibration"] = nullptr;
-    if (calibration_) {
-      auto active = store_->active_calibration(shell_);
-      if (active && *active) {
-        nlohmann::json metrics = nlohmann::json::object();
-        for (const auto& [k, v] : (*active)->metrics.items()) {
-          if (v.is_primitive()) metrics[k] = v;  // the headline numbers; GET /api/calibrations has it all
-        }
-        s["calibration"] = {{"id", (*active)->id}, {"age_s", static_cast<double>(wall_now_ns() - (*active)->created) / 1e9}, {"metrics", metrics}};
+    if (calibration_ && active_record_ && active_record_->id == calibration_->id) {
+      nlohmann::json metrics = nlohmann::json::object();
+      for (const auto& [k, v] : active_record_->metrics.items()) {
+        if (v.is_primitive()) metrics[k] = v;  // the headline numbers; GET /api/calibrations has it all
       }
+      s["calibration"] = {{"id", active_record_->id}, {"age_s", static_cast<double>(wall_now_ns() - active_record_->created) / 1e9}, {"metrics", metrics}};
     }
     s["calibrating"] = calibration_progress();
     {
@@ -798,6 +795,7 @@ class Daemon final : public web::Appliance {
 
   BootDecision decision_;
   Result<LoadedCalibration> calibration_ = make_error("not loaded yet");
+  std::optional<store::CalibrationRecord> active_record_;  // the store's active one, as decide() last read it
   bool entered_ = false;
   std::string degraded_, calibration_reason_;
   patient::Findings findings_;
