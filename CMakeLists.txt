@@ -21,6 +21,7 @@ set(TOUCHSHELL_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH
 
 add_subdirectory(firmware/core)
 add_subdirectory(firmware/devices)
+add_subdirectory(firmware/hw)
 add_subdirectory(firmware/sim)
 add_subdirectory(calib)
 add_subdirectory(firmware/sense)

@@ -110,3 +110,7 @@ set_tests_properties(Browser.Panel PROPERTIES TIMEOUT 600
 # through systemd-analyze verify.
 add_test(NAME Package.DebianPackage COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/package/check_package.sh" "${PROJECT_BINARY_DIR}")
 set_tests_properties(Package.DebianPackage PROPERTIES TIMEOUT 600)
+
+touchshell_test(hw_tests
+  SOURCES hw/backoff_test.cpp hw/retry_test.cpp hw/v4l2_format_test.cpp hw/v4l2_camera_test.cpp hw/replay_camera_test.cpp
+  LIBS touchshell_hw opencv_imgcodecs opencv_imgproc)

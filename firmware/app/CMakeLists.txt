@@ -1,7 +1,7 @@
 # firmware/app: the daemon, touchshelld.
 touchshell_library(touchshell_app LAYER app
   SOURCES daemon.cpp device_probe.cpp notify.cpp training.cpp button.cpp accuracy_test.cpp
-  PUBLIC_DEPS touchshell_core touchshell_store touchshell_calib touchshell_sim touchshell_patient
+  PUBLIC_DEPS touchshell_core touchshell_store touchshell_calib touchshell_sim touchshell_hw touchshell_patient
   PRIVATE_DEPS touchshell_sense touchshell_render touchshell_web Threads::Threads PkgConfig::LIBSYSTEMD opencv_imgproc)
 
 add_executable(touchshelld touchshelld.cpp)

@@ -22,4 +22,10 @@ bool LongPressButton::sample(bool pressed, Nanoseconds t) {
   return false;
 }
 
+bool LongPressButton::edges(std::span<const GpioEdge> edges, Nanoseconds now) {
+  bool fired = false;
+  for (const GpioEdge& e : edges) fired = sample(e.active, e.t) || fired;
+  return sample(raw_, now) || fired;
+}
+
 }  // namespace touchshell::app

@@ -49,3 +49,26 @@ TEST(LongPressButton, ABounceWhileHeldDoesNotRestartThePress) {
 
 }  // namespace
 }  // namespace touchshell::app
+
+namespace touchshell::app {
+namespace {
+
+TEST(LongPressButton, EdgeEventsWithKernelTimesFireAtTwoSecondsAfterTheBouncesSettle) {
+  LongPressButton b;
+  // A press with three bounces in its first 6 ms, read by the main loop 33 ms later, then
+  // held: the kernel's times decide, not when the loop read them.
+  const std::vector<GpioEdge> press{{1000 * kMs, true}, {1002 * kMs, false}, {1004 * kMs, true}, {1006 * kMs, false}, {1008 * kMs, true}};
+  EXPECT_FALSE(b.edges(press, 1041 * kMs));
+  EXPECT_TRUE(b.pressed());
+  EXPECT_FALSE(b.edges({}, 3000 * kMs));
+  EXPECT_TRUE(b.edges({}, 3008 * kMs)) << "2 s after the last bounce's edge";
+  EXPECT_FALSE(b.edges({}, 4000 * kMs)) << "once per press";
+  // Released and pressed again, both between two reads of the loop: a short press, nothing.
+  const std::vector<GpioEdge> tap{{4100 * kMs, false}, {4200 * kMs, true}, {4300 * kMs, false}};
+  EXPECT_FALSE(b.edges(tap, 4333 * kMs));
+  EXPECT_FALSE(b.edges({}, 9000 * kMs));
+  EXPECT_FALSE(b.pressed());
+}
+
+}  // namespace
+}  // namespace touchshell::app

@@ -21,7 +21,10 @@ constexpr std::string_view kCategories[] = {
     "board",    // board files
     "daemon",   // touchshelld life cycle
     "cli",      // the touchshell tool
-    "hw",       // real device backends
+    "hw",       // real device backends (devices as a set)
+    "v4l2",     // V4L2 capture
+    "gpio",     // libgpiod lines
+    "alsa",     // ALSA audio out
     "sim",      // simulated rig
     "calib",    // calibration
     "lut",      // the lookup table

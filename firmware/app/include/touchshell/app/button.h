@@ -4,7 +4,10 @@
 // out when the press has been held long enough. The daemon samples the GPIO line (or feeds
 // libgpiod's edge events) into it.
 
+#include <span>
+
 #include "touchshell/core/time.h"
+#include "touchshell/devices/gpio_line.h"
 
 namespace touchshell::app {
 
@@ -19,6 +22,9 @@ class LongPressButton {
   // The line's logical level (pressed or not) at time `t`; times never go back. True once
   // per press, when it has been held (debounced) for long_press. Releasing re-arms it.
   bool sample(bool pressed, Nanoseconds t);
+  // A line with edge events: each edge at the kernel's time, then the level it left held
+  // until `now`. True when the press fired on the way.
+  bool edges(std::span<const GpioEdge> edges, Nanoseconds now);
   bool pressed() const { return stable_; }  // debounced
 
  private:

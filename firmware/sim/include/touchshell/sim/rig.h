@@ -16,6 +16,7 @@
 #include "touchshell/devices/camera_source.h"
 #include "touchshell/devices/checkerboard_jig.h"
 #include "touchshell/devices/clock.h"
+#include "touchshell/devices/device_set.h"
 #include "touchshell/devices/gpio_line.h"
 #include "touchshell/devices/projector_output.h"
 #include "touchshell/sim/scenario.h"
@@ -23,7 +24,7 @@
 
 namespace touchshell::sim {
 
-class Rig {
+class Rig : public DeviceSet {
  public:
   // Builds the shell and precomputes every camera pixel's view of it (the per-frame work is
   // then image arithmetic). The board must have a sim section. The clock must outlive the rig.
@@ -33,13 +34,13 @@ class Rig {
   virtual size_t camera_count() const = 0;
   virtual CameraSource& camera(size_t index) = 0;
   // Every camera, in the board's order.
-  virtual std::vector<CameraSource*> camera_sources() = 0;
-  virtual ProjectorOutput& projector() = 0;
+  std::vector<CameraSource*> camera_sources() override = 0;
+  ProjectorOutput& projector() override = 0;
   // The line with this role, or null when the board has none.
   virtual GpioLine* gpio(std::string_view role) = 0;
   // Every line, in the board's order.
-  virtual std::vector<GpioLine*> gpio_lines() = 0;
-  virtual Clock& clock() = 0;
+  std::vector<GpioLine*> gpio_lines() override = 0;
+  Clock& clock() override = 0;
 
   // Plays a scenario with its time 0 at `start`. Places every key on the surface now, so an
   // unknown spot or a projector pixel that misses the shell is an error here.
