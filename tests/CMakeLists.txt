@@ -51,7 +51,8 @@ touchshell_test(sense_tests
 touchshell_test(app_tests
   SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp app/systemd_test.cpp app/lifecycle_test.cpp app/button_test.cpp app/accuracy_test_test.cpp
   LIBS touchshell_app touchshell_store)
-target_compile_definitions(app_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:touchshelld>")
+target_compile_definitions(app_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:touchshelld>" TOUCHSHELL_TOOL_PATH="$<TARGET_FILE:touchshell>")
+add_dependencies(app_tests touchshell)
 
 touchshell_test(web_tests
   SOURCES web/auth_test.cpp web/request_test.cpp web/static_files_test.cpp web/settings_test.cpp web/event_stream_test.cpp

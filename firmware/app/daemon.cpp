@@ -34,6 +34,8 @@
 #include "touchshell/render/scene.h"
 #include "touchshell/store/store.h"
 #include "touchshell/devices/ir_mode.h"
+#include "touchshell/hw/alsa_output.h"
+#include "touchshell/hw/hardware_devices.h"
 #include "touchshell/sim/rig.h"
 #include <opencv2/imgproc.hpp>
 #include "touchshell/core/board.h"
@@ -66,19 +68,41 @@ struct CaptureCounters {
   explicit CaptureCounters(size_t n) : frames(n), dropped(n), frames_total(n), frames_reported(n, 0) {}
 };
 
-// Runs the simulated rig's cameras at their real rate, one capture thread per camera (the
-// threads DESIGN.md §5 asks for), until stopped. Sensing will consume these frames.
-class SimulatedDevices {
+// The patient's voice on the board's ALSA speaker.
+class AlsaSpeaker final : public patient::AudioSink {
  public:
-  static Result<std::unique_ptr<SimulatedDevices>> open(const Board& board) {
-    auto devices = std::unique_ptr<SimulatedDevices>(new SimulatedDevices());
-    auto rig = sim::Rig::create(board, devices->clock_);
-    if (!rig) return rig.error();
-    devices->rig_ = std::move(*rig);
+  explicit AlsaSpeaker(std::unique_ptr<hw::AlsaOutput> output) : output_(std::move(output)) {}
+  Status play(const patient::Utterance& utterance, const std::string&) override { return output_->play(utterance.pcm, utterance.sample_rate); }
+
+ private:
+  std::unique_ptr<hw::AlsaOutput> output_;
+};
+
+// The board's devices, open: the simulated rig on a sim board, the real backends
+// (firmware/hw) otherwise. Without training the cameras run anyway, one capture thread per
+// camera (the threads DESIGN.md §5 asks for), so that the status shows each camera's health.
+class BoardDevices {
+ public:
+  static Result<std::unique_ptr<BoardDevices>> open(const Board& board) {
+    auto devices = std::unique_ptr<BoardDevices>(new BoardDevices());
+    if (board.sim) {
+      auto rig = sim::Rig::create(board, devices->clock_);
+      if (!rig) return rig.error();
+      devices->rig_ = rig->get();
+      devices->devices_ = std::move(*rig);
+    } else {
+      auto opened = hw::open_hardware_devices(board);
+      if (!opened) return opened.error();
+      devices->devices_ = std::move(*opened);
+    }
+    devices->cameras_ = devices->devices_->camera_sources();
     return devices;
   }
 
-  sim::Rig& rig() { return *rig_; }
+  DeviceSet& devices() { return *devices_; }
+  // The simulated rig, or null on real devices.
+  sim::Rig* rig() { return rig_; }
+  Clock& clock() { return devices_->clock(); }
   // The last picture show() put on the projector.
   cv::Mat picture() const {
     std::lock_guard lock(picture_mutex_);
@@ -88,10 +112,10 @@ class SimulatedDevices {
   // Without training: the cameras run at their rate anyway, counted (the health report).
   void start() {
     set_ir(true);
-    counters_ = std::make_unique<CaptureCounters>(rig_->camera_count());
+    counters_ = std::make_unique<CaptureCounters>(cameras_.size());
     window_start_ = std::chrono::steady_clock::now();
     health_start_ = window_start_;
-    for (size_t i = 0; i < rig_->camera_count(); ++i) {
+    for (size_t i = 0; i < cameras_.size(); ++i) {
       threads_.emplace_back([this, i] { capture(i); });
     }
   }
@@ -104,9 +128,9 @@ class SimulatedDevices {
     const auto now = std::chrono::steady_clock::now();
     const double seconds = std::max(1e-3, std::chrono::duration<double>(now - health_start_).count());
     health_start_ = now;
-    for (size_t i = 0; i < rig_->camera_count(); ++i) {
+    for (size_t i = 0; i < cameras_.size(); ++i) {
       const uint64_t total = counters_->frames_total[i].load();
-      out.push_back({rig_->camera(i).name(), static_cast<double>(total - counters_->frames_reported[i]) / seconds, total});
+      out.push_back({cameras_[i]->name(), static_cast<double>(total - counters_->frames_reported[i]) / seconds, total});
       counters_->frames_reported[i] = total;
     }
     return out;
@@ -120,14 +144,14 @@ class SimulatedDevices {
     const auto now = std::chrono::steady_clock::now();
     const double seconds = std::chrono::duration<double>(now - window_start_).count();
     window_start_ = now;
-    for (size_t i = 0; i < rig_->camera_count(); ++i) {
+    for (size_t i = 0; i < cameras_.size(); ++i) {
       const uint64_t frames = counters_->frames[i].exchange(0);
       const uint64_t dropped = counters_->dropped[i].exchange(0);
-      logger().info("camera {}: {:.1f} fps, {} dropped", rig_->camera(i).name(), frames / seconds, dropped);
+      logger().info("camera {}: {:.1f} fps, {} dropped", cameras_[i]->name(), frames / seconds, dropped);
     }
   }
 
-  ~SimulatedDevices() { stop_cameras(); }
+  ~BoardDevices() { stop_cameras(); }
   // Stops the capture threads (training or a calibration takes the cameras).
   void stop_cameras() {
     stop_ = true;
@@ -143,31 +167,46 @@ class SimulatedDevices {
       std::lock_guard lock(picture_mutex_);
       picture_ = bgr.clone();
     }
-    cv::Mat grey;
-    cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
-    if (auto s = rig_->projector().show(grey); !s) logger().error("{}", s.error().message);
+    Status shown;
+    if (rig_) {
+      cv::Mat grey;
+      cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);  // the sim projector is monochrome
+      shown = devices_->projector().show(grey);
+    } else {
+      shown = devices_->projector().show(bgr);
+    }
+    if (!shown) logger().error("{}", shown.error().message);
   }
 
  private:
-  SimulatedDevices() = default;
+  BoardDevices() = default;
 
   void set_ir(bool on) {
-    if (auto status = set_ir_mode(rig_->gpio_lines(), on); !status) logger().error("{}", status.error().message);
+    if (auto status = set_ir_mode(devices_->gpio_lines(), on); !status) logger().error("{}", status.error().message);
   }
 
-  // The capture thread of camera i.
+  // The capture thread of camera i. A real camera's error (unplugged, a frame that timed
+  // out) does not end it: the camera reopens itself, and its health shows the gap.
   void capture(size_t i) {
-    CameraSource& camera = rig_->camera(i);
+    CameraSource& camera = *cameras_[i];
     if (auto status = camera.start(); !status) {
       logger().error("{}", status.error().message);
       return;
     }
     uint64_t expected = 0;
+    auto logged = std::chrono::steady_clock::now() - std::chrono::hours(1);
     while (!stop_) {
       auto frame = camera.next_frame();
       if (!frame) {
-        logger().error("{}", frame.error().message);
-        return;
+        if (rig_) {
+          logger().error("{}", frame.error().message);
+          return;
+        }
+        if (std::chrono::steady_clock::now() - logged > std::chrono::seconds(5)) {
+          logger().warn("{}", frame.error().message);
+          logged = std::chrono::steady_clock::now();
+        }
+        continue;
       }
       counters_->frames[i]++;
       counters_->frames_total[i]++;
@@ -178,7 +217,9 @@ class SimulatedDevices {
   }
 
   SteadyClock clock_;
-  std::unique_ptr<sim::Rig> rig_;
+  std::unique_ptr<DeviceSet> devices_;
+  sim::Rig* rig_ = nullptr;
+  std::vector<CameraSource*> cameras_;
   std::unique_ptr<CaptureCounters> counters_;
   std::chrono::steady_clock::time_point window_start_, health_start_;
   std::vector<std::thread> threads_;
@@ -431,7 +472,7 @@ class Daemon final : public web::Appliance {
     if (picture == web::Picture::projector) {
       return projector_jpeg_.get(fps, quality, [this] {
         std::lock_guard lock(pictures_mutex_);
-        return training_view_ ? training_view_->projector_picture() : (simulated_view_ ? simulated_view_->picture() : cv::Mat());
+        return training_view_ ? training_view_->projector_picture() : (board_devices_view_ ? board_devices_view_->picture() : cv::Mat());
       });
     }
     if (index < 0 || static_cast<size_t>(index) >= board_.cameras.size()) return std::nullopt;
@@ -443,9 +484,11 @@ class Daemon final : public web::Appliance {
 
   void sim_finger(const std::vector<web::FingerPoint>& points, bool hover) override {
     tasks_.run([&]() -> nlohmann::json {
-      if (!simulated_ || !training_) throw web::ApiError{409, fmt::format("the sim finger needs training mode (the appliance is {})", state_name())};
+      if (!board_devices_ || !board_devices_->rig() || !training_) {
+        throw web::ApiError{409, fmt::format("the sim finger needs a sim board in training mode (the appliance is {})", state_name())};
+      }
       if (accuracy_) throw web::ApiError{409, "an accuracy test is running; its finger is busy"};
-      if (auto s = simulated_->rig().set_scenario(finger_scenario(points, hover), rig_now() + 50'000'000); !s) {
+      if (auto s = board_devices_->rig()->set_scenario(finger_scenario(points, hover), rig_now() + 50'000'000); !s) {
         throw web::ApiError{422, s.error().message, "points"};
       }
       return nullptr;
@@ -465,7 +508,7 @@ class Daemon final : public web::Appliance {
   static Nanoseconds wall_now_ns() {
     return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
   }
-  Nanoseconds rig_now() { return simulated_ ? simulated_->rig().clock().now() : SteadyClock().now(); }
+  Nanoseconds rig_now() { return board_devices_ ? board_devices_->clock().now() : SteadyClock().now(); }
 
   void load_settings() {
     auto stored = store_->setting("panel.settings");
@@ -503,7 +546,7 @@ class Daemon final : public web::Appliance {
   }
 
   void show(const cv::Mat& picture) {
-    if (simulated_) simulated_->show(picture);
+    if (board_devices_) board_devices_->show(picture);
   }
 
   // An error for the log and the panel's event stream; the same message again within 5 s
@@ -558,8 +601,8 @@ class Daemon final : public web::Appliance {
     systemd_.status("recalibrating (" + by + ")");
     calibration_reason_ = "recalibration requested from the " + by;
     stop_training();
-    if (simulated_) {
-      simulated_->stop_cameras();
+    if (board_devices_) {
+      board_devices_->stop_cameras();
       show(render::status_picture(board_.projectors.front().resolution, "Recalibrating", "Please keep your hands off the head.",
                                   "This takes about half a minute; the patient comes back after."));
     }
@@ -584,30 +627,27 @@ class Daemon final : public web::Appliance {
   bool enter() {
     entered_ = true;
     degraded_.clear();
-    if (!board_.sim) {
-      systemd_.ready("running; the real device backends are not built yet");
-      publish_state();
-      return true;
-    }
-    if (!simulated_) {
-      auto opened = SimulatedDevices::open(board_);
+    if (!board_devices_) {
+      auto opened = BoardDevices::open(board_);
       if (!opened) {
-        report_error("the simulated rig cannot start: " + opened.error().message);
+        report_error("the devices cannot start: " + opened.error().message);
         return false;
       }
-      simulated_ = std::move(*opened);
+      board_devices_ = std::move(*opened);
       std::lock_guard lock(pictures_mutex_);
-      simulated_view_ = simulated_.get();
+      board_devices_view_ = board_devices_.get();
     }
     if (decision_.state == BootState::training && calibration_) {
-      simulated_->stop_cameras();  // training's threads read them now
+      board_devices_->stop_cameras();  // training's threads read them now
       TrainingOptions training_options;
       training_options.scenario = scenario_;
       scenario_.reset();  // played once
       training_options.audio_folder = audio_folder_;
       training_options.blend_s = blend_s_.load();
       training_options.on_event = [this](const store::EventRecord& r) { on_training_event(r); };
-      auto started = TrainingMode::start(board_, simulated_->rig(), *calibration_, *store_, shell_, training_options);
+      training_options.rig = board_devices_->rig();
+      training_options.audio = speaker_.get();
+      auto started = TrainingMode::start(board_, board_devices_->devices(), *calibration_, *store_, shell_, training_options);
       if (started) {
         training_ = std::move(*started);
         if (findings_ != patient::Findings{}) {
@@ -625,7 +665,7 @@ class Daemon final : public web::Appliance {
       report_error(decision_.reason);
     }
     show(render::calibration_needed_picture(board_.projectors.front().resolution, decision_.reason));
-    if (!simulated_->running()) simulated_->start();
+    if (!board_devices_->running()) board_devices_->start();
     logger().warn("calibration needed: {}", decision_.reason);
     systemd_.ready("calibration needed: " + decision_.reason);
     publish_state();
@@ -703,7 +743,7 @@ class Daemon final : public web::Appliance {
   void show_accuracy_target() {
     const AccuracyTarget* target = accuracy_ ? accuracy_->current() : nullptr;
     training_->show_target(target ? std::optional<Eigen::Vector2d>(target->pro2) : std::nullopt);
-    if (!target || !simulated_) return;  // on hardware a person touches it
+    if (!target || !board_devices_ || !board_devices_->rig()) return;  // on hardware a person touches it
     // The sim finger lands on the target (missing it by the aim noise), holds, and lifts.
     Eigen::Vector2d aim = target->pro2;
     if (accuracy_noise_mm_ > 0 && target->mm_per_px > 0) {
@@ -717,7 +757,7 @@ class Daemon final : public web::Appliance {
     // to a few frames a second.
     finger.keys = {{0.0, sim::Pro2Target{aim}, 20.0}, {0.3, std::nullopt, 0.0}, {1.8, std::nullopt, 0.0}, {2.0, std::nullopt, 20.0}};
     scenario.actors.push_back(finger);
-    if (auto s = simulated_->rig().set_scenario(scenario, accuracy_->current_since() + 200'000'000); !s) report_error("accuracy test: " + s.error().message);
+    if (auto s = board_devices_->rig()->set_scenario(scenario, accuracy_->current_since() + 200'000'000); !s) report_error("accuracy test: " + s.error().message);
   }
 
   void publish_accuracy() {
@@ -799,7 +839,8 @@ class Daemon final : public web::Appliance {
   bool entered_ = false;
   std::string degraded_, calibration_reason_;
   patient::Findings findings_;
-  std::unique_ptr<SimulatedDevices> simulated_;
+  std::unique_ptr<BoardDevices> board_devices_;
+  std::unique_ptr<patient::AudioSink> speaker_;  // the board's ALSA speaker; null for WAV files or none
   std::unique_ptr<TrainingMode> training_;
   std::future<Status> calibrating_;
   std::vector<CameraHealth> health_;
@@ -817,7 +858,7 @@ class Daemon final : public web::Appliance {
   std::optional<std::string> speech_wav_;
   std::mutex pictures_mutex_;  // guards the two views below against the main loop replacing them
   TrainingMode* training_view_ = nullptr;
-  SimulatedDevices* simulated_view_ = nullptr;
+  BoardDevices* board_devices_view_ = nullptr;
   JpegCache projector_jpeg_;
   std::deque<JpegCache> camera_jpegs_{board_.cameras.size()};
   std::atomic<double> preview_fps_{4}, blend_s_{0.5};
@@ -847,6 +888,15 @@ int Daemon::run() {
     web = std::move(*started);
     logger().info("web panel: http://{}:{}/", w.bind, web->port());
   }
+  if (board_.audio.backend == AudioBackend::alsa) {
+    // A speaker that will not open is reported, and the patient goes on silently: a box is
+    // more use without its voice than not at all.
+    if (auto opened = hw::AlsaOutput::open(board_.audio.device); opened) {
+      speaker_ = std::make_unique<AlsaSpeaker>(std::move(*opened));
+    } else {
+      report_error(opened.error().message + "; the patient will be silent");
+    }
+  }
   auto [decision, calibration] = decide();
   decision_ = decision;
   calibration_ = std::move(calibration);
@@ -859,7 +909,7 @@ int Daemon::run() {
     return kExitConfig;
   }
   refresh_status();
-  logger().info("not there yet in this build: the real device backends. Waiting for SIGTERM or SIGINT.");
+  logger().info("running. Waiting for SIGTERM or SIGINT.");
   // A test hook: the main loop hangs after this many seconds, so that a test can see the
   // watchdog pings stop (systemd would then kill and restart the daemon).
   std::optional<double> stall_after_s;
@@ -872,11 +922,8 @@ int Daemon::run() {
   double press_at_s = -1;  // a test hook: the sim button is held for 2.5 s from this time (negative: never)
   if (const char* press = std::getenv("TOUCHSHELL_TEST_PRESS_BUTTON_AT_S"); press != nullptr && board_.sim) press_at_s = std::atof(press);
   const auto button = [&]() -> GpioLine* {
-    if (!simulated_) return nullptr;
-    for (GpioLine* l : simulated_->rig().gpio_lines()) {
-      if (l->role() == "recalibrate_button") return l;
-    }
-    return nullptr;
+    if (!board_devices_) return nullptr;
+    return find_gpio_line(board_devices_->devices(), "recalibrate_button");
   };
 
   const sigset_t set = stop_signals();
@@ -926,10 +973,18 @@ int Daemon::run() {
         (void)line->set_active(false);
         press_at_s = -1;
       }
-      const auto level = line->is_active();
+      // Edge events carry the kernel's times (a libgpiod input); other lines are sampled.
       const Nanoseconds t = std::chrono::duration_cast<std::chrono::nanoseconds>(woke.time_since_epoch()).count();
-      if (level && long_press.sample(*level, t)) {
-        if (calibrating_.valid()) {
+      bool fired = false;
+      if (line->has_edge_events()) {
+        fired = long_press.edges(line->take_edges(), t);
+      } else if (const auto level = line->is_active(); level) {
+        fired = long_press.sample(*level, t);
+      }
+      if (fired) {
+        if (!board_.sim) {
+          report_error("the recalibrate button was held, but calibrating on the real devices is not built yet (only sim boards calibrate)");
+        } else if (calibrating_.valid()) {
           logger().warn("the recalibrate button was held, but a calibration is already running");
         } else {
           logger().info("recalibration requested by the button; training pauses until it ends");
@@ -942,7 +997,7 @@ int Daemon::run() {
       if (accuracy_) step_accuracy_test();
     }
     if (woke - last_health >= std::chrono::seconds(1)) {
-      health_ = training_ ? training_->camera_health() : (simulated_ ? simulated_->health() : std::vector<CameraHealth>{});
+      health_ = training_ ? training_->camera_health() : (board_devices_ ? board_devices_->health() : std::vector<CameraHealth>{});
       last_health = woke;
       // A camera that stopped delivering: sensing goes on with the rest, and the state says
       // which one.
@@ -972,8 +1027,8 @@ int Daemon::run() {
     }
     const int signal = sigtimedwait(&set, nullptr, &tick);
     const auto now = std::chrono::steady_clock::now();
-    if (simulated_ && now - last_report >= std::chrono::seconds(5)) {
-      simulated_->report();
+    if (board_devices_ && now - last_report >= std::chrono::seconds(5)) {
+      board_devices_->report();
       if (training_) {
         const TrainingStats t = training_->stats();
         logger().info("training: {} frame sets, {} touches, {} answers, {} frames drawn ({} late)", t.frame_sets, t.touches, t.answers, t.rendered, t.late_frames);
@@ -1000,9 +1055,9 @@ int Daemon::run() {
   stop_training();
   {
     std::lock_guard lock(pictures_mutex_);
-    simulated_view_ = nullptr;
+    board_devices_view_ = nullptr;
   }
-  simulated_.reset();
+  board_devices_.reset();
   logger().info("stopped cleanly");
   return exit_code;
 }

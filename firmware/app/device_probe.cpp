@@ -7,8 +7,8 @@
 namespace touchshell::app {
 namespace {
 
-// The real capture/output backends arrive in a later issue; until then the probe says so
-// instead of pretending to open them.
+// The probe looks for what a device needs before it is opened (a device node, a recording);
+// opening it (firmware/hw) then says what else is wrong.
 constexpr const char* kSimulated = "simulated rig";
 
 DeviceProbe probe_node(std::string kind, std::string name, std::string backend,
@@ -56,10 +56,13 @@ std::vector<DeviceProbe> probe_devices(
       case CameraBackend::sim:
         probes.push_back({"camera", c.name, "sim", ProbeStatus::available, kSimulated});
         break;
-      case CameraBackend::replay:
-        probes.push_back({"camera", c.name, "replay", ProbeStatus::not_implemented,
-                          "the replay backend is not built yet"});
+      case CameraBackend::replay: {
+        const std::filesystem::path index = std::filesystem::path(c.device) / "frames.csv";
+        const bool there = !c.device.empty() && exists(index);
+        probes.push_back({"camera", c.name, "replay", there ? ProbeStatus::available : ProbeStatus::missing,
+                          there ? c.device : fmt::format("{} is not there (record one with `touchshell record`)", index.string())});
         break;
+      }
       case CameraBackend::v4l2:
         probes.push_back(probe_node("camera", c.name, "v4l2", "v4l2", c.device, exists));
         break;
@@ -78,12 +81,17 @@ std::vector<DeviceProbe> probe_devices(
         probes.push_back({"projector", p.name, "sim", ProbeStatus::available, kSimulated});
         break;
       case ProjectorBackend::offscreen:
-        probes.push_back({"projector", p.name, "offscreen", ProbeStatus::not_implemented,
-                          "the renderer is not built yet (issue: rendering)"});
+        probes.push_back({"projector", p.name, "offscreen", ProbeStatus::available, "no display: the picture is kept for the panel"});
         break;
-      case ProjectorBackend::kms:
-        probes.push_back(probe_node("projector", p.name, "kms", "kms", p.device, exists));
+      case ProjectorBackend::kms: {
+        DeviceProbe probe = probe_node("projector", p.name, "kms", "kms", p.device, exists);
+        if (probe.status == ProbeStatus::available) {
+          probe.status = ProbeStatus::not_implemented;
+          probe.detail = fmt::format("{} is there, but the daemon's KMS scan-out is not written in this build", p.device);
+        }
+        probes.push_back(std::move(probe));
         break;
+      }
     }
   }
   for (const auto& g : board.gpio) {
@@ -97,14 +105,13 @@ std::vector<DeviceProbe> probe_devices(
     case AudioBackend::none:
       break;
     case AudioBackend::wav:
-      probes.push_back({"audio", "speaker", "wav", ProbeStatus::not_implemented,
-                        "speech is not built yet (issue: the patient)"});
+      probes.push_back({"audio", "speaker", "wav", ProbeStatus::available, "WAV files, one per utterance"});
       break;
     case AudioBackend::alsa:
-      probes.push_back({"audio", "speaker", "alsa",
-                        backend_built("alsa") ? ProbeStatus::not_implemented
-                                              : ProbeStatus::backend_not_built,
-                        "the ALSA output is not written yet"});
+      // An ALSA PCM is a name, not a node: whether it plays shows when it opens.
+      probes.push_back({"audio", "speaker", "alsa", backend_built("alsa") ? ProbeStatus::available : ProbeStatus::backend_not_built,
+                        backend_built("alsa") ? fmt::format("PCM '{}' (opened at start)", board.audio.device)
+                                              : std::string("this build has no alsa backend; install its library (toolchain/setup-host.sh) and rebuild")});
       break;
   }
   return probes;

@@ -188,7 +188,8 @@ struct TrainingMode::Impl {
   std::vector<store::EventRecord> unsaved;      // records a failed write keeps for the next step
   std::deque<std::pair<Nanoseconds, double>> recent;  // (when, latency ms) of the last 10 s of frame sets
   TrainingStats stats;
-  sim::Rig* rig = nullptr;
+  DeviceSet* devices = nullptr;
+  bool grey_projector = false;  // the sim projector is monochrome
   store::Store* store = nullptr;
   std::string shell;
   int64_t session = 0;
@@ -229,12 +230,13 @@ struct TrainingMode::Impl {
 TrainingMode::TrainingMode(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 TrainingMode::~TrainingMode() { stop(); }
 
-Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, sim::Rig& rig, const LoadedCalibration& calibration, store::Store& store,
+Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, DeviceSet& devices, const LoadedCalibration& calibration, store::Store& store,
                                                           const std::string& shell, const TrainingOptions& options) {
   // The mode exists from the start, so that a failure part way stops what had started.
   std::unique_ptr<TrainingMode> mode(new TrainingMode(std::make_unique<Impl>()));
   Impl* impl = mode->impl_.get();
-  impl->rig = &rig;
+  impl->devices = &devices;
+  impl->grey_projector = options.rig != nullptr;
   impl->store = &store;
   impl->shell = shell;
   // The head on the calibrated shell, and its regions in the table.
@@ -258,8 +260,9 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, si
   patient::PatientOptions patient_options;
   patient_options.blend_s = options.blend_s;
   impl->patient = std::make_unique<patient::Patient>(patient_options, impl->fitted.content, impl->speech.get(),
-                                                     options.audio_folder.empty() ? nullptr : impl->audio.get(), &impl->patient_bus);
-  // Sensing on the rig's cameras, in IR.
+                                                     options.audio != nullptr ? options.audio : options.audio_folder.empty() ? nullptr : impl->audio.get(),
+                                                     &impl->patient_bus);
+  // Sensing on the cameras, in IR.
   sense::SensingOptions sensing;
   if (!board.sensing_json.empty()) {
     auto parsed = sense::sensing_options_from_json(nlohmann::json::parse(board.sensing_json), board.source_file.string() + ": sensing");
@@ -268,7 +271,7 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, si
   }
   auto engine = sense::SensingEngine::create(impl->lut, sensing);
   if (!engine) return engine.error();
-  if (auto s = set_ir_mode(rig.gpio_lines(), true); !s) return s.error();
+  if (auto s = set_ir_mode(devices.gpio_lines(), true); !s) return s.error();
   impl->ir_on = true;
   impl->pipeline = std::make_unique<sense::SensingPipeline>(std::move(*engine), [self] { return self->clock.now(); });
   impl->pipeline->bus().subscribe([self](const sense::FrameSetResult& r) {
@@ -280,7 +283,7 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, si
     self->recent.emplace_back(now, static_cast<double>(now - r.timestamp) / 1e6);
     while (!self->recent.empty() && self->recent.front().first < now - 10'000'000'000) self->recent.pop_front();
   });
-  impl->cameras = rig.camera_sources();
+  impl->cameras = devices.camera_sources();
   if (auto s = start_cameras(impl->cameras); !s) return s.error();
   impl->cameras_started = true;
   std::vector<sense::SensingPipeline::Grabber> grabbers;
@@ -333,17 +336,16 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, si
   if (options.scenario) {
     const double fps = board.cameras.front().fps;
     const Nanoseconds start = impl->clock.now() + static_cast<Nanoseconds>((sensing.background_frames / fps + 0.7) * 1e9);
-    if (auto s = rig.set_scenario(*options.scenario, start); !s) return s.error();
+    if (options.rig == nullptr) return make_error("training: a scenario plays on a sim board only");
+    if (auto s = options.rig->set_scenario(*options.scenario, start); !s) return s.error();
   }
-  // The face, on its own render thread, into the rig's projector.
+  // The face, on its own render thread, into the projector.
   render::SceneState first;
   impl->scene.set(first);
   const double refresh = board.projectors.empty() ? 60.0 : board.projectors.front().refresh_hz;
   impl->render = std::make_unique<render::RenderLoop>(
       refresh, render::scene_draw_step(impl->scene),
       render::present_by_readback([self](const cv::Mat& bgr) {
-        cv::Mat grey;
-        cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);  // the sim projector is monochrome
         const Nanoseconds now = self->clock.now();
         if (now - self->projector_picture_at >= 100'000'000) {  // the panel's copy, 10 a second at most
           cv::Mat copy = bgr.clone();
@@ -351,7 +353,10 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, si
           self->projector_picture = std::move(copy);
           self->projector_picture_at = now;
         }
-        return self->rig->projector().show(grey);
+        if (!self->grey_projector) return self->devices->projector().show(bgr);
+        cv::Mat grey;
+        cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+        return self->devices->projector().show(grey);
       }),
       render::PacingClock{[self] { return self->clock.now(); }, [self](Nanoseconds t) { self->clock.sleep_until(t); }});
   const render::HeadContent& head = impl->fitted.content;
@@ -467,7 +472,7 @@ void TrainingMode::stop() {
     if (auto s = m.store->end_session(m.session, wall_now()); !s) logger().error("{}", s.error().message);
   }
   if (m.ir_on) {
-    if (auto s = set_ir_mode(m.rig->gpio_lines(), false); !s) logger().error("{}", s.error().message);  // safe levels
+    if (auto s = set_ir_mode(m.devices->gpio_lines(), false); !s) logger().error("{}", s.error().message);  // safe levels
   }
   logger().info("training stopped: {} frame sets, {} touches, {} answers, {} frames drawn ({} late), sensing latency p50 {:.1f} ms p99 {:.1f} ms",
                 m.stats.frame_sets, m.stats.touches, m.stats.answers, m.stats.rendered, m.stats.late_frames, m.stats.latency_p50_ms, m.stats.latency_p99_ms);

@@ -19,6 +19,7 @@
 #include "touchshell/core/atomic_file.h"
 #include "touchshell/core/board.h"
 #include "touchshell/devices/ir_mode.h"
+#include "touchshell/hw/hardware_devices.h"
 #include "touchshell/eval/calibration_eval.h"
 #include "touchshell/eval/touch_eval.h"
 #include "touchshell/sense/pipeline.h"
@@ -282,12 +283,18 @@ struct SenseOptions {
 
 std::atomic<bool> g_stop{false};
 
-// Live sensing on a sim board: the rig's cameras in real time, one capture thread each,
+// Live sensing on a board's cameras: the rig's, real or replayed ones, in real time, one capture thread each,
 // the fusion thread, and the bus's subscribers: events as JSON lines and TUIO.
 int sense_live(const SenseOptions& o) {
-  int exit_code = kExitOk;
-  auto board = sim_board(o.board, "sense runs on sim boards for now (the real camera backends are not built yet)", exit_code);
-  if (!board) return exit_code;
+  auto board = load_board(o.board);
+  if (!board) {
+    fmt::print(stderr, "{}\n", board.error().message);
+    return kExitFailure;
+  }
+  if (!board->sim && !o.scenario.empty()) {
+    fmt::print(stderr, "{}: --scenario plays on sim boards only (this board's cameras are real or replayed)\n", o.board);
+    return kExitUsage;
+  }
   auto lut = calibrated_table(*board, o.board, o.calibration);
   if (!lut) {
     fmt::print(stderr, "{}\n", lut.error().message);
@@ -335,11 +342,29 @@ int sense_live(const SenseOptions& o) {
     }
     sender = std::move(*opened);
   }
+  // The devices: the rig on a sim board, the real (or replayed) cameras otherwise.
   SteadyClock clock;
-  auto rig = ir_rig(*board, clock);
-  if (!rig) {
-    fmt::print(stderr, "{}\n", rig.error().message);
-    return kExitFailure;
+  std::unique_ptr<DeviceSet> devices;
+  sim::Rig* rig = nullptr;
+  if (board->sim) {
+    auto opened = ir_rig(*board, clock);
+    if (!opened) {
+      fmt::print(stderr, "{}\n", opened.error().message);
+      return kExitFailure;
+    }
+    rig = opened->get();
+    devices = std::move(*opened);
+  } else {
+    auto opened = hw::open_hardware_devices(*board);
+    if (!opened) {
+      fmt::print(stderr, "{}\n", opened.error().message);
+      return kExitFailure;
+    }
+    devices = std::move(*opened);
+    if (auto s = set_ir_mode(devices->gpio_lines(), true); !s) {
+      fmt::print(stderr, "{}\n", s.error().message);
+      return kExitFailure;
+    }
   }
   auto engine = sense::SensingEngine::create(table, options);
   if (!engine) {
@@ -351,7 +376,7 @@ int sense_live(const SenseOptions& o) {
   const double fps = board->cameras.front().fps;
   const Nanoseconds start = clock.now() + static_cast<Nanoseconds>((options.background_frames / fps + 0.5) * 1e9);
   if (scenario) {
-    if (auto s = (*rig)->set_scenario(*scenario, start); !s) {
+    if (auto s = rig->set_scenario(*scenario, start); !s) {
       fmt::print(stderr, "{}: {}\n", o.scenario, s.error().message);
       return kExitFailure;
     }
@@ -388,7 +413,7 @@ int sense_live(const SenseOptions& o) {
       }
     });
   }
-  const std::vector<CameraSource*> cameras = (*rig)->camera_sources();
+  const std::vector<CameraSource*> cameras = devices->camera_sources();
   if (auto s = start_cameras(cameras); !s) {
     fmt::print(stderr, "{}\n", s.error().message);
     return kExitFailure;
@@ -415,6 +440,7 @@ int sense_live(const SenseOptions& o) {
   while (!g_stop && (run_s <= 0 || clock.now() < end)) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   for (CameraSource* camera : cameras) camera->stop();
   pipeline.stop();
+  if (auto s = set_ir_mode(devices->gpio_lines(), false); !s) fmt::print(stderr, "{}\n", s.error().message);  // safe levels
   const auto latency = pipeline.latency();
   const auto counters = pipeline.counters();
   fmt::print(stderr, "{} frame sets, {} frames dropped, latency p50 {:.2f} ms, p99 {:.2f} ms{}\n", counters.frame_sets,
@@ -443,9 +469,9 @@ void add_sense_commands(CLI::App& app, int& result) {
 
   auto so = std::make_shared<SenseOptions>();
   CLI::App* live = app.add_subcommand(
-      "sense", "Live sensing on a sim board: learns the background, then plays the scenario and prints touch events as "
-               "JSON lines and sends TUIO");
-  live->add_option("--board", so->board, "a sim board")->required();
+      "sense", "Live sensing on a board's cameras (a sim board's rig, real cameras, or a recording made by `touchshell record`): "
+               "learns the background, then (sim boards) plays the scenario, and prints touch events as JSON lines and sends TUIO");
+  live->add_option("--board", so->board, "the board")->required();
   live->add_option("--calibration", so->calibration, "the calibration folder (lut.bin)")->required();
   live->add_option("--scenario", so->scenario, "fingers and palms to play (docs/scenario.md)");
   live->add_option("--seconds", so->seconds, "how long to sense (default: the scenario's length, or until Ctrl-C)");

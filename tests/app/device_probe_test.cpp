@@ -37,12 +37,23 @@ TEST(ProbeDevices, ReportsPresentAndMissingNodes) {
   };
   expect("cam0", "v4l2", ProbeStatus::available);
   expect("cam1", "v4l2", ProbeStatus::missing);
-  expect("proj0", "kms", ProbeStatus::available);
+  expect("proj0", "kms", ProbeStatus::not_implemented);  // the node is there; the daemon cannot drive it yet
   expect("status_led", "gpiod", ProbeStatus::available);           // gpiochip0 -> /dev/gpiochip0
   expect("recalibrate_button", "gpiod", ProbeStatus::missing);
   if (backend_built("v4l2")) {
     EXPECT_NE(find(probes, "cam1").detail.find("/dev/video2 is not there"), std::string::npos);
   }
+}
+
+TEST(ProbeDevices, AReplayCameraNeedsItsRecordingAndAnOffscreenProjectorNothing) {
+  Board b;
+  b.cameras = {{"cam0", CameraBackend::replay, "/rec/cam0", {640, 480}, 60}, {"cam1", CameraBackend::replay, "/rec/cam1", {640, 480}, 60}};
+  b.projectors = {{"proj0", ProjectorBackend::offscreen, "", "", {1920, 1080}, 60}};
+  const auto probes = probe_devices(b, [](const auto& p) { return p == "/rec/cam0/frames.csv"; });
+  EXPECT_EQ(find(probes, "cam0").status, ProbeStatus::available);
+  EXPECT_EQ(find(probes, "cam1").status, ProbeStatus::missing);
+  EXPECT_NE(find(probes, "cam1").detail.find("/rec/cam1/frames.csv is not there"), std::string::npos);
+  EXPECT_EQ(find(probes, "proj0").status, ProbeStatus::available);
 }
 
 TEST(ProbeDevices, SimDevicesAreTheSimulatedRig) {

@@ -1,6 +1,8 @@
 // touchshelld as a process: starts on the sim board, stops on SIGTERM and SIGINT, refuses a
 // malformed board with the field named.
 #include <gtest/gtest.h>
+
+#include <regex>
 #include <signal.h>
 
 #include <chrono>
@@ -37,6 +39,28 @@ TEST_P(StopSignal, RunsOnTheSimBoardAndStopsCleanly) {
   EXPECT_EQ(d->wait_exit(std::chrono::seconds(2)), app::kExitOk) << d->log();
   const std::string log = d->log();
   EXPECT_NE(log.find("board 'sim': 4 camera(s), 1 projector(s), 8 GPIO line(s)"), std::string::npos) << log;
+  EXPECT_NE(log.find("stopped cleanly"), std::string::npos) << log;
+}
+
+// A board with no simulator: replayed cameras and an offscreen projector, through the same
+// real-device path (firmware/hw) a box with V4L2 cameras takes.
+TEST(Touchshelld, RunsOnAReplayBoardThroughTheRealDevicePath) {
+  TempDir dir;
+  const auto recording = dir / "recording";
+  auto recorded = testing::run_program({TOUCHSHELL_TOOL_PATH, "record", "--board", (testing::source_dir() / "board/sim").string(), "--out",
+                                        recording.string(), "--seconds", "1.5"});
+  ASSERT_EQ(recorded.exit_code, 0) << recorded.err;
+  auto result = testing::run_program({TOUCHSHELLD_PATH, "--run-for", "6.5", "--board", recording.string(), "--state-dir",
+                                      (dir / "state").string(), "--web-port", "0"});
+  EXPECT_EQ(result.exit_code, app::kExitOk) << result.err;
+  const std::string& log = result.err;
+  EXPECT_NE(log.find("camera cam0 (replay): available"), std::string::npos) << log;
+  EXPECT_NE(log.find("projector proj0 (offscreen): available"), std::string::npos) << log;
+  // No calibration on this store, and a replay board cannot make one: calibration needed.
+  EXPECT_NE(log.find("boot: calibration_needed"), std::string::npos) << log;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(camera cam3: ([0-9.]+) fps)"))) << log;
+  EXPECT_GT(std::stod(m[1]), 5) << "the replayed frames reach the capture threads";
   EXPECT_NE(log.find("stopped cleanly"), std::string::npos) << log;
 }
 

@@ -3,6 +3,8 @@
 // whose session IDs are alive while the finger is down and gone after it lifts. Also
 // touchshell bench sense and touchshell eval touch's checks of their arguments.
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -225,6 +227,56 @@ TEST(SenseCommand, SendsTuio20FramesWhenAsked) {
   EXPECT_GT(frames, 10u);
   EXPECT_GT(pointers, 10u);
   EXPECT_EQ(pointers, pointers_3d);
+}
+
+// A field problem at a desk: `touchshell record` on the sim board while the drag plays, then
+// `touchshell sense` on the replay board it wrote, with the sim board's calibration. The
+// recording's frames are all that sensing sees.
+TEST(SenseCommand, SensesARecordingOnTheReplayBoardThatRecordWrote) {
+  testing::TempDir dir;
+  testing::write_file(dir / "drag.json", drag_scenario());
+  const auto recording = dir / "recording";
+  auto recorded = run_program({TOUCHSHELL_TOOL_PATH, "record", "--board", (testing::source_dir() / "board/sim").string(), "--out",
+                               recording.string(), "--seconds", "2.6", "--lead-s", "1.0", "--scenario", (dir / "drag.json").string()});
+  ASSERT_EQ(recorded.exit_code, 0) << recorded.err;
+  EXPECT_NE(recorded.err.find("recorded into"), std::string::npos) << recorded.err;
+  auto board = load_board(recording);
+  ASSERT_TRUE(board) << board.error().message;
+  EXPECT_FALSE(board->sim) << "the replay board has no simulator";
+  ASSERT_EQ(board->cameras.size(), 4u);
+  for (const auto& c : board->cameras) {
+    EXPECT_EQ(c.backend, CameraBackend::replay);
+    EXPECT_TRUE(std::filesystem::exists(recording / c.name / "frames.csv")) << c.name;
+    EXPECT_EQ(std::filesystem::path(c.device), recording / c.name) << "resolved against the board's folder";
+  }
+  auto again = run_program({TOUCHSHELL_TOOL_PATH, "record", "--board", (testing::source_dir() / "board/sim").string(), "--out",
+                            recording.string(), "--seconds", "1"});
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_NE(again.err.find("exists and is not empty"), std::string::npos) << again.err;
+
+  // Sensing stops before the recording loops back to its start.
+  auto sensed = run_program({TOUCHSHELL_TOOL_PATH, "sense", "--board", recording.string(), "--calibration", true_calibration().string(),
+                             "--seconds", "1.9", "--tuio", "127.0.0.1:9", "--events", (dir / "events.jsonl").string()});
+  ASSERT_EQ(sensed.exit_code, 0) << sensed.err;
+  std::ifstream events(dir / "events.jsonl");
+  std::vector<json> downs, ups;
+  for (std::string line; std::getline(events, line);) {
+    const json e = json::parse(line);
+    if (e.at("phase") == "down") downs.push_back(e);
+    if (e.at("phase") == "up") ups.push_back(e);
+  }
+  ASSERT_EQ(downs.size(), 1u) << sensed.err;
+  ASSERT_EQ(ups.size(), 1u);
+  EXPECT_EQ(downs[0].at("id"), ups[0].at("id"));
+  // The drag from the cheek to the nose: it lifts far from where it landed.
+  const double du = ups[0].at("pro2")[0].get<double>() - downs[0].at("pro2")[0].get<double>();
+  const double dv = ups[0].at("pro2")[1].get<double>() - downs[0].at("pro2")[1].get<double>();
+  EXPECT_GT(std::hypot(du, dv), 50) << "projector pixels between the landing and the lift";
+
+  auto scenario_on_replay = run_program({TOUCHSHELL_TOOL_PATH, "sense", "--board", recording.string(), "--calibration",
+                                         true_calibration().string(), "--scenario", (dir / "drag.json").string()});
+  EXPECT_EQ(scenario_on_replay.exit_code, 2);
+  EXPECT_NE(scenario_on_replay.err.find("sim boards only"), std::string::npos) << scenario_on_replay.err;
 }
 
 TEST(SenseCommand, NeedsALookupTable) {

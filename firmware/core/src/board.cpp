@@ -595,6 +595,10 @@ Result<Board> parse_board(const json& document, const std::filesystem::path& sou
     board.name = root.string("name", std::nullopt, "the board's name");
     board.description = root.string("description", std::string());
     board.cameras = read_cameras(root, problems);
+    // A replay folder is a path like any other in the board: relative to its folder.
+    for (auto& c : board.cameras) {
+      if (c.backend == CameraBackend::replay && !c.device.empty()) c.device = resolve(base_dir, c.device).string();
+    }
     board.projectors = read_projectors(root, problems);
     board.gpio = read_gpio(root, board.cameras.size(), problems);
 

@@ -13,6 +13,8 @@
 #include "touchshell/core/board.h"
 #include "touchshell/core/lookup_table.h"
 #include "touchshell/core/mesh.h"
+#include "touchshell/devices/device_set.h"
+#include "touchshell/patient/speech.h"
 #include "touchshell/sim/rig.h"
 #include "touchshell/store/store.h"
 #include "touchshell/patient/findings.h"
@@ -65,6 +67,8 @@ std::filesystem::path find_tool();
 
 struct TrainingOptions {
   std::optional<sim::Scenario> scenario;  // sim boards: fingers to play once sensing is ready
+  sim::Rig* rig = nullptr;                // sim boards: the rig the devices are (the scenario plays there)
+  patient::AudioSink* audio = nullptr;    // the board's speaker (ALSA); null: WAV files into audio_folder
   std::filesystem::path audio_folder;     // the patient's speech as WAV (the board's wav audio)
   double blend_s = 0.5;                   // the face's blend into new findings
   // Each event as it is stored (touches, answers, mode changes, manual responses), on the
@@ -95,9 +99,9 @@ struct TrainingStats {
 
 class TrainingMode {
  public:
-  // Starts sensing on the rig's cameras, the patient, and the render loop presenting to the
-  // rig's projector; begins a session in the store.
-  static Result<std::unique_ptr<TrainingMode>> start(const Board& board, sim::Rig& rig, const LoadedCalibration& calibration, store::Store& store,
+  // Starts sensing on the devices' cameras, the patient, and the render loop presenting to
+  // their projector; begins a session in the store.
+  static Result<std::unique_ptr<TrainingMode>> start(const Board& board, DeviceSet& devices, const LoadedCalibration& calibration, store::Store& store,
                                                      const std::string& shell, const TrainingOptions& options);
   ~TrainingMode();
   // From the main loop: the touches sensing found go to the patient and the store; the
