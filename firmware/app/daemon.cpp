@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "touchshell/app/device_probe.h"
+#include "touchshell/app/kms_projector.h"
 #include "touchshell/app/button.h"
 #include "touchshell/app/notify.h"
 #include "touchshell/app/training.h"
@@ -91,7 +92,7 @@ class BoardDevices {
       devices->rig_ = rig->get();
       devices->devices_ = std::move(*rig);
     } else {
-      auto opened = hw::open_hardware_devices(board);
+      auto opened = hw::open_hardware_devices(board, open_kms_projector);
       if (!opened) return opened.error();
       devices->devices_ = std::move(*opened);
     }
@@ -159,7 +160,7 @@ class BoardDevices {
     threads_.clear();
     counters_.reset();
     stop_ = false;
-    set_ir(false);  // safe levels: light off, filters out
+    if (devices_) set_ir(false);  // safe levels: light off, filters out (none if they never opened)
   }
   // The projector's picture (the calibration-needed screen).
   void show(const cv::Mat& bgr) {

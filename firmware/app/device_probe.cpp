@@ -83,15 +83,9 @@ std::vector<DeviceProbe> probe_devices(
       case ProjectorBackend::offscreen:
         probes.push_back({"projector", p.name, "offscreen", ProbeStatus::available, "no display: the picture is kept for the panel"});
         break;
-      case ProjectorBackend::kms: {
-        DeviceProbe probe = probe_node("projector", p.name, "kms", "kms", p.device, exists);
-        if (probe.status == ProbeStatus::available) {
-          probe.status = ProbeStatus::not_implemented;
-          probe.detail = fmt::format("{} is there, but the daemon's KMS scan-out is not written in this build", p.device);
-        }
-        probes.push_back(std::move(probe));
+      case ProjectorBackend::kms:
+        probes.push_back(probe_node("projector", p.name, "kms", "kms", p.device, exists));
         break;
-      }
     }
   }
   for (const auto& g : board.gpio) {

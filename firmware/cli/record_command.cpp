@@ -93,7 +93,7 @@ int record(const RecordOptions& o) {
     rig = created->get();
     devices = std::move(*created);
   } else {
-    auto opened = hw::open_hardware_devices(*board);
+    auto opened = hw::open_hardware_devices(*board, hw::offscreen_in_place_of_kms);
     if (!opened) {
       fmt::print(stderr, "{}\n", opened.error().message);
       return kExitFailure;

@@ -355,7 +355,7 @@ int sense_live(const SenseOptions& o) {
     rig = opened->get();
     devices = std::move(*opened);
   } else {
-    auto opened = hw::open_hardware_devices(*board);
+    auto opened = hw::open_hardware_devices(*board, hw::offscreen_in_place_of_kms);
     if (!opened) {
       fmt::print(stderr, "{}\n", opened.error().message);
       return kExitFailure;

@@ -37,7 +37,7 @@ TEST(ProbeDevices, ReportsPresentAndMissingNodes) {
   };
   expect("cam0", "v4l2", ProbeStatus::available);
   expect("cam1", "v4l2", ProbeStatus::missing);
-  expect("proj0", "kms", ProbeStatus::not_implemented);  // the node is there; the daemon cannot drive it yet
+  expect("proj0", "kms", ProbeStatus::available);
   expect("status_led", "gpiod", ProbeStatus::available);           // gpiochip0 -> /dev/gpiochip0
   expect("recalibrate_button", "gpiod", ProbeStatus::missing);
   if (backend_built("v4l2")) {

@@ -107,3 +107,29 @@ TEST(Touchshelld, BadLogSpecIsAConfigurationError) {
 
 }  // namespace
 }  // namespace touchshell
+
+namespace touchshell::app {
+namespace {
+
+// The KMS projector cannot run here (no display), but what it says when it cannot open is
+// what a technician reads on a box with the wrong card in its board file.
+TEST(Touchshelld, AKmsProjectorThatCannotOpenStopsTheDaemonNamingTheDevice) {
+  testing::TempDir dir;
+  auto doc = nlohmann::json::parse(testing::read_file(testing::source_dir() / "board/sim/board.json"));
+  doc.erase("sim");
+  doc.erase("gpio");
+  for (auto& c : doc["cameras"]) {
+    c["backend"] = "replay";
+    c["device"] = (dir / "no-recording").string();
+  }
+  doc["projectors"][0] = {{"name", "proj0"}, {"backend", "kms"}, {"device", (dir / "card9").string()}, {"resolution", {1920, 1080}}};
+  doc["storage"] = {{"directory", (dir / "state").string()}};
+  testing::write_file(dir / "board.json", doc.dump());
+  auto d = start(dir, dir / "board.json");
+  EXPECT_EQ(d->wait_exit(std::chrono::seconds(30)), app::kExitConfig) << d->log();
+  EXPECT_NE(d->log().find("projector proj0"), std::string::npos) << d->log();
+  EXPECT_NE(d->log().find((dir / "card9").string()), std::string::npos) << d->log();
+}
+
+}  // namespace
+}  // namespace touchshell::app

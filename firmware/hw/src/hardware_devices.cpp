@@ -47,7 +47,11 @@ cv::Mat OffscreenProjector::last_image() const {
   return last_.clone();
 }
 
-Result<std::unique_ptr<DeviceSet>> open_hardware_devices(const Board& board) {
+Result<std::unique_ptr<ProjectorOutput>> offscreen_in_place_of_kms(const ProjectorConfig& config) {
+  return std::unique_ptr<ProjectorOutput>(std::make_unique<OffscreenProjector>(config.name, config.resolution, config.refresh_hz));
+}
+
+Result<std::unique_ptr<DeviceSet>> open_hardware_devices(const Board& board, const KmsProjectorFactory& kms) {
   auto devices = std::make_unique<HardwareDevices>();
   for (const auto& c : board.cameras) {
     switch (c.backend) {
@@ -78,9 +82,13 @@ Result<std::unique_ptr<DeviceSet>> open_hardware_devices(const Board& board) {
     case ProjectorBackend::offscreen:
       devices->projector_output = std::make_unique<OffscreenProjector>(p.name, p.resolution, p.refresh_hz);
       break;
-    case ProjectorBackend::kms:
-      return make_error(fmt::format("projector {}: the daemon's KMS scan-out onto {} is not written in this build; use backend offscreen meanwhile",
-                                    p.name, p.device.empty() ? "/dev/dri/card0" : p.device));
+    case ProjectorBackend::kms: {
+      if (!kms) return make_error(fmt::format("projector {}: this program has no KMS output", p.name));
+      auto opened = kms(p);
+      if (!opened) return opened.error();
+      devices->projector_output = std::move(*opened);
+      break;
+    }
     case ProjectorBackend::sim:
       return make_error(fmt::format("projector {}: a sim projector on a board with real devices; a board is all sim or none", p.name));
   }

@@ -3,7 +3,9 @@
 // opened as one DeviceSet: V4L2 or replay cameras, an offscreen projector, libgpiod lines.
 // Each failure names the device and what is wrong; nothing stays open after one.
 
+#include <functional>
 #include <memory>
+#include <mutex>
 
 #include "touchshell/core/board.h"
 #include "touchshell/devices/device_set.h"
@@ -30,9 +32,16 @@ class OffscreenProjector final : public ProjectorOutput {
   cv::Mat last_;
 };
 
+// Opens a KMS projector. The scan-out lives with the renderer (firmware/render), which this
+// layer may not use: the daemon passes it in.
+using KmsProjectorFactory = std::function<Result<std::unique_ptr<ProjectorOutput>>(const ProjectorConfig&)>;
+
+// For programs that project nothing (touchshell record, sense): an offscreen projector of
+// the KMS projector's size in its place, so that the display stays as it is.
+Result<std::unique_ptr<ProjectorOutput>> offscreen_in_place_of_kms(const ProjectorConfig& config);
+
 // Opens the board's devices; the board must have no `sim` devices. The projector given to
-// the DeviceSet is the first one. The KMS projector is not a DeviceSet projector in this
-// build (the daemon's KMS scan-out is not written): a board with one is an error that says so.
-Result<std::unique_ptr<DeviceSet>> open_hardware_devices(const Board& board);
+// the DeviceSet is the first one; a KMS one needs `kms` (without it, the error says so).
+Result<std::unique_ptr<DeviceSet>> open_hardware_devices(const Board& board, const KmsProjectorFactory& kms = {});
 
 }  // namespace touchshell::hw
