@@ -25,16 +25,20 @@ TEST(ChooseFormat, PrefersTheBestPixelFormatAtTheBoardsSizeAndTheNearestRateNotB
   EXPECT_EQ(c->size.width, 640);
 }
 
-TEST(ChooseFormat, TakesTheNearestFasterRateOrElseTheFastestSlowerOne) {
+TEST(ChooseFormat, TheBoardsRateBeatsASavedDecodeAndTheFastestWinsWhenNoneReachesIt) {
+  // YUYV tops out at 30 fps at 640x480: MJPEG reaches 50, at its nearest rate above.
   auto fast = choose_format(uvc_camera(), {640, 480}, 50, "cam0");
   ASSERT_TRUE(fast);
-  // YUYV is preferred but tops out at 30: the best format still wins, at its fastest rate.
-  EXPECT_EQ(fast->fourcc, V4L2_PIX_FMT_YUYV);
-  EXPECT_DOUBLE_EQ(fast->fps, 30);
-  std::vector<OfferedFormat> mjpeg_only{uvc_camera()[0]};
-  auto m = choose_format(mjpeg_only, {640, 480}, 50, "cam0");
-  ASSERT_TRUE(m);
-  EXPECT_DOUBLE_EQ(m->fps, 60);
+  EXPECT_EQ(fast->fourcc, V4L2_PIX_FMT_MJPEG);
+  EXPECT_DOUBLE_EQ(fast->fps, 60);
+  // Nothing reaches 200: the fastest, MJPEG at 120.
+  auto fastest = choose_format(uvc_camera(), {640, 480}, 200, "cam0");
+  ASSERT_TRUE(fastest);
+  EXPECT_EQ(fastest->fourcc, V4L2_PIX_FMT_MJPEG);
+  EXPECT_DOUBLE_EQ(fastest->fps, 120);
+  // Neither reaches 60 and their rates are equal: the better format wins.
+  std::vector<OfferedFormat> equal{{V4L2_PIX_FMT_MJPEG, {{{640, 480}, {30}}}}, {V4L2_PIX_FMT_YUYV, {{{640, 480}, {30}}}}};
+  EXPECT_EQ(choose_format(equal, {640, 480}, 60, "cam0")->fourcc, V4L2_PIX_FMT_YUYV);
 }
 
 TEST(ChooseFormat, AContinuousRangeIsClampedToItsEnds) {

@@ -72,6 +72,9 @@ std::span<const uint32_t> supported_pixel_formats() { return kSupported; }
 
 Result<FormatChoice> choose_format(const std::vector<OfferedFormat>& offered, ImageSize wanted, double fps,
                                    const std::string& camera) {
+  // Each supported format at the board's size, at its rate nearest to `fps` from above (or its
+  // fastest below), best pixel format first.
+  std::vector<FormatChoice> candidates;
   for (uint32_t fourcc : kSupported) {
     auto format = std::find_if(offered.begin(), offered.end(), [&](const OfferedFormat& f) { return f.fourcc == fourcc; });
     if (format == offered.end()) continue;
@@ -88,11 +91,21 @@ Result<FormatChoice> choose_format(const std::vector<OfferedFormat>& offered, Im
         }
         rate = std::isfinite(at_least) ? at_least : fastest_below;
       }
-      return FormatChoice{fourcc, wanted, rate};
+      candidates.push_back({fourcc, wanted, rate});
+      break;
     }
   }
-  return make_error(fmt::format("{}: offers no format this build converts at {}x{} (the board's resolution); it offers {}",
-                                camera, wanted.width, wanted.height, describe(offered)));
+  if (candidates.empty()) {
+    return make_error(fmt::format("{}: offers no format this build converts at {}x{} (the board's resolution); it offers {}",
+                                  camera, wanted.width, wanted.height, describe(offered)));
+  }
+  // The board's rate matters more than a saved conversion (a slow camera is latency): the
+  // best format that reaches it, else the fastest one (the better format on a tie).
+  for (const auto& c : candidates) {
+    if (c.fps + 1e-6 >= fps) return c;
+  }
+  return *std::max_element(candidates.begin(), candidates.end(),
+                           [](const FormatChoice& a, const FormatChoice& b) { return a.fps + 1e-6 < b.fps; });
 }
 
 Result<cv::Mat> to_grey(uint32_t fourcc, std::span<const uint8_t> data, ImageSize size, uint32_t bytes_per_line) {

@@ -42,9 +42,9 @@ struct FormatChoice {
 };
 
 // The format to ask for: the board's resolution exactly (the calibration was made at it), in
-// the best supported pixel format that offers it at a rate of at least `fps` (the nearest
-// such rate; a faster one is throttled by nothing and only costs CPU), else at the fastest
-// rate below it. The error names the camera and lists what it offers.
+// the best supported pixel format that reaches `fps` there (at its nearest rate not below
+// it); when none does, the format with the fastest rate. The error names the camera and
+// lists what it offers.
 Result<FormatChoice> choose_format(const std::vector<OfferedFormat>& offered, ImageSize wanted, double fps,
                                    const std::string& camera);
 
