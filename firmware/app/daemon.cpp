@@ -347,7 +347,7 @@ class Daemon final : public web::Appliance {
   Daemon(const DaemonOptions& options, Board board, std::unique_ptr<store::Store> store, std::optional<sim::Scenario> scenario,
          std::filesystem::path state)
       : options_(options), board_(std::move(board)), store_(std::move(store)), scenario_(std::move(scenario)), state_(std::move(state)),
-        shell_(board_.name), systemd_(SystemdNotifier::from_environment()), started_(std::chrono::steady_clock::now()) {
+        mounted_board_(board_), shell_(board_.shells.front().name), systemd_(SystemdNotifier::from_environment()), started_(std::chrono::steady_clock::now()) {
     if (board_.audio.backend == AudioBackend::wav) {
       audio_folder_ = board_.audio.device.empty() ? state_ / "audio" : std::filesystem::path(board_.audio.device);
     }
@@ -363,7 +363,71 @@ class Daemon final : public web::Appliance {
     s["uptime_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
     return s;
   }
-  std::string shell() override { return shell_; }
+  std::string shell() override {
+    std::lock_guard lock(shell_mutex_);
+    return shell_;
+  }
+
+  nlohmann::json shells() override {
+    nlohmann::json list = nlohmann::json::array();
+    for (const ShellProfile& p : board_.shells) {
+      auto active = store_->active_calibration(p.name);
+      list.push_back({{"name", p.name}, {"description", p.description},
+                      {"active_calibration", active && *active ? nlohmann::json((*active)->id) : nlohmann::json()}});
+    }
+    return {{"mounted", shell()}, {"shells", list}};
+  }
+
+  nlohmann::json mount_shell(const std::string& name) override {
+    return tasks_.run([&]() -> nlohmann::json {
+      if (calibrating_.valid()) throw web::ApiError{409, "a calibration is running; wait for it to end"};
+      if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
+      if (!board_with_shell(board_, name)) {
+        std::string known;
+        for (const ShellProfile& p : board_.shells) known += (known.empty() ? "" : ", ") + p.name;
+        throw web::ApiError{422, fmt::format("no shell '{}' on this board (it has: {})", name, known), "name"};
+      }
+      if (name != shell()) {
+        logger().info("shell '{}' mounted from the panel (was '{}'); training restarts on its calibration", name, shell());
+        stop_training();
+        {
+          std::lock_guard lock(pictures_mutex_);
+          board_devices_view_ = nullptr;
+        }
+        board_devices_.reset();  // a sim board's rig holds the old shell
+        if (auto s = mount(name); !s) throw web::ApiError{500, s.error().message};
+        // Remembered for the next boot; a failed write only loses that.
+        if (auto s = store_->set_setting("shell.mounted", name); !s) report_error(s.error().message);
+        std::tie(decision_, calibration_) = decide();
+        if (!enter()) throw web::ApiError{500, "the appliance could not restart; see its log"};
+        refresh_status();
+      }
+      return shells();
+    }, std::chrono::seconds(60));  // training restarts: the head is fitted anew
+  }
+
+  // The shell at boot: --shell, else the one last mounted from the panel (if the board still
+  // has it), else the board's first.
+  std::string boot_shell() {
+    if (!options_.shell.empty()) return options_.shell;
+    auto stored = store_->setting("shell.mounted");
+    if (stored && *stored && (**stored).is_string()) {
+      const std::string name = (**stored).get<std::string>();
+      if (board_with_shell(board_, name)) return name;
+      logger().warn("the shell last mounted, '{}', is not on this board any more; mounting '{}'", name, board_.shells.front().name);
+    }
+    return board_.shells.front().name;
+  }
+
+  // Makes `name` the mounted shell: its calibrations, and on a sim board the rig's shell.
+  Status mount(const std::string& name) {
+    auto mounted = board_with_shell(board_, name);
+    if (!mounted) return mounted.error();
+    mounted_board_ = std::move(*mounted);
+    std::lock_guard lock(shell_mutex_);
+    shell_ = name;
+    return {};
+  }
   bool simulated() override { return board_.sim.has_value(); }
 
   nlohmann::json set_findings(const nlohmann::json& request) override {
@@ -629,7 +693,7 @@ class Daemon final : public web::Appliance {
     entered_ = true;
     degraded_.clear();
     if (!board_devices_) {
-      auto opened = BoardDevices::open(board_);
+      auto opened = BoardDevices::open(mounted_board_);
       if (!opened) {
         report_error("the devices cannot start: " + opened.error().message);
         return false;
@@ -648,7 +712,7 @@ class Daemon final : public web::Appliance {
       training_options.on_event = [this](const store::EventRecord& r) { on_training_event(r); };
       training_options.rig = board_devices_->rig();
       training_options.audio = speaker_.get();
-      auto started = TrainingMode::start(board_, board_devices_->devices(), *calibration_, *store_, shell_, training_options);
+      auto started = TrainingMode::start(mounted_board_, board_devices_->devices(), *calibration_, *store_, shell_, training_options);
       if (started) {
         training_ = std::move(*started);
         if (findings_ != patient::Findings{}) {
@@ -701,6 +765,8 @@ class Daemon final : public web::Appliance {
     s["board"] = board_.name;
     s["sim"] = board_.sim.has_value();
     s["shell"] = shell_;
+    s["shells"] = nlohmann::json::array();
+    for (const ShellProfile& p : board_.shells) s["shells"].push_back(p.name);
     s["findings"] = patient::to_json(findings_);
     s["cameras"] = nlohmann::json::array();
     for (size_t i = 0; i < board_.cameras.size(); ++i) {
@@ -830,7 +896,9 @@ class Daemon final : public web::Appliance {
   std::unique_ptr<store::Store> store_;
   std::optional<sim::Scenario> scenario_;
   std::filesystem::path state_, audio_folder_;
-  std::string shell_;
+  Board mounted_board_;  // board_ with the mounted shell (a sim board's rig holds it)
+  std::string shell_;  // written on the main loop, under shell_mutex_; read there without it
+  std::mutex shell_mutex_;
   SystemdNotifier systemd_;
   std::chrono::steady_clock::time_point started_;
 
@@ -875,6 +943,12 @@ class Daemon final : public web::Appliance {
 };
 
 int Daemon::run() {
+  if (auto s = mount(boot_shell()); !s) {
+    logger().error("{}", s.error().message);
+    return kExitConfig;
+  }
+  logger().info("shell '{}' mounted", shell_);
+  refresh_status();  // "booting", for a panel that asks before boot is done
   std::unique_ptr<web::WebServer> web;
   if (options_.web) {
     web::ServerOptions w;

@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   cli.add_option("--first-boot-calibration", options.first_boot_calibration,
                  "On a sim board with no calibration, calibrate at boot (true) or show 'calibration needed' (false)")
       ->capture_default_str();
+  cli.add_option("--shell", options.shell, "The shell mounted at boot, by its name in the board's shells (default: the one last chosen on the panel, else the first)");
   cli.add_option("--scenario", options.scenario, "A sim board's scenario (fingers), played once training starts (docs/scenario.md)");
   std::optional<int> web_port;
   cli.add_option("--web-port", web_port, "Serve the panel on this port instead of the board's web.port (0: any free port; the log says which)")

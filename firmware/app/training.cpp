@@ -113,7 +113,7 @@ Status calibrate_into_store(const std::filesystem::path& tool, const std::filesy
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], 2);
   posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-  std::vector<std::string> args = {tool.string(), "calibrate", "--board", board_file.string(), "--out", out.string()};
+  std::vector<std::string> args = {tool.string(), "calibrate", "--board", board_file.string(), "--shell", shell, "--out", out.string()};
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);

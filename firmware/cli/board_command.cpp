@@ -39,6 +39,9 @@ void add_board_commands(CLI::App& app, int& result) {
                b.audio.device.empty() ? "" : " " + b.audio.device);
     fmt::print("  web: {}:{}\n", b.web.bind, b.web.port);
     fmt::print("  storage: {}\n", b.storage.directory.string());
+    std::string shells;
+    for (const auto& shell : b.shells) shells += (shells.empty() ? "" : ", ") + shell.name;
+    fmt::print("  shells: {} (the first is the default)\n", shells);
     if (b.sim) {
       fmt::print("  sim: shell {}{}, {} camera pose(s), {} IR illuminator(s), seed {}\n",
                  to_string(b.sim->shell.kind),

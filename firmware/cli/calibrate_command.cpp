@@ -147,9 +147,11 @@ std::vector<std::string> failures_of_other_stages(const nlohmann::json& report, 
   return kept;
 }
 
-int calibrate_scan(const std::string& board_path, const std::string& dir_name, const std::string& strategy) {
+// `shell`: the board's shell profile to scan (its rig shell on a sim board); empty: the board's.
+int calibrate_scan(const std::string& board_path, const std::string& dir_name, const std::string& strategy, const std::string& shell) {
   const std::filesystem::path dir(dir_name);
   auto board = load_board(board_path);
+  if (board) board = board_with_shell(*board, shell.empty() ? board->shells.front().name : shell);
   if (!board) {
     fmt::print(stderr, "{}\n", board.error().message);
     return kExitFailure;
@@ -334,7 +336,7 @@ int calibrate_lut(const std::string& board_path, const std::string& dir_name) {
 
 // The one command: cameras (unless a folder of calibrated cameras is given), the scan, the
 // projector and the lookup table, stopping at the first stage that fails its gates.
-int calibrate_all(const std::string& board_path, const std::string& out, const std::string& cameras_dir) {
+int calibrate_all(const std::string& board_path, const std::string& out, const std::string& cameras_dir, const std::string& shell) {
   const auto start = std::chrono::steady_clock::now();
   auto step = [&](int n, const std::string& what) {
     fmt::print(stderr, "[{:5.1f} s] step {}/3: {}\n", seconds_since(start), n, what);
@@ -373,7 +375,7 @@ int calibrate_all(const std::string& board_path, const std::string& out, const s
     }
   }
   step(2, "structured-light scan");
-  if (int rc = calibrate_scan(board_path, out, "circles"); rc != kExitOk) return rc;
+  if (int rc = calibrate_scan(board_path, out, "circles", shell); rc != kExitOk) return rc;
   step(3, "projector calibration and lookup table");
   const int rc = calibrate_lut(board_path, out);
   fmt::print(stderr, "[{:5.1f} s] calibration {}\n", seconds_since(start), rc == kExitOk ? "done" : "FAILED");
@@ -501,17 +503,19 @@ void add_calibrate_commands(CLI::App& app, int& result) {
   auto all_board = std::make_shared<std::string>();
   auto all_out = std::make_shared<std::string>();
   auto all_cameras = std::make_shared<std::string>();
+  auto all_shell = std::make_shared<std::string>();
   calibrate->add_option("--board", *all_board, "the board");
+  calibrate->add_option("--shell", *all_shell, "the shell to calibrate, by its name in the board's shells (default: the first)");
   calibrate->add_option("--out", *all_out,
                         "folder for everything: report.json, lut.bin, surface.ply, calibration.json, pictures/, ...");
   calibrate->add_option("--cameras", *all_cameras, "a folder with calibrated cameras (cameras.json) to use instead of "
                                                     "calibrating them on the jig");
-  calibrate->callback([calibrate, all_board, all_out, all_cameras, &result] {
+  calibrate->callback([calibrate, all_board, all_out, all_cameras, all_shell, &result] {
     if (!calibrate->get_subcommands().empty()) return;
     if (all_board->empty() || all_out->empty()) {
       throw CLI::RequiredError("calibrate needs --board and --out (or a subcommand: cameras, scan, lut)");
     }
-    result = calibrate_all(*all_board, *all_out, *all_cameras);
+    result = calibrate_all(*all_board, *all_out, *all_cameras, *all_shell);
   });
   auto o = std::make_shared<CameraOptions>();
   CLI::App* cameras = calibrate->add_subcommand(
@@ -541,7 +545,9 @@ void add_calibrate_commands(CLI::App& app, int& result) {
                    "Gray-code stripes decoded per pixel (46 images), for comparison")
       ->check(CLI::IsMember({"circles", "gray"}))
       ->capture_default_str();
-  scan->callback([scan_board, scan_dir, strategy, &result] { result = calibrate_scan(*scan_board, *scan_dir, *strategy); });
+  auto scan_shell = std::make_shared<std::string>();
+  scan->add_option("--shell", *scan_shell, "the shell to scan, by its name in the board's shells (default: the first)");
+  scan->callback([scan_board, scan_dir, strategy, scan_shell, &result] { result = calibrate_scan(*scan_board, *scan_dir, *strategy, *scan_shell); });
 
   auto lut_board = std::make_shared<std::string>();
   auto lut_dir = std::make_shared<std::string>();

@@ -32,7 +32,7 @@ TEST(Lifecycle, FirstBootCalibratesTheNextTrainsAtOnceTheButtonRecalibratesADama
   {
     auto store = store::Store::open(state);
     ASSERT_TRUE(store) << store.error().message;
-    const auto calibrations = *(*store)->calibrations("sim");
+    const auto calibrations = *(*store)->calibrations("human");
     ASSERT_EQ(calibrations.size(), 1u);
     EXPECT_EQ(calibrations[0].status, store::CalibrationStatus::active);
     EXPECT_TRUE(calibrations[0].metrics.value("ok", false));
@@ -65,7 +65,7 @@ TEST(Lifecycle, FirstBootCalibratesTheNextTrainsAtOnceTheButtonRecalibratesADama
   {
     auto store = store::Store::open(state);
     ASSERT_TRUE(store);
-    const auto calibrations = *(*store)->calibrations("sim");
+    const auto calibrations = *(*store)->calibrations("human");
     ASSERT_EQ(calibrations.size(), 2u);
     EXPECT_EQ(calibrations[0].status, store::CalibrationStatus::active);  // the new one
     EXPECT_EQ(calibrations[1].status, store::CalibrationStatus::retired);
@@ -75,7 +75,7 @@ TEST(Lifecycle, FirstBootCalibratesTheNextTrainsAtOnceTheButtonRecalibratesADama
   {
     auto store = store::Store::open(state);
     ASSERT_TRUE(store);
-    hash = (*(*store)->active_calibration("sim"))->lut_hash;
+    hash = (*(*store)->active_calibration("human"))->lut_hash;
     std::string bytes = testing::read_file((*store)->blob_path(hash));
     bytes[bytes.size() / 2] ^= 0x5a;
     testing::write_file((*store)->blob_path(hash), bytes);
@@ -87,7 +87,7 @@ TEST(Lifecycle, FirstBootCalibratesTheNextTrainsAtOnceTheButtonRecalibratesADama
   EXPECT_EQ(third.err.find("calibrating"), std::string::npos);  // it does not replace a calibration unasked
   auto store = store::Store::open(state);
   ASSERT_TRUE(store);
-  EXPECT_EQ((*(*store)->active_calibration("sim"))->lut_hash, hash);
+  EXPECT_EQ((*(*store)->active_calibration("human"))->lut_hash, hash);
   EXPECT_EQ((*store)->sessions()->size(), 4u);  // two sessions on the third boot (before and after the swap); the refused boot started none
 }
 
@@ -95,16 +95,16 @@ TEST(Lifecycle, AFailedRecalibrationLeavesTheOldOneActive) {
   testing::TempDir dir;
   auto store = store::Store::open(dir / "state");
   ASSERT_TRUE(store);
-  const int64_t old = *(*store)->add_calibration("sim", *(*store)->put_blob("old table"), "old", {{"ok", true}}, 1);
+  const int64_t old = *(*store)->add_calibration("human", *(*store)->put_blob("old table"), "old", {{"ok", true}}, 1);
   ASSERT_TRUE((*store)->activate_calibration(old));
   std::vector<std::string> progress;
   // A calibration that fails: the tool exits non-zero and leaves no passing report.
-  const Status failed = app::calibrate_into_store("/bin/false", testing::source_dir() / "board/sim/board.json", dir / "new", **store, "sim",
+  const Status failed = app::calibrate_into_store("/bin/false", testing::source_dir() / "board/sim/board.json", dir / "new", **store, "human",
                                                   [&](const std::string& l) { progress.push_back(l); });
   ASSERT_FALSE(failed);
   EXPECT_NE(failed.error().message.find("the previous calibration stays active"), std::string::npos) << failed.error().message;
-  EXPECT_EQ((*(*store)->active_calibration("sim"))->id, old);
-  EXPECT_EQ((*store)->calibrations("sim")->size(), 1u);
+  EXPECT_EQ((*(*store)->active_calibration("human"))->id, old);
+  EXPECT_EQ((*store)->calibrations("human")->size(), 1u);
 }
 
 TEST(Lifecycle, BootDecisions) {

@@ -277,3 +277,46 @@ TEST(LoadBoard, RealBoardNeedsNoSimSection) {
 
 }  // namespace
 }  // namespace touchshell
+
+namespace touchshell {
+namespace {
+
+TEST(LoadBoard, ShellsAreTheBoardsProfilesWithTheRigsShellForEach) {
+  auto board = load_board(sim_board());
+  ASSERT_TRUE(board) << board.error().message;
+  ASSERT_EQ(board->shells.size(), 3u);
+  EXPECT_EQ(board->shells[0].name, "human");
+  ASSERT_TRUE(board->shells[0].sim_shell);
+  EXPECT_EQ(board->shells[0].sim_shell->kind, ShellKind::procedural_head) << "without sim_shell: sim.shell";
+  auto cartoon = board_with_shell(*board, "cartoon");
+  ASSERT_TRUE(cartoon);
+  EXPECT_EQ(cartoon->sim->shell.kind, ShellKind::cartoon_head);
+  EXPECT_EQ(board->sim->shell.kind, ShellKind::procedural_head) << "the board itself is unchanged";
+  auto none = board_with_shell(*board, "dragon");
+  ASSERT_FALSE(none);
+  EXPECT_NE(none.error().message.find("no shell 'dragon' (this board's shells: human, cartoon, plane)"), std::string::npos)
+      << none.error().message;
+  // A board without a list has one shell, named after the board.
+  auto plane = load_board(testing::source_dir() / "board/sim-plane");
+  ASSERT_TRUE(plane);
+  ASSERT_EQ(plane->shells.size(), 1u);
+  EXPECT_EQ(plane->shells[0].name, plane->name);
+}
+
+TEST(LoadBoard, BadShellsAreNamed) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["shells"] = json::array({{{"name", "Human Head"}}});
+  expect_problem(load_copy(dir, doc), "shells[0].name: \"Human Head\": expected 1-32 of a-z");
+  doc["shells"] = json::array({{{"name", "a"}}, {{"name", "a"}}});
+  expect_problem(load_copy(dir, doc), "shells[1].name: \"a\" is there twice");
+  doc["shells"] = json::array();
+  expect_problem(load_copy(dir, doc), "shells: expected a list of at least one shell");
+  doc["shells"] = json::array({{{"name", "a"}, {"sim_shell", {{"kind", "teapot"}}}}});
+  expect_problem(load_copy(dir, doc), "shells[0].sim_shell.kind");
+  doc["shells"] = json::array({{{"name", "a"}, {"colour", "red"}}});
+  expect_problem(load_copy(dir, doc), "shells[0].colour: unknown field");
+}
+
+}  // namespace
+}  // namespace touchshell

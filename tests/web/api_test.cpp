@@ -34,9 +34,13 @@ struct Reply {
 class Appliance {
  public:
   // `environment`: NAME=VALUE for the daemon (its test hooks).
-  explicit Appliance(bool first_boot_calibration, const std::string& environment = "") {
-    std::vector<std::string> argv = {TOUCHSHELLD_PATH, "--board", (testing::source_dir() / "board/sim").string(), "--state-dir", (dir_ / "state").string(),
+  // `state`: the store's folder (another appliance's, to boot again on it); empty: a new one.
+  explicit Appliance(bool first_boot_calibration, const std::string& environment = "", const std::filesystem::path& state = {},
+                     const std::vector<std::string>& extra_args = {}) {
+    state_ = state.empty() ? dir_ / "state" : state;
+    std::vector<std::string> argv = {TOUCHSHELLD_PATH, "--board", (testing::source_dir() / "board/sim").string(), "--state-dir", state_.string(),
                                      "--first-boot-calibration", first_boot_calibration ? "true" : "false", "--web-port", "0"};
+    argv.insert(argv.end(), extra_args.begin(), extra_args.end());
     if (!environment.empty()) argv.insert(argv.begin(), {"/usr/bin/env", environment});
     daemon_ = std::make_unique<testing::BackgroundProgram>(argv, dir_ / "daemon.log");
     const std::string marker = "web panel: http://127.0.0.1:";
@@ -45,6 +49,7 @@ class Appliance {
     port_ = std::stoi(log.substr(log.find(marker) + marker.size()));
   }
   int port() const { return port_; }
+  const std::filesystem::path& state() const { return state_; }
   testing::BackgroundProgram& daemon() { return *daemon_; }
 
   Reply call(const std::string& method, const std::string& path, const std::string& body = "", bool with_csrf = true,
@@ -92,6 +97,7 @@ class Appliance {
 
  private:
   testing::TempDir dir_;
+  std::filesystem::path state_;
   std::unique_ptr<testing::BackgroundProgram> daemon_;
   int port_ = 0;
   std::string cookie_, csrf_;
@@ -262,6 +268,48 @@ TEST(Api, BadInputGetsTheRight4xxAndChangesNothing) {
 
   ASSERT_TRUE(a.daemon().signal(SIGTERM));
   EXPECT_EQ(a.daemon().wait_exit(5s), 0) << a.daemon().log();
+}
+
+// Shell profiles: the board's three shells, another one mounted from the panel with its own
+// (here: no) calibration, remembered at the next boot, and --shell over that.
+TEST(Api, AnotherShellIsMountedFromThePanelAndRememberedAtTheNextBoot) {
+  testing::TempDir keep;
+  const auto state = keep / "state";
+  {
+    Appliance a(false, "", state);
+    ASSERT_EQ(a.call("POST", "/api/setup", R"({"password": "correct horse"})").status, 200);
+    json shells = a.call("GET", "/api/shells").j();
+    EXPECT_EQ(shells["mounted"], "human") << shells.dump();
+    ASSERT_EQ(shells["shells"].size(), 3u) << shells.dump();
+    EXPECT_EQ(shells["shells"][1]["name"], "cartoon");
+    EXPECT_TRUE(shells["shells"][1]["active_calibration"].is_null());
+    EXPECT_EQ(a.status()["shell"], "human");
+    auto bad = a.call("PUT", "/api/shell", R"({"name": "dragon"})");
+    EXPECT_EQ(bad.status, 422) << bad.body;
+    EXPECT_EQ(bad.j()["field"], "name");
+    EXPECT_NE(bad.body.find("human, cartoon, plane"), std::string::npos) << bad.body;
+    EXPECT_EQ(a.call("PUT", "/api/shell", R"({"name": 7})").status, 422);
+    EXPECT_EQ(a.call("PUT", "/api/shell", R"({"name": "cartoon"})", false).status, 403) << "a change needs the CSRF token";
+    EXPECT_EQ(a.call("GET", "/api/shells").j()["mounted"], "human") << "nothing changed";
+    auto mounted = a.call("PUT", "/api/shell", R"({"name": "cartoon"})");
+    ASSERT_EQ(mounted.status, 200) << mounted.body;
+    EXPECT_EQ(mounted.j()["mounted"], "cartoon");
+    const json s = a.wait_status([](const json& st) { return st["shell"] == "cartoon" && st["state"] == "calibration_needed"; }, 60s,
+                                 "the cartoon shell, uncalibrated");
+    EXPECT_EQ(s["shells"].size(), 3u);
+    EXPECT_NE(a.daemon().log().find("shell 'cartoon' mounted from the panel"), std::string::npos);
+    EXPECT_EQ(a.call("GET", "/api/calibrations").j().size(), 0u) << "the cartoon shell's calibrations: none";
+  }
+  {
+    Appliance again(false, "", state);
+    ASSERT_EQ(again.call("POST", "/api/login", R"({"password": "correct horse"})").status, 200);
+    EXPECT_EQ(again.call("GET", "/api/shells").j()["mounted"], "cartoon") << again.daemon().log();
+  }
+  {
+    Appliance flag(false, "", state, {"--shell", "plane"});
+    ASSERT_EQ(flag.call("POST", "/api/login", R"({"password": "correct horse"})").status, 200);
+    EXPECT_EQ(flag.call("GET", "/api/shells").j()["mounted"], "plane");
+  }
 }
 
 TEST(Api, EveryRouteOnATrainingAppliance) {

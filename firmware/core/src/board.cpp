@@ -443,6 +443,68 @@ void check_focal(ObjectReader& r, const SimLens& lens, Problems& problems) {
   }
 }
 
+SimShellConfig read_sim_shell(const json& value, const std::string& path, const std::filesystem::path& base_dir, Problems& problems) {
+  SimShellConfig shell;
+  ObjectReader s(value, path, problems);
+  if (!s.ok()) return shell;
+  shell.kind = s.choice("kind", std::optional<ShellKind>(ShellKind::procedural_head), kShellKinds, "shell kind");
+  const std::string mesh =
+      s.string("mesh", shell.kind == ShellKind::mesh ? std::nullopt : std::optional<std::string>(""), "a path to an .obj or .ply file");
+  if (!mesh.empty()) {
+    shell.mesh = resolve(base_dir, mesh);
+    std::error_code ec;
+    if (shell.kind != ShellKind::mesh) {
+      problems.add(s.field("mesh"), "only used when kind is \"mesh\"");
+    } else if (!std::filesystem::is_regular_file(shell.mesh, ec)) {
+      problems.add(s.field("mesh"), fmt::format("no such file {}", shell.mesh.string()));
+    }
+  }
+  shell.scale = s.number("scale", 1.0, 1e-6, 1e6, "mesh units to millimetres");
+  shell.rotation_deg = s.vec3("rotation_deg", Eigen::Vector3d::Zero(), "rotation in degrees");
+  shell.translation_mm = s.vec3("translation_mm", Eigen::Vector3d::Zero(), "translation in mm");
+  if (s.has("cut_z_mm")) shell.cut_z_mm = s.number("cut_z_mm", std::nullopt, -1e4, 1e4, "the cut plane's z in mm");
+  shell.subdivisions = s.integer("subdivisions", 0, 0, 4, "Loop subdivision levels (each multiplies the triangles by 4)");
+  return shell;
+}
+
+// The "shells" list; without one, a single profile named after the board.
+std::vector<ShellProfile> read_shells(ObjectReader& root, const Board& board, const std::filesystem::path& base_dir, Problems& problems) {
+  std::vector<ShellProfile> shells;
+  const json* list = root.member("shells", false, "the shells this box takes");
+  if (list == nullptr) {
+    shells.push_back({board.name, "", board.sim ? std::optional<SimShellConfig>(board.sim->shell) : std::nullopt});
+    return shells;
+  }
+  if (!list->is_array() || list->empty()) {
+    problems.add("shells", fmt::format("expected a list of at least one shell, got {}", shown(*list)));
+    return shells;
+  }
+  std::set<std::string> names;
+  for (size_t i = 0; i < list->size(); ++i) {
+    ObjectReader r((*list)[i], item("shells", i), problems);
+    if (!r.ok()) continue;
+    ShellProfile profile;
+    profile.name = r.string("name", std::nullopt, "the shell's name");
+    if (!std::regex_match(profile.name, std::regex("[a-z0-9][a-z0-9_-]{0,31}"))) {
+      problems.add(r.field("name"), fmt::format("\"{}\": expected 1-32 of a-z, 0-9, _ and -, starting with a letter or digit", profile.name));
+    } else if (!names.insert(profile.name).second) {
+      problems.add(r.field("name"), fmt::format("\"{}\" is there twice", profile.name));
+    }
+    profile.description = r.string("description", std::string());
+    if (const json* sim_shell = r.member("sim_shell", false, "the rig's shell")) {
+      if (!board.sim) {
+        problems.add(r.field("sim_shell"), "only on sim boards");
+      } else {
+        profile.sim_shell = read_sim_shell(*sim_shell, r.field("sim_shell"), base_dir, problems);
+      }
+    } else if (board.sim) {
+      profile.sim_shell = board.sim->shell;
+    }
+    shells.push_back(std::move(profile));
+  }
+  return shells;
+}
+
 SimConfig read_sim(const json& value, const Board& board, const std::filesystem::path& base_dir,
                    Problems& problems) {
   SimConfig sim;
@@ -450,32 +512,7 @@ SimConfig read_sim(const json& value, const Board& board, const std::filesystem:
   if (!r.ok()) return sim;
   sim.seed = static_cast<uint64_t>(r.integer("seed", 1, 0, 2147483647, "random seed"));
 
-  if (const json* shell = r.member("shell", false, "the shell")) {
-    ObjectReader s(*shell, "sim.shell", problems);
-    if (s.ok()) {
-      sim.shell.kind = s.choice("kind", std::optional<ShellKind>(ShellKind::procedural_head),
-                                kShellKinds, "shell kind");
-      const std::string mesh = s.string(
-          "mesh", sim.shell.kind == ShellKind::mesh ? std::nullopt : std::optional<std::string>(""),
-          "a path to an .obj or .ply file");
-      if (!mesh.empty()) {
-        sim.shell.mesh = resolve(base_dir, mesh);
-        std::error_code ec;
-        if (sim.shell.kind != ShellKind::mesh) {
-          problems.add(s.field("mesh"), "only used when kind is \"mesh\"");
-        } else if (!std::filesystem::is_regular_file(sim.shell.mesh, ec)) {
-          problems.add(s.field("mesh"), fmt::format("no such file {}", sim.shell.mesh.string()));
-        }
-      }
-      sim.shell.scale = s.number("scale", 1.0, 1e-6, 1e6, "mesh units to millimetres");
-      sim.shell.rotation_deg = s.vec3("rotation_deg", Eigen::Vector3d::Zero(), "rotation in degrees");
-      sim.shell.translation_mm = s.vec3("translation_mm", Eigen::Vector3d::Zero(), "translation in mm");
-      if (s.has("cut_z_mm")) {
-        sim.shell.cut_z_mm = s.number("cut_z_mm", std::nullopt, -1e4, 1e4, "the cut plane's z in mm");
-      }
-      sim.shell.subdivisions = s.integer("subdivisions", 0, 0, 4, "Loop subdivision levels (each multiplies the triangles by 4)");
-    }
-  }
+  if (const json* shell = r.member("shell", false, "the shell")) sim.shell = read_sim_shell(*shell, "sim.shell", base_dir, problems);
 
   const json& cameras = r.array("cameras", true, "one entry per board camera");
   if (cameras.size() != board.cameras.size()) {
@@ -672,6 +709,7 @@ Result<Board> parse_board(const json& document, const std::filesystem::path& sou
         board.sim = read_sim(*sim, board, base_dir, problems);
       }
     }
+    board.shells = read_shells(root, board, base_dir, problems);
     if (board.sim) {
       for (size_t i = 0; i < board.gpio.size(); ++i) {
         const std::string& role = board.gpio[i].role;
@@ -692,6 +730,18 @@ Result<Board> parse_board(const json& document, const std::filesystem::path& sou
   if (!problems.empty()) return make_error(problems.joined());
   logger().debug("{}: board '{}' is valid", source_file.string(), board.name);
   return board;
+}
+
+Result<Board> board_with_shell(const Board& board, const std::string& name) {
+  for (const ShellProfile& shell : board.shells) {
+    if (shell.name != name) continue;
+    Board mounted = board;
+    if (mounted.sim && shell.sim_shell) mounted.sim->shell = *shell.sim_shell;
+    return mounted;
+  }
+  std::string known;
+  for (const ShellProfile& shell : board.shells) known += (known.empty() ? "" : ", ") + shell.name;
+  return make_error(fmt::format("{}: no shell '{}' (this board's shells: {})", board.source_file.string(), name, known));
 }
 
 Result<Board> load_board(const std::filesystem::path& path) {

@@ -188,6 +188,15 @@ void post_rollback(Call& c) {
   reply_json(c.response, c.state.appliance->activate_calibration(std::nullopt));
 }
 
+void get_shells(Call& c) { reply_json(c.response, c.state.appliance->shells()); }
+
+void put_shell(Call& c) {
+  const nlohmann::json body = body_of(c);
+  only_keys(body, {"name"});
+  const std::string name = string_field(body, "name", 32, std::nullopt);
+  reply_json(c.response, c.state.appliance->mount_shell(name));
+}
+
 void post_accuracy(Call& c) {
   const nlohmann::json body = body_of(c);
   only_keys(body, {"targets", "aim_noise_mm"});
@@ -388,6 +397,8 @@ std::vector<Route> make_routes() {
       {"GET", "/api/speech/latest.wav", Access::session, get_speech, "the patient's last utterance"},
       {"POST", "/api/calibration", Access::session, post_calibration, "start a calibration"},
       {"GET", "/api/calibration", Access::session, get_calibration, "the running or last calibration's progress and result"},
+      {"GET", "/api/shells", Access::session, get_shells, "the board's shells, the mounted one, each one's active calibration"},
+      {"PUT", "/api/shell", Access::session, put_shell, "mount another shell: training resumes on its calibration"},
       {"GET", "/api/calibrations", Access::session, get_calibrations, "the shell's calibrations, newest first"},
       {"GET", "/api/calibrations/{id}/pictures/{name}", Access::session, get_calibration_picture, "one of a calibration's pictures"},
       {"POST", "/api/calibrations/{id}/accept", Access::session, post_accept, "make a calibration the active one"},

@@ -21,6 +21,9 @@ struct DaemonOptions {
   std::filesystem::path state_dir;
   // On a sim board without a calibration, calibrate at boot (the first boot).
   bool first_boot_calibration = true;
+  // The shell mounted at boot, by its name in the board's shells; empty: the one last chosen
+  // on the panel, else the board's first.
+  std::string shell;
   // A sim board's scenario (docs/scenario.md): fingers played once training starts.
   std::filesystem::path scenario;
   // The web panel and API: the board's address, unless these say otherwise.

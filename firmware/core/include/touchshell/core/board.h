@@ -157,6 +157,14 @@ struct TuioConfig {
   std::string version = "1.1";  // "1.1" (/tuio/2Dcur and /tuio/3Dcur) or "2.0" (/tuio2/...)
 };
 
+// A shell that can be mounted on the box (a human head, a cartoon head, a plane), with its
+// own calibrations in the store. On a sim board it also says which shell the rig holds.
+struct ShellProfile {
+  std::string name;  // the store's shell: calibrations, sessions
+  std::string description;
+  std::optional<SimShellConfig> sim_shell;  // sim boards: the rig's shell while it is mounted
+};
+
 struct Board {
   std::filesystem::path source_file;  // as given to load_board
   std::string name;
@@ -172,6 +180,9 @@ struct Board {
   // reads and checks its settings (docs/sensing.md), which the core cannot see.
   std::string sensing_json;
   std::optional<SimConfig> sim;  // present on sim boards (any camera or projector is sim)
+  // The shells this box takes, the default first; a board without a "shells" list has one,
+  // named after the board.
+  std::vector<ShellProfile> shells;
 
   const GpioLineConfig* gpio_line(std::string_view role) const;
 };
@@ -182,6 +193,10 @@ inline constexpr int kBoardFormatVersion = 1;
 // found is reported, one per line, as "<file>: <field>: <what is wrong>", for example
 //   board/sim/board.json: cameras[2].resolution: expected [width, height], got "640x480"
 Result<Board> load_board(const std::filesystem::path& path);
+
+// The board with shell `name` mounted: on a sim board, the rig's shell is the profile's. The
+// error names the shell and lists the board's. Pure.
+Result<Board> board_with_shell(const Board& board, const std::string& name);
 
 // Validates parsed JSON. Relative paths resolve against source_file's folder. Checks that
 // referenced files (the shell mesh) exist; otherwise pure.

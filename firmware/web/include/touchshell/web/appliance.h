@@ -54,6 +54,12 @@ class Appliance {
   // The sim finger (sim boards only): lands at the first point, follows the rest, lifts.
   virtual void sim_finger(const std::vector<FingerPoint>& points, bool hover) = 0;
 
+  // The board's shells: {"mounted": name, "shells": [{"name", "description", "active_calibration"}]}.
+  virtual nlohmann::json shells() = 0;
+  // Mounts shell `name` (422 naming the field when the board has none of that name; 409 while
+  // calibrating or testing): training stops, and resumes on that shell's calibration, or the
+  // appliance says it needs one. Returns shells().
+  virtual nlohmann::json mount_shell(const std::string& name) = 0;
   // The panel's settings changed (all of them, with defaults).
   virtual void settings_changed(const nlohmann::json& values) = 0;
 };
