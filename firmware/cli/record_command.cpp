@@ -12,10 +12,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "board_devices.h"
 #include "commands.h"
 #include "touchshell/core/board.h"
 #include "touchshell/devices/ir_mode.h"
-#include "touchshell/hw/hardware_devices.h"
 #include "touchshell/hw/replay_camera.h"
 #include "touchshell/sim/rig.h"
 #include "touchshell/sim/scenario.h"
@@ -48,6 +48,10 @@ nlohmann::json replay_board_json(const nlohmann::json& source, const std::string
     projector.erase("connector");
   }
   board.erase("gpio");
+  // The shells stay (their calibrations are the source board's); the rig's shells do not.
+  if (board.contains("shells")) {
+    for (auto& shell : board["shells"]) shell.erase("sim_shell");
+  }
   board["audio"] = {{"backend", "wav"}, {"device", "state/audio"}};
   board["storage"] = {{"directory", "state"}};
   return board;
@@ -82,28 +86,13 @@ int record(const RecordOptions& o) {
     recorders.push_back(std::move(*recorder));
   }
   SteadyClock clock;
-  std::unique_ptr<DeviceSet> devices;
-  sim::Rig* rig = nullptr;
-  if (board->sim) {
-    auto created = sim::Rig::create(*board, clock);
-    if (!created) {
-      fmt::print(stderr, "{}\n", created.error().message);
-      return kExitFailure;
-    }
-    rig = created->get();
-    devices = std::move(*created);
-  } else {
-    auto opened = hw::open_hardware_devices(*board, hw::offscreen_in_place_of_kms);
-    if (!opened) {
-      fmt::print(stderr, "{}\n", opened.error().message);
-      return kExitFailure;
-    }
-    devices = std::move(*opened);
-  }
-  if (auto s = set_ir_mode(devices->gpio_lines(), true); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
+  auto opened = open_capture_devices(*board, clock);
+  if (!opened) {
+    fmt::print(stderr, "{}\n", opened.error().message);
     return kExitFailure;
   }
+  DeviceSet* devices = opened->devices.get();
+  sim::Rig* rig = opened->rig;
   const Nanoseconds start = clock.now();
   if (!o.scenario.empty()) {
     auto scenario = sim::load_scenario(o.scenario);

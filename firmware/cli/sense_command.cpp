@@ -15,11 +15,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "board_devices.h"
 #include "commands.h"
 #include "touchshell/core/atomic_file.h"
 #include "touchshell/core/board.h"
 #include "touchshell/devices/ir_mode.h"
-#include "touchshell/hw/hardware_devices.h"
 #include "touchshell/eval/calibration_eval.h"
 #include "touchshell/eval/touch_eval.h"
 #include "touchshell/sense/pipeline.h"
@@ -344,28 +344,13 @@ int sense_live(const SenseOptions& o) {
   }
   // The devices: the rig on a sim board, the real (or replayed) cameras otherwise.
   SteadyClock clock;
-  std::unique_ptr<DeviceSet> devices;
-  sim::Rig* rig = nullptr;
-  if (board->sim) {
-    auto opened = ir_rig(*board, clock);
-    if (!opened) {
-      fmt::print(stderr, "{}\n", opened.error().message);
-      return kExitFailure;
-    }
-    rig = opened->get();
-    devices = std::move(*opened);
-  } else {
-    auto opened = hw::open_hardware_devices(*board, hw::offscreen_in_place_of_kms);
-    if (!opened) {
-      fmt::print(stderr, "{}\n", opened.error().message);
-      return kExitFailure;
-    }
-    devices = std::move(*opened);
-    if (auto s = set_ir_mode(devices->gpio_lines(), true); !s) {
-      fmt::print(stderr, "{}\n", s.error().message);
-      return kExitFailure;
-    }
+  auto opened = open_capture_devices(*board, clock);
+  if (!opened) {
+    fmt::print(stderr, "{}\n", opened.error().message);
+    return kExitFailure;
   }
+  DeviceSet* devices = opened->devices.get();
+  sim::Rig* rig = opened->rig;
   auto engine = sense::SensingEngine::create(table, options);
   if (!engine) {
     fmt::print(stderr, "{}\n", engine.error().message);
