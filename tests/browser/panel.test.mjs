@@ -1,7 +1,8 @@
 // The instructor's control panel in a real browser against touchshelld on the sim board:
 // first visit, training after the first-boot calibration, a stroke patient, the virtual
 // finger on the left cheek, a calibration from the wizard, an accuracy test, the debrief
-// with its CSV. The steps run in order and each needs the ones before it.
+// with its CSV, the settings, the shell picker. The steps run in order and each needs the
+// ones before it.
 //
 // Environment: TOUCHSHELLD (the daemon binary), TOUCHSHELL_SOURCE_DIR (the source tree,
 // for board/sim), optional TOUCHSHELL_CHROMIUM (default /usr/bin/chromium) and
@@ -517,6 +518,47 @@ step('settings: a value out of range is adjusted and reported', async () => {
   await waitFor('the adjusted list', async () => /preview_fps was 40, set to 10/.test(await text('#settings-adjusted')), { timeoutMs: 10 * SECOND });
   assert.equal(await page.inputValue('#setting-preview_fps'), '10');
 }, 30 * SECOND);
+
+step('the dashboard\'s shell picker: mount cartoon (calibration needed), then human again', async (t) => {
+  await goto('dashboard');
+  const listed = async () => (await page.locator('#dash-shells li[data-shell]').evaluateAll((ls) => ls.map((l) => `${l.dataset.shell}${l.dataset.mounted === 'true' ? '*' : ''}`))).join(',');
+  await waitFor('the picker to list human (mounted), cartoon and plane', async () => (await listed()) === 'human*,cartoon,plane', { timeoutMs: 10 * SECOND });
+  assert.match(await text('#dash-shells li[data-shell="human"] .cal'), /^calibrated/, 'human has an active calibration');
+  assert.equal(await text('#dash-shells li[data-shell="cartoon"] .cal'), 'needs calibration');
+  const mount = async (name) => {
+    const dialog = new Promise((resolve) => page.once('dialog', (d) => { resolve(d.message()); d.accept(); }));
+    await page.click(`#shell-mount-${name}`);
+    t.diagnostic(`confirmation: ${await dialog}`);
+    const said = await waitFor(`the panel to say it mounts ${name}`, async () => {
+      const m = await text('#shell-message');
+      return /Mounting|is mounted/.test(m) ? m : null;
+    }, { timeoutMs: 60 * SECOND });
+    t.diagnostic(`while mounting ${name}: ${said}`);
+  };
+  // A dismissed confirmation changes nothing.
+  page.once('dialog', (d) => d.dismiss());
+  await page.click('#shell-mount-cartoon');
+  assert.equal((await status()).shell, 'human', 'a dismissed confirmation mounts nothing');
+
+  await mount('cartoon');
+  await waitFor('the cartoon shell and "calibration needed" on the dashboard', async () => (await text('#dash-shell')) === 'cartoon'
+    && (await page.getAttribute('#dash-state', 'data-state')) === 'calibration_needed', { timeoutMs: 90 * SECOND, intervalMs: 500 });
+  assert.equal(await text('#dash-state'), 'Calibration needed');
+  await waitFor('the picker to mark cartoon mounted', async () => (await listed()) === 'human,cartoon*,plane', { timeoutMs: 10 * SECOND });
+  t.diagnostic(`after mounting cartoon: ${await text('#shell-message')}`);
+  assert.equal((await status()).shell, 'cartoon');
+
+  await mount('human');
+  const seen = new Set();
+  await waitFor('human mounted and training (or degraded) again', async () => {
+    const st = await page.getAttribute('#dash-state', 'data-state');
+    seen.add(st);
+    return (await text('#dash-shell')) === 'human' && (st === 'training' || st === 'degraded');
+  }, { timeoutMs: 120 * SECOND, intervalMs: 500 });
+  t.diagnostic(`states seen after mounting human: ${[...seen].join(', ')}`);
+  await waitFor('the picker to mark human mounted', async () => (await listed()) === 'human*,cartoon,plane', { timeoutMs: 10 * SECOND });
+  assert.doesNotMatch(await text('#shell-message'), /error|refused|not possible/i, 'no error after mounting human');
+}, 260 * SECOND);
 
 step('wrong passwords: 401 each, then 429 with the wait from Retry-After', async (t) => {
   // Last, because it locks logins from this address for a minute.

@@ -301,6 +301,18 @@ TEST(V4l2Camera, AfterAnUnplugItReopensWithAGrowingPauseAndGoesOnWithTheSequence
   EXPECT_EQ(attempts.back() - again, 100'000'000);
 }
 
+TEST(V4l2Camera, ACameraNotPluggedInAtStartStartsUnpluggedAndIsOpenedWhenItComes) {
+  CameraUnderTest t;
+  t.device->unplugged = true;
+  ASSERT_TRUE(t.camera->start()) << "a missing camera is waited for, not an error";
+  for (int i = 0; i < 3; ++i) EXPECT_FALSE(t.camera->next_frame());
+  t.device->unplugged = false;
+  Result<Frame> frame = make_error("not yet");
+  for (int i = 0; i < 20 && !frame; ++i) frame = t.camera->next_frame();
+  ASSERT_TRUE(frame) << frame.error().message;
+  EXPECT_EQ(t.camera->format().fourcc, V4L2_PIX_FMT_YUYV);
+}
+
 TEST(V4l2Camera, StopReleasesTheDeviceAndStartOpensItAgain) {
   CameraUnderTest t;
   ASSERT_TRUE(t.camera->start());

@@ -96,8 +96,10 @@ Result<std::vector<OfferedFormat>> V4l2Camera::enumerate() {
 
 Status V4l2Camera::open_and_stream() {
   const std::string where = fmt::format("camera {} ({})", options_.name, options_.device);
+  open_failed_ = false;
   if (device_->open(options_.device) != 0) {
     const int error = errno;
+    open_failed_ = true;
     return make_error(fmt::format("{}: cannot open: {}", where, errno_text(error)));
   }
   open_ = true;
@@ -221,7 +223,12 @@ Status V4l2Camera::start() {
   next_sequence_ = 0;
   last_timestamp_ = 0;
   backoff_.reset();
-  if (auto s = open_and_stream(); !s) return s;
+  if (auto s = open_and_stream(); !s) {
+    if (!open_failed_) return s;  // it is there but not usable: the board or the camera is wrong
+    // Not plugged in (yet): it starts unplugged, and next_frame() reopens it when it comes.
+    next_attempt_ = clock_.now() + backoff_.next_delay();
+    logger().warn("{}; waiting for it", s.error().message);
+  }
   started_ = true;
   return {};
 }

@@ -57,7 +57,9 @@ class V4l2Camera final : public CameraSource {
   const std::string& name() const override { return options_.name; }
   ImageSize size() const override { return options_.size; }
   double fps() const override { return fps_; }
-  // Opens and negotiates; the error says what the camera offers when it lacks the format.
+  // Opens and negotiates; the error says what the camera offers when it lacks the format. A
+  // camera that is not plugged in (its node cannot be opened) is no error: it starts
+  // unplugged and next_frame() opens it once it is there.
   Status start() override;
   void stop() override;
   // The next frame; while the camera is unplugged, an error at least every
@@ -88,6 +90,7 @@ class V4l2Camera final : public CameraSource {
   uint32_t bytes_per_line_ = 0;
   std::vector<Buffer> buffers_;
   bool open_ = false, streaming_ = false, started_ = false;
+  bool open_failed_ = false;  // the last open_and_stream() failed at open(): not plugged in
   Nanoseconds next_attempt_ = 0;
   // Sequence numbers: ours count from 0 at start(), across reconnects.
   uint64_t next_sequence_ = 0;
