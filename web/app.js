@@ -436,7 +436,7 @@ function loggedOut(message) {
 // --- router ----------------------------------------------------------------------------
 
 const VIEWS = {
-  dashboard: { enter: () => status && renderDashboard(status) },
+  dashboard: { enter: () => { shells.key = ''; if (status) renderDashboard(status); } },
   live: { enter: enterLive, leave: leaveLive },
   patient: { enter: enterPatient },
   calibration: { enter: enterCalibration },
@@ -556,6 +556,69 @@ function renderDashboard(s) {
   if (s.calibrating && s.calibrating.running) act.push(`Calibrating: ${s.calibrating.percent} % — ${s.calibrating.step}`);
   if (s.accuracy && s.accuracy.running) act.push(`Accuracy test: ${s.accuracy.done} of ${s.accuracy.total}`);
   $('dash-activity').textContent = act.join(' · ');
+
+  // The shells' list changes with the mounted shell and its calibration.
+  const key = `${s.shell}|${c ? c.id : ''}`;
+  if (key !== shells.key && !shells.busy) {
+    shells.key = key;
+    loadShells();
+  }
+}
+
+// --- shells: the shell picker on the dashboard -----------------------------------------
+
+const shells = { key: '', busy: false };
+
+async function loadShells() {
+  try {
+    showShells(await api('GET', '/api/shells'));
+  } catch (e) {
+    if (e.status === 404) $('dash-shells-card').hidden = true;   // a daemon without shells
+    else say($('shell-message'), explain(e), 'error');
+  }
+}
+
+function showShells(r) {
+  $('dash-shells-card').hidden = false;
+  const list = $('dash-shells');
+  list.replaceChildren(...((r && r.shells) || []).map((sh) => {
+    const mounted = sh.name === r.mounted;
+    const calibrated = sh.active_calibration !== null && sh.active_calibration !== undefined;
+    return el('li', { class: mounted ? 'mounted' : '', dataset: { shell: sh.name, mounted: String(mounted), calibrated: String(calibrated) } },
+      el('div', { class: 'shell-text' },
+        el('strong', { text: sh.name }),
+        mounted ? el('span', { class: 'tag', text: 'mounted' }) : null,
+        sh.description ? el('p', { class: 'muted desc', text: sh.description }) : null,
+        el('p', { class: calibrated ? 'cal ok' : 'cal needs', text: calibrated ? `calibrated (#${sh.active_calibration})` : 'needs calibration' })),
+      mounted ? null : el('button', {
+        type: 'button', class: 'small', id: `shell-mount-${sh.name}`, 'data-testid': `shell-mount-${sh.name}`, text: 'Mount',
+        disabled: shells.busy, onclick: () => mountShell(sh.name, calibrated),
+      }));
+  }));
+  if (!list.childElementCount) list.append(el('li', { class: 'muted', text: 'The board names no shells.' }));
+}
+
+async function mountShell(name, calibrated) {
+  const then = calibrated ? 'training resumes on its calibration' : 'it has no calibration yet, so the box will need one';
+  if (!window.confirm(`Mount the ${name} shell? This interrupts training; ${then}.`)) return;
+  shells.busy = true;
+  for (const b of $('dash-shells').querySelectorAll('button')) b.disabled = true;
+  const button = $(`shell-mount-${name}`);
+  if (button) button.textContent = 'Mounting…';
+  say($('shell-message'), `Mounting the ${name} shell…`, 'info');
+  try {
+    const r = await retryBusy(() => api('PUT', '/api/shell', { name }), $('shell-message'));
+    shells.busy = false;
+    showShells(r);
+    say($('shell-message'), `The ${r.mounted} shell is mounted.${calibrated ? '' : ' Calibrate it in the Calibration view.'}`, 'ok');
+    // The calibration view showed the previous shell's calibration.
+    if (calib.phase !== 'running') { calib.phase = 'idle'; calib.shownId = null; calibStep(1); }
+  } catch (e) {
+    shells.busy = false;
+    say($('shell-message'), explain(e), 'error');
+    loadShells();
+  }
+  pollStatus();
 }
 
 // --- the event stream ------------------------------------------------------------------

@@ -388,7 +388,7 @@ class Daemon final : public web::Appliance {
         throw web::ApiError{422, fmt::format("no shell '{}' on this board (it has: {})", name, known), "name"};
       }
       if (name != shell()) {
-        logger().info("shell '{}' mounted from the panel (was '{}'); training restarts on its calibration", name, shell());
+        logger().info("shell '{}' mounted from the panel (was '{}'); training restarts on its calibration, if it has one", name, shell());
         stop_training();
         {
           std::lock_guard lock(pictures_mutex_);
@@ -399,6 +399,11 @@ class Daemon final : public web::Appliance {
         // Remembered for the next boot; a failed write only loses that.
         if (auto s = store_->set_setting("shell.mounted", name); !s) report_error(s.error().message);
         std::tie(decision_, calibration_) = decide();
+        // Calibrating by itself is for the first boot only: a shell mounted without a
+        // calibration waits for the instructor to start one.
+        if (decision_.state == BootState::calibrating) {
+          decision_ = {BootState::calibration_needed, fmt::format("the shell '{}' has no calibration yet; calibrate it", name)};
+        }
         if (!enter()) throw web::ApiError{500, "the appliance could not restart; see its log"};
         refresh_status();
       }
@@ -1024,6 +1029,8 @@ int Daemon::run() {
       // Passed: the new calibration is active. Failed: the old one still is (if any), and
       // training resumes on it.
       std::tie(decision_, calibration_) = decide();
+      // A failed first-boot calibration is not tried again by itself: calibration needed, with why.
+      if (!done && decision_.state == BootState::calibrating) decision_.state = BootState::calibration_needed;
       if (!done && decision_.state == BootState::calibration_needed) decision_.reason = done.error().message;
       if (!done && decision_.state == BootState::training) systemd_.status("training; the last recalibration failed: " + done.error().message);
       logger().info("after calibration: {} ({})", to_string(decision_.state), decision_.reason);

@@ -541,8 +541,14 @@ step('the dashboard\'s shell picker: mount cartoon (calibration needed), then hu
   assert.equal((await status()).shell, 'human', 'a dismissed confirmation mounts nothing');
 
   await mount('cartoon');
-  await waitFor('the cartoon shell and "calibration needed" on the dashboard', async () => (await text('#dash-shell')) === 'cartoon'
-    && (await page.getAttribute('#dash-state', 'data-state')) === 'calibration_needed', { timeoutMs: 90 * SECOND, intervalMs: 500 });
+  await waitFor('the cartoon shell on the dashboard', async () => (await text('#dash-shell')) === 'cartoon', { timeoutMs: 60 * SECOND });
+  // It has no calibration: the state is calibration_needed (after a moment's booting, maybe).
+  const needed = await waitFor('"calibration needed" on the dashboard', async () => (await page.getAttribute('#dash-state', 'data-state')) === 'calibration_needed', { timeoutMs: 30 * SECOND })
+    .then(() => true, () => false);
+  if (!needed) {
+    const s = await status();
+    assert.fail(`after mounting cartoon the dashboard says "${await text('#dash-state')}"; GET /api/status: state ${s.state}, reason "${s.reason}", shell ${s.shell}`);
+  }
   assert.equal(await text('#dash-state'), 'Calibration needed');
   await waitFor('the picker to mark cartoon mounted', async () => (await listed()) === 'human,cartoon*,plane', { timeoutMs: 10 * SECOND });
   t.diagnostic(`after mounting cartoon: ${await text('#shell-message')}`);
