@@ -1,6 +1,6 @@
 # Installing and packaging: `cmake --install` lays out the appliance, CPack makes a Debian
 # package of it (for the architecture it is built on: amd64 here, arm64 on an arm64 host or
-# cross build).
+# in the cross build of toolchain/cross-aarch64.sh).
 #
 #   /usr/bin/touchshelld, /usr/bin/touchshell
 #   /usr/share/touchshell/web          the panel
@@ -38,6 +38,19 @@ set(CPACK_STRIP_FILES ON)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)  # the libraries' packages, from dpkg-shlibdeps
+if(TOUCHSHELL_DEBIAN_ARCHITECTURE)
+  # A cross build (toolchain/aarch64.cmake): the package is for the target, and
+  # dpkg-shlibdeps looks at the sysroot's libraries (-l), with the target's objdump
+  # (DEB_HOST_ARCH), in the package database that toolchain/cross-aarch64.sh wrote beside
+  # the sysroot (DPKG_ADMINDIR, read by the dpkg-query that dpkg-shlibdeps runs).
+  set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE ${TOUCHSHELL_DEBIAN_ARCHITECTURE})
+  set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS_PRIVATE_DIRS
+      "${CMAKE_SYSROOT}/lib/${CMAKE_LIBRARY_ARCHITECTURE}" "${CMAKE_SYSROOT}/usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}")
+  file(WRITE "${PROJECT_BINARY_DIR}/cpack-cross.cmake"
+       "set(ENV{DEB_HOST_ARCH} ${TOUCHSHELL_DEBIAN_ARCHITECTURE})\n"
+       "set(ENV{DPKG_ADMINDIR} \"${TOUCHSHELL_SHLIBDEPS_ADMINDIR}\")\n")
+  set(CPACK_PROJECT_CONFIG_FILE "${PROJECT_BINARY_DIR}/cpack-cross.cmake")
+endif()
 # Speech and rendering load these at run time, not through the linker.
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "espeak-ng-data, libegl-mesa0, libgl1-mesa-dri, systemd")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA "${PROJECT_SOURCE_DIR}/systemd/debian/postinst;${PROJECT_SOURCE_DIR}/systemd/debian/prerm;${PROJECT_SOURCE_DIR}/systemd/debian/conffiles")
