@@ -76,7 +76,7 @@ fi
 
 # 2. the sysroot. Its stamp is the package list and this script's sysroot recipe version: a
 # changed list makes it again (in a new folder, swapped in when complete).
-recipe=1
+recipe=2
 stamp_text="recipe $recipe; $(list sysroot | tr '\n' ' ')"
 if [ -f "$cache/stamp" ] && [ "$(cat "$cache/stamp")" = "$stamp_text" ]; then
   say "sysroot present: $cache/root ($(du -sh "$cache/root" | cut -f1))"
@@ -119,14 +119,17 @@ else
   admindir="$work/admindir"
   mkdir -p "$admindir/info" "$admindir/updates" "$admindir/triggers"
   printf 'amd64\narm64\n' >"$admindir/arch"
+  echo 1 >"$admindir/info/format"  # the multiarch layout (pkg:arch.list)
   : >"$admindir/status"
   declare -A alt_path=() alt_prio=()
   control=$(mktemp -d)
   for deb in "$debs"/*.deb; do
     rm -rf "$control"/*
     dpkg-deb -e "$deb" "$control/c"
-    pkg=$(dpkg-deb -f "$deb" Package)
-    [ "$(dpkg-deb -f "$deb" Multi-Arch)" = same ] && key="$pkg:$(dpkg-deb -f "$deb" Architecture)" || key=$pkg
+    # dpkg's file names: pkg:arch.list for Multi-Arch: same packages, pkg.list for the rest
+    field() { sed -n "s/^$1: //p" "$control/c/control"; }
+    pkg=$(field Package)
+    [ "$(field Multi-Arch)" = same ] && key="$pkg:$(field Architecture)" || key=$pkg
     { sed -n '1p' "$control/c/control"; echo "Status: install ok installed"; sed '1d' "$control/c/control"; echo; } >>"$admindir/status"
     dpkg-deb --fsys-tarfile "$deb" | tar -t | sed -e 's|^\./|/|' -e 's|/$||' -e 's|^$|/.|' \
       | sed -e "1!s|^|$sysroot|" >"$admindir/info/$key.list"
