@@ -182,6 +182,18 @@ if $package; then
   deb=$(ls "$build"/package/*.deb)
   say "package: $deb ($(du -h "$deb" | cut -f1))"
   dpkg-deb -f "$deb" Package Version Architecture Depends | sed 's/^/  /'
+  # As tests/package/check_package.sh does natively: arm64, the programs aarch64, and they
+  # run (under qemu-aarch64) from the unpacked tree on the installed board.
+  [ "$(dpkg-deb -f "$deb" Architecture)" = arm64 ] || { say "the package is not arm64" >&2; exit 1; }
+  unpacked=$(mktemp -d)
+  trap 'rm -rf "$unpacked"' EXIT
+  dpkg-deb -x "$deb" "$unpacked"
+  for f in usr/bin/touchshelld usr/bin/touchshell; do
+    file -b "$unpacked/$f" | grep -q 'ARM aarch64' || { say "/$f in the package is not aarch64" >&2; exit 1; }
+  done
+  qemu-aarch64 -L "$cache/root" "$unpacked/usr/bin/touchshelld" --version >/dev/null
+  qemu-aarch64 -L "$cache/root" "$unpacked/usr/bin/touchshell" board check "$unpacked/etc/touchshell/board.json" >/dev/null
+  say "package checked: arm64, $(dpkg-deb -c "$deb" | wc -l) entries, the unpacked daemon and tool run under qemu-aarch64"
   took "packaging"
 fi
 say "done in $((SECONDS - start)) s"
