@@ -25,6 +25,8 @@ endif()
 file(WRITE "${PROJECT_BINARY_DIR}/installed/board.json" "${_touchshell_installed_board}")
 install(FILES "${PROJECT_BINARY_DIR}/installed/board.json" DESTINATION /etc/touchshell)
 install(FILES "${PROJECT_SOURCE_DIR}/systemd/touchshelld.service" DESTINATION /lib/systemd/system)
+install(FILES "${PROJECT_SOURCE_DIR}/systemd/touchshell-sysusers.conf" DESTINATION /usr/lib/sysusers.d RENAME touchshell.conf)
+install(FILES "${PROJECT_SOURCE_DIR}/systemd/60-touchshell-gpio.rules" DESTINATION /lib/udev/rules.d)
 install(FILES "${PROJECT_SOURCE_DIR}/README.md" "${PROJECT_SOURCE_DIR}/docs/api.md" "${PROJECT_SOURCE_DIR}/docs/appliance.md"
         DESTINATION ${CMAKE_INSTALL_DOCDIR})
 

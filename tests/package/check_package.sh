@@ -28,7 +28,7 @@ done
 root="$work/root"
 dpkg-deb -x "$deb" "$root"
 for f in usr/bin/touchshelld usr/bin/touchshell usr/share/touchshell/web/index.html usr/share/touchshell/web/app.js \
-         usr/share/touchshell/boards/sim/board.json etc/touchshell/board.json lib/systemd/system/touchshelld.service \
+         usr/share/touchshell/boards/sim/board.json etc/touchshell/board.json lib/systemd/system/touchshelld.service usr/lib/sysusers.d/touchshell.conf lib/udev/rules.d/60-touchshell-gpio.rules \
          usr/share/doc/touchshell/api.md; do
   [ -e "$root/$f" ] || fail "missing /$f"
 done
