@@ -18,9 +18,11 @@ install(DIRECTORY "${PROJECT_SOURCE_DIR}/board/" DESTINATION ${CMAKE_INSTALL_DAT
 
 # The installed board: the sim board with its store where systemd's StateDirectory is.
 file(READ "${PROJECT_SOURCE_DIR}/board/sim/board.json" _touchshell_board)
+# The patient's WAV files too: under ProtectSystem=strict only the StateDirectory is writable.
 string(REPLACE "\"directory\": \"../../var/sim\"" "\"directory\": \"/var/lib/touchshell\"" _touchshell_installed_board "${_touchshell_board}")
-if(_touchshell_installed_board STREQUAL _touchshell_board)
-  message(FATAL_ERROR "packaging: board/sim/board.json's storage.directory is not ../../var/sim any more; update cmake/TouchshellPackaging.cmake")
+string(REPLACE "\"device\": \"../../var/sim/audio\"" "\"device\": \"/var/lib/touchshell/audio\"" _touchshell_installed_board "${_touchshell_installed_board}")
+if(NOT _touchshell_installed_board MATCHES "/var/lib/touchshell\"" OR NOT _touchshell_installed_board MATCHES "/var/lib/touchshell/audio\"")
+  message(FATAL_ERROR "packaging: board/sim/board.json's storage.directory or audio.device is not under ../../var/sim any more; update cmake/TouchshellPackaging.cmake")
 endif()
 file(WRITE "${PROJECT_BINARY_DIR}/installed/board.json" "${_touchshell_installed_board}")
 install(FILES "${PROJECT_BINARY_DIR}/installed/board.json" DESTINATION /etc/touchshell)

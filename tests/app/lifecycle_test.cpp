@@ -58,7 +58,8 @@ TEST(Lifecycle, FirstBootCalibratesTheNextTrainsAtOnceTheButtonRecalibratesADama
   EXPECT_EQ(second.err.find("calibrating"), std::string::npos);
   // 3. The recalibrate button held for 2.5 s (the sim line driven by a test hook): training
   // pauses for a field recalibration and resumes on the new calibration once it passes.
-  auto third_boot = run_daemon(state, 40, false, "TOUCHSHELL_TEST_PRESS_BUTTON_AT_S=2");
+  // 60 s: boot, the 2.5 s press, and a recalibration that takes 25-40 s on a loaded machine.
+  auto third_boot = run_daemon(state, 60, false, "TOUCHSHELL_TEST_PRESS_BUTTON_AT_S=2");
   ASSERT_EQ(third_boot.exit_code, 0) << third_boot.err;
   EXPECT_NE(third_boot.err.find("recalibration requested by the button"), std::string::npos) << third_boot.err;
   EXPECT_NE(third_boot.err.find("after calibration: training"), std::string::npos) << third_boot.err;

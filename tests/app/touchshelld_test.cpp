@@ -118,6 +118,7 @@ TEST(Touchshelld, AKmsProjectorThatCannotOpenStopsTheDaemonNamingTheDevice) {
   auto doc = nlohmann::json::parse(testing::read_file(testing::source_dir() / "board/sim/board.json"));
   doc.erase("sim");
   doc.erase("gpio");
+  doc.erase("shells");  // their sim shells need a sim board
   for (auto& c : doc["cameras"]) {
     c["backend"] = "replay";
     c["device"] = (dir / "no-recording").string();

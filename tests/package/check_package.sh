@@ -21,8 +21,11 @@ depends=$(sed -n 's/^ Depends: //p' <<<"$info")
 for needed in libopencv libsqlite3 libsodium libcpp-httplib libespeak-ng libsystemd espeak-ng-data; do
   grep -q "$needed" <<<"$depends" || fail "Depends lacks $needed: $depends"
 done
+# The listing first: `grep -q` stops reading early, and under pipefail tar's SIGPIPE would
+# fail the check at random.
+control=$(dpkg-deb --ctrl-tarfile "$deb" | tar -t)
 for script in postinst prerm conffiles; do
-  dpkg-deb --ctrl-tarfile "$deb" | tar -t | grep -q "$script" || fail "no $script in the control files"
+  grep -q "$script" <<<"$control" || fail "no $script in the control files"
 done
 
 root="$work/root"
@@ -33,6 +36,7 @@ for f in usr/bin/touchshelld usr/bin/touchshell usr/share/touchshell/web/index.h
   [ -e "$root/$f" ] || fail "missing /$f"
 done
 grep -q '"directory": "/var/lib/touchshell"' "$root/etc/touchshell/board.json" || fail "/etc/touchshell/board.json does not keep its store in /var/lib/touchshell"
+grep -q '"device": "/var/lib/touchshell/audio"' "$root/etc/touchshell/board.json" || fail "/etc/touchshell/board.json does not write its audio under /var/lib/touchshell (the unit lets it write nowhere else)"
 "$root/usr/bin/touchshell" board check "$root/etc/touchshell/board.json" >/dev/null || fail "the installed board does not pass board check"
 "$root/usr/bin/touchshelld" --version >/dev/null || fail "the installed daemon does not run"
 # The unit as installed, its ExecStart pointed at the unpacked daemon (verify checks that the
