@@ -168,15 +168,7 @@ class BoardDevices {
       std::lock_guard lock(picture_mutex_);
       picture_ = bgr.clone();
     }
-    Status shown;
-    if (rig_) {
-      cv::Mat grey;
-      cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);  // the sim projector is monochrome
-      shown = devices_->projector().show(grey);
-    } else {
-      shown = devices_->projector().show(bgr);
-    }
-    if (!shown) logger().error("{}", shown.error().message);
+    if (auto shown = devices_->projector().show(bgr); !shown) logger().error("{}", shown.error().message);
   }
 
  private:

@@ -189,7 +189,6 @@ struct TrainingMode::Impl {
   std::deque<std::pair<Nanoseconds, double>> recent;  // (when, latency ms) of the last 10 s of frame sets
   TrainingStats stats;
   DeviceSet* devices = nullptr;
-  bool grey_projector = false;  // the sim projector is monochrome
   store::Store* store = nullptr;
   std::string shell;
   int64_t session = 0;
@@ -236,7 +235,6 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, De
   std::unique_ptr<TrainingMode> mode(new TrainingMode(std::make_unique<Impl>()));
   Impl* impl = mode->impl_.get();
   impl->devices = &devices;
-  impl->grey_projector = options.rig != nullptr;
   impl->store = &store;
   impl->shell = shell;
   // The head on the calibrated shell, and its regions in the table.
@@ -353,10 +351,7 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, De
           self->projector_picture = std::move(copy);
           self->projector_picture_at = now;
         }
-        if (!self->grey_projector) return self->devices->projector().show(bgr);
-        cv::Mat grey;
-        cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
-        return self->devices->projector().show(grey);
+        return self->devices->projector().show(bgr);  // a monochrome one (the sim's) takes the grey itself
       }),
       render::PacingClock{[self] { return self->clock.now(); }, [self](Nanoseconds t) { self->clock.sleep_until(t); }});
   const render::HeadContent& head = impl->fitted.content;
