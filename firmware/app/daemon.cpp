@@ -374,11 +374,8 @@ class Daemon final : public web::Appliance {
     return tasks_.run([&]() -> nlohmann::json {
       if (calibrating_.valid()) throw web::ApiError{409, "a calibration is running; wait for it to end"};
       if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
-      if (!board_with_shell(board_, name)) {
-        std::string known;
-        for (const ShellProfile& p : board_.shells) known += (known.empty() ? "" : ", ") + p.name;
-        throw web::ApiError{422, fmt::format("no shell '{}' on this board (it has: {})", name, known), "name"};
-      }
+      // board_with_shell's error lists the board's shells.
+      if (auto known = board_with_shell(board_, name); !known) throw web::ApiError{422, known.error().message, "name"};
       if (name != shell()) {
         logger().info("shell '{}' mounted from the panel (was '{}'); training restarts on its calibration, if it has one", name, shell());
         stop_training();
