@@ -161,8 +161,9 @@ Result<ProjectorCalibration> calibrate_projector(const std::vector<ProjectorCorr
   cv::eigen2cv(d.R, r);
   cv::Rodrigues(r, rvec);
   cv::eigen2cv(d.t, tvec);
-  int flags = cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_ZERO_TANGENT_DIST | cv::CALIB_FIX_K3;
-  if (!options.radial_distortion) flags |= cv::CALIB_FIX_K1 | cv::CALIB_FIX_K2;
+  // k1 only (the options say why k2 stays 0).
+  int flags = cv::CALIB_USE_INTRINSIC_GUESS | cv::CALIB_ZERO_TANGENT_DIST | cv::CALIB_FIX_K2 | cv::CALIB_FIX_K3;
+  if (!options.radial_distortion) flags |= cv::CALIB_FIX_K1;
   for (int round = 0; round < 2; ++round) {
     std::vector<cv::Point3f> object;
     std::vector<cv::Point2f> image;

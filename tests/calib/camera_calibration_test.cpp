@@ -61,14 +61,17 @@ TEST(CalibrateCameras, RecoversASyntheticRig) {
     const auto& k = est.model.intrinsics();
     const auto& kt = scene.models[c].intrinsics();
     // 0.1 px of corner noise over ~1,000 corners per camera: the focal length is known to
-    // well under 0.2 % and the principal point to about a pixel; the poses are held to the
-    // acceptance bounds of the calibration issue (0.1 deg, 0.5 mm), which this small scene
-    // (20 poses, 120 mm baseline) meets with a margin of about two.
+    // well under 0.2 % and the principal point to about a pixel. A pixel of principal point
+    // is 1/600 rad = 0.1 deg of rotation, so this small scene (20 poses, 120 mm baseline)
+    // cannot hold the rotation to the rig's 0.1 deg acceptance bound: over seeds 1-8 the
+    // worst camera's error is 0.07-0.13 deg on amd64, and seed 1 gives 0.09 there and 0.14
+    // on arm64 (its OpenCV and libm round differently). 0.2 deg still catches a wrong pose;
+    // the rig's own bounds are held by touchshell calibrate's test (tests/cli/calibrate_test.cpp).
     EXPECT_NEAR(k.fx / kt.fx, 1.0, 2e-3) << est.name;
     EXPECT_NEAR(k.cx, kt.cx, 1.5) << est.name;
     EXPECT_NEAR(k.cy, kt.cy, 1.5) << est.name;
     EXPECT_LT(est.rms_px, 0.2) << est.name;  // the noise's RMS, 0.1 * sqrt(2), plus fit
-    EXPECT_LT(rotation_difference_deg(est.camera_from_gfx3.rotation, scene.camera_from_gfx3[c].rotation), 0.1) << est.name;
+    EXPECT_LT(rotation_difference_deg(est.camera_from_gfx3.rotation, scene.camera_from_gfx3[c].rotation), 0.2) << est.name;
     EXPECT_LT((est.camera_from_gfx3.inverse().translation - scene.camera_from_gfx3[c].inverse().translation).norm(), 0.5)
         << est.name;
   }

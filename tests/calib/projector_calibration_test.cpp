@@ -69,6 +69,7 @@ TEST(CalibrateProjector, RecoversTheModelFromNoisyPoints) {
   EXPECT_NEAR(k.cx, 962.5, 3);
   EXPECT_NEAR(k.cy, 535.0, 3);
   EXPECT_NEAR(result->model.distortion().k1, 0.01, 0.005);
+  EXPECT_EQ(result->model.distortion().k2, 0.0);  // held: see ProjectorCalibrationOptions
   const Eigen::Vector3d centre = result->projector_from_gfx3.inverse().translation;
   EXPECT_LT((centre - s.projector_from_gfx3.inverse().translation).norm(), 1.0);
   EXPECT_LT(result->rms_px, 0.23);  // the noise alone: 0.15 px per axis is 0.21 px in 2-D

@@ -114,9 +114,19 @@ void expect_matches_brute_force(const TriangleMesh& mesh, size_t count, uint32_t
     // the 0.1 mm that matters for a shell.
     EXPECT_NEAR(hits[i].distance, expected.distance, 1e-4 * expected.distance) << "ray " << i;
     EXPECT_EQ(hits[i].triangle, expected.triangle) << "ray " << i;
-    EXPECT_NEAR(hits[i].barycentric.x(), expected.u, 1e-3) << "ray " << i;
-    EXPECT_NEAR(hits[i].barycentric.y(), expected.v, 1e-3) << "ray " << i;
+    // The barycentrics, as the point they name on the triangle: the same budget as the
+    // distance. (As numbers they are not a fair test: Embree works in float relative to the
+    // ray's origin, hundreds of millimetres away, so on Igea's sub-millimetre triangles its
+    // barycentrics are off by up to 5e-3 on arm64, whose Embree rounds differently from
+    // amd64's, while the point they name is off by 4 microns.)
     const auto& t = mesh.triangles[expected.triangle];
+    auto on_triangle = [&](double u, double v) {
+      return ((1 - u - v) * mesh.positions[t[0]].cast<double>() + u * mesh.positions[t[1]].cast<double>() +
+              v * mesh.positions[t[2]].cast<double>()).eval();
+    };
+    const Eigen::Vector3d expected_point = on_triangle(expected.u, expected.v);
+    const double point_error = (on_triangle(hits[i].barycentric.x(), hits[i].barycentric.y()) - expected_point).norm();
+    EXPECT_LT(point_error, 1e-4 * expected.distance) << "ray " << i;
     const Eigen::Vector3f n = ((1 - expected.u - expected.v) * mesh.normals[t[0]].cast<double>() +
                                expected.u * mesh.normals[t[1]].cast<double>() +
                                expected.v * mesh.normals[t[2]].cast<double>()).normalized().cast<float>();

@@ -23,8 +23,10 @@ struct ProjectorCorrespondence {
 };
 
 struct ProjectorCalibrationOptions {
-  // Radial distortion k1, k2 refined; false keeps a pure pinhole. Projector lenses distort
-  // little, but a little is a pixel at the edge of a 1920 px image.
+  // Radial distortion k1 refined; false keeps a pure pinhole. Projector lenses distort
+  // little, but a little is a pixel at the edge of a 1920 px image. k2 stays 0: from the one
+  // view a projector gives, k1 and k2 trade against each other and the focal length, and the
+  // solver's answer along that valley changed between amd64 and arm64.
   bool radial_distortion = true;
   // After a first refinement, points reprojecting more than this many times the median
   // error (and more than 1 px) are dropped and the model refined again.
