@@ -119,8 +119,20 @@ TEST(LatencyStats, MedianAndTail) {
   EXPECT_EQ(latency_stats({}).samples, 0u);
 }
 
-void wait_for(const std::function<bool()>& done) {
-  for (int k = 0; k < 500 && !done(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+// Polls until done() holds, or gives up after two minutes so that a broken pipeline fails
+// rather than hangs. It returns as soon as done() holds: the long limit costs nothing when
+// things work, and under qemu one frame set takes a second or more.
+[[nodiscard]] bool wait_for(const std::function<bool()>& done) {
+  const auto give_up = std::chrono::steady_clock::now() + std::chrono::minutes(2);
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > give_up) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return true;
+}
+
+[[nodiscard]] bool wait_until_idle(const SensingPipeline& pipeline) {
+  return wait_for([&] { return pipeline.idle(); });
 }
 
 // Every camera's frame in `frames` (an empty one is not pushed: that camera is silent).
@@ -141,13 +153,15 @@ void learn_background(SensingPipeline& pipeline, const Clock& clock) {
     push_frames(pipeline, clock, empty[static_cast<size_t>(k) % empty.size()]);
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  wait_for([&] { return !pipeline.learning_background(); });
+  ASSERT_TRUE(wait_for([&] { return !pipeline.learning_background(); }));
 }
 
 // A started pipeline on the sim rig's table, collecting what it publishes, its background
 // learnt from sets with no touch.
 struct LearntPipeline {
-  SteadyClock clock;
+  explicit LearntPipeline(std::unique_ptr<Clock> pipeline_clock = std::make_unique<SteadyClock>())
+      : clock(std::move(pipeline_clock)) {}
+  std::unique_ptr<Clock> clock;
   std::mutex m;
   std::vector<FrameSetResult> results;
   std::unique_ptr<SensingPipeline> pipeline;
@@ -158,13 +172,13 @@ void start_learnt(LearntPipeline& p) {
   options.background_frames = 4;
   auto engine = SensingEngine::create(bench().lut, options);
   ASSERT_TRUE(engine);
-  p.pipeline = std::make_unique<SensingPipeline>(std::move(*engine), [&p] { return p.clock.now(); });
+  p.pipeline = std::make_unique<SensingPipeline>(std::move(*engine), [&p] { return p.clock->now(); });
   p.pipeline->bus().subscribe([&p](const FrameSetResult& r) {
     std::lock_guard lock(p.m);
     p.results.push_back(r);
   });
   ASSERT_TRUE(p.pipeline->start({}));
-  learn_background(*p.pipeline, p.clock);
+  ASSERT_NO_FATAL_FAILURE(learn_background(*p.pipeline, *p.clock));
   ASSERT_FALSE(p.pipeline->learning_background()) << p.pipeline->last_error();
 }
 
@@ -174,9 +188,9 @@ TEST(SensingPipeline, LearnsTheBackgroundThenPublishesTouchesWithTheirLatency) {
   SensingPipeline& pipeline = *p.pipeline;
   auto& m = p.m;
   auto& results = p.results;
-  auto push_set = [&](const std::vector<cv::Mat>& frames) { push_frames(pipeline, p.clock, frames); };
+  auto push_set = [&](const std::vector<cv::Mat>& frames) { push_frames(pipeline, *p.clock, frames); };
   // A set pushed while the background was being learnt is sensed as an ordinary set.
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(wait_until_idle(pipeline));
   const uint64_t after_learning = pipeline.counters().frame_sets;
   {
     std::lock_guard lock(m);
@@ -187,8 +201,8 @@ TEST(SensingPipeline, LearnsTheBackgroundThenPublishesTouchesWithTheirLatency) {
   ASSERT_TRUE(bench().rig->set_scenario(scenario, 0));
   for (uint64_t k = 0; k < 3; ++k) {
     push_set(frame_set(100'000'000, 900 + k));
-    const uint64_t before = after_learning + k + 1;
-    wait_for([&] { return pipeline.counters().frame_sets >= before; });
+    ASSERT_TRUE(wait_until_idle(pipeline));
+    EXPECT_EQ(pipeline.counters().frame_sets, after_learning + k + 1);
   }
   pipeline.stop();
   std::lock_guard lock(m);
@@ -203,12 +217,17 @@ TEST(SensingPipeline, LearnsTheBackgroundThenPublishesTouchesWithTheirLatency) {
 }
 
 TEST(SensingPipeline, ACameraThatStopsDeliveringIsLeftOutAndTheRestStillSense) {
-  LearntPipeline p;
+  // The pipeline's clock moves only when the test moves it, so how long camera 3 has been
+  // silent is the test's to say, however long a frame set takes to sense (under qemu,
+  // seconds: on the real clock the other cameras would seem silent too).
+  auto stepped = std::make_unique<SteppedClock>();
+  SteppedClock& clock = *stepped;
+  LearntPipeline p(std::move(stepped));
   ASSERT_NO_FATAL_FAILURE(start_learnt(p));
   SensingPipeline& pipeline = *p.pipeline;
   auto& m = p.m;
   auto& results = p.results;
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(wait_until_idle(pipeline));
   const uint64_t before = pipeline.counters().frame_sets;
   {
     std::lock_guard lock(m);
@@ -216,18 +235,23 @@ TEST(SensingPipeline, ACameraThatStopsDeliveringIsLeftOutAndTheRestStillSense) {
   }
   // Every camera delivers a set with nothing on the shell...
   ASSERT_TRUE(bench().rig->set_scenario(sim::Scenario{}, 0));
-  push_frames(pipeline, p.clock, frame_set(0, 940));
-  wait_for([&] { return pipeline.counters().frame_sets > before; });
+  push_frames(pipeline, clock, frame_set(0, 940));
+  ASSERT_TRUE(wait_until_idle(pipeline));
+  EXPECT_EQ(pipeline.counters().frame_sets, before + 1);
   // ...then a finger on the chin, and camera 3 delivers nothing (unplugged).
   ASSERT_TRUE(bench().rig->set_scenario(fingers({{"chin", 0.0}}), 0));
   auto frames = frame_set(100'000'000, 950);
   frames[3] = cv::Mat();
-  push_frames(pipeline, p.clock, frames);
-  // Not at once: the pipeline waits a little for the camera that delivered just now...
-  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  clock.advance(kFrame);
+  push_frames(pipeline, clock, frames);
+  // Not at once: the pipeline waits for a camera that delivered lately...
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
   EXPECT_EQ(pipeline.counters().frame_sets, before + 1);
-  // ...then senses with the other three.
-  wait_for([&] { return pipeline.counters().frame_sets > before + 1; });
+  EXPECT_FALSE(pipeline.idle());
+  // ...and once camera 3 has been silent for longer than that, senses with the other three.
+  clock.advance(300'000'000);
+  ASSERT_TRUE(wait_until_idle(pipeline));
+  EXPECT_EQ(pipeline.counters().frame_sets, before + 2);
   pipeline.stop();
   std::lock_guard lock(m);
   ASSERT_EQ(results.size(), 2u) << pipeline.last_error();

@@ -103,6 +103,11 @@ LatencyStats SensingPipeline::latency() const {
   return latency_stats(latencies_ms_);
 }
 
+bool SensingPipeline::idle() const {
+  std::lock_guard lock(mutex_);
+  return !busy_ && std::none_of(slots_.begin(), slots_.end(), [](const auto& s) { return s.has_value(); });
+}
+
 PipelineCounters SensingPipeline::counters() const {
   std::lock_guard lock(mutex_);
   return counters_;
@@ -182,11 +187,13 @@ void SensingPipeline::fusion_loop() {
           generation = learning_generation_;
         }
       }
+      busy_ = !learn || !to_learn.empty();
     }
     if (learn) {
       if (to_learn.empty()) continue;
       const Status learnt = engine_.learn_background(to_learn);
       std::lock_guard lock(mutex_);
+      busy_ = false;
       if (!learnt) {
         ++counters_.processing_errors;
         note_error(learnt.error().message);
@@ -200,6 +207,7 @@ void SensingPipeline::fusion_loop() {
     auto result = engine_.process(images, oldest);
     if (!result) {
       std::lock_guard lock(mutex_);
+      busy_ = false;
       ++counters_.processing_errors;
       note_error(result.error().message);
       continue;
@@ -216,6 +224,8 @@ void SensingPipeline::fusion_loop() {
       ++counters_.frame_sets;
     }
     bus_.publish(*result);
+    std::lock_guard lock(mutex_);
+    busy_ = false;
   }
 }
 

@@ -61,6 +61,11 @@ class SensingPipeline {
   void recapture_background();
   bool learning_background() const;
 
+  // Nothing waiting in a slot and no frame set being learnt, sensed or published: every
+  // frame pushed so far has been used or dropped. A partial set (a camera that stopped) is
+  // waiting until the other frames come or the camera is left out. Tests wait on this rather
+  // than on a time, which an emulator or a loaded machine stretches.
+  bool idle() const;
   LatencyStats latency() const;
   PipelineCounters counters() const;
   std::string last_error() const;
@@ -77,6 +82,7 @@ class SensingPipeline {
   std::condition_variable ready_;
   std::vector<std::optional<TimedFrame>> slots_;
   bool stopping_ = false, learning_ = true;
+  bool busy_ = false;  // the fusion thread holds a frame set it has not finished with
   // A camera silent this long while others deliver is left out of the frame set.
   static constexpr Nanoseconds kMissingCameraAfter = 250'000'000;
   std::vector<Nanoseconds> last_delivery_;  // each camera's newest frame's timestamp
