@@ -135,11 +135,13 @@ TEST(LatencyStats, MedianAndTail) {
   return wait_for([&] { return pipeline.idle(); });
 }
 
-// Every camera's frame in `frames` (an empty one is not pushed: that camera is silent).
-void push_frames(SensingPipeline& pipeline, const Clock& clock, const std::vector<cv::Mat>& frames) {
-  const Nanoseconds now = clock.now();
+// Every camera's frame in `frames` (an empty one is not pushed: that camera is silent),
+// stamped `age` before now.
+void push_frames(SensingPipeline& pipeline, const Clock& clock, const std::vector<cv::Mat>& frames,
+                 Nanoseconds age = 0) {
+  const Nanoseconds stamp = clock.now() - age;
   for (size_t c = 0; c < frames.size(); ++c) {
-    if (!frames[c].empty()) pipeline.push(static_cast<int>(c), {frames[c], now});
+    if (!frames[c].empty()) pipeline.push(static_cast<int>(c), {frames[c], stamp});
   }
 }
 
@@ -157,11 +159,11 @@ void learn_background(SensingPipeline& pipeline, const Clock& clock) {
 }
 
 // A started pipeline on the sim rig's table, collecting what it publishes, its background
-// learnt from sets with no touch.
+// learnt from sets with no touch. Its clock moves only when the test moves it, so how long
+// a camera has been silent is the test's to say, however long a frame set takes to sense:
+// under qemu, seconds, and on the real clock every camera would seem silent by the next set.
 struct LearntPipeline {
-  explicit LearntPipeline(std::unique_ptr<Clock> pipeline_clock = std::make_unique<SteadyClock>())
-      : clock(std::move(pipeline_clock)) {}
-  std::unique_ptr<Clock> clock;
+  SteppedClock clock;
   std::mutex m;
   std::vector<FrameSetResult> results;
   std::unique_ptr<SensingPipeline> pipeline;
@@ -172,13 +174,13 @@ void start_learnt(LearntPipeline& p) {
   options.background_frames = 4;
   auto engine = SensingEngine::create(bench().lut, options);
   ASSERT_TRUE(engine);
-  p.pipeline = std::make_unique<SensingPipeline>(std::move(*engine), [&p] { return p.clock->now(); });
+  p.pipeline = std::make_unique<SensingPipeline>(std::move(*engine), [&p] { return p.clock.now(); });
   p.pipeline->bus().subscribe([&p](const FrameSetResult& r) {
     std::lock_guard lock(p.m);
     p.results.push_back(r);
   });
   ASSERT_TRUE(p.pipeline->start({}));
-  ASSERT_NO_FATAL_FAILURE(learn_background(*p.pipeline, *p.clock));
+  ASSERT_NO_FATAL_FAILURE(learn_background(*p.pipeline, p.clock));
   ASSERT_FALSE(p.pipeline->learning_background()) << p.pipeline->last_error();
 }
 
@@ -188,7 +190,12 @@ TEST(SensingPipeline, LearnsTheBackgroundThenPublishesTouchesWithTheirLatency) {
   SensingPipeline& pipeline = *p.pipeline;
   auto& m = p.m;
   auto& results = p.results;
-  auto push_set = [&](const std::vector<cv::Mat>& frames) { push_frames(pipeline, *p.clock, frames); };
+  // Each set is captured 5 ms before it is pushed, a frame after the last.
+  constexpr Nanoseconds kCaptureAge = 5'000'000;
+  auto push_set = [&](const std::vector<cv::Mat>& frames) {
+    p.clock.advance(kFrame);
+    push_frames(pipeline, p.clock, frames, kCaptureAge);
+  };
   // A set pushed while the background was being learnt is sensed as an ordinary set.
   ASSERT_TRUE(wait_until_idle(pipeline));
   const uint64_t after_learning = pipeline.counters().frame_sets;
@@ -210,20 +217,19 @@ TEST(SensingPipeline, LearnsTheBackgroundThenPublishesTouchesWithTheirLatency) {
   ASSERT_EQ(results[0].events.size(), 1u) << results[0].fusion.touches.size() << " touches, " << results[0].fusion.rejected.size() << " rejected, after " << after_learning << (results[0].fusion.rejected.empty() ? std::string() : fmt::format(" (confidence {}, peak ratio {}, disparity {})", results[0].fusion.rejected[0].confidence, results[0].fusion.rejected[0].peak_ratio, results[0].fusion.rejected[0].disparity_mm));
   EXPECT_EQ(results[0].events[0].phase, TouchPhase::down);
   EXPECT_EQ(results[2].active.size(), 1u);
+  // From each set's capture to its event, on the pipeline's clock (a set left from the
+  // learning was stamped when pushed: 0 ms).
   const LatencyStats latency = pipeline.latency();
   EXPECT_EQ(latency.samples, after_learning + 3);
-  EXPECT_GT(latency.p50_ms, 0);
+  EXPECT_DOUBLE_EQ(latency.p50_ms, 5.0);
+  EXPECT_DOUBLE_EQ(latency.max_ms, 5.0);
   EXPECT_EQ(pipeline.counters().processing_errors, 0u);
 }
 
 TEST(SensingPipeline, ACameraThatStopsDeliveringIsLeftOutAndTheRestStillSense) {
-  // The pipeline's clock moves only when the test moves it, so how long camera 3 has been
-  // silent is the test's to say, however long a frame set takes to sense (under qemu,
-  // seconds: on the real clock the other cameras would seem silent too).
-  auto stepped = std::make_unique<SteppedClock>();
-  SteppedClock& clock = *stepped;
-  LearntPipeline p(std::move(stepped));
+  LearntPipeline p;
   ASSERT_NO_FATAL_FAILURE(start_learnt(p));
+  SteppedClock& clock = p.clock;
   SensingPipeline& pipeline = *p.pipeline;
   auto& m = p.m;
   auto& results = p.results;
