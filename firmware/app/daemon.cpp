@@ -387,12 +387,7 @@ class Daemon final : public web::Appliance {
         if (auto s = mount(name); !s) throw web::ApiError{500, s.error().message};
         // Remembered for the next boot; a failed write only loses that.
         if (auto s = store_->set_setting("shell.mounted", name); !s) report_error(s.error().message);
-        std::tie(decision_, calibration_) = decide();
-        // Calibrating by itself is for the first boot only: a shell mounted without a
-        // calibration waits for the instructor to start one.
-        if (decision_.state == BootState::calibrating) {
-          decision_ = {BootState::calibration_needed, fmt::format("the shell '{}' has no calibration yet; calibrate it", name)};
-        }
+        std::tie(decision_, calibration_) = decide(false);
         if (!enter()) throw web::ApiError{500, "the appliance could not restart; see its log"};
         refresh_status();
       }
@@ -482,7 +477,7 @@ class Daemon final : public web::Appliance {
       if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
       const Status s = id ? store_->activate_calibration(*id) : store_->roll_back(shell_);
       if (!s) throw web::ApiError{409, s.error().message};
-      auto [decision, loaded] = decide();
+      auto [decision, loaded] = decide(false);
       const int64_t active = loaded ? loaded->id : 0;
       if (!training_ || !calibration_ || calibration_->id != active) {
         logger().info("calibration {} made active from the panel; training restarts on it", active);
@@ -579,13 +574,16 @@ class Daemon final : public web::Appliance {
     blend_s_ = values.value("blend_s", 0.5);
   }
 
-  std::pair<BootDecision, Result<LoadedCalibration>> decide() {
+  // Calibrating by itself is for the boot only (a first boot on a sim board): later, a shell
+  // without a calibration (mounted from the panel, or after a failed calibration) waits for
+  // the instructor to start one.
+  std::pair<BootDecision, Result<LoadedCalibration>> decide(bool booting) {
     auto active = store_->active_calibration(shell_);
     auto loaded = load_active_calibration(*store_, board_, shell_);
     const bool has_active = active && *active;
     // The status reads it a few times a second: kept here, not asked of the store each time.
     active_record_ = has_active ? std::optional<store::CalibrationRecord>(**active) : std::nullopt;
-    BootDecision d = decide_boot(has_active, loaded ? Status{} : Status(loaded.error()), board_.sim.has_value() && options_.first_boot_calibration);
+    BootDecision d = decide_boot(has_active, loaded ? Status{} : Status(loaded.error()), booting && board_.sim.has_value() && options_.first_boot_calibration);
     return {d, std::move(loaded)};
   }
 
@@ -966,7 +964,7 @@ int Daemon::run() {
       report_error(opened.error().message + "; the patient will be silent");
     }
   }
-  auto [decision, calibration] = decide();
+  auto [decision, calibration] = decide(true);
   decision_ = decision;
   calibration_ = std::move(calibration);
   logger().info("boot: {} ({})", to_string(decision_.state), decision_.reason);
@@ -1017,9 +1015,7 @@ int Daemon::run() {
       if (!done) report_error(done.error().message);
       // Passed: the new calibration is active. Failed: the old one still is (if any), and
       // training resumes on it.
-      std::tie(decision_, calibration_) = decide();
-      // A failed first-boot calibration is not tried again by itself: calibration needed, with why.
-      if (!done && decision_.state == BootState::calibrating) decision_.state = BootState::calibration_needed;
+      std::tie(decision_, calibration_) = decide(false);
       if (!done && decision_.state == BootState::calibration_needed) decision_.reason = done.error().message;
       if (!done && decision_.state == BootState::training) systemd_.status("training; the last recalibration failed: " + done.error().message);
       logger().info("after calibration: {} ({})", to_string(decision_.state), decision_.reason);
