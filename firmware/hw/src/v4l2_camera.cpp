@@ -94,15 +94,22 @@ Result<std::vector<OfferedFormat>> V4l2Camera::enumerate() {
   return offered;
 }
 
-Status V4l2Camera::open_and_stream() {
-  const std::string where = fmt::format("camera {} ({})", options_.name, options_.device);
-  open_failed_ = false;
+Status V4l2Camera::open_device() {
   if (device_->open(options_.device) != 0) {
     const int error = errno;
-    open_failed_ = true;
-    return make_error(fmt::format("{}: cannot open: {}", where, errno_text(error)));
+    return make_error(fmt::format("camera {} ({}): cannot open: {}", options_.name, options_.device, errno_text(error)));
   }
   open_ = true;
+  return {};
+}
+
+Status V4l2Camera::open_and_stream() {
+  if (auto s = open_device(); !s) return s;
+  return stream();
+}
+
+Status V4l2Camera::stream() {
+  const std::string where = fmt::format("camera {} ({})", options_.name, options_.device);
   v4l2_capability capability{};
   if (call(VIDIOC_QUERYCAP, &capability) != 0) {
     const int error = errno;
@@ -223,11 +230,12 @@ Status V4l2Camera::start() {
   next_sequence_ = 0;
   last_timestamp_ = 0;
   backoff_.reset();
-  if (auto s = open_and_stream(); !s) {
-    if (!open_failed_) return s;  // it is there but not usable: the board or the camera is wrong
+  if (auto opened = open_device(); !opened) {
     // Not plugged in (yet): it starts unplugged, and next_frame() reopens it when it comes.
     next_attempt_ = clock_.now() + backoff_.next_delay();
-    logger().warn("{}; waiting for it", s.error().message);
+    logger().warn("{}; waiting for it", opened.error().message);
+  } else if (auto s = stream(); !s) {
+    return s;  // it is there but not usable: the board or the camera is wrong
   }
   started_ = true;
   return {};

@@ -71,6 +71,8 @@ class V4l2Camera final : public CameraSource {
   int reconnects() const { return reconnects_; }
 
  private:
+  Status open_device();  // fails when the node cannot be opened: not plugged in
+  Status stream();       // on an open device: negotiate, map the buffers, stream on
   Status open_and_stream();
   void close_device();
   Result<std::vector<OfferedFormat>> enumerate();
@@ -90,7 +92,6 @@ class V4l2Camera final : public CameraSource {
   uint32_t bytes_per_line_ = 0;
   std::vector<Buffer> buffers_;
   bool open_ = false, streaming_ = false, started_ = false;
-  bool open_failed_ = false;  // the last open_and_stream() failed at open(): not plugged in
   Nanoseconds next_attempt_ = 0;
   // Sequence numbers: ours count from 0 at start(), across reconnects.
   uint64_t next_sequence_ = 0;
