@@ -7,7 +7,7 @@
 #   --no-package    build, but make no .deb
 #
 # Idempotent, in four steps, each skipped when done:
-#  1. the host tools of debian-packages-arm64.txt's [host] list, with apt (sudo when not root)
+#  1. the host tools of debian-packages-arm64.txt's [host] list: setup-host.sh --aarch64
 #  2. the sysroot: the [sysroot] list of Debian's arm64 packages and their dependencies,
 #     unpacked by mmdebstrap --variant=extract (no maintainer scripts, nothing installed on
 #     the host) into $TOUCHSHELL_AARCH64_CACHE (default build-aarch64-sysroot/ in the
@@ -52,27 +52,11 @@ if [ "$(id -u)" -eq 0 ]; then
 elif command -v sudo >/dev/null 2>&1; then
   as_root=(sudo)
 else
-  as_root=(false)  # only used when something is missing: then it fails, saying why below
+  as_root=(false)  # only needed to make the sysroot: then it fails, saying why below
 fi
 
 # 1. host tools
-mapfile -t wanted < <(list host)
-declare -A installed=()
-while read -r name state; do
-  [ "$state" = installed ] && installed["${name%%:*}"]=1
-done < <(dpkg-query -W -f='${Package} ${db:Status-Status}\n' "${wanted[@]}" 2>/dev/null || true)
-missing=()
-for pkg in "${wanted[@]}"; do [ -n "${installed[$pkg]:-}" ] || missing+=("$pkg"); done
-if [ ${#missing[@]} -gt 0 ]; then
-  [ "${as_root[0]:-}" != false ] || { say "need root (or sudo) to install ${missing[*]}" >&2; exit 1; }
-  say "installing host tools: ${missing[*]}"
-  export DEBIAN_FRONTEND=noninteractive
-  "${as_root[@]}" apt-get update -q
-  "${as_root[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
-  took "installing host tools"
-else
-  say "host tools present (${#wanted[@]} packages)"
-fi
+"$here/setup-host.sh" --aarch64
 
 # 2. the sysroot. Its stamp is the package list and this script's sysroot recipe version: a
 # changed list makes it again (in a new folder, swapped in when complete).
@@ -82,6 +66,7 @@ if [ -f "$cache/stamp" ] && [ "$(cat "$cache/stamp")" = "$stamp_text" ]; then
   say "sysroot present: $cache/root ($(du -sh "$cache/root" | cut -f1))"
 else
   say "making the arm64 sysroot in $cache (once; about a minute with a fast mirror)"
+  [ "${as_root[0]:-}" != false ] || { say "need root (or sudo) to make the sysroot with mmdebstrap" >&2; exit 1; }
   sysroot="$cache/root"
   work="$cache.new"
   rm -rf "$work"

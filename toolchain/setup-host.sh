@@ -3,23 +3,31 @@
 # Idempotent: when everything in debian-packages.txt is already installed it only asks
 # dpkg (well under a second) and touches nothing. Uses sudo only when not root.
 #
-# usage: toolchain/setup-host.sh [--list] [--fuzz]
-#   --list   print the packages that would be installed, install nothing
-#   --fuzz   also the fuzzer build's packages (debian-packages-fuzz.txt)
+# usage: toolchain/setup-host.sh [--list] [--fuzz | --aarch64]
+#   --list     print the packages that would be installed, install nothing
+#   --fuzz     also the fuzzer build's packages (debian-packages-fuzz.txt)
+#   --aarch64  instead, the aarch64 cross build's host tools (debian-packages-arm64.txt's
+#              [host] list; toolchain/cross-aarch64.sh runs this)
 set -euo pipefail
 
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 list_files=("$here/debian-packages.txt")
 list_only=false
+aarch64=false
 for arg in "$@"; do
   case "$arg" in
     --list) list_only=true ;;
     --fuzz) list_files+=("$here/debian-packages-fuzz.txt") ;;
-    *) echo "setup-host: unknown option $arg (use --list, --fuzz)" >&2; exit 2 ;;
+    --aarch64) aarch64=true ;;
+    *) echo "setup-host: unknown option $arg (use --list, --fuzz, --aarch64)" >&2; exit 2 ;;
   esac
 done
 
-mapfile -t wanted < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "${list_files[@]}" | grep -v '^$')
+if $aarch64; then
+  mapfile -t wanted < <(sed -n '/^\[host\]/,/^\[/p' "$here/debian-packages-arm64.txt" | sed -e '/^\[/d' -e 's/#.*//' -e 's/[[:space:]]//g' | grep -v '^$')
+else
+  mapfile -t wanted < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "${list_files[@]}" | grep -v '^$')
+fi
 
 # One dpkg-query for the whole list keeps the all-present case fast.
 declare -A installed=()
@@ -38,7 +46,7 @@ fi
 
 # npm: bundled with some builds of the nodejs package (then Debian's npm package would fight
 # it), a package of its own in Debian's.
-if ! command -v npm >/dev/null 2>&1 && ! printf '%s\n' "${missing[@]}" | grep -qx npm; then
+if ! $aarch64 && ! command -v npm >/dev/null 2>&1 && ! printf '%s\n' "${missing[@]}" | grep -qx npm; then
   missing+=(npm)
 fi
 
