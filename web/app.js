@@ -1353,9 +1353,9 @@ function showAccuracy(a) {
   const total = a.total || 0;
   $('acc-progress').max = Math.max(1, total);
   $('acc-progress').value = done;
-  $('acc-progress-text').textContent = a.running ? `Running: ${done} of ${total} targets` : total ? `Finished: ${done} of ${total} targets${a.run_id !== undefined ? ` (run #${a.run_id})` : ''}` : 'No test run yet.';
+  $('acc-progress-text').textContent = a.running ? `Running: ${done} of ${total} targets` : total ? `Finished: ${done} of ${total} targets${a.run_id != null ? ` (run #${a.run_id})` : ''}` : 'No test run yet.';
   $('acc-progress-text').dataset.running = a.running ? 'true' : 'false';
-  $('acc-plot-title').textContent = a.run_id !== undefined ? `Result of run #${a.run_id}` : 'Result';
+  $('acc-plot-title').textContent = a.run_id != null ? `Result of run #${a.run_id}` : 'Result';
   drawAccuracy(a);
 }
 

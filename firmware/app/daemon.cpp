@@ -819,12 +819,16 @@ class Daemon final : public web::Appliance {
     if (auto s = board_devices_->rig()->set_scenario(scenario, accuracy_->current_since() + 200'000'000); !s) report_error("accuracy test: " + s.error().message);
   }
 
-  void publish_accuracy() {
+  nlohmann::json accuracy_snapshot() const {
     nlohmann::json results = nlohmann::json::array();
     for (const auto& r : accuracy_->results()) results.push_back(r.to_json());
     nlohmann::json j{{"running", !accuracy_->done()}, {"done", accuracy_->results().size()}, {"total", accuracy_->total()},
                      {"results", results}, {"summary", accuracy_summary(accuracy_->results())}, {"run_id", nullptr}};
     if (const AccuracyTarget* t = accuracy_->current()) j["current"] = {t->pro2.x(), t->pro2.y()};
+    return j;
+  }
+  void publish_accuracy() {
+    nlohmann::json j = accuracy_snapshot();
     std::lock_guard lock(accuracy_mutex_);
     accuracy_json_ = std::move(j);
   }
@@ -845,21 +849,23 @@ class Daemon final : public web::Appliance {
     }
   }
 
+  // The run is stored before the panel sees the test end: a reader that finds it no longer
+  // running also finds its run_id (null only when the store refused it, which is reported).
+  // Publishing first let a reader see the end with no run_id yet.
   void finish_accuracy_test() {
-    publish_accuracy();
     if (training_) training_->show_target(std::nullopt);
-    nlohmann::json run;
-    {
-      std::lock_guard lock(accuracy_mutex_);
-      accuracy_json_["running"] = false;
-      run = {{"results", accuracy_json_["results"]}, {"summary", accuracy_json_["summary"]}, {"stopped_early", accuracy_json_["done"] != accuracy_json_["total"]}};
-    }
+    nlohmann::json finished = accuracy_snapshot();
+    finished["running"] = false;
+    const nlohmann::json run{{"results", finished["results"]}, {"summary", finished["summary"]}, {"stopped_early", finished["done"] != finished["total"]}};
     auto id = store_->add_accuracy_run(calibration_ ? std::optional<int64_t>(calibration_->id) : std::nullopt, accuracy_started_, run);
     if (!id) {
       report_error("accuracy test: " + id.error().message);
     } else {
+      finished["run_id"] = *id;
+    }
+    {
       std::lock_guard lock(accuracy_mutex_);
-      accuracy_json_["run_id"] = *id;
+      accuracy_json_ = std::move(finished);
     }
     logger().info("accuracy test done: {}", run["summary"].dump());
     hub_.publish("accuracy_done", accuracy_test());
