@@ -148,7 +148,7 @@ class BoardDevices {
     for (size_t i = 0; i < cameras_.size(); ++i) {
       const uint64_t frames = counters_->frames[i].exchange(0);
       const uint64_t dropped = counters_->dropped[i].exchange(0);
-      logger().info("camera {}: {:.1f} fps, {} dropped", cameras_[i]->name(), frames / seconds, dropped);
+      logger().info("camera {}: {:.1f} fps, {} dropped in {:.1f} s", cameras_[i]->name(), frames / seconds, dropped, seconds);
     }
   }
 
@@ -1087,6 +1087,10 @@ int Daemon::run() {
     }
     publish_state();
     if (stall_after_s && std::chrono::duration<double>(std::chrono::steady_clock::now() - loop_started).count() > *stall_after_s) {
+      // Said on the notify socket too, so that a test can tell the pings before the hang
+      // from any after it, however late a loaded machine ran the loop.
+      logger().warn("TOUCHSHELL_TEST_STALL_AFTER_S: the main loop hangs now");
+      systemd_.status("test hook: the main loop hangs now");
       for (;;) std::this_thread::sleep_for(std::chrono::hours(1));
     }
     timespec tick{tick_ns / 1'000'000'000L, tick_ns % 1'000'000'000L};

@@ -6,9 +6,11 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <csignal>
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <regex>
 #include <thread>
 
@@ -49,25 +51,24 @@ class NotifySocket {
   int fd_ = -1;
 };
 
-std::vector<std::pair<double, std::string>> run_under_notify(const testing::TempDir& dir, double run_for_s, const std::string& stall_after_s) {
-  NotifySocket socket(dir / "notify");
+std::vector<std::string> daemon_under_notify(const testing::TempDir& dir, double run_for_s, const std::string& stall_after_s) {
   std::vector<std::string> argv = {"/usr/bin/env", "NOTIFY_SOCKET=" + (dir / "notify").string(), "WATCHDOG_USEC=400000"};
   if (!stall_after_s.empty()) argv.push_back("TOUCHSHELL_TEST_STALL_AFTER_S=" + stall_after_s);
   argv.insert(argv.end(), {TOUCHSHELLD_PATH, "--run-for", std::to_string(run_for_s), "--board", (testing::source_dir() / "board/sim").string(),
                            "--state-dir", (dir / "state").string(), "--first-boot-calibration", "false", "--web-port", "0"});
+  return argv;
+}
+
+// What the notify socket heard while `run` ran, and for 0.2 s after (the last datagrams).
+template <typename Run>
+std::vector<std::pair<double, std::string>> listen_while(const testing::TempDir& dir, Run run) {
+  NotifySocket socket(dir / "notify");
   std::vector<std::pair<double, std::string>> messages;
   const auto start = Clock::now();
   std::atomic<bool> done{false};
   std::thread listener([&] { messages = socket.receive_until(start, done); });
-  if (stall_after_s.empty()) {
-    auto result = testing::run_program(argv);
-    EXPECT_EQ(result.exit_code, 0) << result.err;
-  } else {
-    // A hung daemon never stops by itself: stop it with `timeout`, as systemd's watchdog would.
-    argv.insert(argv.begin(), {"/usr/bin/timeout", "-s", "KILL", std::to_string(run_for_s + 5)});
-    testing::run_program(argv);
-  }
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the last datagrams
+  run();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
   done = true;
   listener.join();
   return messages;
@@ -75,7 +76,10 @@ std::vector<std::pair<double, std::string>> run_under_notify(const testing::Temp
 
 TEST(Systemd, ReadyThenWatchdogPingsAtHalfTheInterval) {
   testing::TempDir dir;
-  const auto messages = run_under_notify(dir, 3.0, "");
+  const auto messages = listen_while(dir, [&] {
+    auto result = testing::run_program(daemon_under_notify(dir, 3.0, ""));
+    EXPECT_EQ(result.exit_code, 0) << result.err;
+  });
   ASSERT_FALSE(messages.empty());
   EXPECT_EQ(messages.front().second.rfind("READY=1", 0), 0u) << messages.front().second;
   std::vector<double> pings;
@@ -90,18 +94,32 @@ TEST(Systemd, ReadyThenWatchdogPingsAtHalfTheInterval) {
 
 TEST(Systemd, PingsStopWhenTheMainLoopHangs) {
   testing::TempDir dir;
-  const auto messages = run_under_notify(dir, 3.0, "1.0");
-  double ready = -1, last_ping = -1;
-  for (const auto& [t, m] : messages) {
-    if (m.rfind("READY=1", 0) == 0) ready = t;
-    if (m == "WATCHDOG=1") last_ping = t;
+  // The loop hangs 1 s into its run and says so on the socket; 1.5 s later (seven ping
+  // intervals) the test kills it, as systemd's watchdog would. The hang's own message marks
+  // it, so a loaded machine's slow start moves nothing the test looks at.
+  std::string log;
+  const auto messages = listen_while(dir, [&] {
+    testing::BackgroundProgram daemon(daemon_under_notify(dir, 30.0, "1.0"), dir / "log.txt");
+    const bool hung = daemon.wait_for_log("the main loop hangs now", std::chrono::minutes(2));
+    if (hung) std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    daemon.signal(SIGKILL);
+    daemon.wait_exit(std::chrono::seconds(10));
+    log = daemon.log();
+    EXPECT_TRUE(hung) << log;
+  });
+  // By order of arrival: the socket keeps the daemon's order.
+  std::optional<size_t> ready, hang;
+  size_t pings_before = 0, pings_after = 0;
+  for (size_t k = 0; k < messages.size(); ++k) {
+    const std::string& m = messages[k].second;
+    if (m.rfind("READY=1", 0) == 0) ready = k;
+    if (m == "STATUS=test hook: the main loop hangs now") hang = k;
+    if (m == "WATCHDOG=1") ++(hang ? pings_after : pings_before);
   }
-  ASSERT_GE(ready, 0);
-  ASSERT_GT(last_ping, ready);  // it pinged while the loop ran...
-  // ...the loop hangs about 1 s after READY (however long the start took on a loaded
-  // machine), and nothing came after that until it was killed, at 8 s.
-  EXPECT_LT(last_ping - ready, 1.6) << "ready at " << ready << " s, last ping at " << last_ping << " s";
-  EXPECT_GT(8.0 - last_ping, 2.0) << "last ping at " << last_ping << " s";
+  ASSERT_TRUE(ready) << log;
+  ASSERT_TRUE(hang && *hang > *ready) << log;
+  EXPECT_GT(pings_before, 0u) << "it pinged while the loop ran";
+  EXPECT_EQ(pings_after, 0u) << "pings after the loop hung (1.5 s of them would be seven)";
   for (const auto& [t, m] : messages) EXPECT_EQ(m.find("STOPPING=1"), std::string::npos);  // it never got to stop
 }
 

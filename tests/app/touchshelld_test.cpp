@@ -80,13 +80,18 @@ TEST(Touchshelld, DeliversSimulatedFramesInRealTime) {
   auto result = testing::run_program({TOUCHSHELLD_PATH, "--run-for", "7", "--board", (testing::source_dir() / "board/sim").string(),
                                       "--state-dir", (dir / "state").string(), "--first-boot-calibration", "false", "--web-port", "0"});
   EXPECT_EQ(result.exit_code, app::kExitOk) << result.err;
-  const auto at = result.err.find("camera cam0: ");
-  ASSERT_NE(at, std::string::npos) << result.err;
-  // "camera cam0: 59.9 fps, 0 dropped": the rate is near 60 on any machine that keeps up;
-  // a loaded CI machine may drop a few frames, so only the rate is bounded, loosely.
-  const double fps = std::stod(result.err.substr(at + 13));
-  EXPECT_GT(fps, 40.0) << result.err.substr(at, 40);
-  EXPECT_LT(fps, 61.0) << result.err.substr(at, 40);
+  // "camera cam0: 59.9 fps, 0 dropped in 5.2 s". The sim camera keeps real time as a camera does:
+  // a frame its reader was too slow for is lost and counted as dropped. So frames and drops
+  // together advance at 60 a second on any machine, and a loaded one (CI runs the browser
+  // test beside this) only moves frames into the drops.
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(result.err, m, std::regex(R"(camera cam0: ([0-9.]+) fps, ([0-9]+) dropped in ([0-9.]+) s)"))) << result.err;
+  const double fps = std::stod(m[1]), dropped = std::stod(m[2]), seconds = std::stod(m[3]);
+  EXPECT_GT(fps, 10.0) << m[0] << ": the frames reach the capture thread";
+  EXPECT_LT(fps, 61.0) << m[0];
+  const double paced = fps + dropped / seconds;
+  EXPECT_GT(paced, 50.0) << m[0] << ": the camera fell behind real time";
+  EXPECT_LT(paced, 62.0) << m[0];
 }
 
 TEST(Touchshelld, HelpExplainsEveryOption) {
