@@ -29,7 +29,6 @@
 #include <deque>
 #include <mutex>
 #include <random>
-#include <regex>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include "touchshell/render/scene.h"
@@ -421,8 +420,9 @@ class Daemon final : public web::Appliance {
 
   nlohmann::json set_findings(const nlohmann::json& request) override {
     return tasks_.run([&]() -> nlohmann::json {
-      auto findings = patient::findings_from_json(request, findings_);
-      if (!findings) throw web::ApiError{422, findings.error().message, first_word(findings.error().message)};
+      std::string key;
+      auto findings = patient::findings_from_json(request, findings_, &key);
+      if (!findings) throw web::ApiError{422, findings.error().message, key};
       if (!training_) throw web::ApiError{409, fmt::format("the patient is not running (the appliance is {})", state_name())};
       if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
       if (auto s = training_->set_findings(*findings); !s) throw web::ApiError{422, s.error().message};
@@ -552,13 +552,6 @@ class Daemon final : public web::Appliance {
   void settings_changed(const nlohmann::json& values) override { apply_settings(values); }
 
  private:
-  // The key a findings_from_json error names: "findings: KEY ..." or "findings: unknown key \"KEY\"".
-  static std::string first_word(const std::string& message) {
-    static const std::regex named(R"re(^findings: (?:unknown key "?([A-Za-z_0-9]+)"?|(mode|affected|facial_palsy|sensory|dysarthria|best_gaze|ptosis)\b))re");
-    std::smatch m;
-    if (!std::regex_search(message, m, named)) return "";
-    return m[1].matched ? m[1].str() : m[2].str();
-  }
   static Nanoseconds wall_now_ns() {
     return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
   }

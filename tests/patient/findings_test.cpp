@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace touchshell::patient {
 namespace {
@@ -38,6 +41,23 @@ TEST(Findings, FromJsonKeepsWhatIsLeftOutAndNamesWhatIsWrong) {
   auto named = findings_from_json(nlohmann::json::parse(R"({"sensory": 3})"));
   ASSERT_FALSE(named);
   EXPECT_NE(named.error().message.find("sensory"), std::string::npos);
+  // The key at fault, for the API's "field": each kind of mistake, and the whole request.
+  for (const auto& [bad, key] : std::vector<std::pair<std::string, std::string>>{{R"({"mode": "normal", "facial_palsy": "two"})", "facial_palsy"},
+                                                                               {R"({"sensory": 3})", "sensory"},
+                                                                               {R"({"best_gaze": -1})", "best_gaze"},
+                                                                               {R"({"affected": "both"})", "affected"},
+                                                                               {R"({"colour": 1})", "colour"},
+                                                                               {R"({"ptosis": 1})", "ptosis"},
+                                                                               {R"([1])", ""}}) {
+    std::string at_fault = "unset";
+    EXPECT_FALSE(findings_from_json(nlohmann::json::parse(bad), {}, &at_fault)) << bad;
+    EXPECT_EQ(at_fault, key) << bad;
+  }
+  Findings out_of_range;
+  out_of_range.dysarthria = 7;
+  std::string at_fault = "unset";
+  EXPECT_FALSE(findings_from_json(nlohmann::json::parse(R"({"sensory": 1})"), out_of_range, &at_fault));
+  EXPECT_EQ(at_fault, "") << "a base out of range is the request as a whole";
   EXPECT_EQ(findings_from_json(to_json(*g)).value(), *g);
 }
 

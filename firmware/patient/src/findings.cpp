@@ -2,6 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <iterator>
+
 #include <nlohmann/json.hpp>
 
 namespace touchshell::patient {
@@ -9,14 +12,27 @@ namespace touchshell::patient {
 const char* to_string(Mode m) { return m == Mode::normal ? "normal" : "neurological"; }
 const char* to_string(Side s) { return s == Side::left ? "left" : "right"; }
 
+namespace {
+
+// The graded items and their top grades (each goes from 0).
+struct GradedItem {
+  const char* name;
+  int Findings::*grade;
+  int top;
+};
+constexpr GradedItem kGradedItems[] = {
+    {"facial_palsy", &Findings::facial_palsy, 3}, {"sensory", &Findings::sensory, 2}, {"dysarthria", &Findings::dysarthria, 2}, {"best_gaze", &Findings::best_gaze, 2}};
+
+Status in_range(const GradedItem& item, int64_t v) {
+  if (v < 0 || v > item.top) return make_error(fmt::format("findings: {} is {}; it goes from 0 to {}", item.name, v, item.top));
+  return {};
+}
+
+}  // namespace
+
 Status validate_findings(const Findings& f) {
-  const auto in = [](const char* name, int v, int hi) -> Status {
-    if (v < 0 || v > hi) return make_error(fmt::format("findings: {} is {}; it goes from 0 to {}", name, v, hi));
-    return {};
-  };
-  for (const Status& s : {in("facial_palsy", f.facial_palsy, 3), in("sensory", f.sensory, 2), in("dysarthria", f.dysarthria, 2),
-                          in("best_gaze", f.best_gaze, 2)}) {
-    if (!s) return s;
+  for (const GradedItem& item : kGradedItems) {
+    if (auto s = in_range(item, f.*item.grade); !s) return s;
   }
   return {};
 }
@@ -28,34 +44,39 @@ Findings effective(const Findings& f) {
   return none;
 }
 
-Result<Findings> findings_from_json(const nlohmann::json& j, const Findings& base) {
-  if (!j.is_object()) return make_error("findings: expected a JSON object");
+Result<Findings> findings_from_json(const nlohmann::json& j, const Findings& base, std::string* key_at_fault) {
+  const auto refuse = [&](const std::string& key, std::string message) -> Error {
+    if (key_at_fault != nullptr) *key_at_fault = key;
+    return make_error(std::move(message));
+  };
+  if (!j.is_object()) return refuse("", "findings: expected a JSON object");
   Findings f = base;
   for (const auto& [key, value] : j.items()) {
+    const auto graded = std::find_if(std::begin(kGradedItems), std::end(kGradedItems), [&](const GradedItem& item) { return key == item.name; });
     if (key == "mode" || key == "affected") {
-      if (!value.is_string()) return make_error(fmt::format("findings: {} must be a string", key));
+      if (!value.is_string()) return refuse(key, fmt::format("findings: {} must be a string", key));
       const std::string v = value.get<std::string>();
       if (key == "mode") {
-        if (v != "normal" && v != "neurological") return make_error(fmt::format("findings: mode is \"{}\"; expected normal or neurological", v));
+        if (v != "normal" && v != "neurological") return refuse(key, fmt::format("findings: mode is \"{}\"; expected normal or neurological", v));
         f.mode = v == "normal" ? Mode::normal : Mode::neurological;
       } else {
-        if (v != "left" && v != "right") return make_error(fmt::format("findings: affected is \"{}\"; expected left or right", v));
+        if (v != "left" && v != "right") return refuse(key, fmt::format("findings: affected is \"{}\"; expected left or right", v));
         f.affected = v == "left" ? Side::left : Side::right;
       }
     } else if (key == "ptosis") {
-      if (!value.is_boolean()) return make_error("findings: ptosis must be true or false");
+      if (!value.is_boolean()) return refuse(key, "findings: ptosis must be true or false");
       f.ptosis = value.get<bool>();
-    } else if (key == "facial_palsy" || key == "sensory" || key == "dysarthria" || key == "best_gaze") {
-      if (!value.is_number_integer()) return make_error(fmt::format("findings: {} must be a whole number", key));
-      const int64_t wide = value.get<int64_t>();
-      if (wide < -1000 || wide > 1000) return make_error(fmt::format("findings: {} is {}; out of its range", key, wide));
-      const int v = static_cast<int>(wide);
-      (key == "facial_palsy" ? f.facial_palsy : key == "sensory" ? f.sensory : key == "dysarthria" ? f.dysarthria : f.best_gaze) = v;
+    } else if (graded != std::end(kGradedItems)) {
+      if (!value.is_number_integer()) return refuse(key, fmt::format("findings: {} must be a whole number", key));
+      const int64_t v = value.get<int64_t>();
+      if (auto s = in_range(*graded, v); !s) return refuse(key, s.error().message);
+      f.*graded->grade = static_cast<int>(v);
     } else {
-      return make_error(fmt::format("findings: unknown key \"{}\"", key));
+      return refuse(key, fmt::format("findings: unknown key \"{}\"", key));
     }
   }
-  if (auto s = validate_findings(f); !s) return s.error();
+  // Every key given is in range, so only `base` can be out of it: the request as a whole.
+  if (auto s = validate_findings(f); !s) return refuse("", s.error().message);
   return f;
 }
 

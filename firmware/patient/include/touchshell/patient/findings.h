@@ -35,8 +35,9 @@ Findings effective(const Findings& findings);
 
 // From the API's JSON ({"mode": "neurological", "affected": "left", "facial_palsy": 2, ...});
 // keys left out keep `base`'s values; an unknown key, a wrong type or a value out of range
-// is an error that names the key.
-Result<Findings> findings_from_json(const nlohmann::json& j, const Findings& base = {});
+// is an error that names the key. `key_at_fault`, if given, gets that key for an API
+// reply's "field" (empty when the request as a whole is wrong).
+Result<Findings> findings_from_json(const nlohmann::json& j, const Findings& base = {}, std::string* key_at_fault = nullptr);
 nlohmann::json to_json(const Findings& findings);
 
 // The face at rest with these findings: the lower face droops on the affected side
