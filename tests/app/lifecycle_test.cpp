@@ -5,6 +5,10 @@
 // calibration active.
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <csignal>
+#include <thread>
+
 #include "test_support.h"
 #include "touchshell/app/training.h"
 #include "touchshell/store/store.h"
@@ -20,11 +24,34 @@ testing::ProgramResult run_daemon(const std::filesystem::path& state, double sec
   return testing::run_program(argv);
 }
 
+// The daemon until `milestone` is in its log and `linger` after, then stopped with SIGTERM as
+// systemd stops it. Milestones, not fixed run times: a loaded machine calibrates in 20 s or
+// in 60, and the test should look at the same things either way.
+testing::ProgramResult run_daemon_until(const std::filesystem::path& state, const std::string& milestone, std::chrono::seconds linger, bool scenario,
+                                        const std::string& env = "") {
+  std::vector<std::string> argv = {TOUCHSHELLD_PATH, "--board", (testing::source_dir() / "board/sim").string(), "--state-dir", state.string(),
+                                   "--web-port", "0"};
+  if (scenario) argv.insert(argv.end(), {"--scenario", (testing::source_dir() / "board/sim/scenarios/drag-and-spread.json").string()});
+  if (!env.empty()) argv.insert(argv.begin(), {"/usr/bin/env", env});
+  static int runs = 0;
+  testing::BackgroundProgram daemon(argv, state.parent_path() / ("daemon-" + std::to_string(++runs) + ".log"));
+  const bool reached = daemon.wait_for_log(milestone, std::chrono::minutes(5));
+  if (reached) std::this_thread::sleep_for(linger);
+  daemon.signal(SIGTERM);
+  testing::ProgramResult result;
+  result.exit_code = daemon.wait_exit(std::chrono::seconds(30));
+  result.err = daemon.log();
+  EXPECT_TRUE(reached) << "'" << milestone << "' never came:\n" << result.err;
+  return result;
+}
+
 TEST(Lifecycle, FirstBootCalibratesTheNextTrainsAtOnceTheButtonRecalibratesADamagedTableIsRefused) {
   testing::TempDir dir;
   const std::filesystem::path state = dir / "state";
-  // 1. First boot: calibrate (about 20 s here), then train with the scenario's fingers.
-  auto first = run_daemon(state, 40, true);
+  // 1. First boot: calibrate (20-60 s), then train with the scenario's fingers. They start
+  // once the background is learnt, about 1 s into training, and lift 2.4 s later; 8 s of
+  // training leaves the patient time to answer.
+  auto first = run_daemon_until(state, "training mode: session", std::chrono::seconds(8), true);
   ASSERT_EQ(first.exit_code, 0) << first.err;
   EXPECT_NE(first.err.find("boot: calibrating (first boot"), std::string::npos) << first.err;
   EXPECT_NE(first.err.find("after calibration: training"), std::string::npos) << first.err;
@@ -58,8 +85,7 @@ TEST(Lifecycle, FirstBootCalibratesTheNextTrainsAtOnceTheButtonRecalibratesADama
   EXPECT_EQ(second.err.find("calibrating"), std::string::npos);
   // 3. The recalibrate button held for 2.5 s (the sim line driven by a test hook): training
   // pauses for a field recalibration and resumes on the new calibration once it passes.
-  // 60 s: boot, the 2.5 s press, and a recalibration that takes 25-40 s on a loaded machine.
-  auto third_boot = run_daemon(state, 60, false, "TOUCHSHELL_TEST_PRESS_BUTTON_AT_S=2");
+  auto third_boot = run_daemon_until(state, "after calibration: training", std::chrono::seconds(1), false, "TOUCHSHELL_TEST_PRESS_BUTTON_AT_S=2");
   ASSERT_EQ(third_boot.exit_code, 0) << third_boot.err;
   EXPECT_NE(third_boot.err.find("recalibration requested by the button"), std::string::npos) << third_boot.err;
   EXPECT_NE(third_boot.err.find("after calibration: training"), std::string::npos) << third_boot.err;
