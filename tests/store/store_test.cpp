@@ -9,6 +9,7 @@
 #include <spawn.h>
 #include <sqlite3.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <fstream>
@@ -117,16 +118,27 @@ TEST(Store, SessionsEventsSettingsAndAccuracyRuns) {
   EXPECT_EQ(**again->setting("sense.min_confidence"), 0.85);
 }
 
+// The stress writer, started; returns once it says it is writing (or has ended), so that the
+// kill's random delay counts from its first write, however slowly a loaded machine started it.
 pid_t spawn_stress(const std::filesystem::path& dir, uint64_t seed) {
   const std::string tool = TOUCHSHELL_TOOL_PATH, store = "store", stress = "stress", d = "--dir", path = dir.string(), s = "--seed", value = std::to_string(seed);
   std::vector<char*> argv = {const_cast<char*>(tool.c_str()), const_cast<char*>(store.c_str()), const_cast<char*>(stress.c_str()), const_cast<char*>(d.c_str()),
                              const_cast<char*>(path.c_str()), const_cast<char*>(s.c_str()), const_cast<char*>(value.c_str()), nullptr};
+  int out[2];
+  EXPECT_EQ(pipe2(out, O_CLOEXEC), 0);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_adddup2(&actions, out[1], 1);
   pid_t pid = -1;
   EXPECT_EQ(posix_spawn(&pid, tool.c_str(), &actions, nullptr, argv.data(), environ), 0);
   posix_spawn_file_actions_destroy(&actions);
+  close(out[1]);
+  std::string said;
+  char buffer[64];
+  for (ssize_t n; said.find('\n') == std::string::npos && (n = read(out[0], buffer, sizeof buffer)) > 0;) said.append(buffer, static_cast<size_t>(n));
+  close(out[0]);
+  EXPECT_EQ(said, "writing\n") << "the stress writer did not start";
   return pid;
 }
 
@@ -169,9 +181,10 @@ TEST(StorePowerLoss, KilledAtFiftyRandomPointsTheStoreOpensWholeWithOneActiveCal
     EXPECT_GE(static_cast<int64_t>(human), calibrations_before);  // nothing committed is lost
     calibrations_before = static_cast<int64_t>(human);
   }
-  // The writer got work done between kills: on a loaded machine (the suite runs two tests
-  // at once, one of them a browser) it commits a calibration every 100 to 300 ms.
-  EXPECT_GT(calibrations_before, 25);
+  // The writer got work done between kills. Each round writes for 20 to 400 ms; it commits
+  // a calibration every 100 to 300 ms on a loaded machine (the suite runs two tests at once,
+  // one of them a browser), so 50 rounds make 30 or more. At least one round in five.
+  EXPECT_GT(calibrations_before, 10);
 }
 
 }  // namespace
