@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cstdlib>
 
+#include <fmt/format.h>
+
 #include "touchshell/core/log.h"
 
 namespace touchshell::app {
@@ -19,7 +21,10 @@ SystemdNotifier SystemdNotifier::from_environment() {
   n.enabled_ = socket != nullptr && *socket != '\0';
   uint64_t usec = 0;
   // > 0: the watchdog is on for this process (sd_watchdog_enabled checks WATCHDOG_PID too).
-  if (sd_watchdog_enabled(0, &usec) > 0 && usec > 0) n.ping_interval_ = watchdog_ping_interval(usec);
+  if (sd_watchdog_enabled(0, &usec) > 0 && usec > 0) {
+    n.watchdog_usec_ = usec;
+    n.ping_interval_ = watchdog_ping_interval(usec);
+  }
   return n;
 }
 
@@ -33,5 +38,13 @@ void SystemdNotifier::ready(const std::string& status) { send("READY=1\nSTATUS="
 void SystemdNotifier::status(const std::string& status) { send("STATUS=" + status); }
 void SystemdNotifier::watchdog() { send("WATCHDOG=1"); }
 void SystemdNotifier::stopping() { send("STOPPING=1\nSTATUS=stopping"); }
+void SystemdNotifier::stretch_watchdog(std::chrono::seconds up_to) {
+  if (!ping_interval_) return;
+  send(fmt::format("WATCHDOG=1\nWATCHDOG_USEC={}", std::chrono::duration_cast<std::chrono::microseconds>(up_to).count()));
+}
+void SystemdNotifier::restore_watchdog() {
+  if (!ping_interval_) return;
+  send(fmt::format("WATCHDOG_USEC={}\nWATCHDOG=1", watchdog_usec_));
+}
 
 }  // namespace touchshell::app

@@ -12,7 +12,9 @@
 #include <fstream>
 #include <optional>
 #include <regex>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include "test_support.h"
 #include "touchshell/app/notify.h"
@@ -35,6 +37,13 @@ class NotifySocket {
     setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
   }
   ~NotifySocket() { close(fd_); }
+  // The messages waiting, in order (each recv waits 50 ms at most).
+  std::vector<std::string> waiting() const {
+    std::vector<std::string> got;
+    char buffer[4096];
+    for (ssize_t n; (n = recv(fd_, buffer, sizeof buffer, 0)) > 0;) got.emplace_back(buffer, static_cast<size_t>(n));
+    return got;
+  }
   // Every message received until `done`, each with when it came.
   std::vector<std::pair<double, std::string>> receive_until(Clock::time_point start, const std::atomic<bool>& done) const {
     std::vector<std::pair<double, std::string>> got;
@@ -126,6 +135,33 @@ TEST(Systemd, PingsStopWhenTheMainLoopHangs) {
 TEST(Systemd, PingIntervalIsHalfTheWatchdog) {
   EXPECT_EQ(app::watchdog_ping_interval(10'000'000).count(), 5'000'000);
   EXPECT_EQ(app::watchdog_ping_interval(100).count(), 1000);  // at least 1 ms
+}
+
+// A long step on the main loop (training restarting on a new calibration) stretches the
+// watchdog through sd_notify's WATCHDOG_USEC= and sets it back after; without a watchdog it
+// says nothing.
+TEST(Systemd, ALongStepStretchesTheWatchdogAndSetsItBack) {
+  testing::TempDir dir;
+  NotifySocket socket(dir / "notify");
+  setenv("NOTIFY_SOCKET", (dir / "notify").c_str(), 1);
+  setenv("WATCHDOG_USEC", "400000", 1);
+  unsetenv("WATCHDOG_PID");
+  app::SystemdNotifier watched = app::SystemdNotifier::from_environment();
+  unsetenv("WATCHDOG_USEC");
+  app::SystemdNotifier unwatched = app::SystemdNotifier::from_environment();
+  // libsystemd reads NOTIFY_SOCKET at each send: it stays set until the end.
+  struct Unset {
+    ~Unset() { unsetenv("NOTIFY_SOCKET"); }
+  } unset;
+  {
+    app::WatchdogStretch stretch(watched, std::chrono::seconds(60));
+    EXPECT_EQ(socket.waiting(), std::vector<std::string>{"WATCHDOG=1\nWATCHDOG_USEC=60000000"});
+  }
+  EXPECT_EQ(socket.waiting(), std::vector<std::string>{"WATCHDOG_USEC=400000\nWATCHDOG=1"});
+  ASSERT_TRUE(unwatched.enabled());
+  EXPECT_FALSE(unwatched.ping_interval());
+  { app::WatchdogStretch stretch(unwatched, std::chrono::seconds(60)); }
+  EXPECT_TRUE(socket.waiting().empty()) << "no watchdog, nothing to stretch";
 }
 
 TEST(Systemd, TheUnitPassesSystemdAnalyzeVerify) {

@@ -5,6 +5,7 @@
 // systemd (no NOTIFY_SOCKET) every call does nothing.
 
 #include <chrono>
+#include <cstdint>
 #include <optional>
 #include <string>
 
@@ -24,11 +25,31 @@ class SystemdNotifier {
   void status(const std::string& status);
   void watchdog();
   void stopping();
+  // A ping, and the watchdog's timeout set to `up_to` (sd_notify's WATCHDOG_USEC=); then back
+  // to the unit's WatchdogSec, with a ping. Nothing without a watchdog.
+  void stretch_watchdog(std::chrono::seconds up_to);
+  void restore_watchdog();
 
  private:
   void send(const std::string& message);
   bool enabled_ = false;
+  uint64_t watchdog_usec_ = 0;
   std::optional<std::chrono::microseconds> ping_interval_;
+};
+
+// For a step the main loop knows to be long and cannot ping through: the devices reopened, a
+// lookup table loaded, the head fitted and training started take seconds on a small board,
+// near the unit's 10 s WatchdogSec. While this lives systemd waits up to `up_to`; a step that
+// hangs past that is still killed and restarted.
+class WatchdogStretch {
+ public:
+  WatchdogStretch(SystemdNotifier& notifier, std::chrono::seconds up_to) : notifier_(notifier) { notifier_.stretch_watchdog(up_to); }
+  ~WatchdogStretch() { notifier_.restore_watchdog(); }
+  WatchdogStretch(const WatchdogStretch&) = delete;
+  WatchdogStretch& operator=(const WatchdogStretch&) = delete;
+
+ private:
+  SystemdNotifier& notifier_;
 };
 
 // Half of a watchdog timeout in microseconds, at least 1 ms. Pure.
