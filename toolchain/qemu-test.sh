@@ -4,8 +4,11 @@
 # CMAKE_CROSSCOMPILING_EMULATOR). It names the tests it leaves out and why, and reports
 # passed, failed and skipped.
 #
-# usage: toolchain/qemu-test.sh [--list] [ctest options]
-#   --list   print what would run and what is left out, run nothing
+# usage: toolchain/qemu-test.sh [--list] [--only REGEX] [ctest options]
+#   --list         print what would run and what is left out, run nothing
+#   --only REGEX   run only the tests (of those not left out) whose names match REGEX. Not
+#                  ctest's -R: the selection is by number (-I), and ctest adds -R's tests to
+#                  it, the left-out ones too.
 #
 # Environment: TOUCHSHELL_AARCH64_BUILD_DIR (default build-aarch64/), TOUCHSHELL_TEST_JOBS
 # (ctest -j, default 2; the tests run under nice).
@@ -16,7 +19,14 @@ root=$(cd "$here/.." && pwd)
 build=${TOUCHSHELL_AARCH64_BUILD_DIR:-$root/build-aarch64}
 jobs=${TOUCHSHELL_TEST_JOBS:-2}
 list_only=false
-if [ "${1:-}" = --list ]; then list_only=true; shift; fi
+only=
+while [ $# -gt 0 ]; do
+  case $1 in
+    --list) list_only=true; shift ;;
+    --only) [ $# -ge 2 ] || { echo "qemu-test: --only needs a regular expression" >&2; exit 2; }; only=$2; shift 2 ;;
+    *) break ;;
+  esac
+done
 
 [ -f "$build/CTestTestfile.cmake" ] || { echo "qemu-test: no build in $build; run toolchain/cross-aarch64.sh" >&2; exit 1; }
 grep -q '^TOUCHSHELL_QEMU_AARCH64:' "$build/CMakeCache.txt" \
@@ -72,14 +82,23 @@ for rule in "${exclusions[@]}"; do
   done
 done
 
+declare -A wanted=()
+if [ -n "$only" ]; then
+  while read -r name; do wanted[$name]=1; done < <(ctest --test-dir "$build" -N -R "$only" | sed -n 's/^ *Test *#[0-9]*: //p')
+  echo "qemu-test: --only '$only' names ${#wanted[@]} tests"
+fi
 selected=()
 for name in "${names[@]}"; do
-  [ -n "${left_out[$name]:-}" ] || selected+=("${number[$name]}")
+  [ -z "${left_out[$name]:-}" ] || continue
+  [ -z "$only" ] || [ -n "${wanted[$name]:-}" ] || continue
+  selected+=("${number[$name]}")
 done
 excluded=${#left_out[@]}
 echo "qemu-test: running ${#selected[@]}, leaving out $excluded"
 if $list_only; then
-  for name in "${names[@]}"; do [ -n "${left_out[$name]:-}" ] || echo "    $name"; done
+  for n in "${selected[@]}"; do
+    for name in "${names[@]}"; do [ "${number[$name]}" = "$n" ] && echo "    $name"; done
+  done
   exit 0
 fi
 [ ${#selected[@]} -gt 0 ] || { echo "qemu-test: nothing to run" >&2; exit 1; }
