@@ -27,6 +27,11 @@ while [ $# -gt 0 ]; do
     *) break ;;
   esac
 done
+for arg in "$@"; do
+  case $arg in
+    -R|--tests-regex|-R*) echo "qemu-test: use --only REGEX, not ctest's $arg (it would add the left-out tests back)" >&2; exit 2 ;;
+  esac
+done
 
 [ -f "$build/CTestTestfile.cmake" ] || { echo "qemu-test: no build in $build; run toolchain/cross-aarch64.sh" >&2; exit 1; }
 grep -q '^TOUCHSHELL_QEMU_AARCH64:' "$build/CMakeCache.txt" \
