@@ -43,9 +43,8 @@ say() { echo "cross-aarch64: $*"; }
 took() { say "$1 took $((SECONDS - step_start)) s"; step_start=$SECONDS; }
 
 # The packages of one [section] of debian-packages-arm64.txt.
-list() {
-  sed -n "/^\[$1\]/,/^\[/p" "$lists" | sed -e '/^\[/d' -e 's/#.*//' -e 's/[[:space:]]//g' | grep -v '^$'
-}
+. "$here/apt-lists.sh"
+list() { package_list "$lists" "$1"; }
 
 if [ "$(id -u)" -eq 0 ]; then
   as_root=()
@@ -72,10 +71,7 @@ else
   rm -rf "$work"
   mkdir -p "$work"
   # The host's own apt sources (one-line or deb822 files), for arm64.
-  sources=()
-  for f in /etc/apt/sources.list /etc/apt/sources.list.d/*.list /etc/apt/sources.list.d/*.sources; do
-    [ -f "$f" ] && grep -qE '^[[:space:]]*(deb |URIs:)' "$f" && sources+=("$f")
-  done
+  mapfile -t sources < <(host_apt_sources)
   [ ${#sources[@]} -gt 0 ] || { say "no apt sources in /etc/apt" >&2; exit 1; }
   suite=$(. /etc/os-release && echo "${VERSION_CODENAME:-bookworm}")
   include=$(list sysroot | paste -sd,)

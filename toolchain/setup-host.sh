@@ -23,10 +23,12 @@ for arg in "$@"; do
   esac
 done
 
+. "$here/apt-lists.sh"
+wanted=()
 if $aarch64; then
-  mapfile -t wanted < <(sed -n '/^\[host\]/,/^\[/p' "$here/debian-packages-arm64.txt" | sed -e '/^\[/d' -e 's/#.*//' -e 's/[[:space:]]//g' | grep -v '^$')
+  mapfile -t wanted < <(package_list "$here/debian-packages-arm64.txt" host)
 else
-  mapfile -t wanted < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "${list_files[@]}" | grep -v '^$')
+  for file in "${list_files[@]}"; do mapfile -t -O "${#wanted[@]}" wanted < <(package_list "$file"); done
 fi
 
 # One dpkg-query for the whole list keeps the all-present case fast.

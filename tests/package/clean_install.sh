@@ -14,10 +14,8 @@ deb=$(readlink -f "${1:?usage: $0 touchshell_VERSION_ARCH.deb [WORK_DIR]}")
 work=${2:-$(mktemp -d /tmp/touchshell-clean-XXXXXX)}
 [ "$(id -u)" = 0 ] || { echo "$0: needs root (it chroots into the clean system)" >&2; exit 2; }
 command -v mmdebstrap > /dev/null || apt-get install -y -qq mmdebstrap > /dev/null
-sources=()
-for f in /etc/apt/sources.list /etc/apt/sources.list.d/*.list /etc/apt/sources.list.d/*.sources; do
-  [ -f "$f" ] && grep -qE '^[[:space:]]*(deb |URIs:)' "$f" && sources+=("$f")
-done
+. "$(dirname "$(readlink -f "${BASH_SOURCE[0]}")")/../../toolchain/apt-lists.sh"
+mapfile -t sources < <(host_apt_sources)
 root="$work/root"
 start=$(date +%s)
 echo "clean_install: a minimal bookworm in $root"
