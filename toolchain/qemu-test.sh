@@ -92,18 +92,17 @@ if [ -n "$only" ]; then
   while read -r name; do wanted[$name]=1; done < <(ctest --test-dir "$build" -N -R "$only" | sed -n 's/^ *Test *#[0-9]*: //p')
   echo "qemu-test: --only '$only' names ${#wanted[@]} tests"
 fi
-selected=()
+selected=() selected_names=()
 for name in "${names[@]}"; do
   [ -z "${left_out[$name]:-}" ] || continue
   [ -z "$only" ] || [ -n "${wanted[$name]:-}" ] || continue
   selected+=("${number[$name]}")
+  selected_names+=("$name")
 done
 excluded=${#left_out[@]}
 echo "qemu-test: running ${#selected[@]}, leaving out $excluded"
 if $list_only; then
-  for n in "${selected[@]}"; do
-    for name in "${names[@]}"; do [ "${number[$name]}" = "$n" ] && echo "    $name"; done
-  done
+  printf '    %s\n' "${selected_names[@]}"
   exit 0
 fi
 [ ${#selected[@]} -gt 0 ] || { echo "qemu-test: nothing to run" >&2; exit 1; }
