@@ -50,8 +50,9 @@ spdlog::logger& logger() {
   return l;
 }
 
-// How long systemd's watchdog waits while the main loop restarts training (a new
-// calibration, another shell): 5.5 s on the sim board here, and a web task waits 60 s for it.
+// How long systemd's watchdog waits while the main loop loads a calibration (decide()) or
+// enters its state (enter()): after a recalibration, on another shell, on a calibration
+// made active from the panel. 2 s and 3.6 s on the sim board here; a web task waits 60 s.
 constexpr std::chrono::seconds kLongStepWatchdog{60};
 
 sigset_t stop_signals() {
@@ -381,7 +382,6 @@ class Daemon final : public web::Appliance {
       if (auto known = board_with_shell(board_, name); !known) throw web::ApiError{422, known.error().message, "name"};
       if (name != shell()) {
         logger().info("shell '{}' mounted from the panel (was '{}'); training restarts on its calibration, if it has one", name, shell());
-        WatchdogStretch stretch(systemd_, kLongStepWatchdog);
         stop_training();
         {
           std::lock_guard lock(pictures_mutex_);
@@ -482,7 +482,6 @@ class Daemon final : public web::Appliance {
       if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
       const Status s = id ? store_->activate_calibration(*id) : store_->roll_back(shell_);
       if (!s) throw web::ApiError{409, s.error().message};
-      WatchdogStretch stretch(systemd_, kLongStepWatchdog);
       auto [decision, loaded] = decide(false);
       const int64_t active = loaded ? loaded->id : 0;
       if (!training_ || !calibration_ || calibration_->id != active) {
@@ -577,6 +576,7 @@ class Daemon final : public web::Appliance {
   // without a calibration (mounted from the panel, or after a failed calibration) waits for
   // the instructor to start one.
   std::pair<BootDecision, Result<LoadedCalibration>> decide(bool booting) {
+    WatchdogStretch stretch(systemd_, kLongStepWatchdog);  // the table is loaded and checked
     auto active = store_->active_calibration(shell_);
     auto loaded = load_active_calibration(*store_, board_, shell_);
     const bool has_active = active && *active;
@@ -681,6 +681,7 @@ class Daemon final : public web::Appliance {
 
   // Enters the state boot decided (or the calibration ended in).
   bool enter() {
+    WatchdogStretch stretch(systemd_, kLongStepWatchdog);  // the devices open, the head is fitted, training starts
     entered_ = true;
     degraded_.clear();
     if (!board_devices_) {
@@ -1018,7 +1019,6 @@ int Daemon::run() {
     if (calibrating_.valid() && calibrating_.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
       const Status done = calibrating_.get();
       if (!done) report_error(done.error().message);
-      WatchdogStretch stretch(systemd_, kLongStepWatchdog);
       // Passed: the new calibration is active. Failed: the old one still is (if any), and
       // training resumes on it.
       std::tie(decision_, calibration_) = decide(false);

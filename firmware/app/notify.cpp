@@ -34,17 +34,18 @@ void SystemdNotifier::send(const std::string& message) {
   if (r < 0) log::category("daemon").warn("sd_notify({}) failed: error {}", message, -r);
 }
 
-void SystemdNotifier::ready(const std::string& status) { send("READY=1\nSTATUS=" + status); }
+void SystemdNotifier::ready(const std::string& status) {
+  send("READY=1\nSTATUS=" + status);
+  ready_ = true;
+}
 void SystemdNotifier::status(const std::string& status) { send("STATUS=" + status); }
 void SystemdNotifier::watchdog() { send("WATCHDOG=1"); }
 void SystemdNotifier::stopping() { send("STOPPING=1\nSTATUS=stopping"); }
-void SystemdNotifier::stretch_watchdog(std::chrono::seconds up_to) {
-  if (!ping_interval_) return;
+bool SystemdNotifier::stretch_watchdog(std::chrono::seconds up_to) {
+  if (!ping_interval_ || !ready_) return false;
   send(fmt::format("WATCHDOG=1\nWATCHDOG_USEC={}", std::chrono::duration_cast<std::chrono::microseconds>(up_to).count()));
+  return true;
 }
-void SystemdNotifier::restore_watchdog() {
-  if (!ping_interval_) return;
-  send(fmt::format("WATCHDOG_USEC={}\nWATCHDOG=1", watchdog_usec_));
-}
+void SystemdNotifier::restore_watchdog() { send(fmt::format("WATCHDOG_USEC={}\nWATCHDOG=1", watchdog_usec_)); }
 
 }  // namespace touchshell::app

@@ -138,8 +138,8 @@ TEST(Systemd, PingIntervalIsHalfTheWatchdog) {
 }
 
 // A long step on the main loop (training restarting on a new calibration) stretches the
-// watchdog through sd_notify's WATCHDOG_USEC= and sets it back after; without a watchdog it
-// says nothing.
+// watchdog through sd_notify's WATCHDOG_USEC= and sets it back after; before READY or
+// without a watchdog it says nothing.
 TEST(Systemd, ALongStepStretchesTheWatchdogAndSetsItBack) {
   testing::TempDir dir;
   NotifySocket socket(dir / "notify");
@@ -153,6 +153,10 @@ TEST(Systemd, ALongStepStretchesTheWatchdogAndSetsItBack) {
   struct Unset {
     ~Unset() { unsetenv("NOTIFY_SOCKET"); }
   } unset;
+  { app::WatchdogStretch stretch(watched, std::chrono::seconds(60)); }
+  EXPECT_TRUE(socket.waiting().empty()) << "before READY the start timeout applies, not the watchdog";
+  watched.ready("training");
+  EXPECT_EQ(socket.waiting(), std::vector<std::string>{"READY=1\nSTATUS=training"});
   {
     app::WatchdogStretch stretch(watched, std::chrono::seconds(60));
     EXPECT_EQ(socket.waiting(), std::vector<std::string>{"WATCHDOG=1\nWATCHDOG_USEC=60000000"});
@@ -160,6 +164,8 @@ TEST(Systemd, ALongStepStretchesTheWatchdogAndSetsItBack) {
   EXPECT_EQ(socket.waiting(), std::vector<std::string>{"WATCHDOG_USEC=400000\nWATCHDOG=1"});
   ASSERT_TRUE(unwatched.enabled());
   EXPECT_FALSE(unwatched.ping_interval());
+  unwatched.ready("training");
+  EXPECT_EQ(socket.waiting(), std::vector<std::string>{"READY=1\nSTATUS=training"});
   { app::WatchdogStretch stretch(unwatched, std::chrono::seconds(60)); }
   EXPECT_TRUE(socket.waiting().empty()) << "no watchdog, nothing to stretch";
 }

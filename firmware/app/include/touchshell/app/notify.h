@@ -25,14 +25,17 @@ class SystemdNotifier {
   void status(const std::string& status);
   void watchdog();
   void stopping();
-  // A ping, and the watchdog's timeout set to `up_to` (sd_notify's WATCHDOG_USEC=); then back
-  // to the unit's WatchdogSec, with a ping. Nothing without a watchdog.
-  void stretch_watchdog(std::chrono::seconds up_to);
+  // A ping, and the watchdog's timeout set to `up_to` (sd_notify's WATCHDOG_USEC=). False,
+  // sending nothing, without a watchdog or before READY (systemd's start timeout applies
+  // then, not the watchdog).
+  bool stretch_watchdog(std::chrono::seconds up_to);
+  // Back to the unit's WatchdogSec, with a ping.
   void restore_watchdog();
 
  private:
   void send(const std::string& message);
   bool enabled_ = false;
+  bool ready_ = false;
   uint64_t watchdog_usec_ = 0;
   std::optional<std::chrono::microseconds> ping_interval_;
 };
@@ -43,13 +46,16 @@ class SystemdNotifier {
 // hangs past that is still killed and restarted.
 class WatchdogStretch {
  public:
-  WatchdogStretch(SystemdNotifier& notifier, std::chrono::seconds up_to) : notifier_(notifier) { notifier_.stretch_watchdog(up_to); }
-  ~WatchdogStretch() { notifier_.restore_watchdog(); }
+  WatchdogStretch(SystemdNotifier& notifier, std::chrono::seconds up_to) : notifier_(notifier), stretched_(notifier.stretch_watchdog(up_to)) {}
+  ~WatchdogStretch() {
+    if (stretched_) notifier_.restore_watchdog();
+  }
   WatchdogStretch(const WatchdogStretch&) = delete;
   WatchdogStretch& operator=(const WatchdogStretch&) = delete;
 
  private:
   SystemdNotifier& notifier_;
+  bool stretched_;
 };
 
 // Half of a watchdog timeout in microseconds, at least 1 ms. Pure.
