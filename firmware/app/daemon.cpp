@@ -854,8 +854,7 @@ class Daemon final : public web::Appliance {
   // Publishing first let a reader see the end with no run_id yet.
   void finish_accuracy_test() {
     if (training_) training_->show_target(std::nullopt);
-    nlohmann::json finished = accuracy_snapshot();
-    finished["running"] = false;
+    nlohmann::json finished = accuracy_snapshot();  // not running: the test is done (or stopped)
     const nlohmann::json run{{"results", finished["results"]}, {"summary", finished["summary"]}, {"stopped_early", finished["done"] != finished["total"]}};
     auto id = store_->add_accuracy_run(calibration_ ? std::optional<int64_t>(calibration_->id) : std::nullopt, accuracy_started_, run);
     if (!id) {
