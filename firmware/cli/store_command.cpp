@@ -64,14 +64,13 @@ int store_check(const std::string& dir) {
 }
 
 // Calibration commits and session writes, over and over, until killed. Says "writing" on
-// standard output once the store is open.
+// standard error once the store is open.
 int store_stress(const std::string& dir, uint64_t seed, int rounds) {
   auto store = store::Store::open(dir);
   if (!store) return fail(store.error().message);
   // The power-loss test counts its random delay from here, so that a slow start on a loaded
   // machine does not move the kills before the first write.
-  fmt::print("writing\n");
-  std::fflush(stdout);
+  fmt::print(stderr, "store stress: writing\n");
   std::mt19937_64 rng(seed);
   for (int round = 0; rounds <= 0 || round < rounds; ++round) {
     // A "lookup table" of 64-512 KB, a candidate, then the switch.

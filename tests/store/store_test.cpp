@@ -3,13 +3,9 @@
 // with SIGKILL at 50 random points, the store whole and consistent every time.
 #include "touchshell/store/store.h"
 
-#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sqlite3.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <fstream>
@@ -17,8 +13,6 @@
 #include <thread>
 
 #include "test_support.h"
-
-extern char** environ;
 
 namespace touchshell::store {
 namespace {
@@ -118,30 +112,6 @@ TEST(Store, SessionsEventsSettingsAndAccuracyRuns) {
   EXPECT_EQ(**again->setting("sense.min_confidence"), 0.85);
 }
 
-// The stress writer, started; returns once it says it is writing (or has ended), so that the
-// kill's random delay counts from its first write, however slowly a loaded machine started it.
-pid_t spawn_stress(const std::filesystem::path& dir, uint64_t seed) {
-  const std::string tool = TOUCHSHELL_TOOL_PATH, store = "store", stress = "stress", d = "--dir", path = dir.string(), s = "--seed", value = std::to_string(seed);
-  std::vector<char*> argv = {const_cast<char*>(tool.c_str()), const_cast<char*>(store.c_str()), const_cast<char*>(stress.c_str()), const_cast<char*>(d.c_str()),
-                             const_cast<char*>(path.c_str()), const_cast<char*>(s.c_str()), const_cast<char*>(value.c_str()), nullptr};
-  int out[2];
-  EXPECT_EQ(pipe2(out, O_CLOEXEC), 0);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_adddup2(&actions, out[1], 1);
-  pid_t pid = -1;
-  EXPECT_EQ(posix_spawn(&pid, tool.c_str(), &actions, nullptr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&actions);
-  close(out[1]);
-  std::string said;
-  char buffer[64];
-  for (ssize_t n; said.find('\n') == std::string::npos && (n = read(out[0], buffer, sizeof buffer)) > 0;) said.append(buffer, static_cast<size_t>(n));
-  close(out[0]);
-  EXPECT_EQ(said, "writing\n") << "the stress writer did not start";
-  return pid;
-}
-
 TEST(StorePowerLoss, KilledAtFiftyRandomPointsTheStoreOpensWholeWithOneActiveCalibrationPerShell) {
   testing::TempDir dir;
   {
@@ -155,13 +125,16 @@ TEST(StorePowerLoss, KilledAtFiftyRandomPointsTheStoreOpensWholeWithOneActiveCal
   std::mt19937 rng(2026);
   std::uniform_int_distribution<int> after_ms(20, 400);
   int64_t calibrations_before = 0;
+  testing::TempDir logs;
   for (int k = 0; k < 50; ++k) {
-    const pid_t pid = spawn_stress(dir.path(), static_cast<uint64_t>(k) + 1);
+    // The random delay counts from the writer's "writing", so that a slow start on a loaded
+    // machine does not move a kill before its first write.
+    testing::BackgroundProgram writer({TOUCHSHELL_TOOL_PATH, "store", "stress", "--dir", dir.path().string(), "--seed", std::to_string(k + 1)},
+                                      logs / "stress.log");
+    ASSERT_TRUE(writer.wait_for_log("store stress: writing", std::chrono::minutes(1))) << writer.log();
     std::this_thread::sleep_for(std::chrono::milliseconds(after_ms(rng)));
-    ASSERT_EQ(kill(pid, SIGKILL), 0);
-    int status = 0;
-    ASSERT_EQ(waitpid(pid, &status, 0), pid);
-    ASSERT_TRUE(WIFSIGNALED(status)) << "the writer ended by itself, before it was killed";
+    ASSERT_TRUE(writer.signal(SIGKILL));
+    ASSERT_EQ(writer.wait_exit(std::chrono::seconds(10)), 128 + SIGKILL) << "the writer ended by itself, before it was killed: " << writer.log();
     auto s = Store::open(dir.path());
     ASSERT_TRUE(s) << "kill " << k << ": " << s.error().message;
     ASSERT_EQ(*(*s)->integrity_check(), "ok") << "kill " << k;
