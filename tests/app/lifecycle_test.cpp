@@ -16,12 +16,18 @@
 namespace touchshell {
 namespace {
 
-testing::ProgramResult run_daemon(const std::filesystem::path& state, double seconds, bool scenario, const std::string& env = "") {
+// touchshelld on the sim board with its state in `state`; `extra` adds options.
+std::vector<std::string> daemon_argv(const std::filesystem::path& state, bool scenario, const std::string& env, std::vector<std::string> extra = {}) {
   std::vector<std::string> argv = {TOUCHSHELLD_PATH, "--board", (testing::source_dir() / "board/sim").string(), "--state-dir", state.string(),
-                                   "--run-for", std::to_string(seconds), "--web-port", "0"};
+                                   "--web-port", "0"};
+  argv.insert(argv.end(), extra.begin(), extra.end());
   if (scenario) argv.insert(argv.end(), {"--scenario", (testing::source_dir() / "board/sim/scenarios/drag-and-spread.json").string()});
   if (!env.empty()) argv.insert(argv.begin(), {"/usr/bin/env", env});
-  return testing::run_program(argv);
+  return argv;
+}
+
+testing::ProgramResult run_daemon(const std::filesystem::path& state, double seconds, bool scenario, const std::string& env = "") {
+  return testing::run_program(daemon_argv(state, scenario, env, {"--run-for", std::to_string(seconds)}));
 }
 
 // The daemon until `milestone` is in its log and `linger` after, then stopped with SIGTERM as
@@ -29,12 +35,8 @@ testing::ProgramResult run_daemon(const std::filesystem::path& state, double sec
 // in 60, and the test should look at the same things either way.
 testing::ProgramResult run_daemon_until(const std::filesystem::path& state, const std::string& milestone, std::chrono::seconds linger, bool scenario,
                                         const std::string& env = "") {
-  std::vector<std::string> argv = {TOUCHSHELLD_PATH, "--board", (testing::source_dir() / "board/sim").string(), "--state-dir", state.string(),
-                                   "--web-port", "0"};
-  if (scenario) argv.insert(argv.end(), {"--scenario", (testing::source_dir() / "board/sim/scenarios/drag-and-spread.json").string()});
-  if (!env.empty()) argv.insert(argv.begin(), {"/usr/bin/env", env});
   static int runs = 0;
-  testing::BackgroundProgram daemon(argv, state.parent_path() / ("daemon-" + std::to_string(++runs) + ".log"));
+  testing::BackgroundProgram daemon(daemon_argv(state, scenario, env), state.parent_path() / ("daemon-" + std::to_string(++runs) + ".log"));
   const bool reached = daemon.wait_for_log(milestone, std::chrono::minutes(5));
   if (reached) std::this_thread::sleep_for(linger);
   daemon.signal(SIGTERM);
