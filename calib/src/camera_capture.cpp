@@ -1,5 +1,7 @@
 #include "touchshell/calib/camera_capture.h"
 
+#include "touchshell/core/log.h"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -33,6 +35,18 @@ struct JigGuard {
 
 }  // namespace
 
+ProfileLock::~ProfileLock() {
+  if (!locked_) return;
+  if (auto s = apply_camera_profiles(cameras_, configs_, restore_); !s) {
+    log::category("calib").error("putting the {} profile back: {}", to_string(restore_), s.error().message);
+  }
+}
+
+Status ProfileLock::lock(CameraMode mode) {
+  locked_ = true;  // a camera set before a failure is put back too
+  return apply_camera_profiles(cameras_, configs_, mode);
+}
+
 Result<std::vector<CameraObservations>> capture_checkerboard(std::span<CameraSource* const> cameras,
                                                              CheckerboardJig& jig,
                                                              const JigCaptureOptions& options,
@@ -44,6 +58,8 @@ Result<std::vector<CameraObservations>> capture_checkerboard(std::span<CameraSou
   for (auto* c : cameras) out.push_back({c->name(), c->size(), {}});
   const CheckerboardSpec spec = jig.spec();
   JigGuard guard{jig};
+  ProfileLock profiles(cameras, options.profiles, CameraMode::sensing);
+  if (auto s = profiles.lock(CameraMode::checkerboard); !s) return s.error();
   const int poses = jig.pose_count();
   for (int pose = 0; pose < poses; ++pose) {
     if (progress) progress({fmt::format("checkerboard pose {} of {}", pose + 1, poses), 100.0 * pose / poses});

@@ -58,11 +58,14 @@ Result<ScanCapture> capture_patterns(std::span<CameraSource* const> cameras, Pro
   if (cameras.empty()) return make_error("scan capture: no cameras");
   GpioRestore restore(lines);
   if (auto s = set_ir_mode(lines, false); !s) return s.error();
+  ProfileLock profiles(cameras, options.profiles, CameraMode::sensing);
+  if (auto s = profiles.lock(CameraMode::scan); !s) return s.error();
 
   const ImageSize size = projector.size();
   const cv::Mat black(size.height, size.width, CV_8UC1, cv::Scalar(0));
   const cv::Mat white(size.height, size.width, CV_8UC1, cv::Scalar(255));
   ScanCapture out;
+  out.frames_per_pattern = options.frames_per_pattern;
 
   // Measure the display latency once: black until the picture is still, then white, and
   // count camera 0's frames until it brightens.
@@ -98,6 +101,7 @@ Result<ScanCapture> capture_patterns(std::span<CameraSource* const> cameras, Pro
     }
     if (auto s = projector.show(patterns[p].image); !s) return s.error();
     std::vector<cv::Mat> images;
+    std::vector<Nanoseconds> stamps;
     for (size_t c = 0; c < cameras.size(); ++c) {
       // Frames until the change, counted from camera 0's clock; other cameras skip as many.
       for (int k = 0; k < out.latency_frames; ++k) {
@@ -105,15 +109,17 @@ Result<ScanCapture> capture_patterns(std::span<CameraSource* const> cameras, Pro
       }
       cv::Mat sum = cv::Mat::zeros(cameras[c]->size().height, cameras[c]->size().width, CV_32F);
       for (int k = 0; k < options.frames_per_pattern; ++k) {
-        auto image = grab(*cameras[c]);
-        if (!image) return image.error();
-        cv::accumulate(*image, sum);
+        auto frame = cameras[c]->next_frame();
+        if (!frame) return frame.error();
+        if (k == 0) stamps.push_back(frame->timestamp);
+        cv::accumulate(frame->image, sum);
       }
       cv::Mat average;
       sum.convertTo(average, CV_8U, 1.0 / options.frames_per_pattern);
       images.push_back(average);
     }
     out.images[patterns[p].name] = std::move(images);
+    out.timestamps[patterns[p].name] = std::move(stamps);
   }
   if (auto s = projector.show(black); !s) return s.error();
   if (progress) progress({"patterns captured", 100});

@@ -27,6 +27,13 @@ void add_board_commands(CLI::App& app, int& result) {
     for (const auto& c : b.cameras) {
       fmt::print("  camera {}: {} {} {}x{} @ {} fps\n", c.name, to_string(c.backend),
                  c.device.empty() ? "-" : c.device, c.resolution.width, c.resolution.height, c.fps);
+      for (CameraMode mode : {CameraMode::sensing, CameraMode::scan, CameraMode::checkerboard}) {
+        const auto& profile = c.controls.of(mode);
+        fmt::print("    {}: {}\n", to_string(mode),
+                   profile ? fmt::format("exposure {:g} us, gain {}, auto off", profile->exposure_us,
+                                         profile->gain ? fmt::format("{:g}", *profile->gain) : std::string("as it is"))
+                           : std::string("as the camera has it (no profile)"));
+      }
     }
     for (const auto& p : b.projectors) {
       fmt::print("  projector {}: {} {}x{} @ {} Hz\n", p.name, to_string(p.backend),

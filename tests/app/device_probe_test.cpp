@@ -12,8 +12,8 @@ namespace {
 Board real_board() {
   Board b;
   b.name = "bench";
-  b.cameras = {{"cam0", CameraBackend::v4l2, "/dev/video0", {640, 480}, 60},
-               {"cam1", CameraBackend::v4l2, "/dev/video2", {640, 480}, 60}};
+  b.cameras = {{"cam0", CameraBackend::v4l2, "/dev/video0", {640, 480}, 60, {}},
+               {"cam1", CameraBackend::v4l2, "/dev/video2", {640, 480}, 60, {}}};
   b.projectors = {{"proj0", ProjectorBackend::kms, "/dev/dri/card0", "HDMI-A-1", {1920, 1080}, 60}};
   b.gpio = {{"status_led", "gpiochip0", 17, false}, {"recalibrate_button", "/dev/gpiochip1", 3, true}};
   return b;
@@ -47,7 +47,7 @@ TEST(ProbeDevices, ReportsPresentAndMissingNodes) {
 
 TEST(ProbeDevices, AReplayCameraNeedsItsRecordingAndAnOffscreenProjectorNothing) {
   Board b;
-  b.cameras = {{"cam0", CameraBackend::replay, "/rec/cam0", {640, 480}, 60}, {"cam1", CameraBackend::replay, "/rec/cam1", {640, 480}, 60}};
+  b.cameras = {{"cam0", CameraBackend::replay, "/rec/cam0", {640, 480}, 60, {}}, {"cam1", CameraBackend::replay, "/rec/cam1", {640, 480}, 60, {}}};
   b.projectors = {{"proj0", ProjectorBackend::offscreen, "", "", {1920, 1080}, 60}};
   const auto probes = probe_devices(b, [](const auto& p) { return p == "/rec/cam0/frames.csv"; });
   EXPECT_EQ(find(probes, "cam0").status, ProbeStatus::available);
@@ -58,7 +58,7 @@ TEST(ProbeDevices, AReplayCameraNeedsItsRecordingAndAnOffscreenProjectorNothing)
 
 TEST(ProbeDevices, SimDevicesAreTheSimulatedRig) {
   Board b;
-  b.cameras = {{"cam0", CameraBackend::sim, "", {640, 480}, 60}};
+  b.cameras = {{"cam0", CameraBackend::sim, "", {640, 480}, 60, {}}};
   b.projectors = {{"proj0", ProjectorBackend::sim, "", "", {1920, 1080}, 60}};
   b.gpio = {{"status_led", "sim", 7, false}};
   const auto probes = probe_devices(b, [](const auto&) { return false; });

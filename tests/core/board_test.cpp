@@ -182,6 +182,32 @@ TEST(LoadBoard, UnknownFieldSuggestsTheClosestKnownOne) {
   expect_problem(load_copy(dir, doc), "cameras[0].fsp: unknown field (did you mean 'fps'?)");
 }
 
+// Each camera's fixed exposure and gain per mode; a control the format does not know is an
+// error naming it, as is an exposure out of range.
+TEST(LoadBoard, CameraControlProfilesPerMode) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["cameras"][1]["controls"] = {{"sensing", {{"exposure_us", 4000}}}, {"scan", {{"exposure_us", 12000}, {"gain", 2}}}};
+  auto board = load_copy(dir, doc);
+  ASSERT_TRUE(board) << board.error().message;
+  const CameraProfiles& p = board->cameras[1].controls;
+  ASSERT_TRUE(p.sensing && p.scan);
+  EXPECT_FALSE(p.checkerboard);
+  EXPECT_DOUBLE_EQ(p.sensing->exposure_us, 4000);
+  EXPECT_FALSE(p.sensing->gain);
+  EXPECT_DOUBLE_EQ(p.of(CameraMode::scan)->exposure_us, 12000);
+  EXPECT_DOUBLE_EQ(*p.of(CameraMode::scan)->gain, 2);
+  EXPECT_FALSE(board->cameras[0].controls.sensing) << "a camera without profiles is left as it is";
+
+  doc["cameras"][1]["controls"]["scan"]["shutter_us"] = 100;
+  doc["cameras"][1]["controls"]["checkerboard"] = {{"exposure_us", -5}};
+  doc["cameras"][1]["controls"]["calibration"] = {{"exposure_us", 5}};
+  auto broken = load_copy(dir, doc);
+  expect_problem(broken, "cameras[1].controls.scan.shutter_us: unknown field");
+  expect_problem(broken, "cameras[1].controls.checkerboard.exposure_us: -5 is out of range");
+  expect_problem(broken, "cameras[1].controls.calibration: unknown field");
+}
+
 TEST(LoadBoard, DuplicateRoleAndFilterOfAMissingCamera) {
   TempDir dir;
   json doc = sim_board_json();

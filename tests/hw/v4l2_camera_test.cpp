@@ -236,6 +236,19 @@ TEST(V4l2Camera, NegotiatesTheBoardsSizeAndRateInTheBestFormatAndDeliversItsLuma
       << "an end-of-frame stamp moves back half a frame";
 }
 
+// A camera without an exposure control cannot have its exposure fixed: starting it with a
+// profile is an error naming the camera, the control and how to list what it has.
+TEST(V4l2Camera, AProfileOnACameraWithoutExposureControlIsAClearError) {
+  CameraUnderTest t;
+  auto pending = t.camera->set_controls({4000, std::nullopt});
+  ASSERT_TRUE(pending) << "not open yet: kept for when it opens";
+  const Status s = t.camera->start();
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("camera cam1 (/dev/video2): has no exposure control (V4L2_CID_EXPOSURE_ABSOLUTE)"), std::string::npos)
+      << s.error().message;
+  EXPECT_NE(s.error().message.find("--list-ctrls"), std::string::npos) << s.error().message;
+}
+
 TEST(V4l2Camera, RepeatsCallsThatASignalInterrupted) {
   CameraUnderTest t;
   t.device->interrupt_every = 2;

@@ -313,6 +313,32 @@ TEST(Rig, CheckerboardJigIsADeviceLikeAnyOther) {
   EXPECT_FALSE(jig.present(jig.pose_count()));
 }
 
+// A camera's controls change what it sees: half the exposure, half the light; twice the
+// gain, twice. The jig is a device the board has (DeviceSet::calibration_jig()).
+TEST(Rig, CameraControlsSetExposureAndGain) {
+  SteppedClock clock;
+  auto rig = make_rig(sim_board(), clock);
+  EXPECT_EQ(rig->calibration_jig(), &rig->checkerboard_jig());
+  set_ir_mode(*rig, false);
+  ASSERT_TRUE(rig->projector().show(cv::Mat(1080, 1920, CV_8UC1, cv::Scalar(160))));
+  clock.advance(1'000'000'000);
+  const double at_8ms = cv::mean(rig->render(0, clock.now(), 1))[0];
+  const double other = cv::mean(rig->render(1, clock.now(), 1))[0];
+  auto set = rig->camera(0).set_controls({4000, std::nullopt});
+  ASSERT_TRUE(set);
+  EXPECT_DOUBLE_EQ(set->exposure_us, 4000);
+  EXPECT_DOUBLE_EQ(*set->gain, 1.0) << "the board's sim gain, unchanged";
+  const double at_4ms = cv::mean(rig->render(0, clock.now(), 1))[0];
+  EXPECT_NEAR(at_4ms, at_8ms / 2, 0.05 * at_8ms);
+  ASSERT_TRUE(rig->camera(0).set_controls({4000, 2.0}));
+  EXPECT_NEAR(cv::mean(rig->render(0, clock.now(), 1))[0], at_8ms, 0.05 * at_8ms);
+  EXPECT_EQ(cv::mean(rig->render(1, clock.now(), 1))[0], other) << "camera 1 kept its own";
+  auto clamped = rig->camera(0).set_controls({5'000'000'000.0, 100.0});
+  ASSERT_TRUE(clamped);
+  EXPECT_DOUBLE_EQ(clamped->exposure_us, 1'000'000) << "the sim's range: at most 1000 ms";
+  EXPECT_DOUBLE_EQ(*clamped->gain, 64);
+}
+
 TEST(Rig, ProjectorRejectsAnImageOfTheWrongSize) {
   SteppedClock clock;
   auto rig = make_rig(sim_board(), clock);

@@ -315,6 +315,29 @@ void read_name(ObjectReader& r, std::string& name, const std::string& fallback,
   }
 }
 
+std::optional<CameraControls> read_controls(ObjectReader& profiles, std::string_view mode, Problems& problems) {
+  const json* value = profiles.member(mode, false, "a control profile");
+  if (value == nullptr) return std::nullopt;
+  ObjectReader r(*value, profiles.field(mode), problems);
+  if (!r.ok()) return std::nullopt;
+  CameraControls c;
+  c.exposure_us = r.number("exposure_us", std::nullopt, 1, 10'000'000, "the exposure in microseconds");
+  if (r.has("gain")) c.gain = r.number("gain", std::nullopt, 0, 1'000'000, "the analogue gain in the device's units");
+  return c;
+}
+
+CameraProfiles read_profiles(ObjectReader& camera, Problems& problems) {
+  CameraProfiles out;
+  const json* value = camera.member("controls", false, "the camera's control profiles");
+  if (value == nullptr) return out;
+  ObjectReader r(*value, camera.field("controls"), problems);
+  if (!r.ok()) return out;
+  out.sensing = read_controls(r, "sensing", problems);
+  out.scan = read_controls(r, "scan", problems);
+  out.checkerboard = read_controls(r, "checkerboard", problems);
+  return out;
+}
+
 std::vector<CameraConfig> read_cameras(ObjectReader& root, Problems& problems) {
   std::vector<CameraConfig> cameras;
   const json& list = root.array("cameras", true, "a list of cameras");
@@ -330,6 +353,7 @@ std::vector<CameraConfig> read_cameras(ObjectReader& root, Problems& problems) {
                           "a device: /dev/videoN, a libcamera id or a replay folder");
       c.resolution = r.size("resolution", "pixels");
       c.fps = r.number("fps", std::nullopt, 1, 1000, "frames per second");
+      c.controls = read_profiles(r, problems);
     }
     cameras.push_back(std::move(c));
   }
@@ -511,6 +535,7 @@ SimConfig read_sim(const json& value, const Board& board, const std::filesystem:
   ObjectReader r(value, "sim", problems);
   if (!r.ok()) return sim;
   sim.seed = static_cast<uint64_t>(r.integer("seed", 1, 0, 2147483647, "random seed"));
+  sim.cameras_through_v4l2 = r.boolean("cameras_through_v4l2", false);
 
   if (const json* shell = r.member("shell", false, "the shell")) sim.shell = read_sim_shell(*shell, "sim.shell", base_dir, problems);
 
@@ -603,6 +628,24 @@ SimConfig read_sim(const json& value, const Board& board, const std::filesystem:
 }  // namespace
 
 const char* to_string(CameraBackend backend) { return name_of(backend, kCameraBackends); }
+
+const char* to_string(CameraMode mode) {
+  switch (mode) {
+    case CameraMode::sensing: return "sensing";
+    case CameraMode::scan: return "scan";
+    case CameraMode::checkerboard: return "checkerboard";
+  }
+  return "?";
+}
+
+const std::optional<CameraControls>& CameraProfiles::of(CameraMode mode) const {
+  switch (mode) {
+    case CameraMode::scan: return scan;
+    case CameraMode::checkerboard: return checkerboard;
+    case CameraMode::sensing: break;
+  }
+  return sensing;
+}
 const char* to_string(ProjectorBackend backend) { return name_of(backend, kProjectorBackends); }
 const char* to_string(AudioBackend backend) { return name_of(backend, kAudioBackends); }
 const char* to_string(ShellKind kind) { return name_of(kind, kShellKinds); }

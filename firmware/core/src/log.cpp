@@ -21,6 +21,7 @@ constexpr std::string_view kCategories[] = {
     "board",    // board files
     "daemon",   // touchshelld life cycle
     "cli",      // the touchshell tool
+    "devices",  // the device interfaces: camera control profiles
     "hw",       // real device backends (devices as a set)
     "v4l2",     // V4L2 capture
     "gpio",     // libgpiod lines

@@ -198,6 +198,12 @@ Status V4l2Camera::stream() {
       return make_error(fmt::format("{}: queueing buffer {}: {}", where, i, errno_text(error)));
     }
   }
+  if (controls_) {
+    if (auto applied = apply_controls(); !applied) {
+      close_device();
+      return applied.error();
+    }
+  }
   int type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   if (call(VIDIOC_STREAMON, &type) != 0) {
     const int error = errno;
@@ -209,6 +215,85 @@ Status V4l2Camera::stream() {
   logger().info("{}: {} {}x{} at {:g} fps, {} buffers", where, fourcc_name(format_.fourcc), format_.size.width,
                 format_.size.height, fps_, buffers_.size());
   return {};
+}
+
+Result<CameraControls> V4l2Camera::set_controls(const CameraControls& controls) {
+  const std::optional<CameraControls> before = controls_;
+  controls_ = controls;
+  if (!open_) return controls;  // set when it opens
+  auto applied = apply_controls();
+  if (!applied) controls_ = before;  // the camera was left as it was
+  return applied;
+}
+
+Result<CameraControls> V4l2Camera::apply_controls() {
+  const std::string where = fmt::format("camera {} ({})", options_.name, options_.device);
+  const auto has = [&](uint32_t id) {
+    v4l2_queryctrl query{};
+    query.id = id;
+    return call(VIDIOC_QUERYCTRL, &query) == 0 && !(query.flags & V4L2_CTRL_FLAG_DISABLED);
+  };
+  std::vector<v4l2_ext_control> set;
+  const auto add = [&](uint32_t id, int32_t value) {
+    v4l2_ext_control c{};
+    c.id = id;
+    c.value = value;
+    set.push_back(c);
+  };
+  // The auto modes first: a driver refuses a manual exposure while auto exposure is on.
+  if (has(V4L2_CID_EXPOSURE_AUTO)) add(V4L2_CID_EXPOSURE_AUTO, V4L2_EXPOSURE_MANUAL);
+  if (has(V4L2_CID_AUTOGAIN)) add(V4L2_CID_AUTOGAIN, 0);
+  if (has(V4L2_CID_AUTO_WHITE_BALANCE)) add(V4L2_CID_AUTO_WHITE_BALANCE, 0);
+  if (!has(V4L2_CID_EXPOSURE_ABSOLUTE)) {
+    return make_error(fmt::format("{}: has no exposure control (V4L2_CID_EXPOSURE_ABSOLUTE), so its exposure cannot be fixed; "
+                                  "'v4l2-ctl -d {} --list-ctrls' lists what it has",
+                                  where, options_.device));
+  }
+  const uint32_t exposure_id = V4L2_CID_EXPOSURE_ABSOLUTE;
+  add(exposure_id, static_cast<int32_t>(std::lround(controls_->exposure_us / 100.0)));
+  uint32_t gain_id = 0;
+  if (controls_->gain) {
+    gain_id = has(V4L2_CID_ANALOGUE_GAIN) ? V4L2_CID_ANALOGUE_GAIN : has(V4L2_CID_GAIN) ? V4L2_CID_GAIN : 0;
+    if (gain_id == 0) {
+      return make_error(fmt::format("{}: has no gain control (V4L2_CID_ANALOGUE_GAIN or V4L2_CID_GAIN); remove 'gain' from its "
+                                    "controls in the board",
+                                    where));
+    }
+    add(gain_id, static_cast<int32_t>(std::lround(*controls_->gain)));
+  }
+  v4l2_ext_controls request{};
+  request.which = V4L2_CTRL_WHICH_CUR_VAL;
+  request.count = static_cast<uint32_t>(set.size());
+  request.controls = set.data();
+  if (call(VIDIOC_S_EXT_CTRLS, &request) != 0) {
+    const int error = errno;
+    const uint32_t at = request.error_idx < set.size() ? set[request.error_idx].id : 0;
+    return make_error(fmt::format("{}: setting its controls failed at control 0x{:x}: {}", where, at, errno_text(error)));
+  }
+  // What the driver really set: it clamps and rounds to its own steps.
+  std::vector<v4l2_ext_control> read(1);
+  read[0].id = exposure_id;
+  if (gain_id != 0) {
+    read.emplace_back();
+    read.back().id = gain_id;
+  }
+  v4l2_ext_controls back{};
+  back.which = V4L2_CTRL_WHICH_CUR_VAL;
+  back.count = static_cast<uint32_t>(read.size());
+  back.controls = read.data();
+  if (call(VIDIOC_G_EXT_CTRLS, &back) != 0) {
+    return make_error(fmt::format("{}: reading its controls back failed: {}", where, errno_text(errno)));
+  }
+  CameraControls applied;
+  const int32_t exposure = read[0].value;  // copies: the fields are packed
+  applied.exposure_us = exposure * 100.0;
+  if (gain_id != 0) {
+    const int32_t gain = read[1].value;
+    applied.gain = gain;
+  }
+  logger().info("{}: auto modes off, exposure {:g} us (asked {:g}), gain {}", where, applied.exposure_us, controls_->exposure_us,
+                applied.gain ? fmt::format("{:g} (asked {:g})", *applied.gain, *controls_->gain) : std::string("as it was"));
+  return applied;
 }
 
 void V4l2Camera::close_device() {

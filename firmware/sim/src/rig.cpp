@@ -121,6 +121,7 @@ class SimCamera final : public CameraSource {
   Status start() override;
   void stop() override { started_ = false; }
   Result<Frame> next_frame() override;
+  Result<CameraControls> set_controls(const CameraControls& controls) override;
 
  private:
   RigImpl& rig_;
@@ -233,6 +234,9 @@ class RigImpl final : public Rig, public Truth {
 
   // For the devices.
   Status accept_image(const cv::Mat& image);
+  // A camera's exposure and gain from now on (clamped to what the board's sim cameras
+  // accept); returns what was set.
+  CameraControls set_camera_controls(size_t index, const CameraControls& controls);
   Nanoseconds projector_period() const { return period_of(board_.projectors[0].refresh_hz); }
 
  private:
@@ -264,6 +268,12 @@ class RigImpl final : public Rig, public Truth {
   ProjectorTruth projector_truth_;
   Eigen::Vector3d projector_center_rig_;
   std::vector<CameraView> views_;
+  // Each camera's exposure (ms) and gain now: the sim section's at start, then what the
+  // camera's controls set (a capture thread renders while another sets them).
+  struct LiveControls {
+    std::atomic<double> exposure_ms{8.0}, gain{1.0};
+  };
+  std::deque<LiveControls> controls_;
   std::vector<std::unique_ptr<SimCamera>> cameras_;
   std::unique_ptr<SimProjector> projector_;
   std::map<std::string, std::unique_ptr<SimGpio>, std::less<>> gpio_;
@@ -307,6 +317,16 @@ Result<Frame> SimCamera::next_frame() {
   frame.timestamp = t;
   frame.image = rig_.render(index_, t, frame.sequence);
   return frame;
+}
+
+Result<CameraControls> SimCamera::set_controls(const CameraControls& controls) { return rig_.set_camera_controls(index_, controls); }
+
+CameraControls RigImpl::set_camera_controls(size_t index, const CameraControls& controls) {
+  // The sim section's ranges (board/README.md): exposure 0.01-1000 ms, gain 0.01-64.
+  LiveControls& c = controls_.at(index);
+  c.exposure_ms = std::clamp(controls.exposure_us / 1000.0, 0.01, 1000.0);
+  if (controls.gain) c.gain = std::clamp(*controls.gain, 0.01, 64.0);
+  return {c.exposure_ms.load() * 1000.0, c.gain.load()};
 }
 
 Status SimProjector::show(const cv::Mat& image) {
@@ -612,6 +632,9 @@ Status RigImpl::build() {
     views_[i].truth = camera_truths_[i];
     views_[i].fps = board_.cameras[i].fps;
     views_[i].config = sim_.cameras[i];
+    controls_.emplace_back();
+    controls_.back().exposure_ms = sim_.cameras[i].exposure_ms;
+    controls_.back().gain = sim_.cameras[i].gain;
     build_camera_view(views_[i]);
     cameras_.push_back(std::make_unique<SimCamera>(*this, i, board_.cameras[i].name,
                                                    board_.cameras[i].resolution, board_.cameras[i].fps));
@@ -780,7 +803,7 @@ cv::Mat RigImpl::render(size_t index, Nanoseconds t, uint64_t sequence) const {
     }
     for (const auto& a : actors) add_actor(view, a, on, signal);
   }
-  const double exposure = view.config.exposure_ms / kReferenceExposureMs * view.config.gain;
+  const double exposure = controls_[index].exposure_ms.load() / kReferenceExposureMs * controls_[index].gain.load();
   if (exposure != 1.0) signal *= exposure;
 
   // Read and shot noise from a generator seeded by (seed, camera, sequence): frames differ

@@ -20,13 +20,21 @@ struct ScanCaptureOptions {
   // The latency is the number of frames until camera 0's mean brightness rises by this many
   // DN after the projector goes from black to white.
   double change_dn = 8;
+  // The board's cameras: their scan profile is locked before the latency is measured (so
+  // before the first pattern), the sensing one set back at the end, also on failure. Empty:
+  // the cameras are left as they are.
+  std::vector<CameraConfig> profiles;
   Status check() const;
 };
 
 struct ScanCapture {
   int latency_frames = 0;  // measured: frames from show() until the cameras see the change
+  int frames_per_pattern = 1;  // frames averaged into each image
   // images[pattern name][camera] : CV_8UC1
   std::map<std::string, std::vector<cv::Mat>> images;
+  // timestamps[pattern name][camera]: the capture time of the first frame averaged, on the
+  // cameras' clock (for a capture sent in from the field: were the frames in step?)
+  std::map<std::string, std::vector<Nanoseconds>> timestamps;
 };
 
 // The cameras must be started. Switches every IR-pass filter out and every IR light off

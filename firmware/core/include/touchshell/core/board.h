@@ -27,12 +27,32 @@ const char* to_string(ProjectorBackend backend);
 const char* to_string(AudioBackend backend);
 const char* to_string(ShellKind kind);
 
+// A camera's fixed exposure and gain for one mode, every auto mode off: real cameras ship
+// with auto exposure, gain and white balance, which wreck structured-light decoding and
+// background subtraction (DESIGN.md §6: never on auto).
+struct CameraControls {
+  double exposure_us = 0;
+  // The sensor's analogue gain in the device's own units: a V4L2 driver's gain control (its
+  // range is the driver's), a multiplier on a sim camera. nullopt: left as it is.
+  std::optional<double> gain;
+};
+
+// The modes a camera runs in, each with its own profile; nullopt: the camera is left as the
+// device has it.
+enum class CameraMode { sensing, scan, checkerboard };
+const char* to_string(CameraMode mode);
+struct CameraProfiles {
+  std::optional<CameraControls> sensing, scan, checkerboard;
+  const std::optional<CameraControls>& of(CameraMode mode) const;
+};
+
 struct CameraConfig {
   std::string name;
   CameraBackend backend = CameraBackend::sim;
   std::string device;  // /dev/videoN, a libcamera id, or a replay folder; empty for sim
   ImageSize resolution;
   double fps = 60;
+  CameraProfiles controls;
 };
 
 struct ProjectorConfig {
@@ -147,6 +167,10 @@ struct SimConfig {
   SimMaterialConfig material;
   SimNoiseConfig noise;
   SimJigConfig jig;
+  // The sim cameras reached through the real V4L2 backend (firmware/hw's V4l2Camera) over
+  // user-space V4L2 devices: a board that takes the hardware's capture path in tests
+  // (board/sim-v4l2).
+  bool cameras_through_v4l2 = false;
 };
 
 // Touches out over OSC/UDP as TUIO (docs/sensing.md).

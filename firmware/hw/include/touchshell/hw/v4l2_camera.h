@@ -9,6 +9,7 @@
 // Threads: start(), next_frame() and stop() from the camera's capture thread.
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -66,6 +67,12 @@ class V4l2Camera final : public CameraSource {
   // reconnect_wait_slice, and a frame again once it is back (the sequence then jumps by the
   // frames missed).
   Result<Frame> next_frame() override;
+  // Auto exposure, auto gain and auto white balance off where the driver has them, then
+  // V4L2_CID_EXPOSURE_ABSOLUTE (100 us units) and, when asked, V4L2_CID_ANALOGUE_GAIN (else
+  // V4L2_CID_GAIN) in the driver's units, in one VIDIOC_S_EXT_CTRLS; read back with
+  // G_EXT_CTRLS and logged. Applied now when the camera is open (the read-back is
+  // returned), else when it opens (the values asked are returned); and after every reopen.
+  Result<CameraControls> set_controls(const CameraControls& controls) override;
 
   const FormatChoice& format() const { return format_; }
   int reconnects() const { return reconnects_; }
@@ -74,6 +81,7 @@ class V4l2Camera final : public CameraSource {
   Status open_device();  // fails when the node cannot be opened: not plugged in
   Status stream();       // on an open device: negotiate, map the buffers, stream on
   Status open_and_stream();
+  Result<CameraControls> apply_controls();  // on an open device
   void close_device();
   Result<std::vector<OfferedFormat>> enumerate();
   int call(unsigned long request, void* argument);
@@ -100,6 +108,7 @@ class V4l2Camera final : public CameraSource {
   uint64_t stream_sequence_base_ = 0;
   Nanoseconds last_timestamp_ = 0;
   int reconnects_ = 0;
+  std::optional<CameraControls> controls_;  // what set_controls() asked, kept for every open
 };
 
 }  // namespace touchshell::hw
