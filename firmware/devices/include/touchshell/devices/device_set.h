@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "touchshell/devices/camera_source.h"
+#include "touchshell/devices/checkerboard_jig.h"
 #include "touchshell/devices/clock.h"
 #include "touchshell/devices/gpio_line.h"
 #include "touchshell/devices/projector_output.h"
@@ -24,6 +25,9 @@ class DeviceSet {
   // Every line, in the board's order.
   virtual std::vector<GpioLine*> gpio_lines() = 0;
   virtual Clock& clock() = 0;
+  // The checkerboard jig of camera calibration when the board has one as a device (the
+  // simulated bench moves its board by itself); null where a person holds the board.
+  virtual CheckerboardJig* calibration_jig() { return nullptr; }
 };
 
 // The line with this role, or null when the board has none.

@@ -50,6 +50,7 @@ class Rig : public DeviceSet {
   virtual Status show_jig(std::optional<int> view) = 0;
   // The same, as the device interface calibration uses.
   virtual CheckerboardJig& checkerboard_jig() = 0;
+  CheckerboardJig* calibration_jig() override { return &checkerboard_jig(); }
 
   // The frame camera `index` captures at time t: what next_frame() returns, without waiting
   // (for tests and benchmarks). Deterministic in (seed, camera, sequence).
