@@ -40,9 +40,11 @@ touchshell_test(sim_tests
   SOURCES sim/rig_test.cpp sim/scenario_test.cpp sim/shells_test.cpp
   LIBS touchshell_sim touchshell_core opencv_calib3d opencv_imgproc)
 
+# OpenCV's structured_light (contrib): only as the comparison for the import of its captures.
+find_package(OpenCV 4.6 REQUIRED COMPONENTS structured_light)
 touchshell_test(calib_tests
-  SOURCES calib/camera_calibration_test.cpp calib/projector_calibration_test.cpp calib/lut_builder_test.cpp
-  LIBS touchshell_calib)
+  SOURCES calib/camera_calibration_test.cpp calib/projector_calibration_test.cpp calib/lut_builder_test.cpp calib/capture_files_test.cpp calib/scan_capture_test.cpp
+  LIBS touchshell_calib touchshell_sim opencv_structured_light)
 
 touchshell_test(sense_tests
   SOURCES sense/segmentation_test.cpp sense/fusion_test.cpp sense/tracking_test.cpp sense/pipeline_test.cpp
@@ -113,5 +115,5 @@ add_test(NAME Package.DebianPackage COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/package
 set_tests_properties(Package.DebianPackage PROPERTIES TIMEOUT 600)
 
 touchshell_test(hw_tests
-  SOURCES hw/backoff_test.cpp hw/retry_test.cpp hw/v4l2_format_test.cpp hw/v4l2_camera_test.cpp hw/replay_camera_test.cpp
+  SOURCES hw/backoff_test.cpp hw/retry_test.cpp hw/v4l2_format_test.cpp hw/v4l2_camera_test.cpp hw/user_space_v4l2_test.cpp hw/replay_camera_test.cpp
   LIBS touchshell_hw opencv_imgcodecs opencv_imgproc)

@@ -1,36 +1,21 @@
-// touchshell calibrate cameras, touchshell eval calibration
+// touchshell calibrate: the cameras, the scan (calibrate_scan.cpp), the projector and the
+// lookup table, on any board's devices, or from photographs and saved captures.
 #include <fmt/format.h>
 
-#include <chrono>
 #include <fstream>
-#include <opencv2/imgcodecs.hpp>
 #include <nlohmann/json.hpp>
 
+#include "board_devices.h"
+#include "calibrate_stages.h"
 #include "commands.h"
 #include "touchshell/calib/camera_capture.h"
 #include "touchshell/calib/camera_files.h"
 #include "touchshell/calib/calibration_stage2.h"
-#include "touchshell/calib/gray_code.h"
-#include "touchshell/calib/scan.h"
-#include "touchshell/calib/scan_capture.h"
-#include "touchshell/core/mesh_io.h"
 #include "touchshell/core/atomic_file.h"
 #include "touchshell/core/board.h"
-#include "touchshell/eval/calibration_eval.h"
-#include "touchshell/sim/rig.h"
 
 namespace touchshell::cli {
-namespace {
 
-struct CameraOptions {
-  std::string board;
-  std::string images;
-  std::string out;
-  std::vector<int> squares;
-  double square_mm = 0;
-};
-
-// Progress on the terminal: step, percent, elapsed.
 calib::ProgressFn terminal_progress() {
   const auto start = std::chrono::steady_clock::now();
   return [start](const calib::Progress& p) {
@@ -44,14 +29,6 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-// A sim board's rig with its cameras started, as the capture stages need it.
-Result<std::unique_ptr<sim::Rig>> started_sim_rig(const Board& board, Clock& clock) {
-  auto rig = sim::Rig::create(board, clock);
-  if (!rig) return rig.error();
-  if (auto s = start_cameras((*rig)->camera_sources()); !s) return s.error();
-  return rig;
-}
-
 int calibrate_cameras(const CameraOptions& o) {
   std::optional<Board> board;
   if (!o.board.empty()) {
@@ -62,36 +39,47 @@ int calibrate_cameras(const CameraOptions& o) {
     }
     board = std::move(*loaded);
   }
+  // Photographs: the person says which board they photographed. Live: the board's jig
+  // device says (the simulated bench; a hand-held board's live capture is not built yet).
   CheckerboardSpec spec;
-  if (board && board->sim) spec = {board->sim->jig.squares_x, board->sim->jig.squares_y, board->sim->jig.square_mm};
-  if (!o.squares.empty()) {
-    spec.squares_x = o.squares[0];
-    spec.squares_y = o.squares[1];
-  }
-  if (o.square_mm > 0) spec.square_mm = o.square_mm;
-  if (spec.squares_x < 3 || spec.squares_y < 3 || !(spec.square_mm > 0)) {
-    fmt::print(stderr, "calibrate cameras: say the checkerboard with --squares X,Y and --square-mm "
-                       "(a sim board's sim.jig gives them)\n");
-    return kExitUsage;
-  }
-
+  if (!o.squares.empty()) spec = {o.squares[0], o.squares[1], o.square_mm};
   const auto start = std::chrono::steady_clock::now();
   Result<std::vector<calib::CameraObservations>> observations = make_error("no input");
-  SteppedClock clock;
   if (!o.images.empty()) {
+    if (spec.squares_x < 3 || spec.squares_y < 3 || !(spec.square_mm > 0)) {
+      fmt::print(stderr, "calibrate cameras: say which checkerboard the photographs show with --squares X,Y and --square-mm\n");
+      return kExitUsage;
+    }
     observations = calib::load_checkerboard_images(o.images, spec,
                                                    board ? board->cameras[0].name : std::string("camera"),
                                                    terminal_progress());
-  } else if (board && board->sim) {
-    auto rig = started_sim_rig(*board, clock);
-    if (!rig) {
-      fmt::print(stderr, "{}\n", rig.error().message);
+  } else if (board) {
+    SteppedClock clock;  // a sim board's; real devices keep their own steady clock
+    auto devices = open_board_devices(*board, clock, ProjectorUse::none);
+    if (!devices) {
+      fmt::print(stderr, "{}\n", devices.error().message);
       return kExitFailure;
     }
-    observations = calib::capture_checkerboard((*rig)->camera_sources(), (*rig)->checkerboard_jig(), {}, terminal_progress());
+    CheckerboardJig* jig = devices->devices->calibration_jig();
+    if (jig == nullptr) {
+      fmt::print(stderr, "calibrate cameras: board {} has no checkerboard jig that moves by itself; photograph a "
+                         "checkerboard with every camera (DIR/<camera>/<view>.png, the same file name for the same pose) "
+                         "and give --images DIR --squares X,Y --square-mm S (docs/calibrating-a-rig.md)\n",
+                 board->name);
+      return kExitUsage;
+    }
+    spec = jig->spec();
+    const std::vector<CameraSource*> sources = devices->devices->camera_sources();
+    if (auto s = start_cameras(sources); !s) {
+      observations = s.error();
+    } else {
+      calib::JigCaptureOptions options;
+      options.profiles = board->cameras;  // the checkerboard's exposure during, the sensing one after
+      observations = calib::capture_checkerboard(sources, *jig, options, terminal_progress());
+    }
+    for (CameraSource* c : sources) c->stop();
   } else {
-    fmt::print(stderr, "calibrate cameras: give --images DIR; live capture needs a sim board here (the real "
-                       "camera backends are not built yet)\n");
+    fmt::print(stderr, "calibrate cameras: give --board (its jig) or --images DIR with --squares and --square-mm\n");
     return kExitUsage;
   }
   if (!observations) {
@@ -137,152 +125,12 @@ nlohmann::json read_json_or_empty(const std::filesystem::path& file) {
   }
 }
 
-// A stage run again replaces its own failures (they start with its names) and keeps the
-// others' in the report.
 std::vector<std::string> failures_of_other_stages(const nlohmann::json& report, std::initializer_list<std::string_view> stage) {
   std::vector<std::string> kept;
   for (const auto& f : report.value("failures", std::vector<std::string>{})) {
     if (std::none_of(stage.begin(), stage.end(), [&](std::string_view p) { return f.starts_with(p); })) kept.push_back(f);
   }
   return kept;
-}
-
-// `shell`: the board's shell profile to scan (its rig shell on a sim board); empty: the board's.
-int calibrate_scan(const std::string& board_path, const std::string& dir_name, const std::string& strategy, const std::string& shell) {
-  const std::filesystem::path dir(dir_name);
-  auto board = load_board(board_path);
-  if (board) board = board_with_shell(*board, shell.empty() ? board->shells.front().name : shell);
-  if (!board) {
-    fmt::print(stderr, "{}\n", board.error().message);
-    return kExitFailure;
-  }
-  if (!board->sim) {
-    fmt::print(stderr, "calibrate scan: live scanning needs a sim board here (the real camera and projector "
-                       "backends are not built yet)\n");
-    return kExitUsage;
-  }
-  auto cameras = calib::read_cameras_json(dir / "cameras.json");
-  if (!cameras) {
-    fmt::print(stderr, "{} (run 'touchshell calibrate cameras --out {}' first)\n", cameras.error().message, dir_name);
-    return kExitFailure;
-  }
-  SteppedClock clock;
-  auto rig = started_sim_rig(*board, clock);
-  if (!rig) {
-    fmt::print(stderr, "{}\n", rig.error().message);
-    return kExitFailure;
-  }
-  const std::vector<CameraSource*> sources = (*rig)->camera_sources();
-  if (cameras->size() != sources.size()) {
-    fmt::print(stderr, "{}: {} cameras calibrated, but the board has {}\n", dir_name, cameras->size(), sources.size());
-    return kExitFailure;
-  }
-  const bool gray = strategy == "gray";
-  const calib::GrayCodeOptions gray_options;
-  calib::CirclePatternOptions pattern_options;
-  pattern_options.projector = (*rig)->projector().size();
-  if (gray) pattern_options = calib::gray_code_grid((*rig)->projector().size(), gray_options);
-  const calib::CircleGrid grid(pattern_options);
-  const auto patterns = gray ? calib::gray_code_patterns((*rig)->projector().size()) : grid.patterns();
-
-  auto start = std::chrono::steady_clock::now();
-  auto capture = calib::capture_patterns(sources, (*rig)->projector(), (*rig)->gpio_lines(), patterns, {},
-                                         terminal_progress());
-  if (!capture) {
-    fmt::print(stderr, "{}\n", capture.error().message);
-    return kExitFailure;
-  }
-  const double capture_s = seconds_since(start);
-  start = std::chrono::steady_clock::now();
-  std::vector<calib::CameraDecoding> decodings;
-  for (size_t c = 0; c < sources.size(); ++c) {
-    std::map<std::string, cv::Mat> images;
-    for (const auto& [name, per_camera] : capture->images) images[name] = per_camera[c];
-    if (gray) {
-      auto decoded = calib::decode_gray_code((*rig)->projector().size(), images, gray_options);
-      if (!decoded) {
-        fmt::print(stderr, "{}\n", decoded.error().message);
-        return kExitFailure;
-      }
-      decodings.push_back(calib::gray_code_correspondences(grid, *decoded, gray_options));
-    } else {
-      auto decoded = calib::decode_circles(grid, images, {});
-      if (!decoded) {
-        fmt::print(stderr, "{}\n", decoded.error().message);
-        return kExitFailure;
-      }
-      decodings.push_back(std::move(*decoded));
-    }
-  }
-  const double decode_s = seconds_since(start);
-  start = std::chrono::steady_clock::now();
-  auto scan = calib::reconstruct_surface(grid, decodings, *cameras, {}, {});
-  const double surface_s = seconds_since(start);
-  nlohmann::json report = read_json_or_empty(dir / "report.json");
-  std::vector<std::string> failures = failures_of_other_stages(report, {"scan", "surface"});
-  if (!scan) {
-    failures.push_back(scan.error().message);
-  } else {
-    if (auto s = write_mesh(scan->surface.mesh, dir / "surface.ply", MeshFormat::ply_binary); !s) failures.push_back(s.error().message);
-    if (auto s = write_mesh(scan->surface.mesh, dir / "surface.obj", MeshFormat::obj); !s) failures.push_back(s.error().message);
-    nlohmann::json circles = nlohmann::json::array();
-    for (const auto& [id, p] : scan->points) {
-      const auto* c = grid.circle(id);
-      circles.push_back({{"id", id}, {"pro2", {c->centre.x, c->centre.y}}, {"gfx3_mm", {p.x(), p.y(), p.z()}}});
-    }
-    nlohmann::json shifts = nlohmann::json::array();
-    for (const auto& sh : grid.options().shifts) shifts.push_back({sh.x, sh.y});
-    const cv::Point2d origin = grid.circles().front().centre;
-    const nlohmann::json grid_json = {{"pitch_px", grid.options().pitch_px}, {"radius_px", grid.options().radius_px},
-                                      {"origin_px", {origin.x, origin.y}}, {"shifts", shifts}};
-    if (auto s = write_file_atomically(dir / "circles.json",
-                                       nlohmann::json{{"format", 1}, {"strategy", strategy}, {"grid", grid_json}, {"circles", circles}}.dump() + "\n");
-        !s) {
-      failures.push_back(s.error().message);
-    }
-    std::filesystem::create_directories(dir / "pictures");
-    for (size_t c = 0; c < sources.size(); ++c) {
-      cv::imwrite((dir / "pictures" / fmt::format("decoded_{}.png", sources[c]->name())).string(),
-                  calib::decoded_circles_picture(capture->images.at(gray ? "white" : "shift0_full")[c], decodings[c],
-                                                 scan->surface.reliable_ids));
-    }
-    cv::imwrite((dir / "pictures" / "surface.png").string(), calib::surface_picture(scan->surface.mesh, cameras->front()));
-    // Quality gates of the scan.
-    const int seen_twice_or_more = scan->circles_triangulated;
-    if (scan->circles_reliable < 200) {
-      failures.push_back(fmt::format("scan: only {} reliable circles (at least 200 are needed)", scan->circles_reliable));
-    }
-    if (scan->triangulation_rms_px > 0.5) {
-      failures.push_back(fmt::format("scan: triangulation RMS {:.2f} px is over 0.5 px", scan->triangulation_rms_px));
-    }
-    report["scan"] = {{"strategy", strategy},
-                      {"circles_projected", scan->circles_projected},
-                      {"circles_detected", scan->circles_detected},
-                      {"circles_triangulated", seen_twice_or_more},
-                      {"circles_reliable", scan->circles_reliable},
-                      {"triangulation_rms_px", scan->triangulation_rms_px},
-                      {"display_latency_frames", capture->latency_frames},
-                      {"images", patterns.size()},
-                      {"surface_vertices", scan->surface.mesh.positions.size()}};
-  }
-  report["failures"] = failures;
-  report["ok"] = failures.empty();
-  report["timings_s"]["scan_capture"] = capture_s;
-  report["timings_s"]["decode"] = decode_s;
-  report["timings_s"]["triangulation_and_surface"] = surface_s;
-  if (auto s = write_file_atomically(dir / "report.json", report.dump(2) + "\n"); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
-  if (scan) {
-    fmt::print("scan: {} circles projected, detected per camera {}, {} reliable, triangulation RMS {:.3f} px\n",
-               scan->circles_projected, nlohmann::json(scan->circles_detected).dump(), scan->circles_reliable,
-               scan->triangulation_rms_px);
-  }
-  for (const auto& f : failures) fmt::print(stderr, "failed: {}\n", f);
-  fmt::print("{}: surface.ply, surface.obj, circles.json, pictures/ and report.json ({})\n", dir_name,
-             failures.empty() ? "ok" : "FAILED");
-  return failures.empty() ? kExitOk : kExitFailure;
 }
 
 // Stage II on a folder with stage I's files: the projector, the lookup table, the gates.
@@ -334,9 +182,12 @@ int calibrate_lut(const std::string& board_path, const std::string& dir_name) {
   return failures.empty() ? kExitOk : kExitFailure;
 }
 
+namespace {
+
 // The one command: cameras (unless a folder of calibrated cameras is given), the scan, the
 // projector and the lookup table, stopping at the first stage that fails its gates.
-int calibrate_all(const std::string& board_path, const std::string& out, const std::string& cameras_dir, const std::string& shell) {
+int calibrate_all(const std::string& board_path, const std::string& out, const std::string& cameras_dir, const std::string& shell,
+                  const std::string& save_capture) {
   const auto start = std::chrono::steady_clock::now();
   auto step = [&](int n, const std::string& what) {
     fmt::print(stderr, "[{:5.1f} s] step {}/3: {}\n", seconds_since(start), n, what);
@@ -375,124 +226,17 @@ int calibrate_all(const std::string& board_path, const std::string& out, const s
     }
   }
   step(2, "structured-light scan");
-  if (int rc = calibrate_scan(board_path, out, "circles", shell); rc != kExitOk) return rc;
+  ScanOptions scan;
+  scan.board = board_path;
+  scan.dir = out;
+  scan.shell = shell;
+  scan.save_capture = save_capture;
+  if (int rc = calibrate_scan(scan); rc != kExitOk) return rc;
   step(3, "projector calibration and lookup table");
   const int rc = calibrate_lut(board_path, out);
   fmt::print(stderr, "[{:5.1f} s] calibration {}\n", seconds_since(start), rc == kExitOk ? "done" : "FAILED");
   return rc;
 }
-
-int eval_calibration(const std::string& board_path, const std::string& dir) {
-  auto board = load_board(board_path);
-  if (!board) {
-    fmt::print(stderr, "{}\n", board.error().message);
-    return kExitFailure;
-  }
-  if (!board->sim) {
-    fmt::print(stderr, "{}: eval calibration needs a sim board (it compares with the simulator's truth)\n", board_path);
-    return kExitUsage;
-  }
-  auto cameras = calib::read_cameras_json(std::filesystem::path(dir) / "cameras.json");
-  if (!cameras) {
-    fmt::print(stderr, "{}\n", cameras.error().message);
-    return kExitFailure;
-  }
-  SteppedClock clock;
-  auto rig = sim::Rig::create(*board, clock);
-  if (!rig) {
-    fmt::print(stderr, "{}\n", rig.error().message);
-    return kExitFailure;
-  }
-  auto errors = eval::camera_errors(*cameras, (*rig)->truth());
-  if (!errors) {
-    fmt::print(stderr, "{}\n", errors.error().message);
-    return kExitFailure;
-  }
-  nlohmann::json doc = {{"board", board->name}, {"cameras", nlohmann::json::array()}};
-  // The scan, when there is one.
-  const std::filesystem::path folder(dir);
-  const nlohmann::json circles = read_json_or_empty(folder / "circles.json");
-  if (circles.contains("circles") && std::filesystem::exists(folder / "surface.ply")) {
-    auto surface = read_mesh(folder / "surface.ply");
-    if (!surface) {
-      fmt::print(stderr, "{}\n", surface.error().message);
-      return kExitFailure;
-    }
-    calib::CirclePatternOptions pattern_options;
-    pattern_options.projector = board->projectors[0].resolution;
-    try {
-      const auto& g = circles.at("grid");
-      pattern_options.pitch_px = g.at("pitch_px").get<double>();
-      pattern_options.radius_px = g.at("radius_px").get<double>();
-      pattern_options.origin_px = cv::Point2d(g.at("origin_px").at(0).get<double>(), g.at("origin_px").at(1).get<double>());
-      pattern_options.shifts.clear();
-      for (const auto& sh : g.at("shifts")) pattern_options.shifts.emplace_back(sh.at(0).get<double>(), sh.at(1).get<double>());
-    } catch (const nlohmann::json::exception& e) {
-      fmt::print(stderr, "{}: not a valid circles.json: {}\n", (folder / "circles.json").string(), e.what());
-      return kExitFailure;
-    }
-    const calib::CircleGrid grid(pattern_options);
-    std::map<int, Eigen::Vector3d> points;
-    for (const auto& c : circles["circles"]) {
-      const auto& p = c.at("gfx3_mm");
-      points[c.at("id").get<int>()] = {p.at(0).get<double>(), p.at(1).get<double>(), p.at(2).get<double>()};
-    }
-    const eval::ScanError scan = eval::scan_errors(grid, points, *surface, (*rig)->truth());
-    doc["scan"] = {{"circles_on_shell_seen_by_2", scan.circles_on_shell_seen_by_2},
-                   {"circles_reliable_of_those", scan.circles_reliable_of_those},
-                   {"wrong_ids", scan.wrong_ids},
-                   {"circles_centre_on_shell_seen_by_2", scan.centre_seen_by_2},
-                   {"circles_reliable_of_centre_seen", scan.centre_seen_by_2_reliable}};
-    doc["surface_mm"] = {{"mean", scan.surface_mean_mm}, {"p95", scan.surface_p95_mm}};
-    fmt::print("scan: {} of {} circles on the shell seen whole by 2+ cameras reliably decoded ({:.1f} %; by the "
-               "centre alone {} of {}, {:.1f} %), {} wrong IDs; surface to the true shell: mean {:.3f} mm, p95 {:.3f} mm\n",
-               scan.circles_reliable_of_those, scan.circles_on_shell_seen_by_2,
-               100.0 * scan.circles_reliable_of_those / std::max(1, scan.circles_on_shell_seen_by_2),
-               scan.centre_seen_by_2_reliable, scan.centre_seen_by_2,
-               100.0 * scan.centre_seen_by_2_reliable / std::max(1, scan.centre_seen_by_2), scan.wrong_ids,
-               scan.surface_mean_mm, scan.surface_p95_mm);
-  }
-  // The projector and the lookup table, when stage II has run.
-  if (std::filesystem::exists(folder / "calibration.json") && std::filesystem::exists(folder / "lut.bin")) {
-    auto projector = calib::read_projector(folder / "calibration.json");
-    if (!projector) {
-      fmt::print(stderr, "{}\n", projector.error().message);
-      return kExitFailure;
-    }
-    const eval::ProjectorError pe = eval::projector_errors(projector->model, projector->projector_from_gfx3, (*rig)->truth());
-    doc["projector"] = {{"focal_error_pct", pe.focal_error_pct},
-                        {"position_error_mm", pe.position_error_mm},
-                        {"principal_point_error_px", pe.principal_point_error_px},
-                        {"rotation_error_deg", pe.rotation_error_deg}};
-    fmt::print("projector: focal {:.3f} %, position {:.2f} mm, principal point {:.2f} px, rotation {:.3f} deg\n",
-               pe.focal_error_pct, pe.position_error_mm, pe.principal_point_error_px, pe.rotation_error_deg);
-    auto lut = LookupTable::load(folder / "lut.bin", {board->name, static_cast<int>(board->cameras.size())});
-    if (!lut) {
-      fmt::print(stderr, "{}\n", lut.error().message);
-      return kExitFailure;
-    }
-    const eval::LutError le = eval::lut_errors(*lut, (*rig)->truth());
-    doc["lut"] = {{"cam_to_pro_px", {{"median", le.cam_to_pro_median_px}, {"p95", le.cam_to_pro_p95_px}, {"samples", le.cam_to_pro_samples}}},
-                  {"pro_to_gfx_mm", {{"mean", le.pro_to_gfx_mean_mm}, {"p95", le.pro_to_gfx_p95_mm}, {"samples", le.pro_to_gfx_samples}}}};
-    fmt::print("lut: camera to projector median {:.3f} px, p95 {:.3f} px ({} pixels); projector to surface mean {:.3f} mm, "
-               "p95 {:.3f} mm\n",
-               le.cam_to_pro_median_px, le.cam_to_pro_p95_px, le.cam_to_pro_samples, le.pro_to_gfx_mean_mm, le.pro_to_gfx_p95_mm);
-  }
-  for (const auto& e : *errors) {
-    doc["cameras"].push_back({{"name", e.name}, {"focal_error_pct", e.focal_error_pct},
-                              {"principal_point_error_px", e.principal_point_error_px},
-                              {"rotation_error_deg", e.rotation_error_deg},
-                              {"translation_error_mm", e.translation_error_mm}});
-    fmt::print("{}: focal {:.3f} %, principal point {:.2f} px, rotation {:.4f} deg, translation {:.3f} mm\n",
-               e.name, e.focal_error_pct, e.principal_point_error_px, e.rotation_error_deg, e.translation_error_mm);
-  }
-  if (auto s = write_file_atomically(std::filesystem::path(dir) / "truth.json", doc.dump(2) + "\n"); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
-  return kExitOk;
-}
-
 }  // namespace
 
 void add_calibrate_commands(CLI::App& app, int& result) {
@@ -504,18 +248,21 @@ void add_calibrate_commands(CLI::App& app, int& result) {
   auto all_out = std::make_shared<std::string>();
   auto all_cameras = std::make_shared<std::string>();
   auto all_shell = std::make_shared<std::string>();
+  auto all_save = std::make_shared<std::string>();
   calibrate->add_option("--board", *all_board, "the board");
   calibrate->add_option("--shell", *all_shell, "the shell to calibrate, by its name in the board's shells (default: the first)");
   calibrate->add_option("--out", *all_out,
                         "folder for everything: report.json, lut.bin, surface.ply, calibration.json, pictures/, ...");
   calibrate->add_option("--cameras", *all_cameras, "a folder with calibrated cameras (cameras.json) to use instead of "
                                                     "calibrating them on the jig");
-  calibrate->callback([calibrate, all_board, all_out, all_cameras, all_shell, &result] {
+  calibrate->add_option("--save-capture", *all_save, "also write every frame the scan used into this folder (PNG per camera "
+                                                     "and pattern, index.json); 'calibrate scan --from-capture' decodes it again");
+  calibrate->callback([calibrate, all_board, all_out, all_cameras, all_shell, all_save, &result] {
     if (!calibrate->get_subcommands().empty()) return;
     if (all_board->empty() || all_out->empty()) {
       throw CLI::RequiredError("calibrate needs --board and --out (or a subcommand: cameras, scan, lut)");
     }
-    result = calibrate_all(*all_board, *all_out, *all_cameras, *all_shell);
+    result = calibrate_all(*all_board, *all_out, *all_cameras, *all_shell, *all_save);
   });
   auto o = std::make_shared<CameraOptions>();
   CLI::App* cameras = calibrate->add_subcommand(
@@ -531,23 +278,30 @@ void add_calibrate_commands(CLI::App& app, int& result) {
   cameras->add_option("--out", o->out, "folder for cameras.json, camera_<name>.yml and report.json")->required();
   cameras->callback([o, &result] { result = calibrate_cameras(*o); });
 
-  auto scan_board = std::make_shared<std::string>();
-  auto scan_dir = std::make_shared<std::string>();
+  auto so = std::make_shared<ScanOptions>();
   CLI::App* scan = calibrate->add_subcommand(
       "scan", "Structured light: project the circle patterns, decode them in every camera, triangulate, and "
               "build the dense surface (needs cameras.json from 'calibrate cameras' in the same folder)");
-  scan->add_option("--board", *scan_board, "the board (a sim board scans its simulated shell)")->required();
-  scan->add_option("--calibration", *scan_dir, "the calibration folder: reads cameras.json, writes surface.ply, "
-                                               "surface.obj, circles.json, pictures/ and report.json")->required();
-  auto strategy = std::make_shared<std::string>("circles");
-  scan->add_option("--strategy", *strategy,
+  scan->add_option("--board", so->board, "the board whose devices scan (not needed with --from-capture)");
+  scan->add_option("--calibration", so->dir, "the calibration folder: reads cameras.json, writes surface.ply, "
+                                             "surface.obj, circles.json, pictures/ and report.json")->required();
+  scan->add_option("--strategy", so->strategy,
                    "circles: binary-coded circles with inverse planes and a phase shift (51 images); gray: "
                    "Gray-code stripes decoded per pixel (46 images), for comparison")
       ->check(CLI::IsMember({"circles", "gray"}))
       ->capture_default_str();
-  auto scan_shell = std::make_shared<std::string>();
-  scan->add_option("--shell", *scan_shell, "the shell to scan, by its name in the board's shells (default: the first)");
-  scan->callback([scan_board, scan_dir, strategy, scan_shell, &result] { result = calibrate_scan(*scan_board, *scan_dir, *strategy, *scan_shell); });
+  scan->add_option("--shell", so->shell, "the shell to scan, by its name in the board's shells (default: the first)");
+  scan->add_option("--save-capture", so->save_capture, "also write every frame the scan used into this folder");
+  auto* from = scan->add_option("--from-capture", so->from_capture,
+                                "decode a folder that --save-capture wrote instead of capturing (no devices are opened)");
+  auto* opencv = scan->add_option("--from-opencv", so->opencv_capture,
+                                  "decode a capture in OpenCV's GrayCodePattern layout: DIR/<camera>/ with the pattern "
+                                  "images in OpenCV's order, then white, then black (sorted by file name)");
+  scan->add_option("--projector-size", so->projector_size, "with --from-opencv and no --board: the projector's W,H")
+      ->expected(2)
+      ->delimiter(',');
+  from->excludes(opencv);
+  scan->callback([so, &result] { result = calibrate_scan(*so); });
 
   auto lut_board = std::make_shared<std::string>();
   auto lut_dir = std::make_shared<std::string>();
@@ -559,14 +313,7 @@ void add_calibrate_commands(CLI::App& app, int& result) {
                                              "lut.bin, pictures/ and report.json")->required();
   lut->callback([lut_board, lut_dir, &result] { result = calibrate_lut(*lut_board, *lut_dir); });
 
-  CLI::App* eval = app.add_subcommand("eval", "Evaluate against the simulator's truth (sim boards only)");
-  eval->require_subcommand(1);
-  auto board = std::make_shared<std::string>();
-  auto dir = std::make_shared<std::string>();
-  CLI::App* eval_cal = eval->add_subcommand("calibration", "Compare a calibration folder with the truth; writes truth.json there");
-  eval_cal->add_option("--board", *board, "the sim board the calibration was made on")->required();
-  eval_cal->add_option("--calibration", *dir, "the calibration folder (cameras.json)")->required();
-  eval_cal->callback([board, dir, &result] { result = eval_calibration(*board, *dir); });
+  add_eval_calibration_command(app, result);
 }
 
 }  // namespace touchshell::cli

@@ -22,7 +22,8 @@ inline double median_of(std::vector<double> v) {
 void add_board_commands(CLI::App& app, int& result);
 void add_mesh_commands(CLI::App& app, int& result);
 void add_sim_commands(CLI::App& app, int& result);
-void add_calibrate_commands(CLI::App& app, int& result);
+void add_calibrate_commands(CLI::App& app, int& result);  // calibrate ..., and eval calibration
+void add_eval_calibration_command(CLI::App& app, int& result);
 void add_lut_commands(CLI::App& app, int& result);  // lut info|export, export
 void add_render_commands(CLI::App& app, int& result);  // render snapshot, bench render (after add_sense_commands)
 void add_sense_commands(CLI::App& app, int& result);

@@ -155,6 +155,31 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   EXPECT_GT(timing.at("render_thread_60hz_readback").at("frames").get<double>(), 0);
 }
 
+// The one command on a board whose cameras are the real V4L2 backend (V4l2Camera over
+// user-space devices fed by the sim rig, board/sim-v4l2): V4L2 negotiation, mmap buffers and
+// timestamps, the GPIO switching and the latency measured on that chain, the decoding and
+// the table, held to the default head's bounds of #19 (about 1.5 times what board/sim
+// measures: LUT median 0.16 px, PRO2 0.60 px, GFX3 0.18 mm).
+TEST(Calibrate, OnABoardWhoseCamerasAreTheV4l2BackendMeetsTheDefaultHeadsBounds) {
+  testing::TempDir dir;
+  const std::string board = (testing::source_dir() / "board/sim-v4l2").string();
+  auto calibrate = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "--board", board, "--out", dir.path().string()});
+  ASSERT_EQ(calibrate.exit_code, 0) << calibrate.err;
+  EXPECT_NE(calibrate.err.find("camera cam3 (user-space V4L2 over sim camera cam3): GREY 640x480 at 60 fps, 4 buffers"), std::string::npos)
+      << calibrate.err;
+  auto eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "calibration", "--board", board, "--calibration", dir.path().string()});
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  const json truth = json::parse(testing::read_file(dir / "truth.json"));
+  EXPECT_LE(truth.at("lut").at("cam_to_pro_px").at("median").get<double>(), 0.25) << eval.out;
+  const std::filesystem::path out = dir / "eval_touch";
+  auto touch = run_program({TOUCHSHELL_TOOL_PATH, "eval", "touch", "--board", board, "--calibration", dir.path().string(), "--out", out.string()});
+  ASSERT_EQ(touch.exit_code, 0) << touch.err;
+  const json r = json::parse(testing::read_file(out / "eval.json"));
+  EXPECT_LE(r.at("pro2_px").at("mean").get<double>(), 0.9) << touch.out;
+  EXPECT_LE(r.at("gfx3_mm").at("mean").get<double>(), 0.27) << touch.out;
+  EXPECT_GE(r.at("recall").get<double>(), 0.99) << touch.out;
+}
+
 // The scanned and the cartoon heads pass every gate of the one command too, and sensing on
 // what it made meets the touch bounds.
 class CalibrateShell : public ::testing::TestWithParam<std::string> {};

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <map>
 
 #include "scan_bounds.h"
 #include "test_support.h"
@@ -78,6 +80,91 @@ TEST(Scan, GrayCodeMeetsTheBoundsOnTheDefaultHead) {
   EXPECT_EQ(report.at("scan").at("strategy"), "gray");
   EXPECT_EQ(report.at("scan").at("images").get<int>(), 46);
   expect_scan_within_issue_bounds(board, dir.path());
+}
+
+// --save-capture writes every frame the scan decoded; --from-capture decodes that folder
+// again with no devices and no board, to the same scan: a field failure sent in reproduces.
+TEST(Scan, ASavedCaptureDecodesAgainToTheSameScan) {
+  testing::TempDir dir;
+  write_true_cameras("sim", dir / "live");
+  write_true_cameras("sim", dir / "replayed");
+  const std::string board = (testing::source_dir() / "board/sim").string();
+  auto live = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "scan", "--board", board, "--calibration", (dir / "live").string(),
+                           "--save-capture", (dir / "capture").string()});
+  ASSERT_EQ(live.exit_code, 0) << live.err;
+  const json index = json::parse(testing::read_file(dir / "capture/index.json"));
+  EXPECT_EQ(index.at("strategy"), "circles");
+  EXPECT_EQ(index.at("cameras").size(), 4u);
+  EXPECT_EQ(index.at("patterns").size(), 51u);
+  EXPECT_EQ(index.at("patterns")[0].at("timestamps_ns").size(), 4u);
+  EXPECT_GE(index.at("display_latency_frames").get<int>(), 1);
+  auto replayed = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "scan", "--calibration", (dir / "replayed").string(), "--from-capture",
+                               (dir / "capture").string()});
+  ASSERT_EQ(replayed.exit_code, 0) << replayed.err;
+  const json a = json::parse(testing::read_file(dir / "live/report.json")).at("scan");
+  const json b = json::parse(testing::read_file(dir / "replayed/report.json")).at("scan");
+  EXPECT_EQ(a.at("capture").at("from"), "devices");
+  EXPECT_EQ(b.at("capture").at("from"), "capture");
+  for (const char* key : {"circles_detected", "circles_triangulated", "circles_reliable", "triangulation_rms_px", "display_latency_frames",
+                          "surface_vertices"}) {
+    EXPECT_EQ(a.at(key), b.at(key)) << key;
+  }
+  // The same points and surface to the bit, so the projector and the table made from them
+  // are the same too.
+  EXPECT_EQ(testing::read_file(dir / "live/circles.json"), testing::read_file(dir / "replayed/circles.json"));
+  EXPECT_EQ(testing::read_file(dir / "live/surface.ply"), testing::read_file(dir / "replayed/surface.ply"));
+  // A capture whose camera folder is gone is refused, naming a missing image.
+  std::filesystem::remove_all(dir / "capture/cam3");
+  auto broken = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "scan", "--calibration", (dir / "replayed").string(), "--from-capture",
+                             (dir / "capture").string()});
+  EXPECT_EQ(broken.exit_code, 1);
+  EXPECT_NE(broken.err.find("/cam3/"), std::string::npos) << broken.err;
+  EXPECT_NE(broken.err.find(".png: missing"), std::string::npos) << broken.err;
+}
+
+// The same rig seen through the real V4L2 backend scans to the same points as through the
+// sim cameras directly: the V4L2 path (negotiation, stride, buffers, timestamps) loses
+// nothing and shifts no frame.
+TEST(Scan, ThroughTheV4l2BackendTheScanIsTheSimBoards) {
+  testing::TempDir dir;
+  write_true_cameras("sim", dir / "sim");
+  write_true_cameras("sim-v4l2", dir / "v4l2");
+  for (const char* board : {"sim", "sim-v4l2"}) {
+    auto scan = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "scan", "--board", (testing::source_dir() / "board" / board).string(),
+                             "--calibration", (dir / (std::string(board) == "sim" ? "sim" : "v4l2")).string()});
+    ASSERT_EQ(scan.exit_code, 0) << scan.err;
+  }
+  EXPECT_EQ(testing::read_file(dir / "sim/circles.json"), testing::read_file(dir / "v4l2/circles.json"));
+  EXPECT_EQ(testing::read_file(dir / "sim/surface.ply"), testing::read_file(dir / "v4l2/surface.ply"));
+}
+
+// The scan profile's exposure reaches the cameras through V4L2's controls: at 4 ms in place
+// of the sim's 8 ms the cameras see half the light, and the log says what each driver set;
+// the sensing profile is set back after.
+TEST(Scan, TheScanProfilesExposureChangesWhatTheCamerasSee) {
+  testing::TempDir dir;
+  json board = json::parse(testing::read_file(testing::source_dir() / "board/sim-v4l2/board.json"));
+  for (auto& camera : board.at("cameras")) {
+    camera["controls"] = {{"sensing", {{"exposure_us", 2000}}}, {"scan", {{"exposure_us", 4000}, {"gain", 100}}}};
+  }
+  std::filesystem::create_directories(dir / "board");
+  testing::write_file(dir / "board/board.json", board.dump(2));
+  std::map<std::string, double> brightness;
+  for (const std::string which : {"as_shipped", "at_4ms"}) {
+    write_true_cameras("sim-v4l2", dir / which);
+    const std::string path = which == "at_4ms" ? (dir / "board").string() : (testing::source_dir() / "board/sim-v4l2").string();
+    auto scan = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "scan", "--board", path, "--calibration", (dir / which).string(), "--save-capture",
+                             (dir / which / "capture").string()});
+    ASSERT_EQ(scan.exit_code, 0) << scan.err;
+    brightness[which] = cv::mean(cv::imread((dir / which / "capture/cam0/shift0_full.png").string(), cv::IMREAD_GRAYSCALE))[0];
+    if (which == "at_4ms") {
+      EXPECT_NE(scan.err.find("(user-space V4L2 over sim camera cam2): auto modes off, exposure 4000 us (asked 4000), gain 100 (asked 100)"),
+                std::string::npos)
+          << scan.err;
+      EXPECT_NE(scan.err.find("camera cam2: sensing profile: exposure 2000 us (asked 2000)"), std::string::npos) << scan.err;
+    }
+  }
+  EXPECT_NEAR(brightness["at_4ms"], brightness["as_shipped"] / 2, 0.1 * brightness["as_shipped"]);
 }
 
 TEST(Scan, NeedsCalibratedCamerasFirst) {
