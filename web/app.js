@@ -496,6 +496,7 @@ function onStatus(s) {
   $('acc-noise-label').hidden = !s.sim;
   syncCameraViews(s.cameras || []);
   if (s.projector) sizePreview(s.projector);
+  showCameraCalibration(s.camera_calibration);
   if (s.calibrating && s.calibrating.running && calib.phase !== 'running') calibRunning();
   if (s.calibrating && s.calibrating.running) showCalibProgress(s.calibrating.percent, s.calibrating.step);
   if (s.accuracy && s.accuracy.running && !acc.polling) pollAccuracy();
@@ -1231,11 +1232,25 @@ function enterCalibration() {
   loadCalibrations();
 }
 
+// What a calibration keeps of the cameras, and what to do when there is nothing to keep.
+function showCameraCalibration(c) {
+  if (!c) return;
+  const text = c.stored
+    ? 'Cameras: calibrated. Their calibration is kept: cameras do not move when a shell is swapped or bumped.'
+    : c.jig
+      ? 'Cameras: not calibrated yet. The checkerboard jig calibrates them first.'
+      : 'Cameras: not calibrated. Photograph a checkerboard with every camera and run "touchshell calibrate cameras" ' +
+        'on the box (see "Calibrating a rig you built" in the docs); then start the calibration here.';
+  $('calib-cameras').textContent = text;
+  $('calib-redo-cameras-label').hidden = !(c.stored && c.jig);
+  if ($('calib-redo-cameras-label').hidden) $('calib-redo-cameras').checked = false;
+}
+
 function wireCalibration() {
   $('calib-start').addEventListener('click', async () => {
     $('calib-start').disabled = true;
     try {
-      await api('POST', '/api/calibration');
+      await api('POST', '/api/calibration', $('calib-redo-cameras').checked ? { cameras: true } : undefined);
       showCalibProgress(0, 'starting');
       calibRunning();
     } catch (e) {

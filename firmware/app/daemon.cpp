@@ -16,6 +16,10 @@
 #include <thread>
 #include <vector>
 
+#include "board_devices.h"
+#include "main_loop_tasks.h"
+#include "touchshell/app/board_device_set.h"
+#include "touchshell/app/calibration_run.h"
 #include "touchshell/app/device_probe.h"
 #include "touchshell/app/kms_projector.h"
 #include "touchshell/app/button.h"
@@ -63,16 +67,6 @@ sigset_t stop_signals() {
   return set;
 }
 
-// Frames per camera since the last report. Written by the capture threads, read by the main
-// loop.
-struct CaptureCounters {
-  std::vector<std::atomic<uint64_t>> frames;
-  std::vector<std::atomic<uint64_t>> dropped;
-  std::vector<std::atomic<uint64_t>> frames_total;
-  std::vector<uint64_t> frames_reported;  // the main loop's
-  explicit CaptureCounters(size_t n) : frames(n), dropped(n), frames_total(n), frames_reported(n, 0) {}
-};
-
 // The patient's voice on the board's ALSA speaker.
 class AlsaSpeaker final : public patient::AudioSink {
  public:
@@ -83,229 +77,7 @@ class AlsaSpeaker final : public patient::AudioSink {
   std::unique_ptr<hw::AlsaOutput> output_;
 };
 
-// The board's devices, open: the simulated rig on a sim board, the real backends
-// (firmware/hw) otherwise. Without training the cameras run anyway, one capture thread per
-// camera (the threads DESIGN.md §5 asks for), so that the status shows each camera's health.
-class BoardDevices {
- public:
-  static Result<std::unique_ptr<BoardDevices>> open(const Board& board) {
-    auto devices = std::unique_ptr<BoardDevices>(new BoardDevices());
-    if (board.sim) {
-      auto rig = sim::Rig::create(board, devices->clock_);
-      if (!rig) return rig.error();
-      devices->rig_ = rig->get();
-      devices->devices_ = std::move(*rig);
-    } else {
-      auto opened = hw::open_hardware_devices(board, open_kms_projector);
-      if (!opened) return opened.error();
-      devices->devices_ = std::move(*opened);
-    }
-    devices->cameras_ = devices->devices_->camera_sources();
-    return devices;
-  }
 
-  DeviceSet& devices() { return *devices_; }
-  // The simulated rig, or null on real devices.
-  sim::Rig* rig() { return rig_; }
-  Clock& clock() { return devices_->clock(); }
-  // The last picture show() put on the projector.
-  cv::Mat picture() const {
-    std::lock_guard lock(picture_mutex_);
-    return picture_;
-  }
-
-  // Without training: the cameras run at their rate anyway, counted (the health report).
-  void start() {
-    set_ir(true);
-    counters_ = std::make_unique<CaptureCounters>(cameras_.size());
-    window_start_ = std::chrono::steady_clock::now();
-    health_start_ = window_start_;
-    for (size_t i = 0; i < cameras_.size(); ++i) {
-      threads_.emplace_back([this, i] { capture(i); });
-    }
-  }
-
-  // Frames a second per camera since the last call (the status), while the cameras run
-  // without training.
-  std::vector<CameraHealth> health() {
-    std::vector<CameraHealth> out;
-    if (!counters_) return out;
-    const auto now = std::chrono::steady_clock::now();
-    const double seconds = std::max(1e-3, std::chrono::duration<double>(now - health_start_).count());
-    health_start_ = now;
-    for (size_t i = 0; i < cameras_.size(); ++i) {
-      const uint64_t total = counters_->frames_total[i].load();
-      out.push_back({cameras_[i]->name(), static_cast<double>(total - counters_->frames_reported[i]) / seconds, total});
-      counters_->frames_reported[i] = total;
-    }
-    return out;
-  }
-  bool running() const { return counters_ != nullptr; }
-
-  // Called from the main loop every few seconds.
-  // The frame rates since the cameras started or the last report.
-  void report() {
-    if (!counters_) return;
-    const auto now = std::chrono::steady_clock::now();
-    const double seconds = std::chrono::duration<double>(now - window_start_).count();
-    window_start_ = now;
-    for (size_t i = 0; i < cameras_.size(); ++i) {
-      const uint64_t frames = counters_->frames[i].exchange(0);
-      const uint64_t dropped = counters_->dropped[i].exchange(0);
-      logger().info("camera {}: {:.1f} fps, {} dropped in {:.1f} s", cameras_[i]->name(), frames / seconds, dropped, seconds);
-    }
-  }
-
-  ~BoardDevices() { stop_cameras(); }
-  // Stops the capture threads (training or a calibration takes the cameras).
-  void stop_cameras() {
-    stop_ = true;
-    for (auto& t : threads_) t.join();
-    threads_.clear();
-    counters_.reset();
-    stop_ = false;
-    if (devices_) set_ir(false);  // safe levels: light off, filters out (none if they never opened)
-  }
-  // The projector's picture (the calibration-needed screen).
-  void show(const cv::Mat& bgr) {
-    {
-      std::lock_guard lock(picture_mutex_);
-      picture_ = bgr.clone();
-    }
-    if (auto shown = devices_->projector().show(bgr); !shown) logger().error("{}", shown.error().message);
-  }
-
- private:
-  BoardDevices() = default;
-
-  void set_ir(bool on) {
-    if (auto status = set_ir_mode(devices_->gpio_lines(), on); !status) logger().error("{}", status.error().message);
-  }
-
-  // The capture thread of camera i. A real camera's error (unplugged, a frame that timed
-  // out) does not end it: the camera reopens itself, and its health shows the gap.
-  void capture(size_t i) {
-    CameraSource& camera = *cameras_[i];
-    if (auto status = camera.start(); !status) {
-      logger().error("{}", status.error().message);
-      return;
-    }
-    uint64_t expected = 0;
-    auto logged = std::chrono::steady_clock::now() - std::chrono::hours(1);
-    while (!stop_) {
-      auto frame = camera.next_frame();
-      if (!frame) {
-        if (rig_) {
-          logger().error("{}", frame.error().message);
-          return;
-        }
-        if (std::chrono::steady_clock::now() - logged > std::chrono::seconds(5)) {
-          logger().warn("{}", frame.error().message);
-          logged = std::chrono::steady_clock::now();
-        }
-        continue;
-      }
-      counters_->frames[i]++;
-      counters_->frames_total[i]++;
-      if (frame->sequence > expected) counters_->dropped[i] += frame->sequence - expected;
-      expected = frame->sequence + 1;
-    }
-    camera.stop();
-  }
-
-  SteadyClock clock_;
-  std::unique_ptr<DeviceSet> devices_;
-  sim::Rig* rig_ = nullptr;
-  std::vector<CameraSource*> cameras_;
-  std::unique_ptr<CaptureCounters> counters_;
-  std::chrono::steady_clock::time_point window_start_, health_start_;
-  std::vector<std::thread> threads_;
-  std::atomic<bool> stop_{false};
-  mutable std::mutex picture_mutex_;
-  cv::Mat picture_;
-};
-
-// Main-loop work the web server's threads ask for: each task runs on the main loop, which
-// owns the devices, training and the store's calibrations; the asking thread waits. A task
-// that has not started when its caller gives up is cancelled, never run later: the caller's
-// 503 means that nothing changed, and the task's references to the caller's request stay
-// valid for as long as it can run.
-class MainLoopTasks {
- public:
-  // Runs `f` on the main loop and returns its value, or rethrows what it threw. 503 when the
-  // daemon is stopping or the loop has not started it within `timeout`.
-  nlohmann::json run(std::function<nlohmann::json()> f, std::chrono::seconds timeout = std::chrono::seconds(5)) {
-    auto task = std::make_shared<Task>(std::move(f));
-    auto done = task->work.get_future();
-    {
-      std::lock_guard lock(mutex_);
-      if (stopping_) throw web::ApiError{503, "the appliance is stopping"};
-      tasks_.push_back(task);
-    }
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (done.wait_for(std::chrono::milliseconds(50)) != std::future_status::ready) {
-      if (!stopping_ && std::chrono::steady_clock::now() <= deadline) continue;
-      int pending = kPending;
-      if (task->state.compare_exchange_strong(pending, kCancelled)) throw web::ApiError{503, "the appliance is busy or stopping; nothing was changed; try again"};
-      // It runs now: wait for its end.
-    }
-    return done.get();
-  }
-  // On the main loop.
-  void drain() {
-    std::deque<std::shared_ptr<Task>> tasks;
-    {
-      std::lock_guard lock(mutex_);
-      tasks.swap(tasks_);
-    }
-    for (auto& t : tasks) {
-      int pending = kPending;
-      if (t->state.compare_exchange_strong(pending, kRunning)) t->work();
-    }
-  }
-  void stop() {
-    std::lock_guard lock(mutex_);
-    stopping_ = true;
-    tasks_.clear();  // never run: their callers cancel them and answer 503
-  }
-
- private:
-  static constexpr int kPending = 0, kRunning = 1, kCancelled = 2;
-  struct Task {
-    explicit Task(std::function<nlohmann::json()> f) : work(std::move(f)) {}
-    std::packaged_task<nlohmann::json()> work;
-    std::atomic<int> state{kPending};
-  };
-  std::mutex mutex_;
-  std::deque<std::shared_ptr<Task>> tasks_;
-  std::atomic<bool> stopping_{false};
-};
-
-// A picture for the panel, encoded at most `fps` times a second.
-class JpegCache {
- public:
-  std::optional<std::string> get(double fps, int quality, const std::function<cv::Mat()>& source) {
-    std::lock_guard lock(mutex_);
-    const auto now = std::chrono::steady_clock::now();
-    if (jpeg_.empty() || now - at_ >= std::chrono::duration<double>(1.0 / std::max(0.1, fps))) {
-      cv::Mat picture = source();
-      std::vector<uchar> bytes;
-      if (picture.empty()) {
-        jpeg_.clear();  // nothing to show now (training stopped): not the last picture forever
-      } else if (cv::imencode(".jpg", picture, bytes, {cv::IMWRITE_JPEG_QUALITY, quality})) {
-        jpeg_.assign(bytes.begin(), bytes.end());
-        at_ = now;
-      }
-    }
-    if (jpeg_.empty()) return std::nullopt;
-    return jpeg_;
-  }
-
- private:
-  std::mutex mutex_;
-  std::string jpeg_;
-  std::chrono::steady_clock::time_point at_;
-};
 
 // A camera delivers when it keeps up with a tenth of the best camera's rate (and at least
 // one frame a second): on a loaded machine the cameras slow down, unevenly, while an
@@ -383,11 +155,7 @@ class Daemon final : public web::Appliance {
       if (name != shell()) {
         logger().info("shell '{}' mounted from the panel (was '{}'); training restarts on its calibration, if it has one", name, shell());
         stop_training();
-        {
-          std::lock_guard lock(pictures_mutex_);
-          board_devices_view_ = nullptr;
-        }
-        board_devices_.reset();  // a sim board's rig holds the old shell
+        release_devices();  // a sim board's rig holds the old shell
         if (auto s = mount(name); !s) throw web::ApiError{500, s.error().message};
         // Remembered for the next boot; a failed write only loses that.
         if (auto s = store_->set_setting("shell.mounted", name); !s) report_error(s.error().message);
@@ -462,13 +230,14 @@ class Daemon final : public web::Appliance {
     return speech_wav_;
   }
 
-  void start_calibration() override {
+  void start_calibration(bool redo_cameras) override {
     tasks_.run([&]() -> nlohmann::json {
       if (calibrating_.valid()) throw web::ApiError{409, "a calibration is already running"};
       if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
-      if (!board_.sim) throw web::ApiError{409, "calibrating on the real devices is not built yet (only sim boards calibrate)"};
-      logger().info("recalibration requested from the panel");
-      begin_recalibration("panel");
+      auto cameras = cameras_for_calibration(redo_cameras);
+      if (!cameras) throw web::ApiError{409, cameras.error().message};
+      logger().info("recalibration requested from the panel ({})", cameras->empty() ? "the cameras too" : "keeping the cameras");
+      begin_recalibration("panel", *cameras);
       return nullptr;
     });
   }
@@ -582,8 +351,31 @@ class Daemon final : public web::Appliance {
     const bool has_active = active && *active;
     // The status reads it a few times a second: kept here, not asked of the store each time.
     active_record_ = has_active ? std::optional<store::CalibrationRecord>(**active) : std::nullopt;
-    BootDecision d = decide_boot(has_active, loaded ? Status{} : Status(loaded.error()), booting && board_.sim.has_value() && options_.first_boot_calibration);
+    const auto kept = stored_camera_calibration(*store_, shell_, state_);
+    stored_cameras_ = kept ? kept->string() : std::string();
+    const bool may_calibrate = booting && options_.first_boot_calibration;
+    std::string cameras_missing;
+    if (may_calibrate && !has_active) {
+      if (auto cameras = cameras_for_calibration(false); !cameras) cameras_missing = cameras.error().message;
+    }
+    BootDecision d = decide_boot(has_active, loaded ? Status{} : Status(loaded.error()), may_calibrate, cameras_missing);
     return {d, std::move(loaded)};
+  }
+
+  // The cameras a calibration started now keeps (their folder), or empty when it calibrates
+  // them on the board's jig: `redo` asks for that, and a box with no stored camera
+  // calibration needs it. An error says why neither can be, and what to do.
+  Result<std::filesystem::path> cameras_for_calibration(bool redo) {
+    if (!redo) {
+      if (auto kept = stored_camera_calibration(*store_, shell_, state_)) return *kept;
+    }
+    if (has_jig_) return std::filesystem::path();
+    const std::string how = fmt::format("photograph a checkerboard with every camera, run 'touchshell calibrate cameras --board {} "
+                                        "--images DIR --squares X,Y --square-mm S --out {}', then calibrate "
+                                        "(docs/calibrating-a-rig.md)",
+                                        board_.source_file.string(), (state_ / "cameras").string());
+    if (redo) return make_error("this board has no checkerboard jig to calibrate the cameras by itself: " + how);
+    return make_error("the cameras are not calibrated: " + how);
   }
 
   std::string state_name() const {
@@ -617,17 +409,20 @@ class Daemon final : public web::Appliance {
   }
 
   // Calibrating: off the main loop, in a child process, while the loop keeps the watchdog fed.
-  void start_calibration_child() {
+  // `cameras`: the folder whose camera calibration is kept; empty: calibrate them too.
+  void start_calibration_child(const std::filesystem::path& cameras) {
     const std::filesystem::path out = state_ / "calibrations" / fmt::format("{}", std::chrono::system_clock::now().time_since_epoch().count());
     {
       std::lock_guard lock(progress_mutex_);
       progress_ = {{"running", true}, {"percent", 0}, {"step", "starting"}, {"result", nullptr}};
     }
     hub_.publish("progress", {{"percent", 0}, {"step", "starting"}});
-    calibrating_ = std::async(std::launch::async, [this, out] {
+    cancel_calibration_ = false;
+    const CalibrationRequest request{find_tool(), board_.source_file, out, shell_, cameras};
+    calibrating_ = std::async(std::launch::async, [this, request] {
       std::string last_step;
       int last_percent = -1;
-      return calibrate_into_store(find_tool(), board_.source_file, out, *store_, shell_, [&](const std::string& line) {
+      return calibrate_into_store(request, *store_, [&](const std::string& line) {
         const auto p = parse_calibration_progress(line);
         if (!p) {
           logger().info("calibration: {}", line);
@@ -647,23 +442,50 @@ class Daemon final : public web::Appliance {
           progress_["step"] = p->step;
         }
         hub_.publish("progress", {{"percent", percent}, {"step", p->step}});
-      });
+      }, &cancel_calibration_);
     });
   }
 
   // The cameras and the projector are the calibration's now: training pauses, and resumes
   // on the new calibration if it passes, on the old one if not.
-  void begin_recalibration(const std::string& by) {
+  // The devices are the child's while it runs (a real camera, GPIO line or display opens in
+  // one process at a time): they are closed here and opened again by enter() after.
+  void begin_recalibration(const std::string& by, const std::filesystem::path& cameras) {
     systemd_.status("recalibrating (" + by + ")");
     calibration_reason_ = "recalibration requested from the " + by;
     stop_training();
-    if (board_devices_) {
-      board_devices_->stop_cameras();
-      show(render::status_picture(board_.projectors.front().resolution, "Recalibrating", "Please keep your hands off the head.",
-                                  "This takes about half a minute; the patient comes back after."));
-    }
-    start_calibration_child();
+    show(render::status_picture(board_.projectors.front().resolution, "Recalibrating", "Please keep your hands off the head.",
+                                "This takes about half a minute; the patient comes back after."));
+    release_devices();
+    start_calibration_child(cameras);
     publish_state();
+  }
+
+  // Opens the board's devices if they are not open; false (reported) when they cannot.
+  bool open_devices() {
+    if (board_devices_) return true;
+    auto opened = BoardDevices::open(mounted_board_);
+    if (!opened) {
+      report_error("the devices cannot start: " + opened.error().message);
+      return false;
+    }
+    // Sensing's fixed exposure and gain (a V4L2 camera takes them when it opens).
+    if (auto s = apply_camera_profiles((*opened)->devices().camera_sources(), mounted_board_.cameras, CameraMode::sensing); !s) {
+      report_error("the cameras cannot be set up: " + s.error().message);
+      return false;
+    }
+    board_devices_ = std::move(*opened);
+    has_jig_ = board_devices_->devices().calibration_jig() != nullptr;
+    std::lock_guard lock(pictures_mutex_);
+    board_devices_view_ = board_devices_.get();
+    return true;
+  }
+  void release_devices() {
+    {
+      std::lock_guard lock(pictures_mutex_);
+      board_devices_view_ = nullptr;
+    }
+    board_devices_.reset();
   }
 
   void stop_training() {
@@ -684,16 +506,7 @@ class Daemon final : public web::Appliance {
     WatchdogStretch stretch(systemd_, kLongStepWatchdog);  // the devices open, the head is fitted, training starts
     entered_ = true;
     degraded_.clear();
-    if (!board_devices_) {
-      auto opened = BoardDevices::open(mounted_board_);
-      if (!opened) {
-        report_error("the devices cannot start: " + opened.error().message);
-        return false;
-      }
-      board_devices_ = std::move(*opened);
-      std::lock_guard lock(pictures_mutex_);
-      board_devices_view_ = board_devices_.get();
-    }
+    if (!open_devices()) return false;
     if (decision_.state == BootState::training && calibration_) {
       board_devices_->stop_cameras();  // training's threads read them now
       TrainingOptions training_options;
@@ -780,6 +593,9 @@ class Daemon final : public web::Appliance {
       s["calibration"] = {{"id", active_record_->id}, {"age_s", static_cast<double>(wall_now_ns() - active_record_->created) / 1e9}, {"metrics", metrics}};
     }
     s["calibrating"] = calibration_progress();
+    // What a recalibration keeps: the panel offers to calibrate the cameras again only with a
+    // jig, and says what to do when there is neither.
+    s["camera_calibration"] = {{"stored", !stored_cameras_.empty()}, {"folder", stored_cameras_}, {"jig", has_jig_}};
     {
       std::lock_guard lock(accuracy_mutex_);
       s["accuracy"] = {{"running", accuracy_json_.value("running", false)}, {"done", accuracy_json_.value("done", 0)}, {"total", accuracy_json_.value("total", 0)}};
@@ -909,6 +725,9 @@ class Daemon final : public web::Appliance {
   std::unique_ptr<patient::AudioSink> speaker_;  // the board's ALSA speaker; null for WAV files or none
   std::unique_ptr<TrainingMode> training_;
   std::future<Status> calibrating_;
+  std::atomic<bool> cancel_calibration_{false};
+  bool has_jig_ = false;  // the devices have a checkerboard jig: the cameras can be calibrated without a person
+  std::string stored_cameras_;  // the camera calibration a recalibration keeps, as decide() last found it; empty: none
   std::vector<CameraHealth> health_;
 
   // Shared with the web's threads.
@@ -969,6 +788,9 @@ int Daemon::run() {
       report_error(opened.error().message + "; the patient will be silent");
     }
   }
+  // The devices open first: whether they have a jig decides if a first boot can calibrate
+  // its cameras by itself.
+  if (!open_devices()) return kExitConfig;
   auto [decision, calibration] = decide(true);
   decision_ = decision;
   calibration_ = std::move(calibration);
@@ -976,7 +798,9 @@ int Daemon::run() {
   if (decision_.state == BootState::calibrating) {
     systemd_.ready("calibrating (first boot)");
     calibration_reason_ = "first boot: this shell has no calibration yet";
-    start_calibration_child();
+    auto cameras = cameras_for_calibration(false);  // decide() found them, or a jig
+    release_devices();
+    start_calibration_child(cameras ? *cameras : std::filesystem::path());
   } else if (!enter()) {
     return kExitConfig;
   }
@@ -1053,14 +877,18 @@ int Daemon::run() {
       } else if (const auto level = line->is_active(); level) {
         fired = long_press.sample(*level, t);
       }
+      // The button redoes the scan, the projector and the table: cameras do not move when a
+      // shell is swapped or bumped.
       if (fired) {
-        if (!board_.sim) {
-          report_error("the recalibrate button was held, but calibrating on the real devices is not built yet (only sim boards calibrate)");
-        } else if (calibrating_.valid()) {
+        auto cameras = cameras_for_calibration(false);
+        if (calibrating_.valid()) {
           logger().warn("the recalibrate button was held, but a calibration is already running");
+        } else if (!cameras) {
+          report_error("the recalibrate button was held, but " + cameras.error().message);
         } else {
-          logger().info("recalibration requested by the button; training pauses until it ends");
-          begin_recalibration("button");
+          logger().info("recalibration requested by the button; training pauses until it ends ({})",
+                        cameras->empty() ? "the cameras too: none are stored" : "keeping the cameras of " + cameras->string());
+          begin_recalibration("button", *cameras);
         }
       }
     }
@@ -1125,8 +953,10 @@ int Daemon::run() {
   tasks_.stop();
   if (web) web->stop();
   if (calibrating_.valid()) {
-    logger().warn("stopping during a calibration: waiting for it to end (the old calibration stays until a new one passes)");
-    calibrating_.wait();
+    logger().warn("stopping during a calibration: cancelling it (the old calibration stays active)");
+    cancel_calibration_ = true;
+    const Status ended = calibrating_.get();  // within about a second: the child is stopped
+    logger().info("the calibration ended: {}", ended ? "it had just passed" : ended.error().message);
   }
   stop_training();
   {

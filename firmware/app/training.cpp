@@ -1,14 +1,8 @@
 #include "touchshell/app/training.h"
 
-#include <fcntl.h>
 #include <fmt/format.h>
-#include <spawn.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
-#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <deque>
@@ -31,8 +25,6 @@
 #include "touchshell/render/scene.h"
 #include "touchshell/sense/engine.h"
 #include "touchshell/sense/pipeline.h"
-
-extern char** environ;
 
 namespace touchshell::app {
 namespace {
@@ -57,10 +49,13 @@ const char* to_string(BootState s) {
   return "?";
 }
 
-BootDecision decide_boot(bool has_active, const Status& loaded, bool may_calibrate) {
+BootDecision decide_boot(bool has_active, const Status& loaded, bool may_calibrate, const std::string& cameras_missing) {
   if (has_active && loaded) return {BootState::training, "the active calibration is loaded"};
   // Never run on a broken calibration, and never replace one without being asked.
   if (has_active) return {BootState::calibration_needed, "the active calibration cannot be used: " + loaded.error().message};
+  if (may_calibrate && !cameras_missing.empty()) {
+    return {BootState::calibration_needed, "this shell has no calibration yet, and it cannot make one: " + cameras_missing};
+  }
   if (may_calibrate) return {BootState::calibrating, "first boot: this shell has no calibration yet"};
   return {BootState::calibration_needed, "no calibration has been made for this shell yet"};
 }
@@ -84,97 +79,6 @@ Result<LoadedCalibration> load_active_calibration(store::Store& store, const Boa
   out.surface = std::move(*surface);
   out.lut = std::make_shared<const LookupTable>(std::move(*lut));
   return out;
-}
-
-std::optional<CalibrationProgressLine> parse_calibration_progress(const std::string& line) {
-  static const std::regex progress(R"(^\[\s*[0-9.]+ s\]\s+([0-9]+(?:\.[0-9]+)?)% (.*)$)");
-  std::smatch m;
-  if (!std::regex_match(line, m, progress)) return std::nullopt;
-  std::string step = m[2];
-  while (!step.empty() && step.back() == ' ') step.pop_back();
-  return CalibrationProgressLine{std::min(100.0, std::stod(m[1])), step};
-}
-
-std::filesystem::path find_tool() {
-  std::error_code ec;
-  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
-  for (const std::filesystem::path& p : {self.parent_path() / "touchshell", self.parent_path().parent_path() / "cli" / "touchshell",
-                                         std::filesystem::path("/usr/bin/touchshell")}) {
-    if (std::filesystem::exists(p, ec)) return p;
-  }
-  return "touchshell";
-}
-
-Status calibrate_into_store(const std::filesystem::path& tool, const std::filesystem::path& board_file, const std::filesystem::path& out,
-                            store::Store& store, const std::string& shell, const std::function<void(const std::string&)>& progress) {
-  int pipe_fds[2];
-  if (pipe2(pipe_fds, O_CLOEXEC) != 0) return make_error(fmt::format("calibration: pipe failed: {}", std::strerror(errno)));
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_adddup2(&actions, pipe_fds[1], 2);
-  posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-  std::vector<std::string> args = {tool.string(), "calibrate", "--board", board_file.string(), "--shell", shell, "--out", out.string()};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  // The daemon blocks SIGTERM and SIGINT in every thread; the child must not inherit that,
-  // or stopping the daemon (or Ctrl-C) could never stop a calibration.
-  posix_spawnattr_t attributes;
-  posix_spawnattr_init(&attributes);
-  sigset_t none;
-  sigemptyset(&none);
-  posix_spawnattr_setsigmask(&attributes, &none);
-  posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETSIGMASK);
-  pid_t pid = -1;
-  const int spawned = posix_spawnp(&pid, tool.c_str(), &actions, &attributes, argv.data(), environ);
-  posix_spawnattr_destroy(&attributes);
-  posix_spawn_file_actions_destroy(&actions);
-  close(pipe_fds[1]);
-  if (spawned != 0) {
-    close(pipe_fds[0]);
-    return make_error(fmt::format("calibration: cannot run {}: {}", tool.string(), std::strerror(spawned)));
-  }
-  // Its progress, line by line.
-  FILE* in = fdopen(pipe_fds[0], "r");
-  if (in == nullptr) close(pipe_fds[0]);  // the child then gets SIGPIPE rather than blocking on a full pipe
-  // The tool redraws its progress bar with carriage returns: each redraw is a line here,
-  // so that progress arrives as it happens.
-  std::string l;
-  const auto flush = [&] {
-    while (!l.empty() && l.back() == ' ') l.pop_back();
-    if (!l.empty()) progress(l);
-    l.clear();
-  };
-  for (int c = in != nullptr ? std::fgetc(in) : EOF; c != EOF; c = std::fgetc(in)) {
-    if (c == '\n' || c == '\r') {
-      flush();
-    } else if (l.size() < 1024) {
-      l += static_cast<char>(c);
-    }
-  }
-  flush();
-  if (in != nullptr) std::fclose(in);
-  int status = 0;
-  pid_t waited = -1;
-  do {
-    waited = waitpid(pid, &status, 0);
-  } while (waited < 0 && errno == EINTR);
-  if (waited != pid) return make_error(fmt::format("calibration: waitpid failed: {}", std::strerror(errno)));
-  nlohmann::json report = nlohmann::json::object();
-  {
-    std::ifstream r(out / "report.json");
-    if (r) report = nlohmann::json::parse(r, nullptr, false);
-  }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || report.is_discarded() || !report.value("ok", false)) {
-    std::string why = WIFSIGNALED(status) ? fmt::format("it was killed by signal {}", WTERMSIG(status)) : "it failed its gates";
-    if (!report.is_discarded() && report.contains("failures")) why += ": " + report["failures"].dump();
-    return make_error(fmt::format("calibration into {} failed ({}); the previous calibration stays active", out.string(), why));
-  }
-  auto hash = store.put_blob_file(out / "lut.bin");
-  if (!hash) return hash.error();
-  auto id = store.add_calibration(shell, *hash, out.string(), report, wall_now());
-  if (!id) return id.error();
-  return store.activate_calibration(*id);
 }
 
 struct TrainingMode::Impl {

@@ -17,8 +17,9 @@ namespace touchshell {
 namespace {
 
 // touchshelld on the sim board with its state in `state`; `extra` adds options.
-std::vector<std::string> daemon_argv(const std::filesystem::path& state, bool scenario, const std::string& env, std::vector<std::string> extra = {}) {
-  std::vector<std::string> argv = {TOUCHSHELLD_PATH, "--board", (testing::source_dir() / "board/sim").string(), "--state-dir", state.string(),
+std::vector<std::string> daemon_argv(const std::filesystem::path& state, bool scenario, const std::string& env, std::vector<std::string> extra = {},
+                                     const std::string& board = "sim") {
+  std::vector<std::string> argv = {TOUCHSHELLD_PATH, "--board", (testing::source_dir() / "board" / board).string(), "--state-dir", state.string(),
                                    "--web-port", "0"};
   argv.insert(argv.end(), extra.begin(), extra.end());
   if (scenario) argv.insert(argv.end(), {"--scenario", (testing::source_dir() / "board/sim/scenarios/drag-and-spread.json").string()});
@@ -45,6 +46,21 @@ testing::ProgramResult run_daemon_until(const std::filesystem::path& state, cons
   result.err = daemon.log();
   EXPECT_TRUE(reached) << "'" << milestone << "' never came:\n" << result.err;
   return result;
+}
+
+// The folders calibrations left under the state (the cancelled one's must be gone).
+size_t calibration_folders(const std::filesystem::path& state) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(state / "calibrations", ec)) return 0;
+  size_t n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(state / "calibrations")) n += e.is_directory() ? 1 : 0;
+  return n;
+}
+
+// `touchshell store check` on the state: the database and every blob whole.
+void expect_store_whole(const std::filesystem::path& state) {
+  auto check = testing::run_program({TOUCHSHELL_TOOL_PATH, "store", "check", "--dir", state.string()});
+  EXPECT_EQ(check.exit_code, 0) << check.out << check.err;
 }
 
 TEST(Lifecycle, FirstBootCalibratesTheNextTrainsAtOnceTheButtonRecalibratesADamagedTableIsRefused) {
@@ -90,7 +106,9 @@ TEST(Lifecycle, FirstBootCalibratesTheNextTrainsAtOnceTheButtonRecalibratesADama
   auto third_boot = run_daemon_until(state, "after calibration: training", std::chrono::seconds(1), false, "TOUCHSHELL_TEST_PRESS_BUTTON_AT_S=2");
   ASSERT_EQ(third_boot.exit_code, 0) << third_boot.err;
   EXPECT_NE(third_boot.err.find("recalibration requested by the button"), std::string::npos) << third_boot.err;
+  EXPECT_NE(third_boot.err.find("keeping the cameras of"), std::string::npos) << third_boot.err;
   EXPECT_NE(third_boot.err.find("after calibration: training"), std::string::npos) << third_boot.err;
+  EXPECT_EQ(third_boot.err.find("checkerboard pose"), std::string::npos) << "the button recalibrated the cameras too";
   {
     auto store = store::Store::open(state);
     ASSERT_TRUE(store);
@@ -98,6 +116,11 @@ TEST(Lifecycle, FirstBootCalibratesTheNextTrainsAtOnceTheButtonRecalibratesADama
     ASSERT_EQ(calibrations.size(), 2u);
     EXPECT_EQ(calibrations[0].status, store::CalibrationStatus::active);  // the new one
     EXPECT_EQ(calibrations[1].status, store::CalibrationStatus::retired);
+    // The cameras did not move: the new calibration has the old one's camera calibration.
+    EXPECT_EQ(testing::read_file(std::filesystem::path(calibrations[0].folder) / "cameras.json"),
+              testing::read_file(std::filesystem::path(calibrations[1].folder) / "cameras.json"));
+    EXPECT_NE(testing::read_file(std::filesystem::path(calibrations[0].folder) / "lut.bin"),
+              testing::read_file(std::filesystem::path(calibrations[1].folder) / "lut.bin"));
   }
   // 4. A damaged table on disk: "calibration needed", with the reason, and nothing changed.
   std::string hash;
@@ -118,6 +141,83 @@ TEST(Lifecycle, FirstBootCalibratesTheNextTrainsAtOnceTheButtonRecalibratesADama
   ASSERT_TRUE(store);
   EXPECT_EQ((*(*store)->active_calibration("human"))->lut_hash, hash);
   EXPECT_EQ((*store)->sessions()->size(), 4u);  // two sessions on the third boot (before and after the swap); the refused boot started none
+  // 5. The button again, on the damaged table, and SIGTERM during its scan: the daemon exits
+  // 0 within 2 s, the calibration's folder is gone, and the store has what it had.
+  store->reset();
+  const size_t folders_before = calibration_folders(state);
+  testing::BackgroundProgram fifth(daemon_argv(state, false, "TOUCHSHELL_TEST_PRESS_BUTTON_AT_S=1"), dir / "daemon-fifth.log");
+  ASSERT_TRUE(fifth.wait_for_log("pattern 5 of", std::chrono::minutes(3))) << fifth.log();
+  fifth.signal(SIGTERM);
+  EXPECT_EQ(fifth.wait_exit(std::chrono::seconds(2)), 0) << fifth.log();
+  EXPECT_NE(fifth.log().find("cancelling it"), std::string::npos) << fifth.log();
+  EXPECT_EQ(calibration_folders(state), folders_before);
+  expect_store_whole(state);
+  store = store::Store::open(state);
+  ASSERT_TRUE(store);
+  EXPECT_EQ((*(*store)->active_calibration("human"))->lut_hash, hash);
+  EXPECT_EQ((*store)->calibrations("human")->size(), 2u);
+}
+
+// On a board whose cameras are the real V4L2 backend (board/sim-v4l2): the first boot
+// calibrates through it and trains; the button's long press recalibrates the scan, the
+// projector and the table through it, keeps the camera calibration, and training resumes on
+// the new table.
+TEST(Lifecycle, OnTheV4l2BackendTheFirstBootAndTheButtonCalibrateAndTrain) {
+  testing::TempDir dir;
+  const std::filesystem::path state = dir / "state";
+  {
+    testing::BackgroundProgram first(daemon_argv(state, false, "", {}, "sim-v4l2"), dir / "first.log");
+    ASSERT_TRUE(first.wait_for_log("training mode: session", std::chrono::minutes(5))) << first.log();
+    first.signal(SIGTERM);
+    EXPECT_EQ(first.wait_exit(std::chrono::seconds(10)), 0) << first.log();
+    EXPECT_NE(first.log().find("boot: calibrating (first boot"), std::string::npos) << first.log();
+    EXPECT_NE(first.log().find("user-space V4L2 over sim camera cam0): GREY 640x480"), std::string::npos) << first.log();
+  }
+  testing::BackgroundProgram second(daemon_argv(state, false, "TOUCHSHELL_TEST_PRESS_BUTTON_AT_S=2", {}, "sim-v4l2"), dir / "second.log");
+  ASSERT_TRUE(second.wait_for_log("after calibration: training", std::chrono::minutes(5))) << second.log();
+  // A second session: training started again, on the new table.
+  const auto sessions = [&] {
+    const std::string log = second.log();
+    size_t n = 0;
+    for (size_t at = log.find("training mode: session"); at != std::string::npos; at = log.find("training mode: session", at + 1)) ++n;
+    return n;
+  };
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (sessions() < 2 && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  ASSERT_EQ(sessions(), 2u) << second.log();
+  second.signal(SIGTERM);
+  EXPECT_EQ(second.wait_exit(std::chrono::seconds(10)), 0) << second.log();
+  EXPECT_NE(second.log().find("keeping the cameras of"), std::string::npos) << second.log();
+  auto store = store::Store::open(state);
+  ASSERT_TRUE(store);
+  const auto calibrations = *(*store)->calibrations("human");
+  ASSERT_EQ(calibrations.size(), 2u);
+  EXPECT_EQ(calibrations[0].status, store::CalibrationStatus::active);
+  EXPECT_TRUE(calibrations[0].metrics.value("ok", false));
+  EXPECT_EQ(testing::read_file(std::filesystem::path(calibrations[0].folder) / "cameras.json"),
+            testing::read_file(std::filesystem::path(calibrations[1].folder) / "cameras.json"));
+}
+
+// SIGTERM in each stage of a first boot's calibration (the cameras on the jig, the scan, the
+// projector and the table): touchshelld exits 0 within 2 s (systemd's TimeoutStopSec=5
+// would kill it otherwise), the calibration's folder is removed, no calibration is stored,
+// and the store is whole.
+TEST(Lifecycle, SigtermInEachCalibrationStageStopsWithinTwoSeconds) {
+  for (const char* milestone : {"checkerboard pose 3 of", "pattern 5 of", "step 3/3"}) {
+    SCOPED_TRACE(milestone);
+    testing::TempDir dir;
+    const std::filesystem::path state = dir / "state";
+    testing::BackgroundProgram daemon(daemon_argv(state, false, ""), dir / "daemon.log");
+    ASSERT_TRUE(daemon.wait_for_log(milestone, std::chrono::minutes(3))) << daemon.log();
+    daemon.signal(SIGTERM);
+    EXPECT_EQ(daemon.wait_exit(std::chrono::seconds(2)), 0) << daemon.log();
+    EXPECT_NE(daemon.log().find("calibration cancelled"), std::string::npos) << daemon.log();
+    EXPECT_EQ(calibration_folders(state), 0u);
+    expect_store_whole(state);
+    auto store = store::Store::open(state);
+    ASSERT_TRUE(store);
+    EXPECT_TRUE((*store)->calibrations("human")->empty());
+  }
 }
 
 TEST(Lifecycle, AFailedRecalibrationLeavesTheOldOneActive) {
@@ -128,8 +228,8 @@ TEST(Lifecycle, AFailedRecalibrationLeavesTheOldOneActive) {
   ASSERT_TRUE((*store)->activate_calibration(old));
   std::vector<std::string> progress;
   // A calibration that fails: the tool exits non-zero and leaves no passing report.
-  const Status failed = app::calibrate_into_store("/bin/false", testing::source_dir() / "board/sim/board.json", dir / "new", **store, "human",
-                                                  [&](const std::string& l) { progress.push_back(l); });
+  const app::CalibrationRequest request{"/bin/false", testing::source_dir() / "board/sim/board.json", dir / "new", "human", {}};
+  const Status failed = app::calibrate_into_store(request, **store, [&](const std::string& l) { progress.push_back(l); });
   ASSERT_FALSE(failed);
   EXPECT_NE(failed.error().message.find("the previous calibration stays active"), std::string::npos) << failed.error().message;
   EXPECT_EQ((*(*store)->active_calibration("human"))->id, old);

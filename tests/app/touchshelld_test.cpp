@@ -56,8 +56,12 @@ TEST(Touchshelld, RunsOnAReplayBoardThroughTheRealDevicePath) {
   const std::string& log = result.err;
   EXPECT_NE(log.find("camera cam0 (replay): available"), std::string::npos) << log;
   EXPECT_NE(log.find("projector proj0 (offscreen): available"), std::string::npos) << log;
-  // No calibration on this store, and a replay board cannot make one: calibration needed.
-  EXPECT_NE(log.find("boot: calibration_needed"), std::string::npos) << log;
+  // No calibration on this store, and no camera calibration nor a jig to make one: calibration
+  // needed, saying what to do.
+  EXPECT_NE(log.find("boot: calibration_needed (this shell has no calibration yet, and it cannot make one: the cameras are not "
+                     "calibrated: photograph a checkerboard"),
+            std::string::npos)
+      << log;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(log, m, std::regex(R"(camera cam3: ([0-9.]+) fps)"))) << log;
   EXPECT_GT(std::stod(m[1]), 5) << "the replayed frames reach the capture threads";

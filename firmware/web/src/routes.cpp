@@ -126,8 +126,9 @@ void get_speech(Call& c) {
 }
 
 void post_calibration(Call& c) {
-  only_keys(body_of(c), {});
-  c.state.appliance->start_calibration();
+  const nlohmann::json body = body_of(c);
+  only_keys(body, {"cameras"});
+  c.state.appliance->start_calibration(bool_field(body, "cameras", false));
   reply_json(c.response, {{"started", true}}, 202);
 }
 

@@ -1,7 +1,7 @@
 #pragma once
 // The daemon's training mode, and how it gets there: boot finds the shell's active
-// calibration in the store and loads it (or says why it cannot), a first boot on a sim board
-// calibrates, and training runs sensing, the patient and the projector together, storing the
+// calibration in the store and loads it (or says why it cannot), a first boot calibrates
+// (calibration_run.h), and training runs sensing, the patient and the projector together, storing the
 // session's events.
 
 #include <filesystem>
@@ -9,6 +9,7 @@
 #include <optional>
 #include <string>
 
+#include "touchshell/app/calibration_run.h"
 #include "touchshell/calib/calibration_stage2.h"
 #include "touchshell/core/board.h"
 #include "touchshell/core/lookup_table.h"
@@ -32,7 +33,9 @@ struct BootDecision {
   std::string reason;
 };
 // `loaded`: loading the active calibration (an error when there is none or it is broken).
-BootDecision decide_boot(bool has_active_calibration, const Status& loaded, bool may_calibrate);
+// `may_calibrate`: a first boot calibrates by itself; `cameras_missing`: why it cannot
+// (no camera calibration stored and no jig to make one), empty when it can.
+BootDecision decide_boot(bool has_active_calibration, const Status& loaded, bool may_calibrate, const std::string& cameras_missing = "");
 
 struct LoadedCalibration {
   int64_t id = 0;
@@ -46,24 +49,6 @@ struct LoadedCalibration {
 // the hash, then the table's own checksum and board), its projector and surface. Any problem
 // is an error that says what is wrong with which file.
 Result<LoadedCalibration> load_active_calibration(store::Store& store, const Board& board, const std::string& shell);
-
-// Runs `touchshell calibrate` in a child process into `out` (a crash or a hang there leaves
-// the daemon and its watchdog alive), logging its progress lines through `progress`; then
-// stores its lookup table and makes it the shell's candidate, and activates it only if the
-// calibration passed its gates. Blocks; run it off the main loop.
-Status calibrate_into_store(const std::filesystem::path& tool, const std::filesystem::path& board_file, const std::filesystem::path& out,
-                            store::Store& store, const std::string& shell, const std::function<void(const std::string&)>& progress);
-
-// One progress line of `touchshell calibrate` ("[ 12.3 s]  42% decoding camera 2"): the
-// percent of the whole job and the step. nullopt for any other line. Pure.
-struct CalibrationProgressLine {
-  double percent = 0;
-  std::string step;
-};
-std::optional<CalibrationProgressLine> parse_calibration_progress(const std::string& line);
-
-// The touchshell tool beside the daemon (installed) or in the build tree.
-std::filesystem::path find_tool();
 
 struct TrainingOptions {
   std::optional<sim::Scenario> scenario;  // sim boards: fingers to play once sensing is ready

@@ -36,7 +36,9 @@ class Appliance {
   virtual std::optional<std::string> latest_speech_wav() = 0;
 
   // Calibration.
-  virtual void start_calibration() = 0;
+  // The scan, the projector and the table; the stored camera calibration is kept unless
+  // `redo_cameras` (or none is stored). 409 when it cannot start, saying why.
+  virtual void start_calibration(bool redo_cameras) = 0;
   virtual nlohmann::json calibration_progress() = 0;
   // Makes calibration `id` the shell's active one (nullopt: the one active before), and
   // trains on it. Returns {"active": id}.
