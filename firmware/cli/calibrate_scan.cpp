@@ -101,6 +101,10 @@ int calibrate_scan(const ScanOptions& o) {
       input = saved.error();
     }
   }
+  if (from_files && !input) {
+    fmt::print(stderr, "{}\n", input.error().message);
+    return kExitFailure;
+  }
   const std::string strategy = input ? input->saved.strategy : o.strategy;
   const ImageSize projector = input ? input->saved.projector : board->projectors.front().resolution;
   const bool gray = strategy == "gray";

@@ -122,6 +122,28 @@ TEST(Lifecycle, FirstBootCalibratesTheNextTrainsAtOnceTheButtonRecalibratesADama
     EXPECT_NE(testing::read_file(std::filesystem::path(calibrations[0].folder) / "lut.bin"),
               testing::read_file(std::filesystem::path(calibrations[1].folder) / "lut.bin"));
   }
+  // 3b. The button again, and SIGTERM during its scan: the daemon exits 0 within 2 s, the
+  // calibration's folder is gone, and the store is whole with the same calibration active.
+  {
+    int64_t active_before = 0;
+    {
+      auto store = store::Store::open(state);
+      ASSERT_TRUE(store);
+      active_before = (*(*store)->active_calibration("human"))->id;
+    }
+    const size_t folders_before = calibration_folders(state);
+    testing::BackgroundProgram stopped(daemon_argv(state, false, "TOUCHSHELL_TEST_PRESS_BUTTON_AT_S=1"), dir / "daemon-stopped.log");
+    ASSERT_TRUE(stopped.wait_for_log("pattern 5 of", std::chrono::minutes(3))) << stopped.log();
+    stopped.signal(SIGTERM);
+    EXPECT_EQ(stopped.wait_exit(std::chrono::seconds(2)), 0) << stopped.log();
+    EXPECT_NE(stopped.log().find("cancelling it"), std::string::npos) << stopped.log();
+    EXPECT_EQ(calibration_folders(state), folders_before);
+    expect_store_whole(state);
+    auto store = store::Store::open(state);
+    ASSERT_TRUE(store);
+    EXPECT_EQ((*(*store)->active_calibration("human"))->id, active_before);
+    EXPECT_EQ((*store)->calibrations("human")->size(), 2u);
+  }
   // 4. A damaged table on disk: "calibration needed", with the reason, and nothing changed.
   std::string hash;
   {
@@ -140,22 +162,7 @@ TEST(Lifecycle, FirstBootCalibratesTheNextTrainsAtOnceTheButtonRecalibratesADama
   auto store = store::Store::open(state);
   ASSERT_TRUE(store);
   EXPECT_EQ((*(*store)->active_calibration("human"))->lut_hash, hash);
-  EXPECT_EQ((*store)->sessions()->size(), 4u);  // two sessions on the third boot (before and after the swap); the refused boot started none
-  // 5. The button again, on the damaged table, and SIGTERM during its scan: the daemon exits
-  // 0 within 2 s, the calibration's folder is gone, and the store has what it had.
-  store->reset();
-  const size_t folders_before = calibration_folders(state);
-  testing::BackgroundProgram fifth(daemon_argv(state, false, "TOUCHSHELL_TEST_PRESS_BUTTON_AT_S=1"), dir / "daemon-fifth.log");
-  ASSERT_TRUE(fifth.wait_for_log("pattern 5 of", std::chrono::minutes(3))) << fifth.log();
-  fifth.signal(SIGTERM);
-  EXPECT_EQ(fifth.wait_exit(std::chrono::seconds(2)), 0) << fifth.log();
-  EXPECT_NE(fifth.log().find("cancelling it"), std::string::npos) << fifth.log();
-  EXPECT_EQ(calibration_folders(state), folders_before);
-  expect_store_whole(state);
-  store = store::Store::open(state);
-  ASSERT_TRUE(store);
-  EXPECT_EQ((*(*store)->active_calibration("human"))->lut_hash, hash);
-  EXPECT_EQ((*store)->calibrations("human")->size(), 2u);
+  EXPECT_EQ((*store)->sessions()->size(), 5u);  // two sessions on the third boot (before and after the swap), one on 3b's; the refused boot started none
 }
 
 // On a board whose cameras are the real V4L2 backend (board/sim-v4l2): the first boot
