@@ -355,14 +355,18 @@ void TrainingMode::stop() {
   Impl& m = *impl_;
   m.stopped = true;
   if (m.render) m.render->stop();
-  if (m.cameras_started) {
-    for (CameraSource* c : m.cameras) c->stop();
-  }
+  // The capture threads end first (each returns within a frame), then the cameras stop: a
+  // camera is used from one thread at a time, and a V4L2 camera stopped under a capture
+  // thread in next_frame() unmaps the buffer that thread reads (it corrupted the heap on
+  // board/sim-v4l2).
   if (m.pipeline) {
     m.pipeline->stop();
     const auto latency = m.pipeline->latency();
     m.stats.latency_p50_ms = latency.p50_ms;
     m.stats.latency_p99_ms = latency.p99_ms;
+  }
+  if (m.cameras_started) {
+    for (CameraSource* c : m.cameras) c->stop();
   }
   if (m.session != 0) {
     if (!m.unsaved.empty()) {
