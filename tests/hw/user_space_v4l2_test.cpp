@@ -55,16 +55,21 @@ class PatternSource final : public CameraSource {
   uint64_t next_ = 0;
 };
 
-TEST(UserSpaceV4l2Device, V4l2CameraNegotiatesGreyAndReadsTheSourcesFramesTimesAndGaps) {
-  SteppedClock clock(5'000'000'000);
-  PatternSource source(clock);
-  source.skip = {3, 4};
+// V4l2Camera for the 64 x 48 pattern at 60 fps, over a user-space device reading `source`.
+V4l2Camera camera_over(PatternSource& source, Clock& clock) {
   V4l2CameraOptions options;
   options.name = "cam0";
   options.device = "user-space";
   options.size = {64, 48};
   options.fps = 60;
-  V4l2Camera camera(options, std::make_unique<UserSpaceV4l2Device>(source), clock);
+  return V4l2Camera(options, std::make_unique<UserSpaceV4l2Device>(source), clock);
+}
+
+TEST(UserSpaceV4l2Device, V4l2CameraNegotiatesGreyAndReadsTheSourcesFramesTimesAndGaps) {
+  SteppedClock clock(5'000'000'000);
+  PatternSource source(clock);
+  source.skip = {3, 4};
+  V4l2Camera camera = camera_over(source, clock);
   ASSERT_TRUE(camera.start());
   EXPECT_EQ(camera.format().fourcc, V4L2_PIX_FMT_GREY);
   EXPECT_DOUBLE_EQ(camera.fps(), 60);
@@ -90,12 +95,7 @@ TEST(UserSpaceV4l2Device, V4l2CameraNegotiatesGreyAndReadsTheSourcesFramesTimesA
 TEST(UserSpaceV4l2Device, ControlProfilesReachTheSourceThroughTheV4l2Controls) {
   SteppedClock clock;
   PatternSource source(clock);
-  V4l2CameraOptions options;
-  options.name = "cam0";
-  options.device = "user-space";
-  options.size = {64, 48};
-  options.fps = 60;
-  V4l2Camera camera(options, std::make_unique<UserSpaceV4l2Device>(source), clock);
+  V4l2Camera camera = camera_over(source, clock);
   ASSERT_TRUE(camera.set_controls({4000, 150}));
   EXPECT_TRUE(source.controls.empty()) << "not open: nothing set yet";
   ASSERT_TRUE(camera.start());
