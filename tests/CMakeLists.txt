@@ -43,7 +43,7 @@ touchshell_test(sim_tests
 # OpenCV's structured_light (contrib): only as the comparison for the import of its captures.
 find_package(OpenCV 4.6 REQUIRED COMPONENTS structured_light)
 touchshell_test(calib_tests
-  SOURCES calib/camera_calibration_test.cpp calib/projector_calibration_test.cpp calib/lut_builder_test.cpp calib/capture_files_test.cpp calib/scan_capture_test.cpp
+  SOURCES calib/camera_calibration_test.cpp calib/projector_calibration_test.cpp calib/lut_builder_test.cpp calib/capture_files_test.cpp calib/scan_capture_test.cpp calib/guided_capture_test.cpp
   LIBS touchshell_calib touchshell_sim opencv_structured_light)
 
 touchshell_test(sense_tests

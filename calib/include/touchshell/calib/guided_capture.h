@@ -1,0 +1,99 @@
+#pragma once
+// The decisions of a guided camera calibration, as a person moves a printed board in front
+// of the cameras (#19 item 3): which frame sets to keep as views, how much of each camera's
+// image, tilt and distance range the kept views cover, which pairs of cameras have seen the
+// board together (their relative pose needs that), and whether the capture may stop, with
+// the reasons when it may not. Pure: corners and times in, decisions out; the live capture,
+// the CLI and the panel are built on it (not yet).
+//
+// A frame set is kept when every camera that sees the whole board has seen it still (no
+// corner moving more than `still_px` between frames) for `still_for`, and the view adds
+// something: an image cell, a tilt or distance bin a camera had not covered, or a view
+// shared by a pair that has too few.
+
+#include <opencv2/core.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "touchshell/core/camera_model.h"
+#include "touchshell/core/result.h"
+#include "touchshell/devices/checkerboard_jig.h"
+#include "touchshell/devices/clock.h"
+
+namespace touchshell::calib {
+
+struct GuidedCaptureOptions {
+  double still_px = 0.5;                  // corner motion between frames under this...
+  Nanoseconds still_for = 300'000'000;    // ...for this long: the board is still
+  int cells_x = 4, cells_y = 3;           // the image area's coverage grid
+  std::vector<double> tilt_edges_deg = {15, 30};  // tilt bins: under 15, 15-30, over 30
+  std::vector<double> size_edges = {0.25, 0.45};  // distance bins by the board's extent / the image's diagonal
+  // Gates for "done", per camera: views, the fraction of cells covered, tilt and size bins.
+  int min_views = 10;
+  double min_cells = 0.6;
+  int min_tilt_bins = 2, min_size_bins = 2;
+  int min_pair_views = 3;  // views seen together, for a pair that links a camera to the others
+  Status check() const;
+};
+
+// One camera's corners in one frame set: the board's inner corners in row order, or nullopt
+// when it does not see the whole board.
+using Sighting = std::optional<std::vector<cv::Point2f>>;
+
+struct GuidedCameraProgress {
+  std::string name;
+  int views = 0;
+  double cells = 0;  // fraction of the coverage grid's cells some view has touched
+  int tilt_bins = 0, size_bins = 0;
+  cv::Mat coverage;  // CV_32S, cells_y x cells_x: views touching each cell
+};
+
+struct GuidedDecision {
+  bool kept = false;
+  std::vector<bool> in_view;  // per camera: sees the whole board now
+  std::string why;            // for people: "moving", "adds nothing new", "kept: ..."
+};
+
+class GuidedCapture {
+ public:
+  GuidedCapture(std::vector<std::string> cameras, std::vector<ImageSize> sizes, CheckerboardSpec spec, GuidedCaptureOptions options = {});
+
+  // One frame set at time `t`, one sighting per camera.
+  GuidedDecision observe(Nanoseconds t, const std::vector<Sighting>& sightings);
+
+  const std::vector<GuidedCameraProgress>& progress() const { return cameras_; }
+  // Views that cameras a and b saw together.
+  int pair_views(size_t a, size_t b) const { return pairs_.at(a * cameras_.size() + b); }
+  // The kept views: per view, each camera's corners (nullopt where it did not see the board).
+  const std::vector<std::vector<Sighting>>& views() const { return views_; }
+  // Empty when the capture may stop; else one line per unmet gate, for people.
+  std::vector<std::string> not_done() const;
+
+ private:
+  struct Motion {
+    std::vector<cv::Point2f> last;  // the corners in the camera's last frame
+    Nanoseconds last_t = 0;
+    Nanoseconds still_since = -1;   // since when they have moved less than still_px; -1: moving
+  };
+  bool adds_coverage(size_t camera, const std::vector<cv::Point2f>& corners) const;
+  void add(size_t camera, const std::vector<cv::Point2f>& corners);
+  int cell_of(size_t camera, const cv::Point2f& p) const;
+  int tilt_bin(const std::vector<cv::Point2f>& corners) const;
+  int size_bin(size_t camera, const std::vector<cv::Point2f>& corners) const;
+  bool linked_to_camera0(size_t camera) const;
+
+  std::vector<ImageSize> sizes_;
+  CheckerboardSpec spec_;
+  GuidedCaptureOptions options_;
+  std::vector<GuidedCameraProgress> cameras_;
+  std::vector<std::vector<bool>> tilts_, sizes_seen_;
+  std::vector<Motion> motion_;
+  std::vector<int> pairs_;  // row-major, cameras x cameras
+  std::vector<std::vector<cv::Point2f>> centroids_;  // per camera, each kept view's
+  std::vector<std::vector<Sighting>> views_;
+  bool kept_this_stillness_ = false;  // a view was kept since the board last moved
+};
+
+}  // namespace touchshell::calib

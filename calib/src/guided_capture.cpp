@@ -1,0 +1,243 @@
+#include "touchshell/calib/guided_capture.h"
+
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <numbers>
+
+namespace touchshell::calib {
+namespace {
+
+double distance(const cv::Point2f& a, const cv::Point2f& b) { return std::hypot(a.x - b.x, a.y - b.y); }
+
+cv::Point2f centroid(const std::vector<cv::Point2f>& corners) {
+  cv::Point2f sum(0, 0);
+  for (const auto& c : corners) sum += c;
+  return sum * (1.0f / static_cast<float>(corners.size()));
+}
+
+int bin_of(double value, const std::vector<double>& edges) {
+  int bin = 0;
+  while (bin < static_cast<int>(edges.size()) && value >= edges[static_cast<size_t>(bin)]) ++bin;
+  return bin;
+}
+
+}  // namespace
+
+Status GuidedCaptureOptions::check() const {
+  if (!(still_px > 0) || still_for < 0 || cells_x < 1 || cells_y < 1 || min_views < 1 || !(min_cells >= 0 && min_cells <= 1) ||
+      min_tilt_bins < 0 || min_size_bins < 0 || min_pair_views < 1) {
+    return make_error("guided capture: options out of range");
+  }
+  if (min_tilt_bins > static_cast<int>(tilt_edges_deg.size()) + 1 || min_size_bins > static_cast<int>(size_edges.size()) + 1) {
+    return make_error("guided capture: more tilt or size bins asked for than there are");
+  }
+  return {};
+}
+
+GuidedCapture::GuidedCapture(std::vector<std::string> cameras, std::vector<ImageSize> sizes, CheckerboardSpec spec, GuidedCaptureOptions options)
+    : sizes_(std::move(sizes)), spec_(spec), options_(std::move(options)) {
+  for (auto& name : cameras) {
+    GuidedCameraProgress p;
+    p.name = std::move(name);
+    p.coverage = cv::Mat::zeros(options_.cells_y, options_.cells_x, CV_32S);
+    cameras_.push_back(std::move(p));
+  }
+  tilts_.assign(cameras_.size(), std::vector<bool>(options_.tilt_edges_deg.size() + 1, false));
+  sizes_seen_.assign(cameras_.size(), std::vector<bool>(options_.size_edges.size() + 1, false));
+  motion_.resize(cameras_.size());
+  pairs_.assign(cameras_.size() * cameras_.size(), 0);
+  centroids_.resize(cameras_.size());
+}
+
+int GuidedCapture::cell_of(size_t camera, const cv::Point2f& p) const {
+  const ImageSize s = sizes_.at(camera);
+  const int x = std::clamp(static_cast<int>(p.x * options_.cells_x / s.width), 0, options_.cells_x - 1);
+  const int y = std::clamp(static_cast<int>(p.y * options_.cells_y / s.height), 0, options_.cells_y - 1);
+  return y * options_.cells_x + x;
+}
+
+// The tilt from the foreshortening of the board's outline: turning the board by an angle
+// shortens its extent across that axis by the angle's cosine, so the seen width-to-height
+// ratio against the board's own gives it (an in-plane rotation changes neither). A proxy that
+// needs no intrinsics; the calibration itself measures the true poses.
+int GuidedCapture::tilt_bin(const std::vector<cv::Point2f>& c) const {
+  const int nx = spec_.inner_x(), ny = spec_.inner_y();
+  const cv::Point2f& p00 = c[0];
+  const cv::Point2f& p10 = c[static_cast<size_t>(nx - 1)];
+  const cv::Point2f& p01 = c[static_cast<size_t>((ny - 1) * nx)];
+  const cv::Point2f& p11 = c.back();
+  const double width = (distance(p00, p10) + distance(p01, p11)) / 2;
+  const double height = (distance(p00, p01) + distance(p10, p11)) / 2;
+  const double seen = width / std::max(1e-6, height);
+  const double own = static_cast<double>(nx - 1) / std::max(1, ny - 1);
+  const double ratio = std::min(seen / own, own / seen);
+  const double tilt_deg = std::acos(std::clamp(ratio, 0.0, 1.0)) * 180.0 / std::numbers::pi;
+  return bin_of(tilt_deg, options_.tilt_edges_deg);
+}
+
+int GuidedCapture::size_bin(size_t camera, const std::vector<cv::Point2f>& c) const {
+  const int nx = spec_.inner_x(), ny = spec_.inner_y();
+  const std::vector<cv::Point2f> outline = {c[0], c[static_cast<size_t>(nx - 1)], c.back(), c[static_cast<size_t>((ny - 1) * nx)]};
+  const ImageSize s = sizes_.at(camera);
+  const double extent = std::sqrt(std::abs(cv::contourArea(outline))) / std::hypot(s.width, s.height);
+  return bin_of(extent, options_.size_edges);
+}
+
+bool GuidedCapture::adds_coverage(size_t camera, const std::vector<cv::Point2f>& corners) const {
+  const GuidedCameraProgress& p = cameras_[camera];
+  for (const auto& c : corners) {
+    if (p.coverage.at<int32_t>(cell_of(camera, c)) == 0) return true;
+  }
+  if (!tilts_[camera][static_cast<size_t>(tilt_bin(corners))]) return true;
+  if (!sizes_seen_[camera][static_cast<size_t>(size_bin(camera, corners))]) return true;
+  // Short of views: a pose away from every kept one counts too.
+  if (p.views < options_.min_views) {
+    const cv::Point2f here = centroid(corners);
+    const double far = 0.1 * std::hypot(sizes_[camera].width, sizes_[camera].height);
+    return std::all_of(centroids_[camera].begin(), centroids_[camera].end(), [&](const cv::Point2f& c) { return distance(c, here) >= far; });
+  }
+  return false;
+}
+
+void GuidedCapture::add(size_t camera, const std::vector<cv::Point2f>& corners) {
+  GuidedCameraProgress& p = cameras_[camera];
+  ++p.views;
+  std::vector<int> touched;
+  for (const auto& c : corners) touched.push_back(cell_of(camera, c));
+  std::sort(touched.begin(), touched.end());
+  touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
+  for (int cell : touched) ++p.coverage.at<int32_t>(cell);
+  p.cells = static_cast<double>(cv::countNonZero(p.coverage)) / static_cast<double>(p.coverage.total());
+  tilts_[camera][static_cast<size_t>(tilt_bin(corners))] = true;
+  sizes_seen_[camera][static_cast<size_t>(size_bin(camera, corners))] = true;
+  p.tilt_bins = static_cast<int>(std::count(tilts_[camera].begin(), tilts_[camera].end(), true));
+  p.size_bins = static_cast<int>(std::count(sizes_seen_[camera].begin(), sizes_seen_[camera].end(), true));
+  centroids_[camera].push_back(centroid(corners));
+}
+
+GuidedDecision GuidedCapture::observe(Nanoseconds t, const std::vector<Sighting>& sightings) {
+  GuidedDecision d;
+  const size_t n = cameras_.size();
+  d.in_view.assign(n, false);
+  if (sightings.size() != n) {
+    d.why = fmt::format("{} sightings for {} cameras", sightings.size(), n);
+    return d;
+  }
+  const size_t corners_per_board = static_cast<size_t>(spec_.inner_x() * spec_.inner_y());
+  bool any = false, all_still = true;
+  for (size_t c = 0; c < n; ++c) {
+    Motion& m = motion_[c];
+    const Sighting& s = sightings[c];
+    if (!s || s->size() != corners_per_board) {
+      m = Motion{};
+      continue;
+    }
+    d.in_view[c] = any = true;
+    double moved = std::numeric_limits<double>::infinity();
+    if (m.last.size() == s->size()) {
+      moved = 0;
+      for (size_t k = 0; k < s->size(); ++k) moved = std::max(moved, distance((*s)[k], m.last[k]));
+    }
+    if (moved < options_.still_px) {
+      if (m.still_since < 0) m.still_since = m.last_t;
+    } else {
+      m.still_since = -1;
+      kept_this_stillness_ = false;  // it moved: the next still pose is a new one
+    }
+    m.last = *s;
+    m.last_t = t;
+    all_still = all_still && m.still_since >= 0 && t - m.still_since >= options_.still_for;
+  }
+  if (!any) {
+    d.why = "no camera sees the whole board";
+    return d;
+  }
+  if (!all_still) {
+    d.why = "the board is moving: hold it still";
+    return d;
+  }
+  if (kept_this_stillness_) {
+    d.why = "kept already: move the board to a new pose";
+    return d;
+  }
+  std::vector<std::string> adds;
+  for (size_t c = 0; c < n; ++c) {
+    if (d.in_view[c] && adds_coverage(c, *sightings[c])) adds.push_back(cameras_[c].name);
+  }
+  bool pair_needed = false;
+  for (size_t a = 0; a < n; ++a) {
+    for (size_t b = a + 1; b < n; ++b) {
+      if (d.in_view[a] && d.in_view[b] && pairs_[a * n + b] < options_.min_pair_views) pair_needed = true;
+    }
+  }
+  if (adds.empty() && !pair_needed) {
+    d.why = "adds nothing new: move the board where the cameras have not seen it";
+    return d;
+  }
+  for (size_t c = 0; c < n; ++c) {
+    if (d.in_view[c]) add(c, *sightings[c]);
+  }
+  for (size_t a = 0; a < n; ++a) {
+    for (size_t b = 0; b < n; ++b) {
+      if (a != b && d.in_view[a] && d.in_view[b]) ++pairs_[a * n + b];
+    }
+  }
+  views_.push_back(sightings);
+  kept_this_stillness_ = true;
+  d.kept = true;
+  d.why = adds.empty() ? "kept: a view the cameras share" : fmt::format("kept: new coverage for {}", fmt::join(adds, ", "));
+  return d;
+}
+
+bool GuidedCapture::linked_to_camera0(size_t camera) const {
+  const size_t n = cameras_.size();
+  std::vector<bool> seen(n, false);
+  std::deque<size_t> queue = {0};
+  seen[0] = true;
+  while (!queue.empty()) {
+    const size_t a = queue.front();
+    queue.pop_front();
+    for (size_t b = 0; b < n; ++b) {
+      if (!seen[b] && pairs_[a * n + b] >= options_.min_pair_views) {
+        seen[b] = true;
+        queue.push_back(b);
+      }
+    }
+  }
+  return seen[camera];
+}
+
+std::vector<std::string> GuidedCapture::not_done() const {
+  std::vector<std::string> out;
+  for (size_t c = 0; c < cameras_.size(); ++c) {
+    const GuidedCameraProgress& p = cameras_[c];
+    if (p.views < options_.min_views) out.push_back(fmt::format("camera {}: {} views of the {} needed", p.name, p.views, options_.min_views));
+    if (p.cells < options_.min_cells) {
+      out.push_back(fmt::format("camera {}: the views cover {:.0f} % of its image ({:.0f} % needed): move the board toward its "
+                                "edges and corners",
+                                p.name, 100 * p.cells, 100 * options_.min_cells));
+    }
+    if (p.tilt_bins < options_.min_tilt_bins) {
+      out.push_back(fmt::format("camera {}: {} of the {} tilt ranges: tilt the board more", p.name, p.tilt_bins, options_.min_tilt_bins));
+    }
+    if (p.size_bins < options_.min_size_bins) {
+      out.push_back(fmt::format("camera {}: {} of the {} distance ranges: bring the board nearer, then farther", p.name, p.size_bins,
+                                options_.min_size_bins));
+    }
+    if (c > 0 && !linked_to_camera0(c)) {
+      out.push_back(fmt::format("camera {} shares too few views with the others ({} needed with one of them): hold the board where "
+                                "it and another camera both see it whole",
+                                p.name, options_.min_pair_views));
+    }
+  }
+  return out;
+}
+
+}  // namespace touchshell::calib

@@ -1,0 +1,161 @@
+// The guided camera calibration's decisions on synthetic sightings: a board projected through
+// two pinhole cameras 120 mm apart, held still or moving, seen whole or cut by an image edge.
+#include "touchshell/calib/guided_capture.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <random>
+
+namespace touchshell::calib {
+namespace {
+
+const CheckerboardSpec kBoard{10, 7, 25};  // 9 x 6 inner corners, 200 x 125 mm between the outer ones
+constexpr Nanoseconds kFrame = 16'666'667;
+
+CameraModel camera_model() { return *CameraModel::create({640, 480}, {520, 520, 320, 240}, {}); }
+
+// Where camera `index` (0 at the origin, 1 at x = 120 mm, both looking down +z) sees the
+// board's inner corners with the board at `centre_mm`, turned by `tilt_deg` about its
+// vertical axis; nullopt when a corner leaves the image. `jitter_px` adds noise.
+Sighting sight(int index, const Eigen::Vector3d& centre_mm, double tilt_deg, double jitter_px = 0, uint32_t seed = 1) {
+  const CameraModel model = camera_model();
+  std::mt19937 rng(seed + static_cast<uint32_t>(index) * 7919u);
+  std::normal_distribution<double> noise(0, jitter_px);
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(tilt_deg * 3.14159265358979 / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  std::vector<cv::Point2f> out;
+  for (int j = 0; j < kBoard.inner_y(); ++j) {
+    for (int i = 0; i < kBoard.inner_x(); ++i) {
+      const Eigen::Vector3d local((i - (kBoard.inner_x() - 1) / 2.0) * kBoard.square_mm, (j - (kBoard.inner_y() - 1) / 2.0) * kBoard.square_mm, 0);
+      Eigen::Vector3d p = centre_mm + turn * local;
+      p.x() -= 120.0 * index;
+      auto pixel = model.project(p);
+      if (!pixel || !model.contains(*pixel)) return std::nullopt;
+      out.emplace_back(static_cast<float>(pixel->x() + (jitter_px > 0 ? noise(rng) : 0)), static_cast<float>(pixel->y() + (jitter_px > 0 ? noise(rng) : 0)));
+    }
+  }
+  return out;
+}
+
+GuidedCapture two_cameras(GuidedCaptureOptions options = {}) {
+  return GuidedCapture({"cam0", "cam1"}, {{640, 480}, {640, 480}}, kBoard, options);
+}
+
+// Holds the board at a pose for `seconds` at 60 fps (noise 0.05 px); the decisions made.
+std::vector<GuidedDecision> hold(GuidedCapture& g, Nanoseconds& t, const Eigen::Vector3d& centre, double tilt_deg, double seconds) {
+  std::vector<GuidedDecision> out;
+  for (int k = 0; k < static_cast<int>(seconds * 60); ++k) {
+    t += kFrame;
+    out.push_back(g.observe(t, {sight(0, centre, tilt_deg, 0.05, static_cast<uint32_t>(k)), sight(1, centre, tilt_deg, 0.05, static_cast<uint32_t>(k))}));
+  }
+  return out;
+}
+
+int kept(const std::vector<GuidedDecision>& decisions) {
+  return static_cast<int>(std::count_if(decisions.begin(), decisions.end(), [](const GuidedDecision& d) { return d.kept; }));
+}
+
+TEST(GuidedCapture, AStillBoardIsKeptOnceAfterThreeTenthsOfASecond) {
+  GuidedCapture g = two_cameras();
+  Nanoseconds t = 0;
+  const auto decisions = hold(g, t, {60, 0, 600}, 0, 1.0);
+  ASSERT_EQ(kept(decisions), 1);
+  const auto first = std::find_if(decisions.begin(), decisions.end(), [](const GuidedDecision& d) { return d.kept; });
+  const double at_s = static_cast<double>(first - decisions.begin() + 1) * kFrame / 1e9;
+  EXPECT_NEAR(at_s, 0.32, 0.03) << "still for 0.3 s from the first frame that did not move";
+  EXPECT_EQ(first->in_view, (std::vector<bool>{true, true}));
+  EXPECT_NE(decisions.back().why.find("kept already"), std::string::npos) << decisions.back().why;
+  EXPECT_EQ(g.pair_views(0, 1), 1);
+  EXPECT_EQ(g.views().size(), 1u);
+}
+
+TEST(GuidedCapture, AMovingBoardIsNeverKept) {
+  GuidedCapture g = two_cameras();
+  Nanoseconds t = 0;
+  std::vector<GuidedDecision> decisions;
+  for (int k = 0; k < 60; ++k) {  // 1.5 mm a frame at 600 mm: about 1.3 px a frame
+    t += kFrame;
+    const Eigen::Vector3d centre(20 + 1.5 * k, 0, 600);
+    decisions.push_back(g.observe(t, {sight(0, centre, 0), sight(1, centre, 0)}));
+  }
+  EXPECT_EQ(kept(decisions), 0);
+  EXPECT_NE(decisions.back().why.find("moving"), std::string::npos) << decisions.back().why;
+  // Slower than 0.5 px a frame counts as still: a hand is never perfectly steady.
+  GuidedCapture slow = two_cameras();
+  t = 0;
+  int slow_kept = 0;
+  for (int k = 0; k < 40; ++k) {
+    t += kFrame;
+    const Eigen::Vector3d centre(60 + 0.2 * k, 0, 600);  // about 0.17 px a frame
+    slow_kept += slow.observe(t, {sight(0, centre, 0), sight(1, centre, 0)}).kept;
+  }
+  EXPECT_EQ(slow_kept, 1);
+}
+
+TEST(GuidedCapture, ABoardCutByTheImageEdgeIsNotInViewThere) {
+  GuidedCapture g = two_cameras();
+  Nanoseconds t = 0;
+  const Eigen::Vector3d centre(-150, 0, 600);  // whole in camera 0, beyond camera 1's left edge
+  ASSERT_TRUE(sight(0, centre, 0));
+  ASSERT_FALSE(sight(1, centre, 0));
+  const auto decisions = hold(g, t, centre, 0, 0.6);
+  ASSERT_EQ(kept(decisions), 1);
+  EXPECT_EQ(decisions.back().in_view, (std::vector<bool>{true, false}));
+  EXPECT_EQ(g.progress()[0].views, 1);
+  EXPECT_EQ(g.progress()[1].views, 0);
+  EXPECT_EQ(g.pair_views(0, 1), 0);
+  bool named = false;
+  for (const auto& r : g.not_done()) named = named || r.find("camera cam1 shares too few views") != std::string::npos;
+  EXPECT_TRUE(named) << "a camera that shares no view with the others is named";
+}
+
+// A person's session: poses over the image, near and far, tilted, each held 0.5 s and
+// moved between. The gates pass, and only then, with a reason for each that does not.
+TEST(GuidedCapture, ASessionOverTheImageTiltsAndDistancesPassesItsGates) {
+  GuidedCapture g = two_cameras();
+  Nanoseconds t = 0;
+  hold(g, t, {60, 0, 600}, 0, 0.5);
+  const auto early = g.not_done();
+  ASSERT_FALSE(early.empty());
+  const auto mentions = [&](const std::string& what) {
+    return std::any_of(early.begin(), early.end(), [&](const std::string& r) { return r.find(what) != std::string::npos; });
+  };
+  EXPECT_TRUE(mentions("camera cam0: 1 views of the 10 needed"));
+  EXPECT_TRUE(mentions("tilt the board more"));
+  EXPECT_TRUE(mentions("bring the board nearer, then farther"));
+  EXPECT_TRUE(mentions("toward its edges and corners"));
+
+  int poses = 0;
+  for (double z : {350.0, 700.0}) {
+    for (double x : {-60.0, 0.0, 60.0, 120.0, 180.0}) {
+      for (double y : {-70.0, 0.0, 70.0}) {
+        for (double tilt : {0.0, 35.0}) {
+          hold(g, t, {x, y, z}, tilt, 0.5);
+          ++poses;
+        }
+      }
+    }
+  }
+  for (const auto& reason : g.not_done()) ADD_FAILURE() << reason;
+  for (const auto& p : g.progress()) {
+    EXPECT_GE(p.views, 10) << p.name;
+    EXPECT_LE(p.views, poses + 1) << p.name;
+    EXPECT_GE(p.cells, 0.6) << p.name;
+    EXPECT_GE(p.tilt_bins, 2) << p.name;
+    EXPECT_GE(p.size_bins, 2) << p.name;
+  }
+  EXPECT_GE(g.pair_views(0, 1), 3);
+}
+
+TEST(GuidedCapture, OptionsOutOfRangeAreRefused) {
+  GuidedCaptureOptions o;
+  EXPECT_TRUE(o.check());
+  o.still_px = 0;
+  EXPECT_FALSE(o.check());
+  o = {};
+  o.min_tilt_bins = 5;
+  EXPECT_FALSE(o.check());
+}
+
+}  // namespace
+}  // namespace touchshell::calib
