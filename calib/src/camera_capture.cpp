@@ -1,5 +1,6 @@
 #include "touchshell/calib/camera_capture.h"
 
+#include "captures.h"
 #include "touchshell/core/log.h"
 
 #include <fmt/format.h>
@@ -11,21 +12,6 @@
 
 namespace touchshell::calib {
 namespace {
-
-bool is_image(const std::filesystem::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".bmp" || ext == ".tif" || ext == ".tiff";
-}
-
-std::vector<std::filesystem::path> images_in(const std::filesystem::path& dir) {
-  std::vector<std::filesystem::path> files;
-  for (const auto& e : std::filesystem::directory_iterator(dir)) {
-    if (e.is_regular_file() && is_image(e.path())) files.push_back(e.path());
-  }
-  std::sort(files.begin(), files.end());
-  return files;
-}
 
 // Removes the jig when the capture ends, however it ends.
 struct JigGuard {

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "captures.h"
 #include "touchshell/core/atomic_file.h"
 
 namespace touchshell::calib {
@@ -15,12 +16,6 @@ namespace {
 using nlohmann::json;
 
 constexpr int kFormat = 1;
-
-bool is_png_or_similar(const std::filesystem::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return ext == ".png" || ext == ".bmp" || ext == ".tif" || ext == ".tiff" || ext == ".pgm" || ext == ".jpg";
-}
 
 Result<cv::Mat> read_grey(const std::filesystem::path& file, ImageSize expected) {
   std::error_code ec;
@@ -152,11 +147,7 @@ Result<SavedScanCapture> read_opencv_gray_code_capture(const std::filesystem::pa
   out.projector = projector;
   out.capture.frames_per_pattern = 1;
   for (const auto& folder : folders) {
-    std::vector<std::filesystem::path> files;
-    for (const auto& e : std::filesystem::directory_iterator(folder)) {
-      if (e.is_regular_file() && is_png_or_similar(e.path())) files.push_back(e.path());
-    }
-    std::sort(files.begin(), files.end());
+    const std::vector<std::filesystem::path> files = images_in(folder);
     if (files.size() != order.size()) {
       return make_error(fmt::format("{}: {} images, but a {}x{} projector's Gray code has {} ({} patterns and their inverses, "
                                     "then white and black)",

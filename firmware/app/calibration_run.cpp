@@ -28,10 +28,6 @@ spdlog::logger& logger() {
   return l;
 }
 
-Nanoseconds wall_now() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
 bool has_cameras(const std::filesystem::path& folder) {
   std::error_code ec;
   return !folder.empty() && std::filesystem::is_regular_file(folder / "cameras.json", ec);
@@ -99,7 +95,7 @@ Status calibrate_into_store(const CalibrationRequest& request, store::Store& sto
   }
   // Its progress, until it closes its end; the cancel flag is looked at ten times a second.
   LineReader lines(progress);
-  bool cancelled = false;
+  bool cancelled = false, killed = false;
   std::chrono::steady_clock::time_point terminated_at;
   for (;;) {
     if (cancel != nullptr && cancel->load() && !cancelled) {
@@ -107,8 +103,9 @@ Status calibrate_into_store(const CalibrationRequest& request, store::Store& sto
       terminated_at = std::chrono::steady_clock::now();
       kill(pid, SIGTERM);
     }
-    if (cancelled && std::chrono::steady_clock::now() - terminated_at > std::chrono::seconds(1)) {
+    if (cancelled && !killed && std::chrono::steady_clock::now() - terminated_at > std::chrono::seconds(1)) {
       kill(pid, SIGKILL);  // a child stuck in a device call; its end of the pipe closes with it
+      killed = true;
     }
     pollfd p{pipe_fds[0], POLLIN, 0};
     const int ready = poll(&p, 1, 100);
@@ -147,7 +144,7 @@ Status calibrate_into_store(const CalibrationRequest& request, store::Store& sto
   }
   auto hash = store.put_blob_file(request.out / "lut.bin");
   if (!hash) return hash.error();
-  auto id = store.add_calibration(request.shell, *hash, request.out.string(), report, wall_now());
+  auto id = store.add_calibration(request.shell, *hash, request.out.string(), report, store::wall_now());
   if (!id) return id.error();
   return store.activate_calibration(*id);
 }

@@ -272,7 +272,7 @@ class Daemon final : public web::Appliance {
       auto list = accuracy_targets(*calibration_->lut, targets);
       if (list.empty()) throw web::ApiError{409, "the calibration covers no projector pixel that two cameras see"};
       accuracy_noise_mm_ = aim_noise_mm;
-      accuracy_started_ = wall_now_ns();
+      accuracy_started_ = store::wall_now();
       accuracy_.emplace(std::move(list), rig_now());
       logger().info("accuracy test: {} targets", accuracy_->total());
       show_accuracy_target();
@@ -326,9 +326,6 @@ class Daemon final : public web::Appliance {
   void settings_changed(const nlohmann::json& values) override { apply_settings(values); }
 
  private:
-  static Nanoseconds wall_now_ns() {
-    return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-  }
   Nanoseconds rig_now() { return board_devices_ ? board_devices_->clock().now() : SteadyClock().now(); }
 
   void load_settings() {
@@ -590,7 +587,7 @@ class Daemon final : public web::Appliance {
       for (const auto& [k, v] : active_record_->metrics.items()) {
         if (v.is_primitive()) metrics[k] = v;  // the headline numbers; GET /api/calibrations has it all
       }
-      s["calibration"] = {{"id", active_record_->id}, {"age_s", static_cast<double>(wall_now_ns() - active_record_->created) / 1e9}, {"metrics", metrics}};
+      s["calibration"] = {{"id", active_record_->id}, {"age_s", static_cast<double>(store::wall_now() - active_record_->created) / 1e9}, {"metrics", metrics}};
     }
     s["calibrating"] = calibration_progress();
     // What a recalibration keeps: the panel offers to calibrate the cameras again only with a

@@ -34,10 +34,6 @@ spdlog::logger& logger() {
   return l;
 }
 
-Nanoseconds wall_now() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
 }  // namespace
 
 const char* to_string(BootState s) {
@@ -264,7 +260,7 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, De
       !s) {
     return s.error();
   }
-  auto session = store.begin_session(shell, wall_now());
+  auto session = store.begin_session(shell, store::wall_now());
   if (!session) return session.error();
   impl->session = *session;
   logger().info("training mode: session {} on shell '{}', calibration {}", impl->session, shell, calibration.id);
@@ -299,7 +295,7 @@ Status TrainingMode::step() {
     if (e.phase == sense::TouchPhase::up) m.down_at.erase(e.id);
     if (e.phase == sense::TouchPhase::move) continue;  // downs and ups are the session's record
     if (e.phase == sense::TouchPhase::down) ++m.stats.touches;
-    records.push_back({0, m.session, wall_now(), "touch", patient::region_id(region), mode,
+    records.push_back({0, m.session, store::wall_now(), "touch", patient::region_id(region), mode,
                        {{"id", e.id}, {"phase", sense::to_string(e.phase)}, {"pro2", {e.pro2.x(), e.pro2.y()}}}});
   }
   m.patient->tick(now);
@@ -315,7 +311,7 @@ Status TrainingMode::step() {
         detail["speech_id"] = ++m.speech_count;
       }
     }
-    records.push_back({0, m.session, wall_now(), patient::to_string(e.kind), patient::region_id(e.region), mode, detail});
+    records.push_back({0, m.session, store::wall_now(), patient::to_string(e.kind), patient::region_id(e.region), mode, detail});
   }
   m.answered.clear();
   // The newest face and touches for the render thread, before anything can fail.
@@ -372,7 +368,7 @@ void TrainingMode::stop() {
     if (!m.unsaved.empty()) {
       if (auto s = m.store->add_events(m.session, m.unsaved); !s) logger().error("{} ({} events lost)", s.error().message, m.unsaved.size());
     }
-    if (auto s = m.store->end_session(m.session, wall_now()); !s) logger().error("{}", s.error().message);
+    if (auto s = m.store->end_session(m.session, store::wall_now()); !s) logger().error("{}", s.error().message);
   }
   if (m.ir_on) {
     if (auto s = set_ir_mode(m.devices->gpio_lines(), false); !s) logger().error("{}", s.error().message);  // safe levels
@@ -382,7 +378,7 @@ void TrainingMode::stop() {
 }
 
 void TrainingMode::Impl::record_now(const std::string& kind, nlohmann::json detail) {
-  store::EventRecord r{0, session, wall_now(), kind, "none", patient::to_string(patient->findings().mode), std::move(detail)};
+  store::EventRecord r{0, session, store::wall_now(), kind, "none", patient::to_string(patient->findings().mode), std::move(detail)};
   if (on_event) on_event(r);
   unsaved.push_back(std::move(r));  // stored with the next step's
 }

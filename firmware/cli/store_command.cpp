@@ -18,10 +18,6 @@ int fail(const std::string& message) {
   return kExitFailure;
 }
 
-Nanoseconds wall_now() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
 // Opens the store and checks it: sqlite's integrity check, one active calibration per shell
 // that has any, and every active calibration's lookup table whole. JSON out; exit 1 if any
 // check fails.
@@ -79,7 +75,7 @@ int store_stress(const std::string& dir, uint64_t seed, int rounds) {
     auto hash = (*store)->put_blob(lut);
     if (!hash) return fail(hash.error().message);
     const std::string shell = rng() % 4 == 0 ? "cartoon" : "human";
-    auto id = (*store)->add_calibration(shell, *hash, fmt::format("calibrations/{}", round), {{"round", round}, {"rms_px", 0.2}}, wall_now());
+    auto id = (*store)->add_calibration(shell, *hash, fmt::format("calibrations/{}", round), {{"round", round}, {"rms_px", 0.2}}, store::wall_now());
     if (!id) return fail(id.error().message);
     if (auto s = (*store)->activate_calibration(*id); !s) return fail(s.error().message);
     if (rng() % 5 == 0) {
@@ -90,12 +86,12 @@ int store_stress(const std::string& dir, uint64_t seed, int rounds) {
       }
     }
     // A session with a burst of events.
-    auto session = (*store)->begin_session(shell, wall_now());
+    auto session = (*store)->begin_session(shell, store::wall_now());
     if (!session) return fail(session.error().message);
     std::vector<store::EventRecord> events;
-    for (int k = 0; k < 20; ++k) events.push_back({0, *session, wall_now(), "touch", "cheek_left", "normal", {{"k", k}}});
+    for (int k = 0; k < 20; ++k) events.push_back({0, *session, store::wall_now(), "touch", "cheek_left", "normal", {{"k", k}}});
     if (auto s = (*store)->add_events(*session, events); !s) return fail(s.error().message);
-    if (auto s = (*store)->end_session(*session, wall_now()); !s) return fail(s.error().message);
+    if (auto s = (*store)->end_session(*session, store::wall_now()); !s) return fail(s.error().message);
     if (auto s = (*store)->set_setting("fusion.min_confidence", 0.9 + 0.01 * static_cast<double>(rng() % 5)); !s) return fail(s.error().message);
   }
   return kExitOk;

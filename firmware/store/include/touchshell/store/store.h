@@ -14,6 +14,7 @@
 // Thread-safe: each call holds the store's lock for its whole transaction (the main loop,
 // the calibration thread and the web's threads share one).
 
+#include <chrono>
 #include <filesystem>
 #include <mutex>
 #include <memory>
@@ -31,6 +32,12 @@ struct sqlite3;
 namespace touchshell::store {
 
 inline constexpr int kSchemaVersion = 1;
+
+// The store's times: wall-clock nanoseconds since the epoch (a record outlives a boot, so
+// not the steady clock).
+inline Nanoseconds wall_now() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
 
 enum class CalibrationStatus { candidate, active, retired };
 const char* to_string(CalibrationStatus status);
