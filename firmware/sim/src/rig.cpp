@@ -103,6 +103,7 @@ class SimJig final : public CheckerboardJig {
   CheckerboardSpec spec() const override { return spec_; }
   int pose_count() const override { return poses_; }
   Status present(int index) override { return rig_.show_jig(index); }
+  Status start_moving() override { return rig_.move_jig_by_hand(); }
   Status remove() override { return rig_.show_jig(std::nullopt); }
 
  private:
@@ -221,6 +222,7 @@ class RigImpl final : public Rig, public Truth {
   Clock& clock() override { return clock_; }
   Status set_scenario(const Scenario& scenario, Nanoseconds start) override;
   Status show_jig(std::optional<int> view) override;
+  Status move_jig_by_hand() override;
   CheckerboardJig& checkerboard_jig() override { return *sim_jig_; }
   cv::Mat render(size_t index, Nanoseconds t, uint64_t sequence) const override;
   const Truth& truth() const override { return *this; }
@@ -231,6 +233,7 @@ class RigImpl final : public Rig, public Truth {
   const TriangleMesh& surface_rig() const override { return shell_; }
   std::vector<ActorTruth> actors_at(Nanoseconds t) const override;
   const JigTruth& jig() const override { return jig_; }
+  std::optional<JigScriptState> jig_script_at(Nanoseconds t) const override;
 
   // For the devices.
   Status accept_image(const cv::Mat& image);
@@ -253,7 +256,7 @@ class RigImpl final : public Rig, public Truth {
   void build_camera_view(CameraView& view) const;
   void add_actor(const CameraView& view, const ActorState& state, const std::vector<bool>& lights_on,
                  cv::Mat& signal) const;
-  void render_jig(const CameraView& view, int pose, cv::Mat& signal) const;
+  void render_jig(const CameraView& view, const Rigid3d& rig_from_board, cv::Mat& signal) const;
   std::vector<bool> lights_on() const;
   bool filter_in(size_t camera) const;
 
@@ -285,11 +288,13 @@ class RigImpl final : public Rig, public Truth {
   double pattern_blur_px_ = 0;
   JigTruth jig_;
   std::unique_ptr<SimJig> sim_jig_;
+  std::unique_ptr<JigScript> jig_script_;
 
   mutable std::mutex mutex_;  // guards what follows
   std::deque<Displayed> displayed_;
   std::vector<PlacedActor> actors_;
   std::optional<int> jig_view_;
+  std::optional<Nanoseconds> jig_script_start_;  // when the scripted person took the board
 };
 
 Status SimCamera::start() {
@@ -430,7 +435,26 @@ Status RigImpl::show_jig(std::optional<int> view) {
   }
   std::lock_guard lock(mutex_);
   jig_view_ = view;
+  jig_script_start_.reset();
   return {};
+}
+
+Status RigImpl::move_jig_by_hand() {
+  const Nanoseconds now = clock_.now();
+  std::lock_guard lock(mutex_);
+  jig_view_.reset();
+  jig_script_start_ = now;
+  return {};
+}
+
+std::optional<JigScriptState> RigImpl::jig_script_at(Nanoseconds t) const {
+  std::optional<Nanoseconds> start;
+  {
+    std::lock_guard lock(mutex_);
+    start = jig_script_start_;
+  }
+  if (!start) return std::nullopt;
+  return jig_script_->at(t - *start);
 }
 
 std::optional<RigImpl::ActorState> RigImpl::state_of(const PlacedActor& a, Nanoseconds t) const {
@@ -667,6 +691,7 @@ Status RigImpl::build() {
   }
   sim_jig_ = std::make_unique<SimJig>(*this, CheckerboardSpec{jig_.squares_x, jig_.squares_y, jig_.square_mm},
                                       sim_.jig.views);
+  jig_script_ = std::make_unique<JigScript>(jig_.rig_from_board);
 
   // Nothing shown yet: the projector shows black.
   displayed_.push_back({std::numeric_limits<Nanoseconds>::min(),
@@ -724,8 +749,8 @@ void RigImpl::add_actor(const CameraView& view, const ActorState& state, const s
   }
 }
 
-void RigImpl::render_jig(const CameraView& view, int pose, cv::Mat& signal) const {
-  const Rigid3d board_from_rig = jig_.rig_from_board[static_cast<size_t>(pose)].inverse();
+void RigImpl::render_jig(const CameraView& view, const Rigid3d& rig_from_board, cv::Mat& signal) const {
+  const Rigid3d board_from_rig = rig_from_board.inverse();
   const Rigid3d board_from_camera = board_from_rig * view.truth.camera_from_rig.inverse();
   const Eigen::Matrix3f r = board_from_camera.rotation_matrix().cast<float>();
   const Eigen::Vector3f o = board_from_camera.translation.cast<float>();
@@ -772,10 +797,11 @@ cv::Mat RigImpl::render(size_t index, Nanoseconds t, uint64_t sequence) const {
   cv::Mat signal(view.map_u.size(), CV_32F, cv::Scalar(0));
   std::shared_ptr<const cv::Mat> light;
   std::vector<ActorState> actors;
-  std::optional<int> jig_view;
+  std::optional<Rigid3d> rig_from_board;
   {
     std::lock_guard lock(mutex_);
-    jig_view = jig_view_;
+    if (jig_view_) rig_from_board = jig_.rig_from_board[static_cast<size_t>(*jig_view_)];
+    if (jig_script_start_) rig_from_board = jig_script_->at(t - *jig_script_start_).rig_from_board;
     for (const auto& d : displayed_) {
       if (d.from <= t) light = d.light;
     }
@@ -787,8 +813,8 @@ cv::Mat RigImpl::render(size_t index, Nanoseconds t, uint64_t sequence) const {
   // background maps are stored blurred and the IR spots are added blurred, so that IR frames
   // (training, real time) skip this pass. Light leaking through the IR-pass filter (2 %) is
   // left unblurred for the same reason.
-  if (jig_view) {
-    render_jig(view, *jig_view, signal);
+  if (rig_from_board) {
+    render_jig(view, *rig_from_board, signal);
     cv::GaussianBlur(signal, signal, cv::Size(0, 0), kCameraBlurPx);
   } else {
     if (light) {

@@ -48,6 +48,9 @@ class Rig : public DeviceSet {
   // Removes the shell and shows the checkerboard at pose `view` (0 .. jig views - 1), or
   // puts the shell back (nullopt), as a technician does on the bench.
   virtual Status show_jig(std::optional<int> view) = 0;
+  // Removes the shell and gives the board to the scripted person (sim/jig_script.h), who
+  // moves it from now on until show_jig(nullopt).
+  virtual Status move_jig_by_hand() = 0;
   // The same, as the device interface calibration uses.
   virtual CheckerboardJig& checkerboard_jig() = 0;
   CheckerboardJig* calibration_jig() override { return &checkerboard_jig(); }

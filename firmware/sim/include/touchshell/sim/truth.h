@@ -13,6 +13,7 @@
 #include "touchshell/core/mesh.h"
 #include "touchshell/core/rigid_transform.h"
 #include "touchshell/devices/clock.h"
+#include "touchshell/sim/jig_script.h"
 #include "touchshell/sim/scenario.h"
 
 namespace touchshell::sim {
@@ -63,6 +64,8 @@ class Truth {
   virtual const TriangleMesh& surface_rig() const = 0;
   virtual std::vector<ActorTruth> actors_at(Nanoseconds t) const = 0;
   virtual const JigTruth& jig() const = 0;
+  // Where the scripted person holds the board at t; nullopt when nobody moves it.
+  virtual std::optional<JigScriptState> jig_script_at(Nanoseconds t) const = 0;
 };
 
 }  // namespace touchshell::sim
