@@ -151,11 +151,11 @@ std::vector<cv::Point3f> board_points(const CheckerboardSpec& spec) {
   return points;
 }
 
-std::optional<std::vector<cv::Point2f>> detect_corners(const cv::Mat& grey, const CheckerboardSpec& spec) {
+std::optional<std::vector<cv::Point2f>> detect_corners(const cv::Mat& grey, const CheckerboardSpec& spec, bool quick_reject) {
   std::vector<cv::Point2f> corners;
   const cv::Size pattern(spec.inner_x(), spec.inner_y());
-  if (!cv::findChessboardCorners(grey, pattern, corners,
-                                 cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
+  const int flags = cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE | (quick_reject ? cv::CALIB_CB_FAST_CHECK : 0);
+  if (!cv::findChessboardCorners(grey, pattern, corners, flags)) {
     return std::nullopt;
   }
   // The window spans most of a square at the sizes the rig sees (15-25 px), which averages the

@@ -53,7 +53,7 @@ GuidedCapture::GuidedCapture(std::vector<std::string> cameras, std::vector<Image
   sizes_seen_.assign(cameras_.size(), std::vector<bool>(options_.size_edges.size() + 1, false));
   motion_.resize(cameras_.size());
   pairs_.assign(cameras_.size() * cameras_.size(), 0);
-  centroids_.resize(cameras_.size());
+  poses_.resize(cameras_.size());
 }
 
 int GuidedCapture::cell_of(size_t camera, const cv::Point2f& p) const {
@@ -66,8 +66,9 @@ int GuidedCapture::cell_of(size_t camera, const cv::Point2f& p) const {
 // The tilt from the foreshortening of the board's outline: turning the board by an angle
 // shortens its extent across that axis by the angle's cosine, so the seen width-to-height
 // ratio against the board's own gives it (an in-plane rotation changes neither). A proxy that
-// needs no intrinsics; the calibration itself measures the true poses.
-int GuidedCapture::tilt_bin(const std::vector<cv::Point2f>& c) const {
+// needs no intrinsics; the calibration itself measures the true poses. Signed: positive when
+// the width is the shorter (turned about the board's vertical), negative for its horizontal.
+GuidedCapture::Pose GuidedCapture::pose_of(size_t camera, const std::vector<cv::Point2f>& c) const {
   const int nx = spec_.inner_x(), ny = spec_.inner_y();
   const cv::Point2f& p00 = c[0];
   const cv::Point2f& p10 = c[static_cast<size_t>(nx - 1)];
@@ -78,30 +79,37 @@ int GuidedCapture::tilt_bin(const std::vector<cv::Point2f>& c) const {
   const double seen = width / std::max(1e-6, height);
   const double own = static_cast<double>(nx - 1) / std::max(1, ny - 1);
   const double ratio = std::min(seen / own, own / seen);
-  const double tilt_deg = std::acos(std::clamp(ratio, 0.0, 1.0)) * 180.0 / std::numbers::pi;
-  return bin_of(tilt_deg, options_.tilt_edges_deg);
+  Pose pose;
+  pose.tilt_deg = std::acos(std::clamp(ratio, 0.0, 1.0)) * 180.0 / std::numbers::pi * (seen < own ? 1 : -1);
+  const ImageSize s = sizes_.at(camera);
+  const std::vector<cv::Point2f> outline = {p00, p10, p11, p01};
+  pose.extent = std::sqrt(std::abs(cv::contourArea(outline))) / std::hypot(s.width, s.height);
+  pose.centroid = centroid(c);
+  pose.turn_deg = std::atan2(p10.y - p00.y, p10.x - p00.x) * 180.0 / std::numbers::pi;
+  return pose;
 }
 
-int GuidedCapture::size_bin(size_t camera, const std::vector<cv::Point2f>& c) const {
-  const int nx = spec_.inner_x(), ny = spec_.inner_y();
-  const std::vector<cv::Point2f> outline = {c[0], c[static_cast<size_t>(nx - 1)], c.back(), c[static_cast<size_t>((ny - 1) * nx)]};
-  const ImageSize s = sizes_.at(camera);
-  const double extent = std::sqrt(std::abs(cv::contourArea(outline))) / std::hypot(s.width, s.height);
-  return bin_of(extent, options_.size_edges);
-}
+int GuidedCapture::tilt_bin(const Pose& pose) const { return bin_of(std::abs(pose.tilt_deg), options_.tilt_edges_deg); }
+int GuidedCapture::size_bin(const Pose& pose) const { return bin_of(pose.extent, options_.size_edges); }
 
 bool GuidedCapture::adds_coverage(size_t camera, const std::vector<cv::Point2f>& corners) const {
   const GuidedCameraProgress& p = cameras_[camera];
   for (const auto& c : corners) {
     if (p.coverage.at<int32_t>(cell_of(camera, c)) == 0) return true;
   }
-  if (!tilts_[camera][static_cast<size_t>(tilt_bin(corners))]) return true;
-  if (!sizes_seen_[camera][static_cast<size_t>(size_bin(camera, corners))]) return true;
-  // Short of views: a pose away from every kept one counts too.
+  const Pose here = pose_of(camera, corners);
+  if (!tilts_[camera][static_cast<size_t>(tilt_bin(here))]) return true;
+  if (!sizes_seen_[camera][static_cast<size_t>(size_bin(here))]) return true;
+  // Short of views: a pose unlike every kept one counts too: elsewhere in the image, tilted
+  // another way, nearer or farther, or turned in the board's plane.
   if (p.views < options_.min_views) {
-    const cv::Point2f here = centroid(corners);
     const double far = 0.1 * std::hypot(sizes_[camera].width, sizes_[camera].height);
-    return std::all_of(centroids_[camera].begin(), centroids_[camera].end(), [&](const cv::Point2f& c) { return distance(c, here) >= far; });
+    const auto unlike = [&](const Pose& kept) {
+      const double turn = std::abs(std::remainder(here.turn_deg - kept.turn_deg, 360.0));
+      return distance(kept.centroid, here.centroid) >= far || std::abs(here.tilt_deg - kept.tilt_deg) >= 8 ||
+             std::abs(here.extent - kept.extent) >= 0.2 * kept.extent || turn >= 10;
+    };
+    return std::all_of(poses_[camera].begin(), poses_[camera].end(), unlike);
   }
   return false;
 }
@@ -115,11 +123,12 @@ void GuidedCapture::add(size_t camera, const std::vector<cv::Point2f>& corners) 
   touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
   for (int cell : touched) ++p.coverage.at<int32_t>(cell);
   p.cells = static_cast<double>(cv::countNonZero(p.coverage)) / static_cast<double>(p.coverage.total());
-  tilts_[camera][static_cast<size_t>(tilt_bin(corners))] = true;
-  sizes_seen_[camera][static_cast<size_t>(size_bin(camera, corners))] = true;
+  const Pose pose = pose_of(camera, corners);
+  tilts_[camera][static_cast<size_t>(tilt_bin(pose))] = true;
+  sizes_seen_[camera][static_cast<size_t>(size_bin(pose))] = true;
   p.tilt_bins = static_cast<int>(std::count(tilts_[camera].begin(), tilts_[camera].end(), true));
   p.size_bins = static_cast<int>(std::count(sizes_seen_[camera].begin(), sizes_seen_[camera].end(), true));
-  centroids_[camera].push_back(centroid(corners));
+  poses_[camera].push_back(pose);
 }
 
 GuidedDecision GuidedCapture::observe(Nanoseconds t, const std::vector<Sighting>& sightings) {
@@ -146,9 +155,16 @@ GuidedDecision GuidedCapture::observe(Nanoseconds t, const std::vector<Sighting>
       for (size_t k = 0; k < s->size(); ++k) moved = std::max(moved, distance((*s)[k], m.last[k]));
     }
     if (moved < options_.still_px) {
-      if (m.still_since < 0) m.still_since = m.last_t;
+      if (m.still_since < 0) {
+        m.still_since = m.last_t;
+        m.sum = m.last;
+        m.still_frames = 1;
+      }
+      for (size_t k = 0; k < s->size(); ++k) m.sum[k] += (*s)[k];
+      ++m.still_frames;
     } else {
       m.still_since = -1;
+      m.still_frames = 0;
       kept_this_stillness_ = false;  // it moved: the next still pose is a new one
     }
     m.last = *s;
@@ -181,19 +197,37 @@ GuidedDecision GuidedCapture::observe(Nanoseconds t, const std::vector<Sighting>
     d.why = "adds nothing new: move the board where the cameras have not seen it";
     return d;
   }
+  std::vector<Sighting> kept(n);
   for (size_t c = 0; c < n; ++c) {
-    if (d.in_view[c]) add(c, *sightings[c]);
+    if (!d.in_view[c]) continue;
+    const Motion& m = motion_[c];
+    std::vector<cv::Point2f> mean(m.sum.size());
+    for (size_t k = 0; k < mean.size(); ++k) mean[k] = m.sum[k] * (1.0f / static_cast<float>(m.still_frames));
+    add(c, mean);
+    kept[c] = std::move(mean);
   }
   for (size_t a = 0; a < n; ++a) {
     for (size_t b = 0; b < n; ++b) {
       if (a != b && d.in_view[a] && d.in_view[b]) ++pairs_[a * n + b];
     }
   }
-  views_.push_back(sightings);
+  views_.push_back(std::move(kept));
   kept_this_stillness_ = true;
   d.kept = true;
   d.why = adds.empty() ? "kept: a view the cameras share" : fmt::format("kept: new coverage for {}", fmt::join(adds, ", "));
   return d;
+}
+
+std::vector<CameraObservations> GuidedCapture::observations() const {
+  std::vector<CameraObservations> out;
+  for (size_t c = 0; c < cameras_.size(); ++c) {
+    CameraObservations o{cameras_[c].name, sizes_[c], {}};
+    for (size_t v = 0; v < views_.size(); ++v) {
+      if (views_[v][c]) o.views.push_back({static_cast<int>(v), *views_[v][c]});
+    }
+    out.push_back(std::move(o));
+  }
+  return out;
 }
 
 bool GuidedCapture::linked_to_camera0(size_t camera) const {
@@ -230,6 +264,15 @@ std::vector<std::string> GuidedCapture::not_done() const {
     if (p.size_bins < options_.min_size_bins) {
       out.push_back(fmt::format("camera {}: {} of the {} distance ranges: bring the board nearer, then farther", p.name, p.size_bins,
                                 options_.min_size_bins));
+    }
+    if (p.views >= options_.min_views && options_.max_rms_px > 0) {
+      if (p.rms_px < 0) {
+        out.push_back(fmt::format("camera {}: its RMS is not known yet", p.name));
+      } else if (p.rms_px > options_.max_rms_px) {
+        out.push_back(fmt::format("camera {}: RMS {:.2f} px, over {:.2f} px: hold the board stiller and flat, light it evenly, check "
+                                  "the focus",
+                                  p.name, p.rms_px, options_.max_rms_px));
+      }
     }
     if (c > 0 && !linked_to_camera0(c)) {
       out.push_back(fmt::format("camera {} shares too few views with the others ({} needed with one of them): hold the board where "

@@ -66,7 +66,18 @@ TEST(GuidedCapture, AStillBoardIsKeptOnceAfterThreeTenthsOfASecond) {
   EXPECT_EQ(first->in_view, (std::vector<bool>{true, true}));
   EXPECT_NE(decisions.back().why.find("kept already"), std::string::npos) << decisions.back().why;
   EXPECT_EQ(g.pair_views(0, 1), 1);
-  EXPECT_EQ(g.views().size(), 1u);
+  ASSERT_EQ(g.views().size(), 1u);
+  // The kept corners are the mean over the still frames: nearer the truth than one frame's
+  // (noise 0.05 px each).
+  const Sighting truth = sight(0, {60, 0, 600}, 0);
+  double error = 0;
+  for (size_t k = 0; k < truth->size(); ++k) error = std::max(error, static_cast<double>(cv::norm((*g.views()[0][0])[k] - (*truth)[k])));
+  EXPECT_LT(error, 0.08) << "19 frames averaged: the worst of 54 corners under about 4 sigma / sqrt(19)";
+  const auto observations = g.observations();
+  ASSERT_EQ(observations.size(), 2u);
+  EXPECT_EQ(observations[1].name, "cam1");
+  ASSERT_EQ(observations[1].views.size(), 1u);
+  EXPECT_EQ(observations[1].views[0].view, 0);
 }
 
 TEST(GuidedCapture, AMovingBoardIsNeverKept) {
@@ -120,7 +131,7 @@ TEST(GuidedCapture, ASessionOverTheImageTiltsAndDistancesPassesItsGates) {
   const auto mentions = [&](const std::string& what) {
     return std::any_of(early.begin(), early.end(), [&](const std::string& r) { return r.find(what) != std::string::npos; });
   };
-  EXPECT_TRUE(mentions("camera cam0: 1 views of the 10 needed"));
+  EXPECT_TRUE(mentions("camera cam0: 1 views of the 15 needed"));
   EXPECT_TRUE(mentions("tilt the board more"));
   EXPECT_TRUE(mentions("bring the board nearer, then farther"));
   EXPECT_TRUE(mentions("toward its edges and corners"));
@@ -136,9 +147,18 @@ TEST(GuidedCapture, ASessionOverTheImageTiltsAndDistancesPassesItsGates) {
       }
     }
   }
+  // Coverage is there; the RMS gate waits for each camera's calibration on its views.
+  const auto before_rms = g.not_done();
+  ASSERT_EQ(before_rms.size(), 2u);
+  EXPECT_NE(before_rms[0].find("camera cam0: its RMS is not known yet"), std::string::npos) << before_rms[0];
+  g.set_rms(0, 0.8);
+  g.set_rms(1, 0.2);
+  ASSERT_EQ(g.not_done().size(), 1u);
+  EXPECT_NE(g.not_done()[0].find("camera cam0: RMS 0.80 px, over 0.50 px"), std::string::npos) << g.not_done()[0];
+  g.set_rms(0, 0.2);
   for (const auto& reason : g.not_done()) ADD_FAILURE() << reason;
   for (const auto& p : g.progress()) {
-    EXPECT_GE(p.views, 10) << p.name;
+    EXPECT_GE(p.views, 15) << p.name;
     EXPECT_LE(p.views, poses + 1) << p.name;
     EXPECT_GE(p.cells, 0.6) << p.name;
     EXPECT_GE(p.tilt_bins, 2) << p.name;

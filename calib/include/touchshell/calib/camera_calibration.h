@@ -73,8 +73,9 @@ struct CameraRigCalibration {
 std::vector<cv::Point3f> board_points(const CheckerboardSpec& spec);
 
 // Finds the board's inner corners with sub-pixel refinement; empty when the whole board is
-// not visible.
-std::optional<std::vector<cv::Point2f>> detect_corners(const cv::Mat& grey, const CheckerboardSpec& spec);
+// not visible. `quick_reject`: a fast check first, for live frames, most of which have no
+// whole board in them (it costs nothing when the board is there).
+std::optional<std::vector<cv::Point2f>> detect_corners(const cv::Mat& grey, const CheckerboardSpec& spec, bool quick_reject = false);
 
 // Intrinsics of one camera (with view rejection), and the board pose of each used view.
 struct IntrinsicsResult {

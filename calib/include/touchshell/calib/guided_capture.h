@@ -4,12 +4,13 @@
 // image, tilt and distance range the kept views cover, which pairs of cameras have seen the
 // board together (their relative pose needs that), and whether the capture may stop, with
 // the reasons when it may not. Pure: corners and times in, decisions out; the live capture,
-// the CLI and the panel are built on it (not yet).
+// the CLI and the panel are built on it (live_capture.h).
 //
 // A frame set is kept when every camera that sees the whole board has seen it still (no
 // corner moving more than `still_px` between frames) for `still_for`, and the view adds
 // something: an image cell, a tilt or distance bin a camera had not covered, or a view
-// shared by a pair that has too few.
+// shared by a pair that has too few. A kept view's corners are their mean over the frames
+// the board was still in (the noise falls by the square root of their number).
 
 #include <opencv2/core.hpp>
 
@@ -17,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "touchshell/calib/camera_calibration.h"
 #include "touchshell/core/camera_model.h"
 #include "touchshell/core/result.h"
 #include "touchshell/devices/checkerboard_jig.h"
@@ -31,10 +33,11 @@ struct GuidedCaptureOptions {
   std::vector<double> tilt_edges_deg = {15, 30};  // tilt bins: under 15, 15-30, over 30
   std::vector<double> size_edges = {0.25, 0.45};  // distance bins by the board's extent / the image's diagonal
   // Gates for "done", per camera: views, the fraction of cells covered, tilt and size bins.
-  int min_views = 10;
+  int min_views = 15;
   double min_cells = 0.6;
   int min_tilt_bins = 2, min_size_bins = 2;
   int min_pair_views = 3;  // views seen together, for a pair that links a camera to the others
+  double max_rms_px = 0.5;  // a camera's intrinsic RMS (set_rms) over this holds "done" back
   Status check() const;
 };
 
@@ -47,6 +50,7 @@ struct GuidedCameraProgress {
   int views = 0;
   double cells = 0;  // fraction of the coverage grid's cells some view has touched
   int tilt_bins = 0, size_bins = 0;
+  double rms_px = -1;  // of its intrinsic calibration on the kept views; -1: not known yet
   cv::Mat coverage;  // CV_32S, cells_y x cells_x: views touching each cell
 };
 
@@ -68,6 +72,10 @@ class GuidedCapture {
   int pair_views(size_t a, size_t b) const { return pairs_.at(a * cameras_.size() + b); }
   // The kept views: per view, each camera's corners (nullopt where it did not see the board).
   const std::vector<std::vector<Sighting>>& views() const { return views_; }
+  // The same as calibration takes them: per camera, its views numbered in the order kept.
+  std::vector<CameraObservations> observations() const;
+  // A camera's RMS after calibrating it on the kept views (the live capture computes it).
+  void set_rms(size_t camera, double rms_px) { cameras_.at(camera).rms_px = rms_px; }
   // Empty when the capture may stop; else one line per unmet gate, for people.
   std::vector<std::string> not_done() const;
 
@@ -76,12 +84,22 @@ class GuidedCapture {
     std::vector<cv::Point2f> last;  // the corners in the camera's last frame
     Nanoseconds last_t = 0;
     Nanoseconds still_since = -1;   // since when they have moved less than still_px; -1: moving
+    std::vector<cv::Point2f> sum;   // the corners summed over the still frames
+    int still_frames = 0;
   };
+  // How a view lies in a camera's image, from its corners alone.
+  struct Pose {
+    cv::Point2f centroid;
+    double tilt_deg = 0;  // from the foreshortening; the sign tells about which board axis
+    double extent = 0;    // the board's size / the image's diagonal
+    double turn_deg = 0;  // in the image plane
+  };
+  Pose pose_of(size_t camera, const std::vector<cv::Point2f>& corners) const;
   bool adds_coverage(size_t camera, const std::vector<cv::Point2f>& corners) const;
   void add(size_t camera, const std::vector<cv::Point2f>& corners);
   int cell_of(size_t camera, const cv::Point2f& p) const;
-  int tilt_bin(const std::vector<cv::Point2f>& corners) const;
-  int size_bin(size_t camera, const std::vector<cv::Point2f>& corners) const;
+  int tilt_bin(const Pose& pose) const;
+  int size_bin(const Pose& pose) const;
   bool linked_to_camera0(size_t camera) const;
 
   std::vector<ImageSize> sizes_;
@@ -91,7 +109,7 @@ class GuidedCapture {
   std::vector<std::vector<bool>> tilts_, sizes_seen_;
   std::vector<Motion> motion_;
   std::vector<int> pairs_;  // row-major, cameras x cameras
-  std::vector<std::vector<cv::Point2f>> centroids_;  // per camera, each kept view's
+  std::vector<std::vector<Pose>> poses_;  // per camera, each kept view's
   std::vector<std::vector<Sighting>> views_;
   bool kept_this_stillness_ = false;  // a view was kept since the board last moved
 };
