@@ -37,7 +37,7 @@ touchshell_test(core_tests
   LIBS touchshell_core ${OpenCV_LIBS})
 
 touchshell_test(sim_tests
-  SOURCES sim/rig_test.cpp sim/scenario_test.cpp sim/shells_test.cpp
+  SOURCES sim/jig_script_test.cpp sim/rig_test.cpp sim/scenario_test.cpp sim/shells_test.cpp
   LIBS touchshell_sim touchshell_core opencv_calib3d opencv_imgproc)
 
 # OpenCV's structured_light (contrib): only as the comparison for the import of its captures.
@@ -69,7 +69,7 @@ add_dependencies(api_tests touchshelld touchshell)
 add_dependencies(app_tests touchshelld touchshell)  # the daemon calibrates through the tool
 
 touchshell_test(cli_tests
-  SOURCES cli/touchshell_test.cpp cli/calibrate_test.cpp cli/lut_command_test.cpp cli/scan_test.cpp cli/sim_snapshot_test.cpp
+  SOURCES cli/touchshell_test.cpp cli/calibrate_test.cpp cli/calibrate_live_test.cpp cli/lut_command_test.cpp cli/scan_test.cpp cli/sim_snapshot_test.cpp
           cli/sense_command_test.cpp
   LIBS touchshell_core touchshell_calib touchshell_sim touchshell_eval opencv_imgcodecs)
 target_compile_definitions(cli_tests PRIVATE TOUCHSHELL_TOOL_PATH="$<TARGET_FILE:touchshell>")

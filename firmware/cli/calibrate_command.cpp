@@ -39,13 +39,20 @@ int calibrate_cameras(const CameraOptions& o) {
     }
     board = std::move(*loaded);
   }
-  // Photographs: the person says which board they photographed. Live: the board's jig
-  // device says (the simulated bench; a hand-held board's live capture is not built yet).
+  // Photographs: the person says which board they photographed. From the jig: the jig
+  // device says. Live: the person says, or the bench jig that moves it.
   CheckerboardSpec spec;
   if (!o.squares.empty()) spec = {o.squares[0], o.squares[1], o.square_mm};
   const auto start = std::chrono::steady_clock::now();
   Result<std::vector<calib::CameraObservations>> observations = make_error("no input");
-  if (!o.images.empty()) {
+  nlohmann::json live_report;
+  if (o.live) {
+    if (!board || !o.images.empty()) {
+      fmt::print(stderr, "calibrate cameras --live: give --board (its cameras), not --images\n");
+      return kExitUsage;
+    }
+    observations = capture_cameras_live(*board, o, spec, live_report);
+  } else if (!o.images.empty()) {
     if (spec.squares_x < 3 || spec.squares_y < 3 || !(spec.square_mm > 0)) {
       fmt::print(stderr, "calibrate cameras: say which checkerboard the photographs show with --squares X,Y and --square-mm\n");
       return kExitUsage;
@@ -62,9 +69,10 @@ int calibrate_cameras(const CameraOptions& o) {
     }
     CheckerboardJig* jig = devices->devices->calibration_jig();
     if (jig == nullptr) {
-      fmt::print(stderr, "calibrate cameras: board {} has no checkerboard jig that moves by itself; photograph a "
-                         "checkerboard with every camera (DIR/<camera>/<view>.png, the same file name for the same pose) "
-                         "and give --images DIR --squares X,Y --square-mm S (docs/calibrating-a-rig.md)\n",
+      fmt::print(stderr, "calibrate cameras: board {} has no checkerboard jig that moves by itself; hold a checkerboard "
+                         "in front of the cameras with --live --squares X,Y --square-mm S, or photograph one with every "
+                         "camera (DIR/<camera>/<view>.png, the same file name for the same pose) and give --images DIR "
+                         "--squares X,Y --square-mm S (docs/calibrating-a-rig.md)\n",
                  board->name);
       return kExitUsage;
     }
@@ -101,6 +109,7 @@ int calibrate_cameras(const CameraOptions& o) {
   nlohmann::json report = calib::camera_report(*calibration);
   report["checkerboard"] = {{"squares", {spec.squares_x, spec.squares_y}}, {"square_mm", spec.square_mm}};
   report["timings_s"] = {{"capture", capture_s}, {"camera_calibration", solve_s}};
+  if (live_report.contains("live")) report["live"] = live_report["live"];
   if (auto s = write_file_atomically(std::filesystem::path(o.out) / "report.json", report.dump(2) + "\n"); !s) {
     fmt::print(stderr, "{}\n", s.error().message);
     return kExitFailure;
@@ -187,7 +196,7 @@ namespace {
 // The one command: cameras (unless a folder of calibrated cameras is given), the scan, the
 // projector and the lookup table, stopping at the first stage that fails its gates.
 int calibrate_all(const std::string& board_path, const std::string& out, const std::string& cameras_dir, const std::string& shell,
-                  const std::string& save_capture) {
+                  const std::string& save_capture, bool live_cameras, const std::string& live_view) {
   const auto start = std::chrono::steady_clock::now();
   auto step = [&](int n, const std::string& what) {
     fmt::print(stderr, "[{:5.1f} s] step {}/3: {}\n", seconds_since(start), n, what);
@@ -199,10 +208,14 @@ int calibrate_all(const std::string& board_path, const std::string& out, const s
     return kExitFailure;
   }
   if (cameras_dir.empty()) {
-    step(1, "camera calibration on the jig");
+    step(1, live_cameras ? "camera calibration, live: hold the checkerboard in front of the cameras and move it"
+                         : "camera calibration on the jig");
     CameraOptions o;
     o.board = board_path;
     o.out = out;
+    o.live = live_cameras;
+    o.live_view = live_view;
+    o.shell_back_s = 30;  // the scan follows: time to put the shell back after a hand-held board
     if (int rc = calibrate_cameras(o); rc != kExitOk) return rc;
   } else {
     step(1, "cameras from " + cameras_dir);
@@ -249,6 +262,8 @@ void add_calibrate_commands(CLI::App& app, int& result) {
   auto all_cameras = std::make_shared<std::string>();
   auto all_shell = std::make_shared<std::string>();
   auto all_save = std::make_shared<std::string>();
+  auto all_live = std::make_shared<bool>(false);
+  auto all_live_view = std::make_shared<std::string>();
   calibrate->add_option("--board", *all_board, "the board");
   calibrate->add_option("--shell", *all_shell, "the shell to calibrate, by its name in the board's shells (default: the first)");
   calibrate->add_option("--out", *all_out,
@@ -257,12 +272,16 @@ void add_calibrate_commands(CLI::App& app, int& result) {
                                                     "calibrating them on the jig");
   calibrate->add_option("--save-capture", *all_save, "also write every frame the scan used into this folder (PNG per camera "
                                                      "and pattern, index.json); 'calibrate scan --from-capture' decodes it again");
-  calibrate->callback([calibrate, all_board, all_out, all_cameras, all_shell, all_save, &result] {
+  calibrate->add_flag("--live-cameras", *all_live, "calibrate the cameras live: someone holds a checkerboard in front of them "
+                                                    "and moves it (as 'calibrate cameras --live')");
+  calibrate->add_option("--live-view", *all_live_view, "with --live-cameras: write the live view here after every frame set");
+  calibrate->callback([calibrate, all_board, all_out, all_cameras, all_shell, all_save, all_live, all_live_view, &result] {
     if (!calibrate->get_subcommands().empty()) return;
     if (all_board->empty() || all_out->empty()) {
       throw CLI::RequiredError("calibrate needs --board and --out (or a subcommand: cameras, scan, lut)");
     }
-    result = calibrate_all(*all_board, *all_out, *all_cameras, *all_shell, *all_save);
+    if (*all_live && !all_cameras->empty()) throw CLI::ValidationError("--live-cameras", "calibrates the cameras: not with --cameras");
+    result = calibrate_all(*all_board, *all_out, *all_cameras, *all_shell, *all_save, *all_live, *all_live_view);
   });
   auto o = std::make_shared<CameraOptions>();
   CLI::App* cameras = calibrate->add_subcommand(
@@ -276,6 +295,13 @@ void add_calibrate_commands(CLI::App& app, int& result) {
       ->delimiter(',');
   cameras->add_option("--square-mm", o->square_mm, "the side of one square in mm");
   cameras->add_option("--out", o->out, "folder for cameras.json, camera_<name>.yml and report.json")->required();
+  cameras->add_flag("--live", o->live,
+                    "guided: hold the checkerboard in front of the cameras and move it; views are kept when it is "
+                    "still and adds coverage, until every gate passes (pictures/live_view.png shows the coverage)");
+  cameras->add_option("--live-view", o->live_view, "with --live: write the live view (corners, coverage) to this PNG or JPEG "
+                                                   "after every frame set");
+  cameras->add_option("--timeout-s", o->live_timeout_s, "with --live: give up after this long, saying which gates did not pass")
+      ->check(CLI::Range(1.0, 86400.0));
   cameras->callback([o, &result] { result = calibrate_cameras(*o); });
 
   auto so = std::make_shared<ScanOptions>();

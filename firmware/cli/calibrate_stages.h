@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "touchshell/calib/camera_capture.h"
+#include "touchshell/core/board.h"
 
 namespace touchshell::cli {
 
@@ -21,6 +22,12 @@ struct CameraOptions {
   std::string out;
   std::vector<int> squares;
   double square_mm = 0;
+  bool live = false;            // the guided capture: someone moves the board (calibrate_live.cpp)
+  std::string live_view;        // with live: the live view written here after every frame set
+  double live_timeout_s = 600;  // with live: not done by then fails, with the reasons
+  // With live, on a board without a jig (a person held the board, the shell is off): the
+  // time given to put the shell back before what follows (the one command's scan).
+  double shell_back_s = 0;
 };
 
 struct ScanOptions {
@@ -35,6 +42,10 @@ struct ScanOptions {
 };
 
 int calibrate_cameras(const CameraOptions& o);
+// The live, guided capture on the board's cameras: the kept views, or an error with the
+// gates that did not pass. `spec` from --squares, else the board's jig. Adds "live" to `report`.
+Result<std::vector<calib::CameraObservations>> capture_cameras_live(const Board& board, const CameraOptions& o, CheckerboardSpec& spec,
+                                                                    nlohmann::json& report);
 int calibrate_scan(const ScanOptions& o);
 int calibrate_lut(const std::string& board_path, const std::string& dir_name);
 

@@ -25,6 +25,7 @@ endforeach()
 file(GLOB_RECURSE sources ${patterns})
 set(calibration_runners
   firmware/cli/calibrate_command.cpp
+  firmware/cli/calibrate_live.cpp
   firmware/cli/calibrate_scan.cpp
   firmware/cli/calibrate_stages.h
   firmware/app/calibration_run.cpp

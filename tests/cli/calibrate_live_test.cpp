@@ -1,0 +1,131 @@
+// The guided camera calibration, live, on the simulated bench's scripted person: views kept
+// only while the board is held still, a board cut by the image edge never taken for a whole
+// one, and the cameras it gives held to the bounds of camera calibration; then the command a
+// technician runs.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "test_support.h"
+#include "touchshell/calib/live_capture.h"
+#include "touchshell/eval/calibration_eval.h"
+#include "touchshell/sim/rig.h"
+
+namespace touchshell {
+namespace {
+
+using nlohmann::json;
+using testing::run_program;
+
+// How many of the board's inner corners camera `c` sees (in its image, in front of it) with
+// the board at rig_from_board: the truth, to know where the board was cut by an edge.
+size_t corners_in_image(const sim::Truth& truth, size_t c, const Rigid3d& rig_from_board) {
+  size_t in = 0;
+  const sim::CameraTruth& cam = truth.cameras()[c];
+  for (const auto& p : truth.jig().corners_board()) {
+    const Eigen::Vector3d in_camera = cam.camera_from_rig * (rig_from_board * p);
+    auto pixel = cam.model.project(in_camera);
+    if (in_camera.z() > 0 && pixel && cam.model.contains(*pixel)) ++in;
+  }
+  return in;
+}
+
+TEST(LiveCalibration, OnTheScriptedPersonItKeepsOnlyStillViewsAndMeetsTheCameraBounds) {
+  auto board = load_board(testing::source_dir() / "board/sim");
+  ASSERT_TRUE(board) << board.error().message;
+  SteppedClock clock;
+  auto rig = sim::Rig::create(*board, clock);
+  ASSERT_TRUE(rig) << rig.error().message;
+  const sim::Truth& truth = (*rig)->truth();
+  CheckerboardJig& jig = (*rig)->checkerboard_jig();
+  ASSERT_TRUE(jig.start_moving());
+  const std::vector<CameraSource*> cameras = (*rig)->camera_sources();
+  ASSERT_TRUE(start_cameras(cameras));
+
+  calib::LiveCaptureOptions options;
+  options.profiles = board->cameras;
+  // Every frame set, against the truth: when a camera's corners are reported, the whole board
+  // is in its image and they are where it is; cut boards are counted.
+  int cut_by_an_edge = 0, sightings = 0, moving_sets = 0;
+  double worst_corner_px = 0;
+  auto result = calib::capture_live(cameras, (*rig)->clock(), jig.spec(), options,
+                                    [&](const calib::LiveFrameSet& set, const calib::GuidedCapture&) {
+                                      const auto state = truth.jig_script_at(set.t);
+                                      ASSERT_TRUE(state);
+                                      moving_sets += !state->held;
+                                      const size_t all = truth.jig().corners_board().size();
+                                      for (size_t c = 0; c < cameras.size(); ++c) {
+                                        const size_t in = corners_in_image(truth, c, state->rig_from_board);
+                                        if (in > 0 && in < all) ++cut_by_an_edge;
+                                        if (!set.sightings[c]) continue;
+                                        ++sightings;
+                                        EXPECT_EQ(in, all) << "a board cut by the edge taken for a whole one, camera " << c;
+                                        const sim::CameraTruth& cam = truth.cameras()[c];
+                                        const auto corners = truth.jig().corners_board();
+                                        for (size_t k = 0; k < corners.size(); ++k) {
+                                          auto p = cam.model.project(cam.camera_from_rig * (state->rig_from_board * corners[k]));
+                                          if (!p) continue;
+                                          const cv::Point2f seen = (*set.sightings[c])[k];
+                                          worst_corner_px = std::max(worst_corner_px, std::hypot(seen.x - p->x(), seen.y - p->y()));
+                                        }
+                                      }
+                                    });
+  for (CameraSource* c : cameras) c->stop();
+  ASSERT_TRUE(result) << result.error().message;
+  for (const auto& reason : result->not_done) ADD_FAILURE() << reason;
+  EXPECT_GT(cut_by_an_edge, 0) << "the script holds the board where it is cut by an image edge";
+  EXPECT_GT(moving_sets, 0) << "and moves it";
+  EXPECT_GT(sightings, 0);
+  EXPECT_LT(worst_corner_px, 1.0) << "a corner found away from the true one (wrong order or a misdetection)";
+  // Kept only while the person held the board still.
+  ASSERT_GE(result->view_times.size(), 15u);
+  for (Nanoseconds t : result->view_times) {
+    const auto state = truth.jig_script_at(t);
+    ASSERT_TRUE(state);
+    EXPECT_TRUE(state->held) << "a view kept while the board moved, at " << t * 1e-9 << " s";
+  }
+
+  auto calibration = calib::calibrate_cameras(result->observations, jig.spec(), {});
+  ASSERT_TRUE(calibration) << calibration.error().message;
+  for (const auto& f : calibration->failures) ADD_FAILURE() << f;
+  std::vector<calib::CameraFileEntry> entries;
+  for (const auto& c : calibration->cameras) entries.push_back({c.name, c.model, c.camera_from_gfx3});
+  auto errors = eval::camera_errors(entries, truth);
+  ASSERT_TRUE(errors) << errors.error().message;
+  // Measured: focal 0.044 %, principal point 0.37 px, rotation 0.052 deg, translation
+  // 0.118 mm at worst (15 views); the bounds are about 1.5 times that, within the issue's
+  // 0.5 %, 2 px, 0.1 deg and 0.5 mm.
+  for (const auto& e : *errors) {
+    SCOPED_TRACE(e.name);
+    std::printf("%s: focal %.3f %%, principal point %.2f px, rotation %.4f deg, translation %.3f mm\n", e.name.c_str(),
+                e.focal_error_pct, e.principal_point_error_px, e.rotation_error_deg, e.translation_error_mm);
+    EXPECT_LE(e.focal_error_pct, 0.07);
+    EXPECT_LE(e.principal_point_error_px, 0.6);
+    EXPECT_LE(e.rotation_error_deg, 0.08);
+    EXPECT_LE(e.translation_error_mm, 0.18);
+  }
+}
+
+// The command, given too little time: it fails saying which gates did not pass, writes no
+// camera calibration, and the live view it wrote as it went shows the cameras.
+TEST(Calibrate, LiveCamerasOutOfTimeSayWhichGatesDidNotPass) {
+  testing::TempDir dir;
+  const std::string board = (testing::source_dir() / "board/sim").string();
+  const std::filesystem::path view = dir / "live.jpg";
+  auto run = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "cameras", "--board", board, "--live", "--timeout-s", "3", "--out",
+                          dir.path().string(), "--live-view", view.string()});
+  EXPECT_EQ(run.exit_code, 1) << run.err;
+  EXPECT_NE(run.err.find("not done after 3 s of the cameras' time"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("camera cam3:"), std::string::npos) << run.err;
+  EXPECT_NE(run.err.find("of the 15 needed"), std::string::npos) << run.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "cameras.json"));
+  const cv::Mat picture = cv::imread(view.string());
+  ASSERT_FALSE(picture.empty()) << "the live view";
+  EXPECT_EQ(picture.cols, 1280);  // two cameras across
+  EXPECT_EQ(cv::imread((dir / "pictures/live_view.png").string()).cols, 640) << "the last kept view's, half size";
+}
+
+}  // namespace
+}  // namespace touchshell
