@@ -1108,6 +1108,15 @@ function showCalibProgress(percent, step) {
   $('calib-step').textContent = step || '';
 }
 
+// The live camera calibration's view, fetched again with each progress poll while it runs.
+function showLiveView(live) {
+  $('calib-live-box').hidden = !live;
+  $('calib-running-text').textContent = live
+    ? 'Calibrating the cameras: hold the checkerboard in front of them, move it slowly, and hold it still now and then.'
+    : 'Calibrating — keep hands off.';
+  if (live) $('calib-live').src = `/api/calibration/live.jpg?t=${Date.now()}`;
+}
+
 function calibRunning() {
   calib.phase = 'running';
   calibStep(2);
@@ -1121,6 +1130,7 @@ async function refreshCalibration() {
   if (!loggedIn) return;
   try {
     const c = await api('GET', '/api/calibration');
+    showLiveView(c.running && c.live);
     if (c.running) {
       if (calib.phase !== 'running') calibRunning();
       showCalibProgress(c.percent, c.step);
@@ -1239,8 +1249,9 @@ function showCameraCalibration(c) {
     ? 'Cameras: calibrated. Their calibration is kept: cameras do not move when a shell is swapped or bumped.'
     : c.jig
       ? 'Cameras: not calibrated yet. The checkerboard jig calibrates them first.'
-      : 'Cameras: not calibrated. Photograph a checkerboard with every camera and run "touchshell calibrate cameras" ' +
-        'on the box (see "Calibrating a rig you built" in the docs); then start the calibration here.';
+      : 'Cameras: not calibrated. Tick "Calibrate the cameras live" and hold a printed checkerboard in front of them, ' +
+        'or photograph one with every camera and run "touchshell calibrate cameras" on the box (see "Calibrating a rig ' +
+        'you built" in the docs).';
   $('calib-cameras').textContent = text;
   $('calib-redo-cameras-label').hidden = !(c.stored && c.jig);
   if ($('calib-redo-cameras-label').hidden) $('calib-redo-cameras').checked = false;
@@ -1250,7 +1261,8 @@ function wireCalibration() {
   $('calib-start').addEventListener('click', async () => {
     $('calib-start').disabled = true;
     try {
-      await api('POST', '/api/calibration', $('calib-redo-cameras').checked ? { cameras: true } : undefined);
+      const live = $('calib-live-cameras').checked;
+      await api('POST', '/api/calibration', live ? { cameras: true, live: true } : $('calib-redo-cameras').checked ? { cameras: true } : undefined);
       showCalibProgress(0, 'starting');
       calibRunning();
     } catch (e) {

@@ -72,7 +72,12 @@ Status calibrate_into_store(const CalibrationRequest& request, store::Store& sto
   posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
   std::vector<std::string> args = {request.tool.string(), "calibrate", "--board", request.board_file.string(), "--shell", request.shell,
                                    "--out", request.out.string()};
-  if (!request.cameras.empty()) args.insert(args.end(), {"--cameras", request.cameras.string()});
+  if (!request.cameras.empty()) {
+    args.insert(args.end(), {"--cameras", request.cameras.string()});
+  } else if (request.live_cameras) {
+    args.push_back("--live-cameras");
+    if (!request.live_view.empty()) args.insert(args.end(), {"--live-view", request.live_view.string()});
+  }
   std::vector<char*> argv;
   for (auto& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <optional>
 #include <ctime>
 
@@ -230,14 +231,17 @@ class Daemon final : public web::Appliance {
     return speech_wav_;
   }
 
-  void start_calibration(bool redo_cameras) override {
+  void start_calibration(bool redo_cameras, bool live_cameras) override {
     tasks_.run([&]() -> nlohmann::json {
       if (calibrating_.valid()) throw web::ApiError{409, "a calibration is already running"};
       if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
-      auto cameras = cameras_for_calibration(redo_cameras);
+      // Live, someone holds the checkerboard: every board can, jig or not.
+      auto cameras = live_cameras ? Result<std::filesystem::path>(std::filesystem::path()) : cameras_for_calibration(redo_cameras);
       if (!cameras) throw web::ApiError{409, cameras.error().message};
-      logger().info("recalibration requested from the panel ({})", cameras->empty() ? "the cameras too" : "keeping the cameras");
-      begin_recalibration("panel", *cameras);
+      logger().info("recalibration requested from the panel ({})", live_cameras     ? "the cameras too, live"
+                                                                    : cameras->empty() ? "the cameras too"
+                                                                                       : "keeping the cameras");
+      begin_recalibration("panel", *cameras, live_cameras);
       return nullptr;
     });
   }
@@ -303,6 +307,12 @@ class Daemon final : public web::Appliance {
         return training_view_ ? training_view_->projector_picture() : (board_devices_view_ ? board_devices_view_->picture() : cv::Mat());
       });
     }
+    if (picture == web::Picture::calibration_live) {
+      // The child writes it whole (atomically) after every frame set it analyses.
+      std::ifstream in(live_view_file(), std::ios::binary);
+      if (!in) return std::nullopt;
+      return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
     if (index < 0 || static_cast<size_t>(index) >= board_.cameras.size()) return std::nullopt;
     return camera_jpegs_[static_cast<size_t>(index)].get(fps, quality, [this, index] {
       std::lock_guard lock(pictures_mutex_);
@@ -367,13 +377,16 @@ class Daemon final : public web::Appliance {
       if (auto kept = stored_camera_calibration(*store_, shell_, state_)) return *kept;
     }
     if (has_jig_) return std::filesystem::path();
-    const std::string how = fmt::format("photograph a checkerboard with every camera, run 'touchshell calibrate cameras --board {} "
+    const std::string how = fmt::format("calibrate them live from the panel (hold a checkerboard in front of them), or photograph "
+                                        "a checkerboard with every camera, run 'touchshell calibrate cameras --board {} "
                                         "--images DIR --squares X,Y --square-mm S --out {}', then calibrate "
                                         "(docs/calibrating-a-rig.md)",
                                         board_.source_file.string(), (state_ / "cameras").string());
     if (redo) return make_error("this board has no checkerboard jig to calibrate the cameras by itself: " + how);
     return make_error("the cameras are not calibrated: " + how);
   }
+
+  std::filesystem::path live_view_file() const { return state_ / "calibration-live.jpg"; }
 
   std::string state_name() const {
     if (calibrating_.valid()) return "calibrating";
@@ -406,16 +419,19 @@ class Daemon final : public web::Appliance {
   }
 
   // Calibrating: off the main loop, in a child process, while the loop keeps the watchdog fed.
-  // `cameras`: the folder whose camera calibration is kept; empty: calibrate them too.
-  void start_calibration_child(const std::filesystem::path& cameras) {
+  // `cameras`: the folder whose camera calibration is kept; empty: calibrate them too, live
+  // when `live` (the guided capture's view is written to live_view_file() as it goes).
+  void start_calibration_child(const std::filesystem::path& cameras, bool live = false) {
     const std::filesystem::path out = state_ / "calibrations" / fmt::format("{}", std::chrono::system_clock::now().time_since_epoch().count());
     {
       std::lock_guard lock(progress_mutex_);
-      progress_ = {{"running", true}, {"percent", 0}, {"step", "starting"}, {"result", nullptr}};
+      progress_ = {{"running", true}, {"percent", 0}, {"step", "starting"}, {"result", nullptr}, {"live", live}};
     }
     hub_.publish("progress", {{"percent", 0}, {"step", "starting"}});
     cancel_calibration_ = false;
-    const CalibrationRequest request{find_tool(), board_.source_file, out, shell_, cameras};
+    std::error_code ec;
+    std::filesystem::remove(live_view_file(), ec);  // the last run's view is not this one's
+    const CalibrationRequest request{find_tool(), board_.source_file, out, shell_, cameras, live, live ? live_view_file() : std::filesystem::path()};
     calibrating_ = std::async(std::launch::async, [this, request] {
       std::string last_step;
       int last_percent = -1;
@@ -447,14 +463,20 @@ class Daemon final : public web::Appliance {
   // on the new calibration if it passes, on the old one if not.
   // The devices are the child's while it runs (a real camera, GPIO line or display opens in
   // one process at a time): they are closed here and opened again by enter() after.
-  void begin_recalibration(const std::string& by, const std::filesystem::path& cameras) {
+  void begin_recalibration(const std::string& by, const std::filesystem::path& cameras, bool live = false) {
     systemd_.status("recalibrating (" + by + ")");
     calibration_reason_ = "recalibration requested from the " + by;
     stop_training();
-    show(render::status_picture(board_.projectors.front().resolution, "Recalibrating", "Please keep your hands off the head.",
-                                "This takes about half a minute; the patient comes back after."));
+    if (live) {
+      show(render::status_picture(board_.projectors.front().resolution, "Calibrating the cameras",
+                                  "Hold the checkerboard in front of the cameras and move it slowly; hold it still now and then.",
+                                  "The panel shows what each camera sees and what is still missing."));
+    } else {
+      show(render::status_picture(board_.projectors.front().resolution, "Recalibrating", "Please keep your hands off the head.",
+                                  "This takes about half a minute; the patient comes back after."));
+    }
     release_devices();
-    start_calibration_child(cameras);
+    start_calibration_child(cameras, live);
     publish_state();
   }
 

@@ -235,7 +235,7 @@ TEST(Lifecycle, AFailedRecalibrationLeavesTheOldOneActive) {
   ASSERT_TRUE((*store)->activate_calibration(old));
   std::vector<std::string> progress;
   // A calibration that fails: the tool exits non-zero and leaves no passing report.
-  const app::CalibrationRequest request{"/bin/false", testing::source_dir() / "board/sim/board.json", dir / "new", "human", {}};
+  const app::CalibrationRequest request{"/bin/false", testing::source_dir() / "board/sim/board.json", dir / "new", "human", {}, false, {}};
   const Status failed = app::calibrate_into_store(request, **store, [&](const std::string& l) { progress.push_back(l); });
   ASSERT_FALSE(failed);
   EXPECT_NE(failed.error().message.find("the previous calibration stays active"), std::string::npos) << failed.error().message;

@@ -457,6 +457,37 @@ step('a calibration from the wizard: progress to 100 %, the result pictures, acc
   await waitFor('training after accepting', async () => (await page.getAttribute('#state-pill', 'data-state')) === 'training', { timeoutMs: 60 * SECOND });
 }, 300 * SECOND);
 
+step('the camera step, live: the live view shows every camera, views come in as the scripted person holds the board still, done, then the rest of the calibration', async (t) => {
+  await goto('calibration');
+  await waitFor('the state "training" before calibrating', async () => (await status()).state === 'training', { timeoutMs: 60 * SECOND });
+  if (await visible('#calib-again')) await page.click('#calib-again');
+  await waitFor('the wizard\'s first step', () => visible('#calib-start'));
+  await page.check('#calib-live-cameras');
+  await page.click('#calib-start');
+  await waitFor('the wizard\'s "running" step', () => visible('#calib-step-2'), { timeoutMs: 10 * SECOND });
+  assert.match(await text('#calib-running-text'), /hold the checkerboard/, 'the wizard tells the person what to do');
+  await waitFor('the live view of the four cameras', () => page.evaluate(() => {
+    const img = document.querySelector('#calib-live');
+    return !document.querySelector('#calib-live-box').hidden && img.complete && img.naturalWidth === 1280 && img.naturalHeight > 960;
+  }), { timeoutMs: 60 * SECOND });
+  const kept = new Set();
+  await waitFor('views kept as the board is held still', async () => {
+    const m = /(\d+) views kept|view (\d+) kept/.exec(await text('#calib-step'));
+    if (m) kept.add(Number(m[1] || m[2]));
+    return Math.max(0, ...kept) >= 3;
+  }, { timeoutMs: 120 * SECOND, intervalMs: 300 });
+  t.diagnostic(`live camera calibration screenshot: ${await shot('calibration-live')}`);
+  await waitFor('the calibration result step', () => visible('#calib-step-3'), { timeoutMs: 400 * SECOND, intervalMs: 500 });
+  await waitFor('the result to say the calibration finished', async () => /finished/.test(await text('#calib-result')),
+    { timeoutMs: 10 * SECOND }).catch(async () => assert.fail(`the live calibration succeeded: ${await text('#calib-result')}`));
+  assert.ok(await page.locator('#calib-live-box').isHidden(), 'the live view goes once the calibration ends');
+  const s = await status();
+  assert.ok(s.camera_calibration && s.camera_calibration.stored, `the new camera calibration is stored: ${JSON.stringify(s.camera_calibration)}`);
+  const pictures = await page.evaluate(() => [...document.querySelectorAll('#calib-pictures figure')].map((f) => f.dataset.picture));
+  assert.ok(pictures.includes('live_view.png'), `the result shows the guided capture's last view (pictures: ${pictures.join(', ')})`);
+  await waitFor('training again after the live calibration', async () => (await page.getAttribute('#state-pill', 'data-state')) === 'training', { timeoutMs: 60 * SECOND });
+}, 600 * SECOND);
+
 step('a short accuracy test: 6 targets, its plot and its statistics', async (t) => {
   await goto('accuracy');
   await page.fill('#acc-targets', '6');

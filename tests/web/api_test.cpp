@@ -417,8 +417,13 @@ TEST(Api, EveryRouteOnATrainingAppliance) {
   EXPECT_EQ(r.status, 200);
   EXPECT_EQ(r.body.substr(1, 3), "PNG");
   EXPECT_EQ(a.call("GET", "/api/calibrations/" + std::to_string(first_calibration) + "/pictures/..%2F..%2Fstore.sqlite").status, 404);
+  r = a.call("GET", "/api/calibration/live.jpg");
+  EXPECT_EQ(r.status, 404) << "no live camera calibration has run";
+  EXPECT_NE(r.body.find("no live camera calibration"), std::string::npos) << r.body;
+  EXPECT_EQ(a.call("POST", "/api/calibration", R"({"live": 1})").status, 422);
   ASSERT_EQ(a.call("POST", "/api/calibration").status, 202);
   EXPECT_EQ(a.call("POST", "/api/calibration").status, 409);
+  EXPECT_EQ(a.call("GET", "/api/calibration").j()["live"], false);
   EXPECT_EQ(a.call("GET", "/api/calibration").j()["running"], true);
   ASSERT_TRUE(events.wait_for("event: calibration_done", 240s)) << events.text();
   EXPECT_TRUE(events.wait_for("event: progress", 1s));

@@ -127,8 +127,9 @@ void get_speech(Call& c) {
 
 void post_calibration(Call& c) {
   const nlohmann::json body = body_of(c);
-  only_keys(body, {"cameras"});
-  c.state.appliance->start_calibration(bool_field(body, "cameras", false));
+  only_keys(body, {"cameras", "live"});
+  const bool live = bool_field(body, "live", false);
+  c.state.appliance->start_calibration(bool_field(body, "cameras", false) || live, live);
   reply_json(c.response, {{"started", true}}, 202);
 }
 
@@ -287,12 +288,17 @@ void put_settings(Call& c) {
 
 void reply_jpeg(Call& c, Picture picture, int index) {
   auto jpeg = c.state.appliance->jpeg(picture, index);
-  if (!jpeg) throw ApiError{404, picture == Picture::camera ? fmt::format("no picture from camera {}", index) : "no projector picture yet"};
+  if (!jpeg) {
+    throw ApiError{404, picture == Picture::camera             ? fmt::format("no picture from camera {}", index)
+                        : picture == Picture::calibration_live ? std::string("no live camera calibration has run")
+                                                               : std::string("no projector picture yet")};
+  }
   c.response.set_header("Cache-Control", "no-store");
   c.response.set_content(std::move(*jpeg), "image/jpeg");
 }
 
 void get_preview(Call& c) { reply_jpeg(c, Picture::projector, 0); }
+void get_calibration_live(Call& c) { reply_jpeg(c, Picture::calibration_live, 0); }
 
 void get_camera_frame(Call& c) {
   const std::string text = c.params[1];
@@ -398,6 +404,8 @@ std::vector<Route> make_routes() {
       {"GET", "/api/speech/latest.wav", Access::session, get_speech, "the patient's last utterance"},
       {"POST", "/api/calibration", Access::session, post_calibration, "start a calibration"},
       {"GET", "/api/calibration", Access::session, get_calibration, "the running or last calibration's progress and result"},
+      {"GET", "/api/calibration/live.jpg", Access::session, get_calibration_live,
+       "the live camera calibration's view: each camera's frame, the corners found, the coverage"},
       {"GET", "/api/shells", Access::session, get_shells, "the board's shells, the mounted one, each one's active calibration"},
       {"PUT", "/api/shell", Access::session, put_shell, "mount another shell: training resumes on its calibration"},
       {"GET", "/api/calibrations", Access::session, get_calibrations, "the shell's calibrations, newest first"},

@@ -24,6 +24,10 @@ struct CalibrationRequest {
   // A folder with cameras.json whose camera calibration is kept (the button's recalibration:
   // cameras do not move when a shell is swapped or bumped); empty: calibrate the cameras too.
   std::filesystem::path cameras;
+  // With no `cameras`: calibrate them live, someone holding a checkerboard in front of them
+  // (the guided capture), its live view written to `live_view` as it goes.
+  bool live_cameras = false;
+  std::filesystem::path live_view;
 };
 
 // Runs the calibration into `out`, passing its progress lines to `progress`; then stores

@@ -18,7 +18,7 @@ struct FingerPoint {
   double t_s = 0;       // from the first point
 };
 
-enum class Picture { projector, camera };
+enum class Picture { projector, camera, calibration_live };  // the last: the live camera calibration's view
 
 class Appliance {
  public:
@@ -37,8 +37,10 @@ class Appliance {
 
   // Calibration.
   // The scan, the projector and the table; the stored camera calibration is kept unless
-  // `redo_cameras` (or none is stored). 409 when it cannot start, saying why.
-  virtual void start_calibration(bool redo_cameras) = 0;
+  // `redo_cameras` (or none is stored). `live_cameras`: the cameras are calibrated first by
+  // someone holding a checkerboard in front of them (the guided capture; implies
+  // redo_cameras). 409 when it cannot start, saying why.
+  virtual void start_calibration(bool redo_cameras, bool live_cameras) = 0;
   virtual nlohmann::json calibration_progress() = 0;
   // Makes calibration `id` the shell's active one (nullopt: the one active before), and
   // trains on it. Returns {"active": id}.
