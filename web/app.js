@@ -1264,6 +1264,7 @@ function wireCalibration() {
       const live = $('calib-live-cameras').checked;
       await api('POST', '/api/calibration', live ? { cameras: true, live: true } : $('calib-redo-cameras').checked ? { cameras: true } : undefined);
       showCalibProgress(0, 'starting');
+      showLiveView(live);
       calibRunning();
     } catch (e) {
       say($('calib-message'), explain(e), 'error');
