@@ -66,7 +66,6 @@ Result<std::vector<calib::CameraObservations>> capture_cameras_live(const Board&
   std::error_code ec;
   std::filesystem::create_directories(out / "pictures", ec);
   const auto start = std::chrono::steady_clock::now();
-  calib::LiveFrameSet last_set;
   Status picture_error;
   auto live = calib::capture_live(
       sources, devices->devices->clock(), spec, options,
@@ -85,14 +84,11 @@ Result<std::vector<calib::CameraObservations>> capture_cameras_live(const Board&
           fmt::print(stderr, "\r[{:5.1f} s] {:3.0f}% {:<80}", seconds_since(start), percent, line);
         }
         if (!o.live_view.empty() && picture_error) picture_error = write_picture(o.live_view, calib::draw_live_view(set, capture, options.guide));
-        if (set.decision.kept || capture.not_done().empty()) {
-          last_set = set;
-          if (picture_error) {
-            // Half size: it stays with the calibration, and noise makes a PNG of it large.
-            cv::Mat half;
-            cv::resize(calib::draw_live_view(set, capture, options.guide), half, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
-            picture_error = write_picture(out / "pictures" / "live_view.png", half);
-          }
+        if ((set.decision.kept || capture.not_done().empty()) && picture_error) {
+          // Half size: it stays with the calibration, and noise makes a PNG of it large.
+          cv::Mat half;
+          cv::resize(calib::draw_live_view(set, capture, options.guide), half, cv::Size(), 0.5, 0.5, cv::INTER_AREA);
+          picture_error = write_picture(out / "pictures" / "live_view.png", half);
         }
       });
   fmt::print(stderr, "\n");
