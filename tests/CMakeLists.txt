@@ -27,6 +27,7 @@ endfunction()
 touchshell_test(core_tests
   SOURCES
     core/board_test.cpp
+    core/calibration_target_test.cpp
     core/camera_model_test.cpp
     core/log_test.cpp
     core/lookup_table_test.cpp
@@ -44,7 +45,7 @@ touchshell_test(sim_tests
 find_package(OpenCV 4.6 REQUIRED COMPONENTS structured_light)
 touchshell_test(calib_tests
   SOURCES calib/camera_calibration_test.cpp calib/projector_calibration_test.cpp calib/lut_builder_test.cpp calib/capture_files_test.cpp calib/scan_capture_test.cpp calib/guided_capture_test.cpp
-  LIBS touchshell_calib touchshell_sim opencv_structured_light)
+  LIBS touchshell_calib touchshell_sim opencv_structured_light opencv_aruco)
 
 touchshell_test(sense_tests
   SOURCES sense/segmentation_test.cpp sense/fusion_test.cpp sense/tracking_test.cpp sense/pipeline_test.cpp

@@ -46,6 +46,8 @@ void add_board_commands(CLI::App& app, int& result) {
                b.audio.device.empty() ? "" : " " + b.audio.device);
     fmt::print("  web: {}:{}\n", b.web.bind, b.web.port);
     fmt::print("  storage: {}\n", b.storage.directory.string());
+    if (b.calibration_target) fmt::print("  calibration target: {}\n", describe(*b.calibration_target));
+    if (b.sim) fmt::print("  sim jig: {}\n", describe(b.sim->jig.board));
     std::string shells;
     for (const auto& shell : b.shells) shells += (shells.empty() ? "" : ", ") + shell.name;
     fmt::print("  shells: {} (the first is the default)\n", shells);

@@ -12,7 +12,7 @@ configure_file(src/build_info.cpp.in "${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp
 touchshell_library(touchshell_core LAYER core
   SOURCES
     src/atomic_file.cpp
-    src/board.cpp
+    src/board.cpp src/board_sim.cpp src/calibration_target.cpp
     src/camera_model.cpp
     src/log.cpp
     src/lookup_table.cpp

@@ -344,5 +344,46 @@ TEST(LoadBoard, BadShellsAreNamed) {
   expect_problem(load_copy(dir, doc), "shells[0].colour: unknown field");
 }
 
+// The board a person holds up to calibrate the cameras: a checkerboard by default, a
+// ChArUco board with its markers' size and dictionary; the sim jig takes the same fields.
+TEST(LoadBoard, CalibrationTargetAndTheSimJigDescribeTheirBoard) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["calibration_target"] = {{"pattern", "charuco"}, {"squares", {8, 6}}, {"square_mm", 20}, {"marker_mm", 15}};
+  doc["sim"]["jig"] = {{"squares", {9, 6}}, {"square_mm", 18}};
+  auto board = load_copy(dir, doc);
+  ASSERT_TRUE(board) << board.error().message;
+  ASSERT_TRUE(board->calibration_target);
+  EXPECT_TRUE(board->calibration_target->charuco());
+  EXPECT_EQ(board->calibration_target->squares_x, 8);
+  EXPECT_EQ(board->calibration_target->marker_mm, 15);
+  EXPECT_EQ(board->calibration_target->dictionary, "DICT_5X5_100") << "the default dictionary";
+  EXPECT_FALSE(board->sim->jig.board.charuco());
+  EXPECT_EQ(board->sim->jig.board.squares_x, 9);
+  EXPECT_EQ(board->sim->jig.board.square_mm, 18);
+  EXPECT_FALSE(load_board(sim_board())->calibration_target) << "none unless the board file says";
+}
+
+TEST(LoadBoard, BadCalibrationTargetsAreNamed) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["calibration_target"] = {{"pattern", "charuco"}, {"squares", {8, 6}}, {"square_mm", 20}};
+  expect_problem(load_copy(dir, doc), "calibration_target.marker_mm: missing");
+  doc["calibration_target"]["marker_mm"] = 25;
+  expect_problem(load_copy(dir, doc), "calibration_target.marker_mm: 25 mm: a marker must be smaller than its square (20 mm)");
+  doc["calibration_target"]["marker_mm"] = 15;
+  doc["calibration_target"]["dictionary"] = "DICT_9X9";
+  expect_problem(load_copy(dir, doc), "calibration_target.dictionary: a 8 x 6 ChArUco board of 20 mm squares, 15 mm DICT_9X9 markers: unknown ArUco dictionary \"DICT_9X9\"");
+  doc["calibration_target"]["squares"] = {12, 10};
+  doc["calibration_target"]["dictionary"] = "DICT_4X4_50";
+  expect_problem(load_copy(dir, doc), "calibration_target.dictionary: a 12 x 10 ChArUco board of 20 mm squares, 15 mm DICT_4X4_50 markers: the board prints 60 markers but DICT_4X4_50 holds 50");
+  doc["calibration_target"] = {{"pattern", "circles"}, {"squares", {8, 6}}, {"square_mm", 20}};
+  expect_problem(load_copy(dir, doc), "calibration_target.pattern: unknown pattern \"circles\" (use checkerboard or charuco)");
+  doc["calibration_target"] = {{"squares", {8, 6}}, {"square_mm", 20}, {"marker_mm", 15}};
+  expect_problem(load_copy(dir, doc), "calibration_target.marker_mm: only for a ChArUco board");
+  doc["calibration_target"] = {{"square_mm", 20}};
+  expect_problem(load_copy(dir, doc), "calibration_target.squares: missing");
+}
+
 }  // namespace
 }  // namespace touchshell

@@ -302,8 +302,8 @@ TEST(Rig, CheckerboardJigIsADeviceLikeAnyOther) {
   auto rig = make_rig(board, clock);
   CheckerboardJig& jig = rig->checkerboard_jig();
   EXPECT_EQ(jig.pose_count(), board.sim->jig.views);
-  EXPECT_EQ(jig.spec().squares_x, board.sim->jig.squares_x);
-  EXPECT_EQ(jig.spec().square_mm, board.sim->jig.square_mm);
+  EXPECT_EQ(jig.spec().squares_x, board.sim->jig.board.squares_x);
+  EXPECT_EQ(jig.spec().square_mm, board.sim->jig.board.square_mm);
   const double shell = cv::mean(rig->render(0, 0, 0))[0];
   ASSERT_TRUE(jig.present(0));
   const double bench = cv::mean(rig->render(0, 0, 0))[0];

@@ -19,264 +19,17 @@
 
 #include "touchshell/core/log.h"
 
-namespace touchshell {
-namespace {
+#include "board_reader.h"
 
-using nlohmann::json;
+namespace touchshell {
+
+using namespace board_file;
+
+namespace {
 
 spdlog::logger& logger() {
   static spdlog::logger& l = log::category("board");
   return l;
-}
-
-// A value as it appears in the file, shortened for messages.
-std::string shown(const json& value) {
-  std::string text = value.dump();
-  if (text.size() > 48) text = text.substr(0, 45) + "...";
-  return text;
-}
-
-size_t edit_distance(std::string_view a, std::string_view b) {
-  std::vector<size_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    size_t diagonal = row[0];
-    row[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const size_t above = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1] ? 1 : 0)});
-      diagonal = above;
-    }
-  }
-  return row[b.size()];
-}
-
-// Collects every problem of a document, each tied to its field.
-class Problems {
- public:
-  explicit Problems(std::string file) : file_(std::move(file)) {}
-  void add(const std::string& field, const std::string& message) {
-    lines_.push_back(field.empty() ? fmt::format("{}: {}", file_, message)
-                                   : fmt::format("{}: {}: {}", file_, field, message));
-  }
-  bool empty() const { return lines_.empty(); }
-  std::string joined() const {
-    std::string out;
-    for (const auto& line : lines_) out += (out.empty() ? "" : "\n") + line;
-    return out;
-  }
-
- private:
-  std::string file_;
-  std::vector<std::string> lines_;
-};
-
-// Reads the fields of one JSON object, reporting missing, mistyped, out-of-range and unknown
-// fields against their full path ("cameras[2].fps").
-class ObjectReader {
- public:
-  ObjectReader(const json& value, std::string path, Problems& problems)
-      : value_(value), path_(std::move(path)), problems_(problems) {
-    if (!value_.is_object()) {
-      problems_.add(path_, fmt::format("expected an object {{...}}, got {}", shown(value_)));
-      ok_ = false;
-    }
-  }
-  ObjectReader(const ObjectReader&) = delete;
-  ObjectReader& operator=(const ObjectReader&) = delete;
-  ~ObjectReader() { report_unknown(); }
-
-  bool ok() const { return ok_; }
-  std::string field(std::string_view key) const {
-    return path_.empty() ? std::string(key) : fmt::format("{}.{}", path_, key);
-  }
-  bool has(std::string_view key) {
-    known_.emplace(key);
-    return ok_ && value_.contains(key) && !value_.at(std::string(key)).is_null();
-  }
-  // The member, or null after reporting it missing (required) or quietly (optional).
-  const json* member(std::string_view key, bool required, std::string_view expected) {
-    if (has(key)) return &value_.at(std::string(key));
-    if (required && ok_) problems_.add(field(key), fmt::format("missing; expected {}", expected));
-    return nullptr;
-  }
-  void wrong(std::string_view key, std::string_view expected, const json& got) {
-    problems_.add(field(key), fmt::format("expected {}, got {}", expected, shown(got)));
-  }
-
-  std::string string(std::string_view key, std::optional<std::string> fallback,
-                     std::string_view expected = "a string") {
-    const json* v = member(key, !fallback, expected);
-    if (v == nullptr) return fallback.value_or("");
-    if (!v->is_string()) {
-      wrong(key, expected, *v);
-      return fallback.value_or("");
-    }
-    return v->get<std::string>();
-  }
-
-  bool boolean(std::string_view key, bool fallback) {
-    const json* v = member(key, false, "true or false");
-    if (v == nullptr) return fallback;
-    if (!v->is_boolean()) {
-      wrong(key, "true or false", *v);
-      return fallback;
-    }
-    return v->get<bool>();
-  }
-
-  double number(std::string_view key, std::optional<double> fallback, double min, double max,
-                std::string_view what) {
-    const std::string expected = fmt::format("{}, a number from {} to {}", what, min, max);
-    const json* v = member(key, !fallback, expected);
-    if (v == nullptr) return fallback.value_or(0.0);
-    if (!v->is_number()) {
-      wrong(key, expected, *v);
-      return fallback.value_or(0.0);
-    }
-    const double d = v->get<double>();
-    if (!(d >= min && d <= max)) {
-      problems_.add(field(key), fmt::format("{} is out of range; expected {}", shown(*v), expected));
-    }
-    return d;
-  }
-
-  int integer(std::string_view key, std::optional<int> fallback, int min, int max,
-              std::string_view what) {
-    const std::string expected = fmt::format("{}, a whole number from {} to {}", what, min, max);
-    const json* v = member(key, !fallback, expected);
-    if (v == nullptr) return fallback.value_or(0);
-    if (!v->is_number_integer()) {
-      wrong(key, expected, *v);
-      return fallback.value_or(0);
-    }
-    const auto i = v->get<int64_t>();
-    if (i < min || i > max) {
-      problems_.add(field(key), fmt::format("{} is out of range; expected {}", i, expected));
-      return fallback.value_or(min);
-    }
-    return static_cast<int>(i);
-  }
-
-  // [a, b, ...] of exactly n numbers (or up to n when `up_to`).
-  std::optional<std::vector<double>> numbers(std::string_view key, size_t n, bool required,
-                                             std::string_view expected, bool up_to = false) {
-    const json* v = member(key, required, expected);
-    if (v == nullptr) return std::nullopt;
-    const bool size_ok = v->is_array() && (up_to ? v->size() <= n : v->size() == n);
-    if (!size_ok || !std::all_of(v->begin(), v->end(), [](const json& e) { return e.is_number(); })) {
-      wrong(key, expected, *v);
-      return std::nullopt;
-    }
-    std::vector<double> out;
-    for (const auto& e : *v) out.push_back(e.get<double>());
-    return out;
-  }
-
-  ImageSize size(std::string_view key, std::string_view what) {
-    const std::string expected = fmt::format("[width, height] in {}", what);
-    const json* v = member(key, true, expected);
-    if (v == nullptr) return {};
-    if (!v->is_array() || v->size() != 2 || !(*v)[0].is_number_integer() ||
-        !(*v)[1].is_number_integer()) {
-      wrong(key, expected, *v);
-      return {};
-    }
-    const auto w = (*v)[0].get<int64_t>(), h = (*v)[1].get<int64_t>();
-    if (w <= 0 || h <= 0 || w > 16384 || h > 16384) {
-      problems_.add(field(key), fmt::format("{} is not a valid size; expected {} with each "
-                                            "from 1 to 16384",
-                                            shown(*v), expected));
-      return {};
-    }
-    return {static_cast<int>(w), static_cast<int>(h)};
-  }
-
-  Eigen::Vector3d vec3(std::string_view key, std::optional<Eigen::Vector3d> fallback,
-                       std::string_view what) {
-    auto v = numbers(key, 3, !fallback, fmt::format("{} as [x, y, z]", what));
-    if (!v) return fallback.value_or(Eigen::Vector3d::Zero());
-    return {(*v)[0], (*v)[1], (*v)[2]};
-  }
-
-  Eigen::Vector2d vec2(std::string_view key, std::optional<Eigen::Vector2d> fallback,
-                       std::string_view what) {
-    auto v = numbers(key, 2, !fallback, fmt::format("{} as [x, y]", what));
-    if (!v) return fallback.value_or(Eigen::Vector2d::Zero());
-    return {(*v)[0], (*v)[1]};
-  }
-
-  template <class Enum>
-  Enum choice(std::string_view key, std::optional<Enum> fallback,
-              const std::vector<std::pair<std::string_view, Enum>>& options,
-              std::string_view what) {
-    std::string names;
-    for (size_t i = 0; i < options.size(); ++i) {
-      names += (i == 0 ? "" : i + 1 == options.size() ? " or " : ", ");
-      names += options[i].first;
-    }
-    const std::string expected = fmt::format("a {}: {}", what, names);
-    const json* v = member(key, !fallback, expected);
-    if (v == nullptr) return fallback.value_or(options.front().second);
-    if (!v->is_string()) {
-      wrong(key, expected, *v);
-      return fallback.value_or(options.front().second);
-    }
-    const std::string name = v->get<std::string>();
-    for (const auto& [option, value] : options) {
-      if (option == name) return value;
-    }
-    problems_.add(field(key), fmt::format("unknown {} \"{}\" (use {})", what, name, names));
-    return fallback.value_or(options.front().second);
-  }
-
-  // The array member, or an empty array when missing and not required.
-  const json& array(std::string_view key, bool required, std::string_view expected) {
-    static const json kEmpty = json::array();
-    const json* v = member(key, required, expected);
-    if (v == nullptr) return kEmpty;
-    if (!v->is_array()) {
-      wrong(key, expected, *v);
-      return kEmpty;
-    }
-    return *v;
-  }
-
- private:
-  void report_unknown() {
-    if (!ok_) return;
-    for (const auto& [key, unused] : value_.items()) {
-      if (known_.count(key) != 0) continue;
-      std::string best;
-      size_t best_distance = 3;  // suggest only close matches
-      for (const auto& candidate : known_) {
-        const size_t d = edit_distance(key, candidate);
-        if (d < best_distance) {
-          best_distance = d;
-          best = candidate;
-        }
-      }
-      problems_.add(field(key), best.empty() ? std::string("unknown field")
-                                             : fmt::format("unknown field (did you mean '{}'?)", best));
-    }
-  }
-
-  const json& value_;
-  std::string path_;
-  Problems& problems_;
-  std::set<std::string, std::less<>> known_;
-  bool ok_ = true;
-};
-
-// The N of a role like ir_filter_N; SIZE_MAX when it does not fit.
-size_t index_of(const std::string& digits) {
-  size_t value = 0;
-  const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
-  return ec == std::errc() && end == digits.data() + digits.size() ? value : SIZE_MAX;
-}
-
-std::string item(std::string_view array, size_t index) {
-  return fmt::format("{}[{}]", array, index);
 }
 
 const std::vector<std::pair<std::string_view, CameraBackend>> kCameraBackends = {
@@ -288,24 +41,6 @@ const std::vector<std::pair<std::string_view, ProjectorBackend>> kProjectorBacke
     {"sim", ProjectorBackend::sim}, {"kms", ProjectorBackend::kms}, {"offscreen", ProjectorBackend::offscreen}};
 const std::vector<std::pair<std::string_view, AudioBackend>> kAudioBackends = {
     {"none", AudioBackend::none}, {"wav", AudioBackend::wav}, {"alsa", AudioBackend::alsa}};
-const std::vector<std::pair<std::string_view, ShellKind>> kShellKinds = {
-    {"procedural_head", ShellKind::procedural_head},
-    {"cartoon_head", ShellKind::cartoon_head},
-    {"plane", ShellKind::plane},
-    {"mesh", ShellKind::mesh}};
-
-template <class Enum>
-const char* name_of(Enum value, const std::vector<std::pair<std::string_view, Enum>>& options) {
-  for (const auto& [name, v] : options) {
-    if (v == value) return name.data();
-  }
-  return "?";
-}
-
-std::filesystem::path resolve(const std::filesystem::path& base_dir, const std::string& p) {
-  const std::filesystem::path path(p);
-  return path.is_absolute() ? path : (base_dir / path).lexically_normal();
-}
 
 void read_name(ObjectReader& r, std::string& name, const std::string& fallback,
                std::set<std::string>& seen, Problems& problems) {
@@ -433,65 +168,6 @@ std::vector<GpioLineConfig> read_gpio(ObjectReader& root, size_t camera_count, P
   return lines;
 }
 
-SimLens read_lens(ObjectReader& r, ImageSize size) {
-  SimLens lens;
-  lens.focal_px = r.vec2("focal_px", std::nullopt, "focal lengths in pixels");
-  lens.principal_point_px = r.vec2(
-      "principal_point_px",
-      Eigen::Vector2d((size.width - 1) / 2.0, (size.height - 1) / 2.0), "principal point in pixels");
-  if (auto d = r.numbers("distortion", 5, false, "[k1, k2, p1, p2, k3] (OpenCV)", true)) {
-    d->resize(5, 0.0);
-    lens.distortion = {(*d)[0], (*d)[1], (*d)[2], (*d)[3], (*d)[4]};
-  }
-  return lens;
-}
-
-// `with_up`: cameras and projectors have an image whose up matters; lights do not.
-SimPose read_pose(ObjectReader& r, Problems& problems, bool with_up = true) {
-  SimPose pose;
-  pose.position_mm = r.vec3("position_mm", std::nullopt, "position in mm");
-  pose.look_at_mm = r.vec3("look_at_mm", std::nullopt, "the point looked at, in mm");
-  if (with_up) pose.up = r.vec3("up", Eigen::Vector3d::UnitY(), "the up direction");
-  const Eigen::Vector3d view = pose.look_at_mm - pose.position_mm;
-  if (view.norm() < 1e-6) {
-    problems.add(r.field("look_at_mm"), "must differ from position_mm");
-  } else if (with_up && (pose.up.norm() < 1e-9 || view.normalized().cross(pose.up.normalized()).norm() < 1e-3)) {
-    problems.add(r.field("up"), "must not be zero or parallel to the view direction");
-  }
-  return pose;
-}
-
-void check_focal(ObjectReader& r, const SimLens& lens, Problems& problems) {
-  if (!(lens.focal_px.x() > 0 && lens.focal_px.y() > 0)) {
-    problems.add(r.field("focal_px"), "focal lengths must be positive");
-  }
-}
-
-SimShellConfig read_sim_shell(const json& value, const std::string& path, const std::filesystem::path& base_dir, Problems& problems) {
-  SimShellConfig shell;
-  ObjectReader s(value, path, problems);
-  if (!s.ok()) return shell;
-  shell.kind = s.choice("kind", std::optional<ShellKind>(ShellKind::procedural_head), kShellKinds, "shell kind");
-  const std::string mesh =
-      s.string("mesh", shell.kind == ShellKind::mesh ? std::nullopt : std::optional<std::string>(""), "a path to an .obj or .ply file");
-  if (!mesh.empty()) {
-    shell.mesh = resolve(base_dir, mesh);
-    std::error_code ec;
-    if (shell.kind != ShellKind::mesh) {
-      problems.add(s.field("mesh"), "only used when kind is \"mesh\"");
-    } else if (!std::filesystem::is_regular_file(shell.mesh, ec)) {
-      problems.add(s.field("mesh"), fmt::format("no such file {}", shell.mesh.string()));
-    }
-  }
-  shell.scale = s.number("scale", 1.0, 1e-6, 1e6, "mesh units to millimetres");
-  shell.rotation_deg = s.vec3("rotation_deg", Eigen::Vector3d::Zero(), "rotation in degrees");
-  shell.translation_mm = s.vec3("translation_mm", Eigen::Vector3d::Zero(), "translation in mm");
-  if (s.has("cut_z_mm")) shell.cut_z_mm = s.number("cut_z_mm", std::nullopt, -1e4, 1e4, "the cut plane's z in mm");
-  shell.subdivisions = s.integer("subdivisions", 0, 0, 4, "Loop subdivision levels (each multiplies the triangles by 4)");
-  return shell;
-}
-
-// The "shells" list; without one, a single profile named after the board.
 std::vector<ShellProfile> read_shells(ObjectReader& root, const Board& board, const std::filesystem::path& base_dir, Problems& problems) {
   std::vector<ShellProfile> shells;
   const json* list = root.member("shells", false, "the shells this box takes");
@@ -529,102 +205,6 @@ std::vector<ShellProfile> read_shells(ObjectReader& root, const Board& board, co
   return shells;
 }
 
-SimConfig read_sim(const json& value, const Board& board, const std::filesystem::path& base_dir,
-                   Problems& problems) {
-  SimConfig sim;
-  ObjectReader r(value, "sim", problems);
-  if (!r.ok()) return sim;
-  sim.seed = static_cast<uint64_t>(r.integer("seed", 1, 0, 2147483647, "random seed"));
-  sim.cameras_through_v4l2 = r.boolean("cameras_through_v4l2", false);
-
-  if (const json* shell = r.member("shell", false, "the shell")) sim.shell = read_sim_shell(*shell, "sim.shell", base_dir, problems);
-
-  const json& cameras = r.array("cameras", true, "one entry per board camera");
-  if (cameras.size() != board.cameras.size()) {
-    problems.add("sim.cameras", fmt::format("has {} entries but the board has {} cameras; "
-                                            "give one per camera, in the same order",
-                                            cameras.size(), board.cameras.size()));
-  }
-  for (size_t i = 0; i < cameras.size(); ++i) {
-    ObjectReader c(cameras[i], item("sim.cameras", i), problems);
-    SimCameraConfig cam;
-    if (c.ok()) {
-      const ImageSize size = i < board.cameras.size() ? board.cameras[i].resolution : ImageSize{};
-      cam.lens = read_lens(c, size);
-      check_focal(c, cam.lens, problems);
-      cam.pose = read_pose(c, problems);
-      cam.vignetting = c.number("vignetting", cam.vignetting, 0, 1, "corner fall-off");
-      cam.exposure_ms = c.number("exposure_ms", cam.exposure_ms, 0.01, 1000, "exposure in ms");
-      cam.gain = c.number("gain", cam.gain, 0.01, 64, "analog gain");
-    }
-    sim.cameras.push_back(cam);
-  }
-
-  if (const json* projector = r.member("projector", true, "the simulated projector")) {
-    ObjectReader p(*projector, "sim.projector", problems);
-    if (p.ok()) {
-      const ImageSize size = board.projectors.empty() ? ImageSize{} : board.projectors[0].resolution;
-      sim.projector.lens = read_lens(p, size);
-      check_focal(p, sim.projector.lens, problems);
-      sim.projector.pose = read_pose(p, problems);
-      sim.projector.gamma = p.number("gamma", sim.projector.gamma, 1, 4, "display gamma");
-      sim.projector.black_level = p.number("black_level", sim.projector.black_level, 0, 0.5, "black level");
-      sim.projector.blur_px = p.number("blur_px", sim.projector.blur_px, 0, 20, "lens blur sigma in px");
-      sim.projector.latency_frames =
-          p.integer("latency_frames", sim.projector.latency_frames, 1, 10, "display latency in frames");
-    }
-  }
-
-  const json& lights = r.array("ir_illuminators", false, "a list of IR illuminators");
-  for (size_t i = 0; i < lights.size(); ++i) {
-    ObjectReader l(lights[i], item("sim.ir_illuminators", i), problems);
-    SimIlluminatorConfig light;
-    if (l.ok()) {
-      light.pose = read_pose(l, problems, false);
-      light.beam_deg = l.number("beam_deg", light.beam_deg, 1, 180, "beam width in degrees");
-      light.power = l.number("power", light.power, 0, 100, "relative power");
-      light.hot_spot = l.number("hot_spot", light.hot_spot, 0, 10, "relative hot-spot brightness");
-    }
-    sim.ir_illuminators.push_back(light);
-  }
-
-  if (const json* material = r.member("material", false, "the shell material")) {
-    ObjectReader m(*material, "sim.material", problems);
-    if (m.ok()) {
-      auto& mat = sim.material;
-      mat.transmittance = m.number("transmittance", mat.transmittance, 0, 1, "transmitted fraction");
-      mat.scatter_mm = m.number("scatter_mm", mat.scatter_mm, 0, 50, "scatter blur sigma in mm");
-      mat.background_distance_mm = m.number("background_distance_mm", mat.background_distance_mm,
-                                            1, 1e5, "distance to the background in mm");
-      mat.background_albedo = m.number("background_albedo", mat.background_albedo, 0, 1, "albedo");
-    }
-  }
-  if (const json* noise = r.member("noise", false, "camera noise")) {
-    ObjectReader n(*noise, "sim.noise", problems);
-    if (n.ok()) {
-      sim.noise.read_noise_dn = n.number("read_noise_dn", sim.noise.read_noise_dn, 0, 50, "read noise");
-      sim.noise.shot_noise = n.number("shot_noise", sim.noise.shot_noise, 0, 1, "shot noise");
-    }
-  }
-  if (const json* jig = r.member("jig", false, "the checkerboard jig")) {
-    ObjectReader j(*jig, "sim.jig", problems);
-    if (j.ok()) {
-      if (auto squares = j.numbers("squares", 2, false, "[squares across, squares down], each 3 to 40")) {
-        const auto sx = (*squares)[0], sy = (*squares)[1];
-        if (sx != std::floor(sx) || sy != std::floor(sy) || sx < 3 || sy < 3 || sx > 40 || sy > 40) {
-          problems.add(j.field("squares"), "expected whole numbers from 3 to 40");
-        } else {
-          sim.jig.squares_x = static_cast<int>(sx);
-          sim.jig.squares_y = static_cast<int>(sy);
-        }
-      }
-      sim.jig.square_mm = j.number("square_mm", sim.jig.square_mm, 1, 200, "square size in mm");
-      sim.jig.views = j.integer("views", sim.jig.views, 1, 500, "number of board poses");
-    }
-  }
-  return sim;
-}
-
 }  // namespace
 
 const char* to_string(CameraBackend backend) { return name_of(backend, kCameraBackends); }
@@ -648,7 +228,6 @@ const std::optional<CameraControls>& CameraProfiles::of(CameraMode mode) const {
 }
 const char* to_string(ProjectorBackend backend) { return name_of(backend, kProjectorBackends); }
 const char* to_string(AudioBackend backend) { return name_of(backend, kAudioBackends); }
-const char* to_string(ShellKind kind) { return name_of(kind, kShellKinds); }
 
 const GpioLineConfig* Board::gpio_line(std::string_view role) const {
   for (const auto& line : gpio) {
@@ -656,6 +235,43 @@ const GpioLineConfig* Board::gpio_line(std::string_view role) const {
   }
   return nullptr;
 }
+
+namespace board_file {
+CheckerboardSpec read_calibration_target(ObjectReader& r, const CheckerboardSpec& fallback, Problems& problems) {
+  CheckerboardSpec spec = fallback;
+  const bool required = fallback.squares_x == 0;  // no default board: say which one
+  if (auto squares = r.numbers("squares", 2, required, "[squares across, squares down], each 3 to 40")) {
+    const auto sx = (*squares)[0], sy = (*squares)[1];
+    if (sx != std::floor(sx) || sy != std::floor(sy) || sx < 3 || sy < 3 || sx > 40 || sy > 40) {
+      problems.add(r.field("squares"), "expected whole numbers from 3 to 40");
+    } else {
+      spec.squares_x = static_cast<int>(sx);
+      spec.squares_y = static_cast<int>(sy);
+    }
+  }
+  spec.square_mm = r.number("square_mm", required ? std::nullopt : std::optional<double>(spec.square_mm), 1, 200, "square size in mm");
+  const std::string pattern = r.string("pattern", std::string(to_string(spec.pattern)));
+  if (auto p = board_pattern(pattern)) {
+    spec.pattern = *p;
+  } else {
+    problems.add(r.field("pattern"), fmt::format("unknown pattern \"{}\" (use checkerboard or charuco)", pattern));
+  }
+  if (spec.charuco()) {
+    spec.marker_mm = r.number("marker_mm", std::nullopt, 0.5, 200, "the side of a marker in mm, as printed");
+    spec.dictionary = r.string("dictionary", std::string(kDefaultArucoDictionary));
+    if (spec.marker_mm >= spec.square_mm) {
+      problems.add(r.field("marker_mm"), fmt::format("{} mm: a marker must be smaller than its square ({} mm)", spec.marker_mm, spec.square_mm));
+    } else if (auto status = check(spec); !status) {
+      problems.add(r.field("dictionary"), status.error().message);
+    }
+  } else {
+    for (const char* key : {"marker_mm", "dictionary"}) {
+      if (r.has(key)) problems.add(r.field(key), "only for a ChArUco board (\"pattern\": \"charuco\")");
+    }
+  }
+  return spec;
+}
+}  // namespace board_file
 
 Result<Board> parse_board(const json& document, const std::filesystem::path& source_file) {
   Problems problems(source_file.string());
@@ -751,6 +367,10 @@ Result<Board> parse_board(const json& document, const std::filesystem::path& sou
       } else {
         board.sim = read_sim(*sim, board, base_dir, problems);
       }
+    }
+    if (const json* target = root.member("calibration_target", false, "the board held up to calibrate the cameras")) {
+      ObjectReader t(*target, "calibration_target", problems);
+      if (t.ok()) board.calibration_target = read_calibration_target(t, CheckerboardSpec{}, problems);
     }
     board.shells = read_shells(root, board, base_dir, problems);
     if (board.sim) {

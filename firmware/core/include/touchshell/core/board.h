@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "touchshell/core/calibration_target.h"
 #include "touchshell/core/camera_model.h"
 #include "touchshell/core/result.h"
 
@@ -141,9 +142,8 @@ struct SimShellConfig {
 // The printed checkerboard of factory camera calibration, shown to the cameras with the
 // shell removed.
 struct SimJigConfig {
-  int squares_x = 10, squares_y = 7;  // squares; the inner corners are one fewer each way
-  double square_mm = 15.0;
-  int views = 24;                    // board poses, generated from the seed
+  CheckerboardSpec board{10, 7, 15.0};  // a checkerboard or a ChArUco board
+  int views = 24;                       // board poses, generated from the seed
 };
 
 struct SimMaterialConfig {
@@ -203,6 +203,9 @@ struct Board {
   // The "sensing" section as JSON text (empty when absent). It is an object; firmware/sense
   // reads and checks its settings (docs/sensing.md), which the core cannot see.
   std::string sensing_json;
+  // The board a person holds in front of the cameras to calibrate them (a live calibration
+  // without --squares uses it); on a sim board the jig's own board stands in when absent.
+  std::optional<CheckerboardSpec> calibration_target;
   std::optional<SimConfig> sim;  // present on sim boards (any camera or projector is sim)
   // The shells this box takes, the default first; a board without a "shells" list has one,
   // named after the board.

@@ -3,16 +3,10 @@
 // pose at a time, or moved by hand while a live capture watches: on a real bench by a
 // technician (no device: the cameras see them), in the simulator by the rig's jig.
 
+#include "touchshell/core/calibration_target.h"
 #include "touchshell/core/result.h"
 
 namespace touchshell {
-
-struct CheckerboardSpec {
-  int squares_x = 0, squares_y = 0;  // squares; the inner corners are one fewer each way
-  double square_mm = 0;
-  int inner_x() const { return squares_x - 1; }
-  int inner_y() const { return squares_y - 1; }
-};
 
 class CheckerboardJig {
  public:
