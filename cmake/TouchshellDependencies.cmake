@@ -1,6 +1,6 @@
 # Third-party libraries, all from Debian 12 packages (toolchain/debian-packages.txt).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d imgcodecs)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc calib3d imgcodecs aruco)
 # Eigen's unsupported modules (Levenberg-Marquardt) come with libeigen3-dev.
 find_package(embree 3 REQUIRED)
 find_package(tinyobjloader REQUIRED)  # Debian 12: 2.0.0rc10, whose version string CMake cannot compare

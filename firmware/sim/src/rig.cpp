@@ -17,6 +17,7 @@
 #include "touchshell/core/log.h"
 #include "touchshell/core/ray_caster.h"
 #include "touchshell/sim/shells.h"
+#include "printed_board.h"
 
 namespace touchshell::sim {
 namespace {
@@ -287,6 +288,7 @@ class RigImpl final : public Rig, public Truth {
   std::vector<float> gamma_lut_;    // 8-bit pattern value -> linear light
   double pattern_blur_px_ = 0;
   JigTruth jig_;
+  std::unique_ptr<PrintedBoard> printed_board_;
   std::unique_ptr<SimJig> sim_jig_;
   std::unique_ptr<JigScript> jig_script_;
 
@@ -675,7 +677,7 @@ Status RigImpl::build() {
   for (size_t i = 0; i < views_.size(); ++i) filter_lines_.push_back(line(fmt::format("ir_filter_{}", i)));
 
   // The jig's poses: in front of the cameras where the shell would be, tilted at random.
-  jig_ = {sim_.jig.squares_x, sim_.jig.squares_y, sim_.jig.square_mm, {}};
+  jig_ = {sim_.jig.board.squares_x, sim_.jig.board.squares_y, sim_.jig.board.square_mm, {}};
   std::mt19937_64 jig_rng(splitmix64(sim_.seed ^ 0x4A16));
   std::uniform_real_distribution<double> unit(-1.0, 1.0);
   const Eigen::Vector3d pattern_centre((jig_.squares_x - 2) * jig_.square_mm / 2,
@@ -689,7 +691,8 @@ Status RigImpl::build() {
     const Eigen::Vector3d centre(unit(jig_rng) * 30, unit(jig_rng) * 25, 45 + unit(jig_rng) * 30);
     jig_.rig_from_board.emplace_back(tilt, centre - tilt * pattern_centre);
   }
-  sim_jig_ = std::make_unique<SimJig>(*this, CheckerboardSpec{jig_.squares_x, jig_.squares_y, jig_.square_mm},
+  printed_board_ = std::make_unique<PrintedBoard>(sim_.jig.board);
+  sim_jig_ = std::make_unique<SimJig>(*this, sim_.jig.board,
                                       sim_.jig.views);
   jig_script_ = std::make_unique<JigScript>(jig_.rig_from_board);
 
@@ -754,9 +757,6 @@ void RigImpl::render_jig(const CameraView& view, const Rigid3d& rig_from_board, 
   const Rigid3d board_from_camera = board_from_rig * view.truth.camera_from_rig.inverse();
   const Eigen::Matrix3f r = board_from_camera.rotation_matrix().cast<float>();
   const Eigen::Vector3f o = board_from_camera.translation.cast<float>();
-  const float s = static_cast<float>(jig_.square_mm);
-  const float x_min = -1.5f * s, x_max = (static_cast<float>(jig_.squares_x) - 0.5f) * s;
-  const float y_min = -1.5f * s, y_max = (static_cast<float>(jig_.squares_y) - 0.5f) * s;
   constexpr int kSub = 4;  // 4 x 4 samples per pixel: anti-aliased edges for sub-pixel corners
   for (int y = 0; y < signal.rows; ++y) {
     float* out = signal.ptr<float>(y);
@@ -776,13 +776,8 @@ void RigImpl::render_jig(const CameraView& view, const Rigid3d& rig_from_board, 
           float value = 0.08f;  // the dark bench behind the board
           if (d.z() * o.z() < 0) {
             const float t = -o.z() / d.z();
-            const float px = o.x() + t * d.x(), py = o.y() + t * d.y();
-            if (px >= x_min && px <= x_max && py >= y_min && py <= y_max) {
-              const int col = static_cast<int>(std::floor(px / s)) + 1;
-              const int row = static_cast<int>(std::floor(py / s)) + 1;
-              const bool in_grid = col >= 0 && row >= 0 && col < jig_.squares_x && row < jig_.squares_y;
-              value = (in_grid && (col + row) % 2 == 0) ? 0.1f : 0.95f;
-            }
+            const float print = printed_board_->reflectance(o.x() + t * d.x(), o.y() + t * d.y());
+            if (print >= 0) value = print;
           }
           sum += value;
         }
