@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <map>
 #include <numeric>
+#include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/eigen.hpp>
 #include <opencv2/imgproc.hpp>
@@ -72,7 +73,7 @@ struct JointProblem {
   struct Observation {
     size_t camera;
     size_t board;  // index into the board poses
-    const std::vector<cv::Point2f>* corners;
+    const CornerView* corners;
   };
   std::vector<CameraModel> models;  // the starting values (and sizes)
   std::vector<int> intrinsic_param;  // offset of camera c's fx fy cx cy k1 k2 p1 p2 k3
@@ -104,9 +105,9 @@ struct JointProblem {
     Eigen::Index i = 0;
     for (const auto& obs : observations) {
       const Rigid3d camera_from_board = camera_from_gfx3(x, obs.camera) * gfx3_from_board(x, obs.board);
-      for (size_t k = 0; k < object.size(); ++k) {
-        auto pixel = current[obs.camera].project(camera_from_board * object[k]);
-        const cv::Point2f& seen = (*obs.corners)[k];
+      for (size_t k = 0; k < obs.corners->corners.size(); ++k) {
+        auto pixel = current[obs.camera].project(camera_from_board * object[static_cast<size_t>(obs.corners->id(k))]);
+        const cv::Point2f& seen = obs.corners->corners[k];
         // A point pushed behind the camera by a bad step: a large residual, not a crash.
         f[i++] = pixel ? pixel->x() - seen.x : 1e3;
         f[i++] = pixel ? pixel->y() - seen.y : 1e3;
@@ -130,6 +131,75 @@ struct JointFunctor {
     return 0;
   }
 };
+
+// A view calibration can use: a checkerboard's every corner, or enough numbered ones of a
+// ChArUco board's, each a corner of the board.
+bool usable(const CornerView& v, size_t board_corners) {
+  if (v.ids.empty()) return v.corners.size() == board_corners;
+  if (v.ids.size() != v.corners.size() || v.corners.size() < kMinCharucoCorners) return false;
+  return std::all_of(v.ids.begin(), v.ids.end(), [&](int id) { return id >= 0 && static_cast<size_t>(id) < board_corners; });
+}
+
+std::vector<cv::Point3f> object_points_of(const CornerView& v, const std::vector<cv::Point3f>& object) {
+  std::vector<cv::Point3f> out;
+  for (size_t k = 0; k < v.corners.size(); ++k) out.push_back(object[static_cast<size_t>(v.id(k))]);
+  return out;
+}
+
+// OpenCV places each ChArUco corner from the markers beside it and refines it in a window
+// small enough to miss the markers' edges; now and then one settles pixels away (seen on the
+// sim bench: up to 3.5 px on a still board). A board is a grid under a perspective map, so a
+// corner must lie where the homography of its found neighbours (the 3 x 3 around it) puts
+// it; one that does not, by more than this, is dropped.
+constexpr double kStrayCornerPx = 1.0;
+
+// How far corner `id` lies from where the homography of its found neighbours puts it; -1
+// when fewer than five neighbours were found (four fit any point; a fifth checks).
+double off_grid_px(int id, const std::map<int, cv::Point2f>& at, int nx) {
+  const int i = id % nx;
+  std::vector<cv::Point2f> grid, image;
+  for (int dj = -1; dj <= 1; ++dj) {
+    for (int di = -1; di <= 1; ++di) {
+      if ((di == 0 && dj == 0) || i + di < 0 || i + di >= nx) continue;  // rows past the ends are simply not found
+      auto it = at.find(id + dj * nx + di);
+      if (it == at.end()) continue;
+      grid.emplace_back(static_cast<float>(di), static_cast<float>(dj));
+      image.push_back(it->second);
+    }
+  }
+  if (grid.size() < 5) return -1;
+  const cv::Mat h = cv::findHomography(grid, image, 0);
+  if (h.empty()) return -1;
+  std::vector<cv::Point2f> predicted;
+  cv::perspectiveTransform(std::vector<cv::Point2f>{{0, 0}}, predicted, h);
+  return cv::norm(predicted[0] - at.at(id));
+}
+
+// Drops the worst corner while it is off the grid, and looks again: a stray corner also
+// pulls its neighbours' fits, which are checked again without it.
+BoardCorners drop_stray_corners(const BoardCorners& found, const CheckerboardSpec& spec) {
+  std::map<int, cv::Point2f> at;
+  for (size_t k = 0; k < found.size(); ++k) at[found.id(k)] = found[k];
+  while (true) {
+    int worst = -1;
+    double worst_px = kStrayCornerPx;
+    for (const auto& [id, p] : at) {
+      const double off = off_grid_px(id, at, spec.inner_x());
+      if (off > worst_px) {
+        worst_px = off;
+        worst = id;
+      }
+    }
+    if (worst < 0) break;
+    at.erase(worst);
+  }
+  BoardCorners out;
+  for (const auto& [id, p] : at) {
+    out.ids.push_back(id);
+    out.points.push_back(p);
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -165,13 +235,45 @@ std::optional<std::vector<cv::Point2f>> detect_corners(const cv::Mat& grey, cons
   return corners;
 }
 
+std::optional<BoardCorners> detect_board(const cv::Mat& grey, const CheckerboardSpec& spec, bool quick_reject) {
+  if (!spec.charuco()) {
+    auto corners = detect_corners(grey, spec, quick_reject);
+    if (!corners) return std::nullopt;
+    return BoardCorners(std::move(*corners));
+  }
+  const ArucoDictionary* d = aruco_dictionary(spec.dictionary);
+  if (d == nullptr) return std::nullopt;  // check(spec) names it; callers check the spec first
+  // OpenCV's objects are built per call: a few microseconds next to the search, and no
+  // state shared between the threads that search the cameras' frames.
+  const auto dictionary = cv::aruco::getPredefinedDictionary(d->opencv_id);
+  const auto board = cv::aruco::CharucoBoard::create(spec.squares_x, spec.squares_y, static_cast<float>(spec.square_mm),
+                                                     static_cast<float>(spec.marker_mm), dictionary);
+  std::vector<std::vector<cv::Point2f>> marker_corners;
+  std::vector<int> marker_ids;
+  cv::aruco::detectMarkers(grey, dictionary, marker_corners, marker_ids);
+  if (marker_ids.size() < 2) return std::nullopt;
+  BoardCorners out;
+  // Each corner from the markers beside it, then refined to sub-pixel with a window kept
+  // clear of the markers' own edges.
+  cv::aruco::interpolateCornersCharuco(marker_corners, marker_ids, grey, board, out.points, out.ids);
+  out = drop_stray_corners(out, spec);
+  if (out.points.size() < kMinCharucoCorners) return std::nullopt;
+  std::set<int> rows, cols;
+  for (int id : out.ids) {
+    rows.insert(id / spec.inner_x());
+    cols.insert(id % spec.inner_x());
+  }
+  if (rows.size() < 2 || cols.size() < 2) return std::nullopt;
+  return out;
+}
+
 Result<IntrinsicsResult> calibrate_intrinsics(const CameraObservations& cam, const CheckerboardSpec& spec,
                                               const CameraCalibrationOptions& options) {
   if (auto status = options.check(); !status) return status.error();
   const std::vector<cv::Point3f> object = board_points(spec);
   std::vector<const CornerView*> used;
   for (const auto& v : cam.views) {
-    if (v.corners.size() == object.size()) used.push_back(&v);
+    if (usable(v, object.size())) used.push_back(&v);
   }
   IntrinsicsResult result;
   std::map<int, ViewReport> reports;
@@ -180,9 +282,12 @@ Result<IntrinsicsResult> calibrate_intrinsics(const CameraObservations& cam, con
       return make_error(fmt::format("camera {}: the board was found in {} usable view(s); at least {} are needed",
                                     cam.name, used.size(), options.min_views));
     }
-    std::vector<std::vector<cv::Point3f>> object_points(used.size(), object);
+    std::vector<std::vector<cv::Point3f>> object_points;
     std::vector<std::vector<cv::Point2f>> image_points;
-    for (const auto* v : used) image_points.push_back(v->corners);
+    for (const auto* v : used) {
+      object_points.push_back(object_points_of(*v, object));
+      image_points.push_back(v->corners);
+    }
     cv::Mat k, d, per_view;
     std::vector<cv::Mat> rvecs, tvecs;
     const int flags = options.fix_k3 ? cv::CALIB_FIX_K3 : 0;
@@ -223,9 +328,7 @@ Result<CameraRigCalibration> calibrate_cameras(const std::vector<CameraObservati
                                                const CameraCalibrationOptions& options) {
   if (auto status = options.check(); !status) return status.error();
   if (cameras.empty()) return make_error("camera calibration: no cameras");
-  if (spec.inner_x() < 2 || spec.inner_y() < 2 || !(spec.square_mm > 0)) {
-    return make_error("camera calibration: the checkerboard needs at least 3 x 3 squares of positive size");
-  }
+  if (auto status = check(spec); !status) return make_error("camera calibration: " + status.error().message);
   CameraRigCalibration out;
   std::vector<std::optional<IntrinsicsResult>> intrinsics(cameras.size());
   for (size_t c = 0; c < cameras.size(); ++c) {
@@ -246,13 +349,13 @@ Result<CameraRigCalibration> calibrate_cameras(const std::vector<CameraObservati
   // Stereo over every pair with enough shared views.
   const std::vector<cv::Point3f> object = board_points(spec);
   std::map<std::pair<size_t, size_t>, Rigid3d> b_from_a;
-  auto corners_of = [&](size_t c, int view) -> const std::vector<cv::Point2f>* {
+  auto corners_of = [&](size_t c, int view) -> const CornerView* {
     if (!intrinsics[c]) return nullptr;
     for (const auto& r : intrinsics[c]->views) {
       if (r.view == view && !r.used) return nullptr;
     }
     for (const auto& v : cameras[c].views) {
-      if (v.view == view && v.corners.size() == object.size()) return &v.corners;
+      if (v.view == view && usable(v, object.size())) return &v;
     }
     return nullptr;
   };
@@ -264,10 +367,23 @@ Result<CameraRigCalibration> calibrate_cameras(const std::vector<CameraObservati
       for (const auto& v : cameras[a].views) {
         const auto* ca = corners_of(a, v.view);
         const auto* cb = corners_of(b, v.view);
-        if (ca && cb) {
-          object_points.push_back(object);
-          points_a.push_back(*ca);
-          points_b.push_back(*cb);
+        if (!ca || !cb) continue;
+        // The corners both cameras found (all of a checkerboard's).
+        std::vector<cv::Point3f> o;
+        std::vector<cv::Point2f> pa, pb;
+        std::map<int, size_t> in_b;
+        for (size_t k = 0; k < cb->corners.size(); ++k) in_b[cb->id(k)] = k;
+        for (size_t k = 0; k < ca->corners.size(); ++k) {
+          auto it = in_b.find(ca->id(k));
+          if (it == in_b.end()) continue;
+          o.push_back(object[static_cast<size_t>(ca->id(k))]);
+          pa.push_back(ca->corners[k]);
+          pb.push_back(cb->corners[it->second]);
+        }
+        if (o.size() >= kMinCharucoCorners) {
+          object_points.push_back(std::move(o));
+          points_a.push_back(std::move(pa));
+          points_b.push_back(std::move(pb));
         }
       }
       PairReport pair{a, b, static_cast<int>(object_points.size()), 0};
@@ -355,7 +471,8 @@ Result<CameraRigCalibration> calibrate_cameras(const std::vector<CameraObservati
       problem.observations.push_back({c, board_index.at(view), corners_of(c, view)});
     }
   }
-  problem.residual_count = 2 * object.size() * problem.observations.size();
+  problem.residual_count = 0;
+  for (const auto& obs : problem.observations) problem.residual_count += 2 * obs.corners->corners.size();
   Eigen::VectorXd x = Eigen::Map<Eigen::VectorXd>(x0.data(), static_cast<Eigen::Index>(x0.size()));
   if (!problem.observations.empty()) {
     JointFunctor functor{&problem, static_cast<int>(x.size())};
@@ -373,9 +490,9 @@ Result<CameraRigCalibration> calibrate_cameras(const std::vector<CameraObservati
     std::vector<double> sum(cameras.size(), 0);
     std::vector<size_t> count(cameras.size(), 0);
     for (const auto& obs : problem.observations) {
-      const auto n = static_cast<Eigen::Index>(2 * object.size());
+      const auto n = static_cast<Eigen::Index>(2 * obs.corners->corners.size());
       sum[obs.camera] += f.segment(i, n).squaredNorm();
-      count[obs.camera] += object.size();
+      count[obs.camera] += obs.corners->corners.size();
       i += n;
     }
     for (size_t c = 0; c < cameras.size(); ++c) {

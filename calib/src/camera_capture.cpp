@@ -63,7 +63,7 @@ Result<std::vector<CameraObservations>> capture_checkerboard(std::span<CameraSou
       }
       cv::Mat average;
       sum.convertTo(average, CV_8U, 1.0 / options.frames_per_view);
-      if (auto corners = detect_corners(average, spec)) out[c].views.push_back({pose, std::move(*corners)});
+      if (auto corners = detect_board(average, spec)) out[c].views.push_back({pose, std::move(corners->points), std::move(corners->ids)});
     }
   }
   if (progress) progress({"checkerboard capture done", 100});
@@ -119,7 +119,9 @@ Result<std::vector<CameraObservations>> load_checkerboard_images(const std::file
         return make_error(fmt::format("{}: is {}x{}, but the other images of camera {} are {}x{}", f.string(),
                                       size.width, size.height, name, obs.size.width, obs.size.height));
       }
-      if (auto corners = detect_corners(image, spec)) obs.views.push_back({view_of.at(f.stem().string()), std::move(*corners)});
+      if (auto corners = detect_board(image, spec)) {
+        obs.views.push_back({view_of.at(f.stem().string()), std::move(corners->points), std::move(corners->ids)});
+      }
     }
     out.push_back(std::move(obs));
   }

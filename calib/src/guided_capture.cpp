@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
@@ -68,12 +69,29 @@ int GuidedCapture::cell_of(size_t camera, const cv::Point2f& p) const {
 // ratio against the board's own gives it (an in-plane rotation changes neither). A proxy that
 // needs no intrinsics; the calibration itself measures the true poses. Signed: positive when
 // the width is the shorter (turned about the board's vertical), negative for its horizontal.
-GuidedCapture::Pose GuidedCapture::pose_of(size_t camera, const std::vector<cv::Point2f>& c) const {
+// A ChArUco board seen in part: its outline where the homography from the corners found puts
+// it, so that a board half out of the image counts at its true distance and tilt.
+GuidedCapture::Pose GuidedCapture::pose_of(size_t camera, const BoardCorners& c) const {
   const int nx = spec_.inner_x(), ny = spec_.inner_y();
-  const cv::Point2f& p00 = c[0];
-  const cv::Point2f& p10 = c[static_cast<size_t>(nx - 1)];
-  const cv::Point2f& p01 = c[static_cast<size_t>((ny - 1) * nx)];
-  const cv::Point2f& p11 = c.back();
+  cv::Point2f p00, p10, p01, p11;
+  if (c.ids.empty()) {
+    p00 = c[0];
+    p10 = c[static_cast<size_t>(nx - 1)];
+    p01 = c[static_cast<size_t>((ny - 1) * nx)];
+    p11 = c.points.back();
+  } else {
+    std::vector<cv::Point2f> on_board;
+    for (int id : c.ids) on_board.emplace_back(static_cast<float>(id % nx), static_cast<float>(id / nx));
+    const cv::Mat h = cv::findHomography(on_board, c.points);
+    const std::vector<cv::Point2f> outline = {{0, 0}, {static_cast<float>(nx - 1), 0}, {0, static_cast<float>(ny - 1)},
+                                              {static_cast<float>(nx - 1), static_cast<float>(ny - 1)}};
+    std::vector<cv::Point2f> seen = outline;
+    if (!h.empty()) cv::perspectiveTransform(outline, seen, h);
+    p00 = seen[0];
+    p10 = seen[1];
+    p01 = seen[2];
+    p11 = seen[3];
+  }
   const double width = (distance(p00, p10) + distance(p01, p11)) / 2;
   const double height = (distance(p00, p01) + distance(p10, p11)) / 2;
   const double seen = width / std::max(1e-6, height);
@@ -84,7 +102,7 @@ GuidedCapture::Pose GuidedCapture::pose_of(size_t camera, const std::vector<cv::
   const ImageSize s = sizes_.at(camera);
   const std::vector<cv::Point2f> outline = {p00, p10, p11, p01};
   pose.extent = std::sqrt(std::abs(cv::contourArea(outline))) / std::hypot(s.width, s.height);
-  pose.centroid = centroid(c);
+  pose.centroid = centroid(c.points);
   pose.turn_deg = std::atan2(p10.y - p00.y, p10.x - p00.x) * 180.0 / std::numbers::pi;
   return pose;
 }
@@ -92,9 +110,9 @@ GuidedCapture::Pose GuidedCapture::pose_of(size_t camera, const std::vector<cv::
 int GuidedCapture::tilt_bin(const Pose& pose) const { return bin_of(std::abs(pose.tilt_deg), options_.tilt_edges_deg); }
 int GuidedCapture::size_bin(const Pose& pose) const { return bin_of(pose.extent, options_.size_edges); }
 
-bool GuidedCapture::adds_coverage(size_t camera, const std::vector<cv::Point2f>& corners) const {
+bool GuidedCapture::adds_coverage(size_t camera, const BoardCorners& corners) const {
   const GuidedCameraProgress& p = cameras_[camera];
-  for (const auto& c : corners) {
+  for (const auto& c : corners.points) {
     if (p.coverage.at<int32_t>(cell_of(camera, c)) == 0) return true;
   }
   const Pose here = pose_of(camera, corners);
@@ -114,11 +132,29 @@ bool GuidedCapture::adds_coverage(size_t camera, const std::vector<cv::Point2f>&
   return false;
 }
 
-void GuidedCapture::add(size_t camera, const std::vector<cv::Point2f>& corners) {
+void GuidedCapture::Motion::add(const BoardCorners& corners) {
+  for (size_t k = 0; k < corners.size(); ++k) {
+    const auto id = static_cast<size_t>(corners.id(k));
+    if (id >= sum.size()) continue;
+    sum[id] += corners[k];
+    ++found[id];
+  }
+  ++still_frames;
+}
+
+bool GuidedCapture::shared(const Sighting& a, const Sighting& b) const {
+  if (!a || !b) return false;
+  if (a->ids.empty() && b->ids.empty()) return true;  // whole checkerboards
+  size_t common = 0;
+  for (int id : a->ids) common += std::count(b->ids.begin(), b->ids.end(), id);
+  return common >= kMinCharucoCorners;
+}
+
+void GuidedCapture::add(size_t camera, const BoardCorners& corners) {
   GuidedCameraProgress& p = cameras_[camera];
   ++p.views;
   std::vector<int> touched;
-  for (const auto& c : corners) touched.push_back(cell_of(camera, c));
+  for (const auto& c : corners.points) touched.push_back(cell_of(camera, c));
   std::sort(touched.begin(), touched.end());
   touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
   for (int cell : touched) ++p.coverage.at<int32_t>(cell);
@@ -139,29 +175,42 @@ GuidedDecision GuidedCapture::observe(Nanoseconds t, const std::vector<Sighting>
     d.why = fmt::format("{} sightings for {} cameras", sightings.size(), n);
     return d;
   }
-  const size_t corners_per_board = static_cast<size_t>(spec_.inner_x() * spec_.inner_y());
+  const size_t corners_per_board = static_cast<size_t>(spec_.corner_count());
   bool any = false, all_still = true;
   for (size_t c = 0; c < n; ++c) {
     Motion& m = motion_[c];
     const Sighting& s = sightings[c];
-    if (!s || s->size() != corners_per_board) {
+    if (!s || (!spec_.charuco() && s->size() != corners_per_board) || (spec_.charuco() && s->ids.size() != s->size())) {
       m = Motion{};
       continue;
     }
     d.in_view[c] = any = true;
+    // Still: no corner found in both this frame and the last moved far (a ChArUco board's
+    // must share enough corners: one found or lost at an edge does not break the stillness).
     double moved = std::numeric_limits<double>::infinity();
-    if (m.last.size() == s->size()) {
-      moved = 0;
-      for (size_t k = 0; k < s->size(); ++k) moved = std::max(moved, distance((*s)[k], m.last[k]));
+    size_t common = 0;
+    if (!m.last.points.empty()) {
+      std::vector<const cv::Point2f*> before(corners_per_board, nullptr);
+      for (size_t k = 0; k < m.last.size(); ++k) before[static_cast<size_t>(m.last.id(k))] = &m.last[k];
+      double most = 0;
+      for (size_t k = 0; k < s->size(); ++k) {
+        const auto id = static_cast<size_t>(s->id(k));
+        if (id >= corners_per_board || before[id] == nullptr) continue;
+        most = std::max(most, distance((*s)[k], *before[id]));
+        ++common;
+      }
+      const bool enough = spec_.charuco() ? common >= kMinCharucoCorners : common == corners_per_board;
+      if (enough) moved = most;
     }
     if (moved < options_.still_px) {
       if (m.still_since < 0) {
         m.still_since = m.last_t;
-        m.sum = m.last;
-        m.still_frames = 1;
+        m.sum.assign(corners_per_board, cv::Point2f(0, 0));
+        m.found.assign(corners_per_board, 0);
+        m.still_frames = 0;
+        m.add(m.last);
       }
-      for (size_t k = 0; k < s->size(); ++k) m.sum[k] += (*s)[k];
-      ++m.still_frames;
+      m.add(*s);
     } else {
       m.still_since = -1;
       m.still_frames = 0;
@@ -172,7 +221,7 @@ GuidedDecision GuidedCapture::observe(Nanoseconds t, const std::vector<Sighting>
     all_still = all_still && m.still_since >= 0 && t - m.still_since >= options_.still_for;
   }
   if (!any) {
-    d.why = "no camera sees the whole board";
+    d.why = spec_.charuco() ? "no camera sees the board" : "no camera sees the whole board";
     return d;
   }
   if (!all_still) {
@@ -183,32 +232,41 @@ GuidedDecision GuidedCapture::observe(Nanoseconds t, const std::vector<Sighting>
     d.why = "kept already: move the board to a new pose";
     return d;
   }
+  // What would be kept: each corner's mean over the still frames, of the corners found in
+  // all of them (all of a checkerboard's).
+  std::vector<Sighting> kept(n);
+  for (size_t c = 0; c < n; ++c) {
+    if (!d.in_view[c]) continue;
+    const Motion& m = motion_[c];
+    BoardCorners view;
+    for (size_t id = 0; id < m.sum.size(); ++id) {
+      if (m.found[id] != m.still_frames) continue;
+      view.points.push_back(m.sum[id] * (1.0f / static_cast<float>(m.still_frames)));
+      if (spec_.charuco()) view.ids.push_back(static_cast<int>(id));
+    }
+    if (spec_.charuco() && view.size() < kMinCharucoCorners) continue;
+    kept[c] = std::move(view);
+  }
   std::vector<std::string> adds;
   for (size_t c = 0; c < n; ++c) {
-    if (d.in_view[c] && adds_coverage(c, *sightings[c])) adds.push_back(cameras_[c].name);
+    if (kept[c] && adds_coverage(c, *kept[c])) adds.push_back(cameras_[c].name);
   }
   bool pair_needed = false;
   for (size_t a = 0; a < n; ++a) {
     for (size_t b = a + 1; b < n; ++b) {
-      if (d.in_view[a] && d.in_view[b] && pairs_[a * n + b] < options_.min_pair_views) pair_needed = true;
+      if (shared(kept[a], kept[b]) && pairs_[a * n + b] < options_.min_pair_views) pair_needed = true;
     }
   }
   if (adds.empty() && !pair_needed) {
     d.why = "adds nothing new: move the board where the cameras have not seen it";
     return d;
   }
-  std::vector<Sighting> kept(n);
   for (size_t c = 0; c < n; ++c) {
-    if (!d.in_view[c]) continue;
-    const Motion& m = motion_[c];
-    std::vector<cv::Point2f> mean(m.sum.size());
-    for (size_t k = 0; k < mean.size(); ++k) mean[k] = m.sum[k] * (1.0f / static_cast<float>(m.still_frames));
-    add(c, mean);
-    kept[c] = std::move(mean);
+    if (kept[c]) add(c, *kept[c]);
   }
   for (size_t a = 0; a < n; ++a) {
     for (size_t b = 0; b < n; ++b) {
-      if (a != b && d.in_view[a] && d.in_view[b]) ++pairs_[a * n + b];
+      if (a != b && shared(kept[a], kept[b])) ++pairs_[a * n + b];
     }
   }
   views_.push_back(std::move(kept));
@@ -223,7 +281,7 @@ std::vector<CameraObservations> GuidedCapture::observations() const {
   for (size_t c = 0; c < cameras_.size(); ++c) {
     CameraObservations o{cameras_[c].name, sizes_[c], {}};
     for (size_t v = 0; v < views_.size(); ++v) {
-      if (views_[v][c]) o.views.push_back({static_cast<int>(v), *views_[v][c]});
+      if (views_[v][c]) o.views.push_back({static_cast<int>(v), views_[v][c]->points, views_[v][c]->ids});
     }
     out.push_back(std::move(o));
   }
@@ -276,8 +334,8 @@ std::vector<std::string> GuidedCapture::not_done() const {
     }
     if (c > 0 && !linked_to_camera0(c)) {
       out.push_back(fmt::format("camera {} shares too few views with the others ({} needed with one of them): hold the board where "
-                                "it and another camera both see it whole",
-                                p.name, options_.min_pair_views));
+                                "it and another camera both see it{}",
+                                p.name, options_.min_pair_views, spec_.charuco() ? "" : " whole"));
     }
   }
   return out;

@@ -28,7 +28,7 @@ struct Looked {
 Looked look(CameraSource& camera, const CheckerboardSpec& spec) {
   Looked out;
   out.frame = camera.next_frame();
-  if (out.frame) out.corners = detect_corners(out.frame->image, spec, /*quick_reject=*/true);
+  if (out.frame) out.corners = detect_board(out.frame->image, spec, /*quick_reject=*/true);
   return out;
 }
 
@@ -53,10 +53,7 @@ Result<LiveCaptureResult> capture_live(std::span<CameraSource* const> cameras, C
                                        const std::atomic<bool>* stop) {
   if (auto s = options.check(); !s) return s.error();
   if (cameras.empty()) return make_error("live capture: no cameras");
-  if (spec.inner_x() < 2 || spec.inner_y() < 2 || !(spec.square_mm > 0)) {
-    return make_error(fmt::format("live capture: a {} x {} board of {} mm squares cannot be calibrated on", spec.squares_x,
-                                  spec.squares_y, spec.square_mm));
-  }
+  if (auto s = check(spec); !s) return make_error("live capture: " + s.error().message);
   ProfileLock profiles(cameras, options.profiles, CameraMode::sensing);
   if (!options.profiles.empty()) {
     if (auto s = profiles.lock(CameraMode::checkerboard); !s) return s.error();
@@ -72,8 +69,8 @@ Result<LiveCaptureResult> capture_live(std::span<CameraSource* const> cameras, C
   const Nanoseconds period = period_of(options.analysis_hz);
   const Nanoseconds start = clock.now();
   Nanoseconds next = start;
-  logger().info("live camera calibration: {} cameras, a {} x {} board, frame sets at {:.0f} Hz", cameras.size(),
-                spec.squares_x, spec.squares_y, options.analysis_hz);
+  logger().info("live camera calibration: {} cameras, {}, frame sets at {:.0f} Hz", cameras.size(), describe(spec),
+                options.analysis_hz);
   while (true) {
     if (stop != nullptr && stop->load()) {
       result.stopped = true;
@@ -92,8 +89,10 @@ Result<LiveCaptureResult> capture_live(std::span<CameraSource* const> cameras, C
       if (!l.frame) {
         if (!failed) failed = l.frame.error();
         set.images.emplace_back();
+        set.times.push_back(0);
       } else {
         set.t = std::max(set.t, l.frame->timestamp);
+        set.times.push_back(l.frame->timestamp);
         set.images.push_back(std::move(l.frame->image));
       }
       set.sightings.push_back(std::move(l.corners));
@@ -155,12 +154,17 @@ cv::Mat draw_live_view(const LiveFrameSet& set, const GuidedCapture& capture, co
       }
     }
     if (c < set.sightings.size() && set.sightings[c]) {
-      // The corners joined row by row, as OpenCV's own drawing does: a wrong order shows.
+      // The corners joined along each row of the board, as OpenCV's own drawing does: a
+      // wrong order shows. A ChArUco board's are joined only where neighbours were both found.
       const cv::Scalar colour = set.decision.kept ? green : yellow;
-      const auto& corners = *set.sightings[c];
+      const BoardCorners& corners = *set.sightings[c];
+      const int row_length = std::max(1, capture.spec().inner_x());
       for (size_t k = 0; k < corners.size(); ++k) {
         cv::circle(tile, corners[k] * scale, 4, colour, 2, cv::LINE_AA);
-        if (k > 0) cv::line(tile, corners[k - 1] * scale, corners[k] * scale, colour, 1, cv::LINE_AA);
+        const bool neighbours = k > 0 && corners.id(k) == corners.id(k - 1) + 1 && corners.id(k) % row_length != 0;
+        if (neighbours || (k > 0 && corners.ids.empty())) {
+          cv::line(tile, corners[k - 1] * scale, corners[k] * scale, colour, 1, cv::LINE_AA);
+        }
       }
     }
     std::string rms = p.rms_px < 0 ? "RMS -" : fmt::format("RMS {:.2f} px", p.rms_px);

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/aruco.hpp>
 #include <random>
 
 namespace touchshell::calib {
@@ -16,8 +17,16 @@ struct Scene {
   std::vector<CameraObservations> observations;
 };
 
-Scene make_scene(double noise_px, uint32_t seed) {
+// `charuco`: the board is a ChArUco board, so a view counts with the corners a camera sees:
+// each camera keeps those in its image, and every other view loses the corners of its first
+// four columns (a hand over them), numbered by their ids.
+Scene make_scene(double noise_px, uint32_t seed, bool charuco = false) {
   Scene s;
+  if (charuco) {
+    s.spec.pattern = BoardPattern::charuco;
+    s.spec.marker_mm = 11;
+    s.spec.dictionary = "DICT_5X5_100";
+  }
   s.models = {CameraModel({640, 480}, {600, 601, 322, 238}, {-0.12, 0.08, 0.0005, -0.0003, -0.02}),
               CameraModel({640, 480}, {594, 595, 317, 242}, {-0.11, 0.07, -0.0004, 0.0002, -0.015}),
               CameraModel({640, 480}, {606, 605, 320, 239}, {-0.13, 0.09, 0.0003, 0.0004, -0.025})};
@@ -38,14 +47,18 @@ Scene make_scene(double noise_px, uint32_t seed) {
     const Eigen::Vector3d centre(unit(rng) * 30, unit(rng) * 30, 250 + unit(rng) * 40);
     const Rigid3d gfx3_from_board(tilt, centre - tilt * Eigen::Vector3d(60, 37.5, 0));
     for (size_t c = 0; c < s.models.size(); ++c) {
-      CornerView v{view, {}};
+      CornerView v{view, {}, {}};
       bool all_in = true;
-      for (const auto& p : object) {
+      for (size_t k = 0; k < object.size(); ++k) {
+        const auto& p = object[k];
         auto pixel = s.models[c].project(s.camera_from_gfx3[c] * (gfx3_from_board * Eigen::Vector3d(p.x, p.y, p.z)));
-        if (!pixel || !s.models[c].contains(*pixel)) all_in = false;
+        const bool in = pixel && s.models[c].contains(*pixel);
+        if (!in) all_in = false;
+        if (charuco && (!in || (view % 2 == 1 && static_cast<int>(k) % s.spec.inner_x() < 4))) continue;
+        if (charuco) v.ids.push_back(static_cast<int>(k));
         if (pixel) v.corners.emplace_back(pixel->x() + noise(rng), pixel->y() + noise(rng));
       }
-      if (all_in) s.observations[c].views.push_back(std::move(v));
+      if (all_in || (charuco && v.corners.size() >= kMinCharucoCorners)) s.observations[c].views.push_back(std::move(v));
     }
   }
   return s;
@@ -77,6 +90,39 @@ TEST(CalibrateCameras, RecoversASyntheticRig) {
   }
   EXPECT_EQ(result->pairs.size(), 3u);
   EXPECT_LT(result->joint_rms_px, 0.2);
+}
+
+// ChArUco views in part (cut by the image, half hidden by a hand): the same bounds as whole
+// checkerboards, from fewer corners.
+TEST(CalibrateCameras, RecoversASyntheticRigFromPartialChArUcoViews) {
+  const Scene scene = make_scene(0.1, 1, /*charuco=*/true);
+  size_t partial = 0;
+  for (const auto& o : scene.observations) {
+    for (const auto& v : o.views) partial += v.corners.size() < 54;
+  }
+  ASSERT_GT(partial, 20u) << "the scene has views in part";
+  auto result = calibrate_cameras(scene.observations, scene.spec, {});
+  ASSERT_TRUE(result) << result.error().message;
+  ASSERT_TRUE(result->ok()) << result->failures.front();
+  for (size_t c = 0; c < scene.models.size(); ++c) {
+    const auto& est = result->cameras[c];
+    const auto& k = est.model.intrinsics();
+    const auto& kt = scene.models[c].intrinsics();
+    EXPECT_NEAR(k.fx / kt.fx, 1.0, 2e-3) << est.name;
+    EXPECT_NEAR(k.cx, kt.cx, 1.5) << est.name;
+    EXPECT_NEAR(k.cy, kt.cy, 1.5) << est.name;
+    EXPECT_LT(est.rms_px, 0.2) << est.name;
+    EXPECT_LT(rotation_difference_deg(est.camera_from_gfx3.rotation, scene.camera_from_gfx3[c].rotation), 0.2) << est.name;
+    EXPECT_LT((est.camera_from_gfx3.inverse().translation - scene.camera_from_gfx3[c].inverse().translation).norm(), 0.5)
+        << est.name;
+  }
+  EXPECT_LT(result->joint_rms_px, 0.2);
+  // A ChArUco spec that cannot be printed is refused, naming what is wrong.
+  CheckerboardSpec bad = scene.spec;
+  bad.dictionary = "DICT_4X4_10";
+  auto refused = calibrate_cameras(scene.observations, bad, {});
+  ASSERT_FALSE(refused);
+  EXPECT_NE(refused.error().message.find("unknown ArUco dictionary \"DICT_4X4_10\""), std::string::npos) << refused.error().message;
 }
 
 TEST(CalibrateCameras, DropsAMisdetectedView) {
@@ -118,6 +164,17 @@ TEST(CalibrateCameras, RejectsBadOptions) {
   options.min_views = 1;
   EXPECT_FALSE(calibrate_cameras(make_scene(0.1, 5).observations, CheckerboardSpec{10, 7, 15}, options));
   EXPECT_FALSE(calibrate_cameras({}, CheckerboardSpec{10, 7, 15}, {}));
+}
+
+// The board file names OpenCV's dictionaries; the numbers and sizes the core holds for them
+// are OpenCV's own.
+TEST(CalibrateCameras, TheArucoDictionariesAreOpenCVs) {
+  for (const auto& d : aruco_dictionaries()) {
+    const auto dictionary = cv::aruco::getPredefinedDictionary(d.opencv_id);
+    EXPECT_EQ(dictionary->bytesList.rows, d.markers) << d.name;
+  }
+  EXPECT_EQ(aruco_dictionary("DICT_5X5_100")->opencv_id, cv::aruco::DICT_5X5_100);
+  EXPECT_EQ(aruco_dictionary("DICT_APRILTAG_36h11")->opencv_id, cv::aruco::DICT_APRILTAG_36h11);
 }
 
 }  // namespace

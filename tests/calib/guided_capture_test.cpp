@@ -37,6 +37,36 @@ Sighting sight(int index, const Eigen::Vector3d& centre_mm, double tilt_deg, dou
   return out;
 }
 
+// The same board as a ChArUco board: a camera reports the corners in its image, numbered.
+CheckerboardSpec charuco_board() {
+  CheckerboardSpec spec = kBoard;
+  spec.pattern = BoardPattern::charuco;
+  spec.marker_mm = 18;
+  spec.dictionary = "DICT_4X4_50";
+  return spec;
+}
+
+Sighting sight_charuco(int index, const Eigen::Vector3d& centre_mm, double tilt_deg, double jitter_px = 0, uint32_t seed = 1) {
+  const CameraModel model = camera_model();
+  std::mt19937 rng(seed + static_cast<uint32_t>(index) * 7919u);
+  std::normal_distribution<double> noise(0, jitter_px);
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(tilt_deg * 3.14159265358979 / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  BoardCorners out;
+  for (int j = 0; j < kBoard.inner_y(); ++j) {
+    for (int i = 0; i < kBoard.inner_x(); ++i) {
+      const Eigen::Vector3d local((i - (kBoard.inner_x() - 1) / 2.0) * kBoard.square_mm, (j - (kBoard.inner_y() - 1) / 2.0) * kBoard.square_mm, 0);
+      Eigen::Vector3d p = centre_mm + turn * local;
+      p.x() -= 120.0 * index;
+      auto pixel = model.project(p);
+      if (!pixel || !model.contains(*pixel)) continue;
+      out.points.emplace_back(static_cast<float>(pixel->x() + (jitter_px > 0 ? noise(rng) : 0)), static_cast<float>(pixel->y() + (jitter_px > 0 ? noise(rng) : 0)));
+      out.ids.push_back(j * kBoard.inner_x() + i);
+    }
+  }
+  if (out.size() < kMinCharucoCorners) return std::nullopt;
+  return out;
+}
+
 GuidedCapture two_cameras(GuidedCaptureOptions options = {}) {
   return GuidedCapture({"cam0", "cam1"}, {{640, 480}, {640, 480}}, kBoard, options);
 }
@@ -165,6 +195,80 @@ TEST(GuidedCapture, ASessionOverTheImageTiltsAndDistancesPassesItsGates) {
     EXPECT_GE(p.size_bins, 2) << p.name;
   }
   EXPECT_GE(g.pair_views(0, 1), 3);
+}
+
+// A ChArUco board cut by camera 1's left edge is still a view there, of the corners it
+// sees; and a pair counts only with corners both cameras found.
+TEST(GuidedCapture, AChArUcoBoardCutByTheImageEdgeIsAViewOfWhatIsSeen) {
+  GuidedCapture g({"cam0", "cam1"}, {{640, 480}, {640, 480}}, charuco_board());
+  Nanoseconds t = 0;
+  const Eigen::Vector3d centre(-200, 0, 600);  // whole in camera 0; cut by camera 1's left edge
+  ASSERT_FALSE(sight(1, centre, 0)) << "a checkerboard would not count in camera 1";
+  const Sighting cut = sight_charuco(1, centre, 0);
+  ASSERT_TRUE(cut);
+  ASSERT_LT(cut->size(), 54u);
+  GuidedDecision last;
+  int kept_views = 0;
+  for (int k = 0; k < 36; ++k) {
+    t += kFrame;
+    last = g.observe(t, {sight_charuco(0, centre, 0, 0.05, static_cast<uint32_t>(k)), sight_charuco(1, centre, 0, 0.05, static_cast<uint32_t>(k))});
+    kept_views += last.kept;
+  }
+  ASSERT_EQ(kept_views, 1) << last.why;
+  EXPECT_EQ(last.in_view, (std::vector<bool>{true, true}));
+  ASSERT_TRUE(g.views()[0][1]);
+  EXPECT_EQ(g.views()[0][1]->ids, cut->ids) << "the kept view has the corners camera 1 saw";
+  EXPECT_EQ(g.pair_views(0, 1), 1);
+  const auto observations = g.observations();
+  ASSERT_EQ(observations[1].views.size(), 1u);
+  EXPECT_EQ(observations[1].views[0].ids, cut->ids);
+
+  // Camera 0 sees only the board's right part and camera 1 only its left: no corner in
+  // common, so no pair view, though both see the board.
+  GuidedCapture apart({"cam0", "cam1"}, {{640, 480}, {640, 480}}, charuco_board());
+  BoardCorners right, left;
+  for (size_t k = 0; k < cut->size(); ++k) {
+    (cut->ids[k] % 9 < 6 ? left : right).points.push_back(cut->points[k]);
+    (cut->ids[k] % 9 < 6 ? left : right).ids.push_back(cut->ids[k]);
+  }
+  ASSERT_GE(left.size(), kMinCharucoCorners);
+  ASSERT_GE(right.size(), kMinCharucoCorners);
+  t = 0;
+  for (int k = 0; k < 36; ++k) {
+    t += kFrame;
+    apart.observe(t, {right, left});
+  }
+  EXPECT_EQ(apart.progress()[0].views, 1);
+  EXPECT_EQ(apart.progress()[1].views, 1);
+  EXPECT_EQ(apart.pair_views(0, 1), 0);
+}
+
+// A ChArUco corner found in one frame and lost in the next (at an edge, in noise) does not
+// break the stillness; the kept view has the corners found in every still frame.
+TEST(GuidedCapture, AChArUcoCornerThatComesAndGoesIsLeftOutOfTheView) {
+  GuidedCapture g({"cam0", "cam1"}, {{640, 480}, {640, 480}}, charuco_board());
+  const Sighting full = sight_charuco(0, {60, 0, 600}, 0);
+  ASSERT_TRUE(full);
+  BoardCorners less = *full;
+  less.points.pop_back();
+  less.ids.pop_back();
+  Nanoseconds t = 0;
+  int kept_views = 0;
+  for (int k = 0; k < 30; ++k) {
+    t += kFrame;
+    kept_views += g.observe(t, {k % 2 == 0 ? *full : less, std::nullopt}).kept;
+  }
+  ASSERT_EQ(kept_views, 1);
+  ASSERT_TRUE(g.views()[0][0]);
+  EXPECT_EQ(g.views()[0][0]->ids, less.ids) << "the corner missing from every other frame is not in the view";
+  // A board that moves is not still, whichever corners it shows.
+  GuidedCapture moving({"cam0", "cam1"}, {{640, 480}, {640, 480}}, charuco_board());
+  int moving_kept = 0;
+  for (int k = 0; k < 60; ++k) {
+    t += kFrame;
+    moving_kept += moving.observe(t, {sight_charuco(0, {60.0 + k, 0, 600}, 0), std::nullopt}).kept;
+  }
+  EXPECT_EQ(moving_kept, 0);
 }
 
 TEST(GuidedCapture, OptionsOutOfRangeAreRefused) {

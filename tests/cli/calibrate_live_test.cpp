@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <fstream>
+
 #include <opencv2/imgcodecs.hpp>
 
 #include "test_support.h"
@@ -105,6 +107,99 @@ TEST(LiveCalibration, OnTheScriptedPersonItKeepsOnlyStillViewsAndMeetsTheCameraB
     EXPECT_LE(e.principal_point_error_px, 0.6);
     EXPECT_LE(e.rotation_error_deg, 0.08);
     EXPECT_LE(e.translation_error_mm, 0.18);
+  }
+}
+
+// The same on a ChArUco board (its markers drawn by OpenCV, so its detector reads them): views
+// count also when the board is cut by an image edge, every corner found is where its number
+// says on the board, and the cameras meet the bounds.
+TEST(LiveCalibration, AChArUcoBoardCountsAlsoWhereAnEdgeCutsIt) {
+  std::ifstream in(testing::source_dir() / "board/sim/board.json");
+  json doc = json::parse(in);
+  doc["sim"]["jig"] = {{"pattern", "charuco"}, {"squares", {8, 6}}, {"square_mm", 20}, {"marker_mm", 15}, {"dictionary", "DICT_4X4_50"}};
+  auto board = parse_board(doc, testing::source_dir() / "board/sim/board.json");
+  ASSERT_TRUE(board) << board.error().message;
+  SteppedClock clock;
+  auto rig = sim::Rig::create(*board, clock);
+  ASSERT_TRUE(rig) << rig.error().message;
+  const sim::Truth& truth = (*rig)->truth();
+  CheckerboardJig& jig = (*rig)->checkerboard_jig();
+  ASSERT_TRUE(jig.spec().charuco());
+  ASSERT_TRUE(jig.start_moving());
+  const std::vector<CameraSource*> cameras = (*rig)->camera_sources();
+  ASSERT_TRUE(start_cameras(cameras));
+
+  calib::LiveCaptureOptions options;
+  options.profiles = board->cameras;
+  int partial_sightings = 0, corners_seen = 0, corners_off = 0;
+  double worst_corner_px = 0;
+  auto result = calib::capture_live(cameras, (*rig)->clock(), jig.spec(), options,
+                                    [&](const calib::LiveFrameSet& set, const calib::GuidedCapture&) {
+                                      const auto state = truth.jig_script_at(set.t);
+                                      ASSERT_TRUE(state);
+                                      const auto corners = truth.jig().corners_board();
+                                      for (size_t c = 0; c < cameras.size(); ++c) {
+                                        if (!set.sightings[c]) continue;
+                                        const calib::BoardCorners& seen = *set.sightings[c];
+                                        // Where the board was when this camera's frame was taken.
+                                        const auto at_frame = truth.jig_script_at(set.times[c]);
+                                        ASSERT_TRUE(at_frame);
+                                        partial_sightings += seen.size() < corners.size();
+                                        const sim::CameraTruth& cam = truth.cameras()[c];
+                                        for (size_t k = 0; k < seen.size(); ++k) {
+                                          const auto id = static_cast<size_t>(seen.id(k));
+                                          ASSERT_LT(id, corners.size());
+                                          auto p = cam.model.project(cam.camera_from_rig * (at_frame->rig_from_board * corners[id]));
+                                          ASSERT_TRUE(p);
+                                          const double off = std::hypot(seen[k].x - p->x(), seen[k].y - p->y());
+                                          worst_corner_px = std::max(worst_corner_px, off);
+                                          ++corners_seen;
+                                          corners_off += off > 1.0;
+                                        }
+                                      }
+                                    });
+  for (CameraSource* c : cameras) c->stop();
+  ASSERT_TRUE(result) << result.error().message;
+  for (const auto& reason : result->not_done) ADD_FAILURE() << reason;
+  EXPECT_GT(partial_sightings, 0) << "boards cut by an image edge are seen in part";
+  // Measured: 102 of 36,378 corners more than 1 px from the truth (OpenCV
+  // refines ChArUco corners in windows kept clear of the markers, a few pixels wide), the
+  // worst 3.8 px, in single frames (a still board's are averaged over the frames it was
+  // still). A corner given the wrong number would be a square (20 px and more) away.
+  std::printf("ChArUco corners: %d of %d over 1 px from the truth, the worst %.2f px\n", corners_off, corners_seen, worst_corner_px);
+  EXPECT_LT(worst_corner_px, 5.5) << "a corner found away from where its number puts it";
+  EXPECT_LT(corners_off, corners_seen / 200) << "under 0.5 % of the corners over 1 px away";
+  size_t partial_views = 0;
+  for (const auto& o : result->observations) {
+    for (const auto& v : o.views) partial_views += v.ids.size() < truth.jig().corners_board().size();
+  }
+  EXPECT_GT(partial_views, 0u) << "views in part are kept";
+  for (Nanoseconds t : result->view_times) {
+    const auto state = truth.jig_script_at(t);
+    ASSERT_TRUE(state);
+    EXPECT_TRUE(state->held) << "a view kept while the board moved, at " << t * 1e-9 << " s";
+  }
+  std::printf("ChArUco: %zu views over %d frame sets, %zu of the cameras' views in part\n", result->view_times.size(),
+              result->frame_sets, partial_views);
+
+  auto calibration = calib::calibrate_cameras(result->observations, jig.spec(), {});
+  ASSERT_TRUE(calibration) << calibration.error().message;
+  for (const auto& f : calibration->failures) ADD_FAILURE() << f;
+  std::vector<calib::CameraFileEntry> entries;
+  for (const auto& c : calibration->cameras) entries.push_back({c.name, c.model, c.camera_from_gfx3});
+  auto errors = eval::camera_errors(entries, truth);
+  ASSERT_TRUE(errors) << errors.error().message;
+  for (const auto& e : *errors) {
+    SCOPED_TRACE(e.name);
+    std::printf("%s: focal %.3f %%, principal point %.2f px, rotation %.4f deg, translation %.3f mm\n", e.name.c_str(),
+                e.focal_error_pct, e.principal_point_error_px, e.rotation_error_deg, e.translation_error_mm);
+    // Measured: focal 0.075 %, principal point 1.23 px, rotation 0.065 deg, translation
+    // 0.212 mm at worst (15 views, 28 of them in part); the bounds are about 1.5 times that,
+    // within the 0.5 %, 2 px, 0.1 deg and 0.5 mm.
+    EXPECT_LE(e.focal_error_pct, 0.11);
+    EXPECT_LE(e.principal_point_error_px, 1.85);
+    EXPECT_LE(e.rotation_error_deg, 0.1);
+    EXPECT_LE(e.translation_error_mm, 0.32);
   }
 }
 

@@ -1,7 +1,8 @@
 #pragma once
-// Camera calibration from checkerboard views: intrinsics per camera, then the poses of all
-// cameras in GFX3 (camera 0's frame), from stereo pairs chained over the cameras and refined
-// jointly. Pure functions over corner observations; no I/O.
+// Camera calibration from views of a printed board (a checkerboard, or a ChArUco board, whose
+// corners are known by number and count also when the board is seen in part): intrinsics per
+// camera, then the poses of all cameras in GFX3 (camera 0's frame), from stereo pairs chained
+// over the cameras and refined jointly. Pure functions over corner observations; no I/O.
 
 #include <opencv2/core.hpp>
 
@@ -16,16 +17,31 @@
 
 namespace touchshell::calib {
 
-// The inner corners of the board in one image, in OpenCV's order.
+// The board's inner corners found in one image. A checkerboard's are all of them, in OpenCV's
+// order (row by row); a ChArUco board's are those its markers located, each with its number:
+// its index in that same row-by-row order of the board's inner corners.
+struct BoardCorners {
+  std::vector<cv::Point2f> points;
+  std::vector<int> ids;  // empty: every corner, in order
+  BoardCorners() = default;
+  BoardCorners(std::vector<cv::Point2f> p, std::vector<int> i = {}) : points(std::move(p)), ids(std::move(i)) {}  // NOLINT: a checkerboard's corners are a BoardCorners
+  size_t size() const { return points.size(); }
+  int id(size_t k) const { return ids.empty() ? static_cast<int>(k) : ids[k]; }
+  const cv::Point2f& operator[](size_t k) const { return points[k]; }
+};
+
+// The board in one image of one camera.
 struct CornerView {
   int view = 0;  // which board pose; views with the same number are the same pose in every camera
   std::vector<cv::Point2f> corners;
+  std::vector<int> ids;  // as BoardCorners': empty, every corner in order
+  int id(size_t k) const { return ids.empty() ? static_cast<int>(k) : ids[k]; }
 };
 
 struct CameraObservations {
   std::string name;
   ImageSize size;
-  std::vector<CornerView> views;  // only the views where the whole board was found
+  std::vector<CornerView> views;  // only the views where the board was found
 };
 
 struct CameraCalibrationOptions {
@@ -69,13 +85,23 @@ struct CameraRigCalibration {
   bool ok() const { return failures.empty(); }
 };
 
-// The board's inner corners in board coordinates (z = 0), in OpenCV's order.
+// The board's inner corners in board coordinates (z = 0), in OpenCV's order: a corner's id
+// is its index here.
 std::vector<cv::Point3f> board_points(const CheckerboardSpec& spec);
 
-// Finds the board's inner corners with sub-pixel refinement; empty when the whole board is
-// not visible. `quick_reject`: a fast check first, for live frames, most of which have no
+// A ChArUco view needs this many corners, over two rows and two columns at least (fewer
+// cannot place the board; a line of corners cannot tell its tilt).
+inline constexpr size_t kMinCharucoCorners = 8;
+
+// Finds a checkerboard's inner corners with sub-pixel refinement; empty when the whole board
+// is not visible. `quick_reject`: a fast check first, for live frames, most of which have no
 // whole board in them (it costs nothing when the board is there).
 std::optional<std::vector<cv::Point2f>> detect_corners(const cv::Mat& grey, const CheckerboardSpec& spec, bool quick_reject = false);
+
+// Either board: a checkerboard seen whole (detect_corners), or a ChArUco board's corners
+// located by its markers (OpenCV's aruco), at least kMinCharucoCorners of them, refined to
+// sub-pixel by OpenCV. Empty when the board is not found.
+std::optional<BoardCorners> detect_board(const cv::Mat& grey, const CheckerboardSpec& spec, bool quick_reject = false);
 
 // Intrinsics of one camera (with view rejection), and the board pose of each used view.
 struct IntrinsicsResult {

@@ -6,8 +6,8 @@
 // the reasons when it may not. Pure: corners and times in, decisions out; the live capture,
 // the CLI and the panel are built on it (live_capture.h).
 //
-// A frame set is kept when every camera that sees the whole board has seen it still (no
-// corner moving more than `still_px` between frames) for `still_for`, and the view adds
+// A frame set is kept when every camera that sees the board has seen it still (no corner
+// moving more than `still_px` between frames) for `still_for`, and the view adds
 // something: an image cell, a tilt or distance bin a camera had not covered, or a view
 // shared by a pair that has too few. A kept view's corners are their mean over the frames
 // the board was still in (the noise falls by the square root of their number).
@@ -41,9 +41,10 @@ struct GuidedCaptureOptions {
   Status check() const;
 };
 
-// One camera's corners in one frame set: the board's inner corners in row order, or nullopt
-// when it does not see the whole board.
-using Sighting = std::optional<std::vector<cv::Point2f>>;
+// One camera's corners in one frame set: a checkerboard's inner corners in row order, a
+// ChArUco board's with their numbers; nullopt when it does not see the board (a checkerboard:
+// the whole board).
+using Sighting = std::optional<BoardCorners>;
 
 struct GuidedCameraProgress {
   std::string name;
@@ -56,7 +57,7 @@ struct GuidedCameraProgress {
 
 struct GuidedDecision {
   bool kept = false;
-  std::vector<bool> in_view;  // per camera: sees the whole board now
+  std::vector<bool> in_view;  // per camera: sees the board now (a checkerboard: whole)
   std::string why;            // for people: "moving", "adds nothing new", "kept: ..."
 };
 
@@ -68,6 +69,7 @@ class GuidedCapture {
   GuidedDecision observe(Nanoseconds t, const std::vector<Sighting>& sightings);
 
   const std::vector<GuidedCameraProgress>& progress() const { return cameras_; }
+  const CheckerboardSpec& spec() const { return spec_; }
   // Views that cameras a and b saw together.
   int pair_views(size_t a, size_t b) const { return pairs_.at(a * cameras_.size() + b); }
   // The kept views: per view, each camera's corners (nullopt where it did not see the board).
@@ -81,11 +83,15 @@ class GuidedCapture {
 
  private:
   struct Motion {
-    std::vector<cv::Point2f> last;  // the corners in the camera's last frame
+    BoardCorners last;              // the corners in the camera's last frame
     Nanoseconds last_t = 0;
     Nanoseconds still_since = -1;   // since when they have moved less than still_px; -1: moving
-    std::vector<cv::Point2f> sum;   // the corners summed over the still frames
+    // Over the still frames, by corner id: the corners summed, and in how many frames each
+    // was found (a ChArUco corner at an image edge comes and goes with the noise).
+    std::vector<cv::Point2f> sum;
+    std::vector<int> found;
     int still_frames = 0;
+    void add(const BoardCorners& corners);
   };
   // How a view lies in a camera's image, from its corners alone.
   struct Pose {
@@ -94,9 +100,11 @@ class GuidedCapture {
     double extent = 0;    // the board's size / the image's diagonal
     double turn_deg = 0;  // in the image plane
   };
-  Pose pose_of(size_t camera, const std::vector<cv::Point2f>& corners) const;
-  bool adds_coverage(size_t camera, const std::vector<cv::Point2f>& corners) const;
-  void add(size_t camera, const std::vector<cv::Point2f>& corners);
+  Pose pose_of(size_t camera, const BoardCorners& corners) const;
+  bool adds_coverage(size_t camera, const BoardCorners& corners) const;
+  void add(size_t camera, const BoardCorners& corners);
+  // Enough corners shared by two cameras' sightings for their relative pose.
+  bool shared(const Sighting& a, const Sighting& b) const;
   int cell_of(size_t camera, const cv::Point2f& p) const;
   int tilt_bin(const Pose& pose) const;
   int size_bin(const Pose& pose) const;

@@ -37,6 +37,7 @@ struct LiveCaptureOptions {
 // One analysed frame set, as the live view shows it.
 struct LiveFrameSet {
   Nanoseconds t = 0;            // the latest frame's timestamp
+  std::vector<Nanoseconds> times;  // per camera, its frame's timestamp
   std::vector<cv::Mat> images;  // per camera, CV_8UC1
   std::vector<Sighting> sightings;
   GuidedDecision decision;
