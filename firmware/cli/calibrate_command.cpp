@@ -29,6 +29,24 @@ double seconds_since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
+Result<CheckerboardSpec> calibration_board_of(const CameraOptions& o, const Board* board) {
+  CheckerboardSpec spec;
+  if (!o.squares.empty()) {
+    spec = {o.squares[0], o.squares[1], o.square_mm};
+    spec.pattern = board_pattern(o.pattern).value_or(BoardPattern::checkerboard);
+    if (spec.charuco()) {
+      if (!(o.marker_mm > 0)) return make_error("--pattern charuco needs --marker-mm, the side of a marker as printed");
+      spec.marker_mm = o.marker_mm;
+      spec.dictionary = o.dictionary;
+    }
+    if (auto s = check(spec); !s) return make_error(fmt::format("--squares {},{} --square-mm {}: {}", spec.squares_x, spec.squares_y, spec.square_mm, s.error().message));
+    return spec;
+  }
+  if (o.pattern != "checkerboard" || o.marker_mm > 0) return make_error("--pattern and --marker-mm describe the board given with --squares X,Y");
+  if (board != nullptr && board->calibration_target) return *board->calibration_target;
+  return spec;
+}
+
 int calibrate_cameras(const CameraOptions& o) {
   std::optional<Board> board;
   if (!o.board.empty()) {
@@ -41,8 +59,12 @@ int calibrate_cameras(const CameraOptions& o) {
   }
   // Photographs: the person says which board they photographed. From the jig: the jig
   // device says. Live: the person says, or the bench jig that moves it.
-  CheckerboardSpec spec;
-  if (!o.squares.empty()) spec = {o.squares[0], o.squares[1], o.square_mm};
+  auto spec_given = calibration_board_of(o, board ? &*board : nullptr);
+  if (!spec_given) {
+    fmt::print(stderr, "calibrate cameras: {}\n", spec_given.error().message);
+    return kExitUsage;
+  }
+  CheckerboardSpec spec = *spec_given;
   const auto start = std::chrono::steady_clock::now();
   Result<std::vector<calib::CameraObservations>> observations = make_error("no input");
   nlohmann::json live_report;
@@ -53,8 +75,9 @@ int calibrate_cameras(const CameraOptions& o) {
     }
     observations = capture_cameras_live(*board, o, spec, live_report);
   } else if (!o.images.empty()) {
-    if (spec.squares_x < 3 || spec.squares_y < 3 || !(spec.square_mm > 0)) {
-      fmt::print(stderr, "calibrate cameras: say which checkerboard the photographs show with --squares X,Y and --square-mm\n");
+    if (spec.squares_x == 0) {
+      fmt::print(stderr, "calibrate cameras: say which board the photographs show with --squares X,Y and --square-mm "
+                         "(and --pattern charuco --marker-mm M for a ChArUco board)\n");
       return kExitUsage;
     }
     observations = calib::load_checkerboard_images(o.images, spec,
@@ -70,7 +93,8 @@ int calibrate_cameras(const CameraOptions& o) {
     CheckerboardJig* jig = devices->devices->calibration_jig();
     if (jig == nullptr) {
       fmt::print(stderr, "calibrate cameras: board {} has no checkerboard jig that moves by itself; hold a checkerboard "
-                         "in front of the cameras with --live --squares X,Y --square-mm S, or photograph one with every "
+                         "or a ChArUco board in front of the cameras with --live (the board file's calibration_target, "
+                         "or --squares X,Y --square-mm S), or photograph one with every "
                          "camera (DIR/<camera>/<view>.png, the same file name for the same pose) and give --images DIR "
                          "--squares X,Y --square-mm S (docs/calibrating-a-rig.md)\n",
                  board->name);
@@ -107,7 +131,11 @@ int calibrate_cameras(const CameraOptions& o) {
     return kExitFailure;
   }
   nlohmann::json report = calib::camera_report(*calibration);
-  report["checkerboard"] = {{"squares", {spec.squares_x, spec.squares_y}}, {"square_mm", spec.square_mm}};
+  report["checkerboard"] = {{"squares", {spec.squares_x, spec.squares_y}}, {"square_mm", spec.square_mm}, {"pattern", to_string(spec.pattern)}};
+  if (spec.charuco()) {
+    report["checkerboard"]["marker_mm"] = spec.marker_mm;
+    report["checkerboard"]["dictionary"] = spec.dictionary;
+  }
   report["timings_s"] = {{"capture", capture_s}, {"camera_calibration", solve_s}};
   if (live_report.contains("live")) report["live"] = live_report["live"];
   if (auto s = write_file_atomically(std::filesystem::path(o.out) / "report.json", report.dump(2) + "\n"); !s) {
@@ -294,6 +322,11 @@ void add_calibrate_commands(CLI::App& app, int& result) {
       ->expected(2)
       ->delimiter(',');
   cameras->add_option("--square-mm", o->square_mm, "the side of one square in mm");
+  cameras->add_option("--pattern", o->pattern, "with --squares: checkerboard (the default) or charuco (a ChArUco board)")
+      ->check(CLI::IsMember({"checkerboard", "charuco"}));
+  cameras->add_option("--marker-mm", o->marker_mm, "with --pattern charuco: the side of one marker in mm, as printed");
+  cameras->add_option("--dictionary", o->dictionary,
+                      fmt::format("with --pattern charuco: its markers' ArUco dictionary (default {})", kDefaultArucoDictionary));
   cameras->add_option("--out", o->out, "folder for cameras.json, camera_<name>.yml and report.json")->required();
   cameras->add_flag("--live", o->live,
                     "guided: hold the checkerboard in front of the cameras and move it; views are kept when it is "

@@ -48,9 +48,12 @@ Result<std::vector<calib::CameraObservations>> capture_cameras_live(const Board&
   auto devices = open_board_devices(board, sim_clock, ProjectorUse::none);
   if (!devices) return devices.error();
   CheckerboardJig* jig = devices->devices->calibration_jig();
-  if (spec.squares_x == 0 && jig != nullptr) spec = jig->spec();
-  if (spec.squares_x < 3 || spec.squares_y < 3 || !(spec.square_mm > 0)) {
-    return make_error("calibrate cameras --live: say which checkerboard you hold with --squares X,Y and --square-mm");
+  if (jig != nullptr && o.squares.empty()) spec = jig->spec();  // a bench jig holds its own board
+  if (spec.squares_x == 0) {
+    return make_error(fmt::format("calibrate cameras --live: board {} does not say which board you hold: give --squares X,Y "
+                                  "--square-mm S (and --pattern charuco --marker-mm M for a ChArUco board), or add "
+                                  "calibration_target to the board file (board/README.md)",
+                                  board.name));
   }
   // A bench jig is handed to its person; on a real bench the person is simply there.
   if (jig != nullptr) {

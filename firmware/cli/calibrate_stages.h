@@ -22,6 +22,9 @@ struct CameraOptions {
   std::string out;
   std::vector<int> squares;
   double square_mm = 0;
+  std::string pattern = "checkerboard";  // or "charuco"
+  double marker_mm = 0;                  // charuco: the side of a marker
+  std::string dictionary{kDefaultArucoDictionary};  // charuco: OpenCV's predefined dictionary
   bool live = false;            // the guided capture: someone moves the board (calibrate_live.cpp)
   std::string live_view;        // with live: the live view written here after every frame set
   double live_timeout_s = 600;  // with live: not done by then fails, with the reasons
@@ -42,8 +45,13 @@ struct ScanOptions {
 };
 
 int calibrate_cameras(const CameraOptions& o);
+// The board the person holds or photographed: from --squares (with --pattern, --marker-mm,
+// --dictionary), else the board file's calibration_target; squares_x 0 when neither says
+// (a jig then says). An error names the flag or field that is wrong.
+Result<CheckerboardSpec> calibration_board_of(const CameraOptions& o, const Board* board);
 // The live, guided capture on the board's cameras: the kept views, or an error with the
-// gates that did not pass. `spec` from --squares, else the board's jig. Adds "live" to `report`.
+// gates that did not pass. `spec` from calibration_board_of, else the board's jig. Adds "live"
+// to `report`.
 Result<std::vector<calib::CameraObservations>> capture_cameras_live(const Board& board, const CameraOptions& o, CheckerboardSpec& spec,
                                                                     nlohmann::json& report);
 int calibrate_scan(const ScanOptions& o);
