@@ -377,7 +377,8 @@ class Daemon final : public web::Appliance {
       if (auto kept = stored_camera_calibration(*store_, shell_, state_)) return *kept;
     }
     if (has_jig_) return std::filesystem::path();
-    const std::string how = fmt::format("calibrate them live from the panel (hold a checkerboard in front of them), or photograph "
+    const std::string how = fmt::format("calibrate them live from the panel (hold the board file's calibration_target, a "
+                                        "checkerboard or ChArUco board, in front of them), or photograph "
                                         "a checkerboard with every camera, run 'touchshell calibrate cameras --board {} "
                                         "--images DIR --squares X,Y --square-mm S --out {}', then calibrate "
                                         "(docs/calibrating-a-rig.md)",

@@ -59,7 +59,8 @@ TEST(Touchshelld, RunsOnAReplayBoardThroughTheRealDevicePath) {
   // No calibration on this store, and no camera calibration nor a jig to make one: calibration
   // needed, saying what to do.
   EXPECT_NE(log.find("boot: calibration_needed (this shell has no calibration yet, and it cannot make one: the cameras are not "
-                     "calibrated: calibrate them live from the panel (hold a checkerboard in front of them), or photograph a "
+                     "calibrated: calibrate them live from the panel (hold the board file's calibration_target, a checkerboard or "
+                     "ChArUco board, in front of them), or photograph a "
                      "checkerboard"),
             std::string::npos)
       << log;

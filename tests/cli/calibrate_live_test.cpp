@@ -222,5 +222,26 @@ TEST(Calibrate, LiveCamerasOutOfTimeSayWhichGatesDidNotPass) {
   EXPECT_EQ(cv::imread((dir / "pictures/live_view.png").string()).cols, 640) << "the last kept view's, half size";
 }
 
+// A ChArUco board on the command line must say its markers; a board that cannot be printed
+// is named with what is wrong, before any camera is opened.
+TEST(Calibrate, AChArUcoBoardOnTheCommandLineSaysItsMarkers) {
+  testing::TempDir dir;
+  const std::string board = (testing::source_dir() / "board/sim").string();
+  auto no_marker = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "cameras", "--board", board, "--live", "--squares", "8,6",
+                                "--square-mm", "20", "--pattern", "charuco", "--out", dir.path().string()});
+  EXPECT_EQ(no_marker.exit_code, 2) << no_marker.err;
+  EXPECT_NE(no_marker.err.find("--pattern charuco needs --marker-mm"), std::string::npos) << no_marker.err;
+  auto too_small = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "cameras", "--board", board, "--live", "--squares", "12,10",
+                                "--square-mm", "20", "--pattern", "charuco", "--marker-mm", "15", "--dictionary", "DICT_4X4_50",
+                                "--out", dir.path().string()});
+  EXPECT_EQ(too_small.exit_code, 2) << too_small.err;
+  EXPECT_NE(too_small.err.find("the board prints 60 markers but DICT_4X4_50 holds 50"), std::string::npos) << too_small.err;
+  auto stray = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "cameras", "--board", board, "--live", "--marker-mm", "15", "--out",
+                            dir.path().string()});
+  EXPECT_EQ(stray.exit_code, 2) << stray.err;
+  EXPECT_NE(stray.err.find("describe the board given with --squares"), std::string::npos) << stray.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "cameras.json"));
+}
+
 }  // namespace
 }  // namespace touchshell
