@@ -147,10 +147,11 @@ std::vector<cv::Point3f> object_points_of(const CornerView& v, const std::vector
 }
 
 // OpenCV places each ChArUco corner from the markers beside it and refines it in a window
-// small enough to miss the markers' edges; now and then one settles pixels away (seen on the
-// sim bench: up to 3.5 px on a still board). A board is a grid under a perspective map, so a
-// corner must lie where the homography of its found neighbours (the 3 x 3 around it) puts
-// it; one that does not, by more than this, is dropped.
+// small enough to miss the markers' edges; now and then one settles a pixel or more away. A
+// board is a grid under a perspective map, so a corner must lie where the homography of its
+// found neighbours (the 3 x 3 around it) puts it; one that does not, by more than this, is
+// dropped. (Corners with fewer than five neighbours found, at the grid's corners or next to
+// missing ones, cannot be checked so.)
 constexpr double kStrayCornerPx = 1.0;
 
 // How far corner `id` lies from where the homography of its found neighbours puts it; -1
@@ -174,6 +175,8 @@ double off_grid_px(int id, const std::map<int, cv::Point2f>& at, int nx) {
   cv::perspectiveTransform(std::vector<cv::Point2f>{{0, 0}}, predicted, h);
   return cv::norm(predicted[0] - at.at(id));
 }
+
+}  // namespace
 
 // Drops the worst corner while it is off the grid, and looks again: a stray corner also
 // pulls its neighbours' fits, which are checked again without it.
@@ -200,8 +203,6 @@ BoardCorners drop_stray_corners(const BoardCorners& found, const CheckerboardSpe
   }
   return out;
 }
-
-}  // namespace
 
 Status CameraCalibrationOptions::check() const {
   if (!(max_view_rms_px > 0)) return make_error("camera calibration: max_view_rms_px must be > 0");
@@ -380,7 +381,7 @@ Result<CameraRigCalibration> calibrate_cameras(const std::vector<CameraObservati
           pa.push_back(ca->corners[k]);
           pb.push_back(cb->corners[it->second]);
         }
-        if (o.size() >= kMinCharucoCorners) {
+        if ((ca->ids.empty() && cb->ids.empty()) || o.size() >= kMinCharucoCorners) {
           object_points.push_back(std::move(o));
           points_a.push_back(std::move(pa));
           points_b.push_back(std::move(pb));

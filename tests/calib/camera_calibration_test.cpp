@@ -64,8 +64,8 @@ Scene make_scene(double noise_px, uint32_t seed, bool charuco = false) {
   return s;
 }
 
-TEST(CalibrateCameras, RecoversASyntheticRig) {
-  const Scene scene = make_scene(0.1, 1);
+// Calibrates the scene and holds every camera to the bounds below.
+void expect_recovered(const Scene& scene) {
   auto result = calibrate_cameras(scene.observations, scene.spec, {});
   ASSERT_TRUE(result) << result.error().message;
   ASSERT_TRUE(result->ok()) << result->failures.front();
@@ -92,6 +92,8 @@ TEST(CalibrateCameras, RecoversASyntheticRig) {
   EXPECT_LT(result->joint_rms_px, 0.2);
 }
 
+TEST(CalibrateCameras, RecoversASyntheticRig) { expect_recovered(make_scene(0.1, 1)); }
+
 // ChArUco views in part (cut by the image, half hidden by a hand): the same bounds as whole
 // checkerboards, from fewer corners.
 TEST(CalibrateCameras, RecoversASyntheticRigFromPartialChArUcoViews) {
@@ -101,28 +103,38 @@ TEST(CalibrateCameras, RecoversASyntheticRigFromPartialChArUcoViews) {
     for (const auto& v : o.views) partial += v.corners.size() < 54;
   }
   ASSERT_GT(partial, 20u) << "the scene has views in part";
-  auto result = calibrate_cameras(scene.observations, scene.spec, {});
-  ASSERT_TRUE(result) << result.error().message;
-  ASSERT_TRUE(result->ok()) << result->failures.front();
-  for (size_t c = 0; c < scene.models.size(); ++c) {
-    const auto& est = result->cameras[c];
-    const auto& k = est.model.intrinsics();
-    const auto& kt = scene.models[c].intrinsics();
-    EXPECT_NEAR(k.fx / kt.fx, 1.0, 2e-3) << est.name;
-    EXPECT_NEAR(k.cx, kt.cx, 1.5) << est.name;
-    EXPECT_NEAR(k.cy, kt.cy, 1.5) << est.name;
-    EXPECT_LT(est.rms_px, 0.2) << est.name;
-    EXPECT_LT(rotation_difference_deg(est.camera_from_gfx3.rotation, scene.camera_from_gfx3[c].rotation), 0.2) << est.name;
-    EXPECT_LT((est.camera_from_gfx3.inverse().translation - scene.camera_from_gfx3[c].inverse().translation).norm(), 0.5)
-        << est.name;
-  }
-  EXPECT_LT(result->joint_rms_px, 0.2);
+  expect_recovered(scene);
   // A ChArUco spec that cannot be printed is refused, naming what is wrong.
   CheckerboardSpec bad = scene.spec;
   bad.dictionary = "DICT_4X4_10";
   auto refused = calibrate_cameras(scene.observations, bad, {});
   ASSERT_FALSE(refused);
   EXPECT_NE(refused.error().message.find("unknown ArUco dictionary \"DICT_4X4_10\""), std::string::npos) << refused.error().message;
+}
+
+// A ChArUco corner off the grid its neighbours make is dropped; its neighbours are kept, and
+// so is one off by a fraction of a pixel (noise).
+TEST(DropStrayCorners, DropsACornerOffItsNeighboursGrid) {
+  CheckerboardSpec spec(10, 7, 15.0);
+  spec.pattern = BoardPattern::charuco;
+  spec.marker_mm = 11;
+  spec.dictionary = "DICT_5X5_100";
+  // The board seen tilted: a strong perspective, so that neighbours' midpoints would not do.
+  const cv::Matx33d h(30, 6, 100, -4, 28, 80, 0.02, 0.01, 1);
+  BoardCorners grid;
+  for (int id = 0; id < spec.corner_count(); ++id) {
+    const cv::Vec3d p = h * cv::Vec3d(id % spec.inner_x(), id / spec.inner_x(), 1);
+    grid.points.emplace_back(static_cast<float>(p[0] / p[2]), static_cast<float>(p[1] / p[2]));
+    grid.ids.push_back(id);
+  }
+  EXPECT_EQ(drop_stray_corners(grid, spec).size(), grid.size()) << "an exact grid keeps every corner";
+  BoardCorners bent = grid;
+  bent.points[22] += cv::Point2f(2.0f, -1.0f);  // inside the grid: eight neighbours
+  bent.points[40] += cv::Point2f(0.3f, 0.2f);
+  const BoardCorners kept = drop_stray_corners(bent, spec);
+  ASSERT_EQ(kept.size(), grid.size() - 1);
+  EXPECT_EQ(std::count(kept.ids.begin(), kept.ids.end(), 22), 0);
+  EXPECT_EQ(std::count(kept.ids.begin(), kept.ids.end(), 40), 1);
 }
 
 TEST(CalibrateCameras, DropsAMisdetectedView) {

@@ -17,36 +17,8 @@ CameraModel camera_model() { return *CameraModel::create({640, 480}, {520, 520, 
 
 // Where camera `index` (0 at the origin, 1 at x = 120 mm, both looking down +z) sees the
 // board's inner corners with the board at `centre_mm`, turned by `tilt_deg` about its
-// vertical axis; nullopt when a corner leaves the image. `jitter_px` adds noise.
-Sighting sight(int index, const Eigen::Vector3d& centre_mm, double tilt_deg, double jitter_px = 0, uint32_t seed = 1) {
-  const CameraModel model = camera_model();
-  std::mt19937 rng(seed + static_cast<uint32_t>(index) * 7919u);
-  std::normal_distribution<double> noise(0, jitter_px);
-  const Eigen::Matrix3d turn = Eigen::AngleAxisd(tilt_deg * 3.14159265358979 / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
-  std::vector<cv::Point2f> out;
-  for (int j = 0; j < kBoard.inner_y(); ++j) {
-    for (int i = 0; i < kBoard.inner_x(); ++i) {
-      const Eigen::Vector3d local((i - (kBoard.inner_x() - 1) / 2.0) * kBoard.square_mm, (j - (kBoard.inner_y() - 1) / 2.0) * kBoard.square_mm, 0);
-      Eigen::Vector3d p = centre_mm + turn * local;
-      p.x() -= 120.0 * index;
-      auto pixel = model.project(p);
-      if (!pixel || !model.contains(*pixel)) return std::nullopt;
-      out.emplace_back(static_cast<float>(pixel->x() + (jitter_px > 0 ? noise(rng) : 0)), static_cast<float>(pixel->y() + (jitter_px > 0 ? noise(rng) : 0)));
-    }
-  }
-  return out;
-}
-
-// The same board as a ChArUco board: a camera reports the corners in its image, numbered.
-CheckerboardSpec charuco_board() {
-  CheckerboardSpec spec = kBoard;
-  spec.pattern = BoardPattern::charuco;
-  spec.marker_mm = 18;
-  spec.dictionary = "DICT_4X4_50";
-  return spec;
-}
-
-Sighting sight_charuco(int index, const Eigen::Vector3d& centre_mm, double tilt_deg, double jitter_px = 0, uint32_t seed = 1) {
+// vertical axis: each corner in the image, with its id. `jitter_px` adds noise.
+BoardCorners project_board(int index, const Eigen::Vector3d& centre_mm, double tilt_deg, double jitter_px, uint32_t seed) {
   const CameraModel model = camera_model();
   std::mt19937 rng(seed + static_cast<uint32_t>(index) * 7919u);
   std::normal_distribution<double> noise(0, jitter_px);
@@ -63,8 +35,29 @@ Sighting sight_charuco(int index, const Eigen::Vector3d& centre_mm, double tilt_
       out.ids.push_back(j * kBoard.inner_x() + i);
     }
   }
-  if (out.size() < kMinCharucoCorners) return std::nullopt;
   return out;
+}
+
+// A checkerboard: the whole board in row order, or nullopt when a corner leaves the image.
+Sighting sight(int index, const Eigen::Vector3d& centre_mm, double tilt_deg, double jitter_px = 0, uint32_t seed = 1) {
+  BoardCorners seen = project_board(index, centre_mm, tilt_deg, jitter_px, seed);
+  if (seen.size() != static_cast<size_t>(kBoard.corner_count())) return std::nullopt;
+  return BoardCorners(std::move(seen.points));
+}
+
+// The same board as a ChArUco board: a camera reports the corners in its image, numbered.
+CheckerboardSpec charuco_board() {
+  CheckerboardSpec spec = kBoard;
+  spec.pattern = BoardPattern::charuco;
+  spec.marker_mm = 18;
+  spec.dictionary = "DICT_4X4_50";
+  return spec;
+}
+
+Sighting sight_charuco(int index, const Eigen::Vector3d& centre_mm, double tilt_deg, double jitter_px = 0, uint32_t seed = 1) {
+  BoardCorners seen = project_board(index, centre_mm, tilt_deg, jitter_px, seed);
+  if (seen.size() < kMinCharucoCorners) return std::nullopt;
+  return seen;
 }
 
 GuidedCapture two_cameras(GuidedCaptureOptions options = {}) {

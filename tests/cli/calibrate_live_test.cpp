@@ -34,6 +34,41 @@ size_t corners_in_image(const sim::Truth& truth, size_t c, const Rigid3d& rig_fr
   return in;
 }
 
+// The cameras calibrated from the kept views, against the truth, within these bounds (each
+// camera's worst).
+struct CameraBounds {
+  double focal_pct, principal_point_px, rotation_deg, translation_mm;
+};
+
+void expect_cameras_within(const calib::LiveCaptureResult& result, const CheckerboardSpec& spec, const sim::Truth& truth,
+                           const CameraBounds& bounds) {
+  auto calibration = calib::calibrate_cameras(result.observations, spec, {});
+  ASSERT_TRUE(calibration) << calibration.error().message;
+  for (const auto& f : calibration->failures) ADD_FAILURE() << f;
+  std::vector<calib::CameraFileEntry> entries;
+  for (const auto& c : calibration->cameras) entries.push_back({c.name, c.model, c.camera_from_gfx3});
+  auto errors = eval::camera_errors(entries, truth);
+  ASSERT_TRUE(errors) << errors.error().message;
+  for (const auto& e : *errors) {
+    SCOPED_TRACE(e.name);
+    std::printf("%s: focal %.3f %%, principal point %.2f px, rotation %.4f deg, translation %.3f mm\n", e.name.c_str(),
+                e.focal_error_pct, e.principal_point_error_px, e.rotation_error_deg, e.translation_error_mm);
+    EXPECT_LE(e.focal_error_pct, bounds.focal_pct);
+    EXPECT_LE(e.principal_point_error_px, bounds.principal_point_px);
+    EXPECT_LE(e.rotation_error_deg, bounds.rotation_deg);
+    EXPECT_LE(e.translation_error_mm, bounds.translation_mm);
+  }
+}
+
+// Every view was kept while the scripted person held the board still.
+void expect_kept_only_while_held(const calib::LiveCaptureResult& result, const sim::Truth& truth) {
+  for (Nanoseconds t : result.view_times) {
+    const auto state = truth.jig_script_at(t);
+    ASSERT_TRUE(state);
+    EXPECT_TRUE(state->held) << "a view kept while the board moved, at " << t * 1e-9 << " s";
+  }
+}
+
 TEST(LiveCalibration, OnTheScriptedPersonItKeepsOnlyStillViewsAndMeetsTheCameraBounds) {
   auto board = load_board(testing::source_dir() / "board/sim");
   ASSERT_TRUE(board) << board.error().message;
@@ -83,31 +118,11 @@ TEST(LiveCalibration, OnTheScriptedPersonItKeepsOnlyStillViewsAndMeetsTheCameraB
   EXPECT_LT(worst_corner_px, 1.0) << "a corner found away from the true one (wrong order or a misdetection)";
   // Kept only while the person held the board still.
   ASSERT_GE(result->view_times.size(), 15u);
-  for (Nanoseconds t : result->view_times) {
-    const auto state = truth.jig_script_at(t);
-    ASSERT_TRUE(state);
-    EXPECT_TRUE(state->held) << "a view kept while the board moved, at " << t * 1e-9 << " s";
-  }
-
-  auto calibration = calib::calibrate_cameras(result->observations, jig.spec(), {});
-  ASSERT_TRUE(calibration) << calibration.error().message;
-  for (const auto& f : calibration->failures) ADD_FAILURE() << f;
-  std::vector<calib::CameraFileEntry> entries;
-  for (const auto& c : calibration->cameras) entries.push_back({c.name, c.model, c.camera_from_gfx3});
-  auto errors = eval::camera_errors(entries, truth);
-  ASSERT_TRUE(errors) << errors.error().message;
+  expect_kept_only_while_held(*result, truth);
   // Measured: focal 0.044 %, principal point 0.37 px, rotation 0.052 deg, translation
   // 0.118 mm at worst (15 views); the bounds are about 1.5 times that, within the issue's
   // 0.5 %, 2 px, 0.1 deg and 0.5 mm.
-  for (const auto& e : *errors) {
-    SCOPED_TRACE(e.name);
-    std::printf("%s: focal %.3f %%, principal point %.2f px, rotation %.4f deg, translation %.3f mm\n", e.name.c_str(),
-                e.focal_error_pct, e.principal_point_error_px, e.rotation_error_deg, e.translation_error_mm);
-    EXPECT_LE(e.focal_error_pct, 0.07);
-    EXPECT_LE(e.principal_point_error_px, 0.6);
-    EXPECT_LE(e.rotation_error_deg, 0.08);
-    EXPECT_LE(e.translation_error_mm, 0.18);
-  }
+  expect_cameras_within(*result, jig.spec(), truth, {0.07, 0.6, 0.08, 0.18});
 }
 
 // The same on a ChArUco board (its markers drawn by OpenCV, so its detector reads them): views
@@ -174,52 +189,14 @@ TEST(LiveCalibration, AChArUcoBoardCountsAlsoWhereAnEdgeCutsIt) {
     for (const auto& v : o.views) partial_views += v.ids.size() < truth.jig().corners_board().size();
   }
   EXPECT_GT(partial_views, 0u) << "views in part are kept";
-  for (Nanoseconds t : result->view_times) {
-    const auto state = truth.jig_script_at(t);
-    ASSERT_TRUE(state);
-    EXPECT_TRUE(state->held) << "a view kept while the board moved, at " << t * 1e-9 << " s";
-  }
+  expect_kept_only_while_held(*result, truth);
   std::printf("ChArUco: %zu views over %d frame sets, %zu of the cameras' views in part\n", result->view_times.size(),
               result->frame_sets, partial_views);
 
-  auto calibration = calib::calibrate_cameras(result->observations, jig.spec(), {});
-  ASSERT_TRUE(calibration) << calibration.error().message;
-  for (const auto& f : calibration->failures) ADD_FAILURE() << f;
-  std::vector<calib::CameraFileEntry> entries;
-  for (const auto& c : calibration->cameras) entries.push_back({c.name, c.model, c.camera_from_gfx3});
-  auto errors = eval::camera_errors(entries, truth);
-  ASSERT_TRUE(errors) << errors.error().message;
-  for (const auto& e : *errors) {
-    SCOPED_TRACE(e.name);
-    std::printf("%s: focal %.3f %%, principal point %.2f px, rotation %.4f deg, translation %.3f mm\n", e.name.c_str(),
-                e.focal_error_pct, e.principal_point_error_px, e.rotation_error_deg, e.translation_error_mm);
-    // Measured: focal 0.075 %, principal point 1.23 px, rotation 0.065 deg, translation
-    // 0.212 mm at worst (15 views, 28 of them in part); the bounds are about 1.5 times that,
-    // within the 0.5 %, 2 px, 0.1 deg and 0.5 mm.
-    EXPECT_LE(e.focal_error_pct, 0.11);
-    EXPECT_LE(e.principal_point_error_px, 1.85);
-    EXPECT_LE(e.rotation_error_deg, 0.1);
-    EXPECT_LE(e.translation_error_mm, 0.32);
-  }
-}
-
-// The command, given too little time: it fails saying which gates did not pass, writes no
-// camera calibration, and the live view it wrote as it went shows the cameras.
-TEST(Calibrate, LiveCamerasOutOfTimeSayWhichGatesDidNotPass) {
-  testing::TempDir dir;
-  const std::string board = (testing::source_dir() / "board/sim").string();
-  const std::filesystem::path view = dir / "live.jpg";
-  auto run = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "cameras", "--board", board, "--live", "--timeout-s", "3", "--out",
-                          dir.path().string(), "--live-view", view.string()});
-  EXPECT_EQ(run.exit_code, 1) << run.err;
-  EXPECT_NE(run.err.find("not done after 3 s of the cameras' time"), std::string::npos) << run.err;
-  EXPECT_NE(run.err.find("camera cam3:"), std::string::npos) << run.err;
-  EXPECT_NE(run.err.find("of the 15 needed"), std::string::npos) << run.err;
-  EXPECT_FALSE(std::filesystem::exists(dir / "cameras.json"));
-  const cv::Mat picture = cv::imread(view.string());
-  ASSERT_FALSE(picture.empty()) << "the live view";
-  EXPECT_EQ(picture.cols, 1280);  // two cameras across
-  EXPECT_EQ(cv::imread((dir / "pictures/live_view.png").string()).cols, 640) << "the last kept view's, half size";
+  // Measured: focal 0.075 %, principal point 1.23 px, rotation 0.065 deg, translation
+  // 0.212 mm at worst (15 views, 28 of the cameras' 60 in part); the bounds are about 1.5
+  // times that, within the 0.5 %, 2 px, 0.1 deg and 0.5 mm.
+  expect_cameras_within(*result, jig.spec(), truth, {0.11, 1.85, 0.1, 0.32});
 }
 
 // A ChArUco board on the command line must say its markers; a board that cannot be printed

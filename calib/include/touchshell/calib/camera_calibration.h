@@ -98,9 +98,16 @@ inline constexpr size_t kMinCharucoCorners = 8;
 // whole board in them (it costs nothing when the board is there).
 std::optional<std::vector<cv::Point2f>> detect_corners(const cv::Mat& grey, const CheckerboardSpec& spec, bool quick_reject = false);
 
+// A ChArUco board's corners without those that do not lie where the homography of their
+// found neighbours (the 3 x 3 around each) puts them, by more than 1 px: OpenCV refines
+// them in windows a few pixels wide, and now and then one settles away. Worst first, then
+// the rest looked at again. Corners with fewer than five neighbours found are kept.
+BoardCorners drop_stray_corners(const BoardCorners& found, const CheckerboardSpec& spec);
+
 // Either board: a checkerboard seen whole (detect_corners), or a ChArUco board's corners
-// located by its markers (OpenCV's aruco), at least kMinCharucoCorners of them, refined to
-// sub-pixel by OpenCV. Empty when the board is not found.
+// located by its markers (OpenCV's aruco), refined to sub-pixel by OpenCV, strays dropped
+// (drop_stray_corners), at least kMinCharucoCorners of them over two rows and two columns.
+// Empty when the board is not found.
 std::optional<BoardCorners> detect_board(const cv::Mat& grey, const CheckerboardSpec& spec, bool quick_reject = false);
 
 // Intrinsics of one camera (with view rejection), and the board pose of each used view.
