@@ -4,6 +4,8 @@
 // technician runs.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <nlohmann/json.hpp>
 
 #include <fstream>
@@ -11,6 +13,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "test_support.h"
+#include "touchshell/calib/camera_files.h"
 #include "touchshell/calib/live_capture.h"
 #include "touchshell/eval/calibration_eval.h"
 #include "touchshell/sim/rig.h"
@@ -128,11 +131,17 @@ TEST(LiveCalibration, OnTheScriptedPersonItKeepsOnlyStillViewsAndMeetsTheCameraB
 // The same on a ChArUco board (its markers drawn by OpenCV, so its detector reads them): views
 // count also when the board is cut by an image edge, every corner found is where its number
 // says on the board, and the cameras meet the bounds.
-TEST(LiveCalibration, AChArUcoBoardCountsAlsoWhereAnEdgeCutsIt) {
+// board/sim with its jig holding a ChArUco board: 8 x 6 squares of 20 mm, 15 mm DICT_4X4_50
+// markers.
+Result<Board> charuco_sim_board() {
   std::ifstream in(testing::source_dir() / "board/sim/board.json");
   json doc = json::parse(in);
   doc["sim"]["jig"] = {{"pattern", "charuco"}, {"squares", {8, 6}}, {"square_mm", 20}, {"marker_mm", 15}, {"dictionary", "DICT_4X4_50"}};
-  auto board = parse_board(doc, testing::source_dir() / "board/sim/board.json");
+  return parse_board(doc, testing::source_dir() / "board/sim/board.json");
+}
+
+TEST(LiveCalibration, AChArUcoBoardCountsAlsoWhereAnEdgeCutsIt) {
+  auto board = charuco_sim_board();
   ASSERT_TRUE(board) << board.error().message;
   SteppedClock clock;
   auto rig = sim::Rig::create(*board, clock);
@@ -197,6 +206,55 @@ TEST(LiveCalibration, AChArUcoBoardCountsAlsoWhereAnEdgeCutsIt) {
   // 0.212 mm at worst (15 views, 28 of the cameras' 60 in part); the bounds are about 1.5
   // times that, within the 0.5 %, 2 px, 0.1 deg and 0.5 mm.
   expect_cameras_within(*result, jig.spec(), truth, {0.11, 1.85, 0.1, 0.32});
+}
+
+// Photographs of a ChArUco board, one folder per camera, as a technician takes them: the
+// command finds the corners by the markers, also where a pose is cut by an image's edge,
+// and calibrates within the camera bounds.
+TEST(Calibrate, CamerasFromPhotographsOfAChArUcoBoard) {
+  auto board = charuco_sim_board();
+  ASSERT_TRUE(board) << board.error().message;
+  SteppedClock clock;
+  auto rig = sim::Rig::create(*board, clock);
+  ASSERT_TRUE(rig) << rig.error().message;
+  CheckerboardJig& jig = (*rig)->checkerboard_jig();
+  const std::vector<CameraSource*> cameras = (*rig)->camera_sources();
+  ASSERT_TRUE(start_cameras(cameras));
+  testing::TempDir dir;
+  for (int pose = 0; pose < jig.pose_count(); ++pose) {
+    ASSERT_TRUE(jig.present(pose));
+    for (CameraSource* c : cameras) {
+      ASSERT_TRUE(c->next_frame());  // the frame the move may have overlapped
+      auto frame = c->next_frame();
+      ASSERT_TRUE(frame) << frame.error().message;
+      std::filesystem::create_directories(dir / "photos" / c->name());
+      ASSERT_TRUE(cv::imwrite((dir / "photos" / c->name() / fmt::format("{:02d}.png", pose)).string(), frame->image));
+    }
+  }
+  ASSERT_TRUE(jig.remove());
+  for (CameraSource* c : cameras) c->stop();
+  auto run = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "cameras", "--images", (dir / "photos").string(), "--squares", "8,6",
+                          "--square-mm", "20", "--pattern", "charuco", "--marker-mm", "15", "--dictionary", "DICT_4X4_50", "--out",
+                          (dir / "out").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json report = json::parse(testing::read_file(dir / "out" / "report.json"));
+  EXPECT_EQ(report.at("checkerboard").at("pattern"), "charuco");
+  EXPECT_EQ(report.at("checkerboard").at("dictionary"), "DICT_4X4_50");
+  auto cameras_read = calib::read_cameras_json(dir / "out" / "cameras.json");
+  ASSERT_TRUE(cameras_read) << cameras_read.error().message;
+  auto errors = eval::camera_errors(*cameras_read, (*rig)->truth());
+  ASSERT_TRUE(errors) << errors.error().message;
+  for (const auto& e : *errors) {
+    SCOPED_TRACE(e.name);
+    std::printf("photographs, ChArUco: %s: focal %.3f %%, principal point %.2f px, rotation %.4f deg, translation %.3f mm\n",
+                e.name.c_str(), e.focal_error_pct, e.principal_point_error_px, e.rotation_error_deg, e.translation_error_mm);
+    // Measured: focal 0.093 %, principal point 1.16 px, rotation 0.053 deg, translation
+    // 0.180 mm at worst (24 poses, one frame each); the bounds are about 1.5 times that.
+    EXPECT_LE(e.focal_error_pct, 0.14);
+    EXPECT_LE(e.principal_point_error_px, 1.75);
+    EXPECT_LE(e.rotation_error_deg, 0.08);
+    EXPECT_LE(e.translation_error_mm, 0.27);
+  }
 }
 
 // A ChArUco board on the command line must say its markers; a board that cannot be printed
