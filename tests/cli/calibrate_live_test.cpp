@@ -209,8 +209,7 @@ TEST(LiveCalibration, AChArUcoBoardCountsAlsoWhereAnEdgeCutsIt) {
 }
 
 // Photographs of a ChArUco board, one folder per camera, as a technician takes them: the
-// command finds the corners by the markers, also where a pose is cut by an image's edge,
-// and calibrates within the camera bounds.
+// command finds the corners by the markers and calibrates within the camera bounds.
 TEST(Calibrate, CamerasFromPhotographsOfAChArUcoBoard) {
   auto board = charuco_sim_board();
   ASSERT_TRUE(board) << board.error().message;
