@@ -142,6 +142,13 @@ void GuidedCapture::Motion::add(const BoardCorners& corners) {
   ++still_frames;
 }
 
+bool GuidedCapture::well_formed(const BoardCorners& s) const {
+  const auto corners = static_cast<size_t>(spec_.corner_count());
+  if (!spec_.charuco()) return s.ids.empty() && s.size() == corners;
+  return s.ids.size() == s.size() &&
+         std::all_of(s.ids.begin(), s.ids.end(), [&](int id) { return id >= 0 && static_cast<size_t>(id) < corners; });
+}
+
 bool GuidedCapture::shared(const Sighting& a, const Sighting& b) const {
   if (!a || !b) return false;
   if (a->ids.empty() && b->ids.empty()) return true;  // whole checkerboards
@@ -180,7 +187,7 @@ GuidedDecision GuidedCapture::observe(Nanoseconds t, const std::vector<Sighting>
   for (size_t c = 0; c < n; ++c) {
     Motion& m = motion_[c];
     const Sighting& s = sightings[c];
-    if (!s || (!spec_.charuco() && s->size() != corners_per_board) || (spec_.charuco() && s->ids.size() != s->size())) {
+    if (!s || !well_formed(*s)) {
       m = Motion{};
       continue;
     }

@@ -264,6 +264,27 @@ TEST(GuidedCapture, AChArUcoCornerThatComesAndGoesIsLeftOutOfTheView) {
   EXPECT_EQ(moving_kept, 0);
 }
 
+// A sighting that is not of this board (a corner id past its corners, ids that do not match
+// the points, a checkerboard in part) is taken as no sighting, not trusted.
+TEST(GuidedCapture, ASightingNotOfThisBoardIsNotInView) {
+  GuidedCapture charuco({"cam0", "cam1"}, {{640, 480}, {640, 480}}, charuco_board());
+  BoardCorners bad = *sight_charuco(0, {60, 0, 600}, 0);
+  bad.ids.back() = 54;  // the board has 54 corners, 0 to 53
+  BoardCorners short_ids = *sight_charuco(0, {60, 0, 600}, 0);
+  short_ids.ids.pop_back();
+  Nanoseconds t = 0;
+  for (int k = 0; k < 30; ++k) {
+    t += kFrame;
+    const GuidedDecision d = charuco.observe(t, {k % 2 == 0 ? bad : short_ids, std::nullopt});
+    EXPECT_EQ(d.in_view, (std::vector<bool>{false, false}));
+    EXPECT_FALSE(d.kept);
+  }
+  GuidedCapture checkerboard = two_cameras();
+  BoardCorners part = *sight(0, {60, 0, 600}, 0);
+  part.points.pop_back();
+  EXPECT_EQ(checkerboard.observe(kFrame, {part, std::nullopt}).in_view, (std::vector<bool>{false, false}));
+}
+
 TEST(GuidedCapture, OptionsOutOfRangeAreRefused) {
   GuidedCaptureOptions o;
   EXPECT_TRUE(o.check());

@@ -103,6 +103,9 @@ class GuidedCapture {
   Pose pose_of(size_t camera, const BoardCorners& corners) const;
   bool adds_coverage(size_t camera, const BoardCorners& corners) const;
   void add(size_t camera, const BoardCorners& corners);
+  // A sighting of this board: a checkerboard's every corner, or a ChArUco board's corners
+  // each with an id of the board (anything else is taken as not seeing the board).
+  bool well_formed(const BoardCorners& sighting) const;
   // Enough corners shared by two cameras' sightings for their relative pose.
   bool shared(const Sighting& a, const Sighting& b) const;
   int cell_of(size_t camera, const cv::Point2f& p) const;

@@ -203,8 +203,9 @@ struct Board {
   // The "sensing" section as JSON text (empty when absent). It is an object; firmware/sense
   // reads and checks its settings (docs/sensing.md), which the core cannot see.
   std::string sensing_json;
-  // The board a person holds in front of the cameras to calibrate them (a live calibration
-  // without --squares uses it); on a sim board the jig's own board stands in when absent.
+  // The board a person holds in front of the cameras, or photographs, to calibrate them
+  // (`calibrate cameras` without --squares uses it); a sim bench's jig holds its own board
+  // (sim.jig), which the live capture uses instead.
   std::optional<CheckerboardSpec> calibration_target;
   std::optional<SimConfig> sim;  // present on sim boards (any camera or projector is sim)
   // The shells this box takes, the default first; a board without a "shells" list has one,
