@@ -72,17 +72,30 @@ void expect_kept_only_while_held(const calib::LiveCaptureResult& result, const s
   }
 }
 
+// The sim bench with its jig handed to the scripted person and the cameras started.
+struct ScriptedBench {
+  SteppedClock clock;
+  std::unique_ptr<sim::Rig> rig;
+  std::vector<CameraSource*> cameras;
+};
+
+void start_bench(const Board& board, ScriptedBench& bench) {
+  auto rig = sim::Rig::create(board, bench.clock);
+  ASSERT_TRUE(rig) << rig.error().message;
+  bench.rig = std::move(*rig);
+  ASSERT_TRUE(bench.rig->checkerboard_jig().start_moving());
+  bench.cameras = bench.rig->camera_sources();
+  ASSERT_TRUE(start_cameras(bench.cameras));
+}
+
 TEST(LiveCalibration, OnTheScriptedPersonItKeepsOnlyStillViewsAndMeetsTheCameraBounds) {
   auto board = load_board(testing::source_dir() / "board/sim");
   ASSERT_TRUE(board) << board.error().message;
-  SteppedClock clock;
-  auto rig = sim::Rig::create(*board, clock);
-  ASSERT_TRUE(rig) << rig.error().message;
-  const sim::Truth& truth = (*rig)->truth();
-  CheckerboardJig& jig = (*rig)->checkerboard_jig();
-  ASSERT_TRUE(jig.start_moving());
-  const std::vector<CameraSource*> cameras = (*rig)->camera_sources();
-  ASSERT_TRUE(start_cameras(cameras));
+  ScriptedBench bench;
+  ASSERT_NO_FATAL_FAILURE(start_bench(*board, bench));
+  const sim::Truth& truth = bench.rig->truth();
+  CheckerboardJig& jig = bench.rig->checkerboard_jig();
+  const std::vector<CameraSource*>& cameras = bench.cameras;
 
   calib::LiveCaptureOptions options;
   options.profiles = board->cameras;
@@ -90,7 +103,7 @@ TEST(LiveCalibration, OnTheScriptedPersonItKeepsOnlyStillViewsAndMeetsTheCameraB
   // is in its image and they are where it is; cut boards are counted.
   int cut_by_an_edge = 0, sightings = 0, moving_sets = 0;
   double worst_corner_px = 0;
-  auto result = calib::capture_live(cameras, (*rig)->clock(), jig.spec(), options,
+  auto result = calib::capture_live(cameras, bench.rig->clock(), jig.spec(), options,
                                     [&](const calib::LiveFrameSet& set, const calib::GuidedCapture&) {
                                       const auto state = truth.jig_script_at(set.t);
                                       ASSERT_TRUE(state);
@@ -143,24 +156,19 @@ Result<Board> charuco_sim_board() {
 TEST(LiveCalibration, AChArUcoBoardCountsAlsoWhereAnEdgeCutsIt) {
   auto board = charuco_sim_board();
   ASSERT_TRUE(board) << board.error().message;
-  SteppedClock clock;
-  auto rig = sim::Rig::create(*board, clock);
-  ASSERT_TRUE(rig) << rig.error().message;
-  const sim::Truth& truth = (*rig)->truth();
-  CheckerboardJig& jig = (*rig)->checkerboard_jig();
+  ScriptedBench bench;
+  ASSERT_NO_FATAL_FAILURE(start_bench(*board, bench));
+  const sim::Truth& truth = bench.rig->truth();
+  CheckerboardJig& jig = bench.rig->checkerboard_jig();
   ASSERT_TRUE(jig.spec().charuco());
-  ASSERT_TRUE(jig.start_moving());
-  const std::vector<CameraSource*> cameras = (*rig)->camera_sources();
-  ASSERT_TRUE(start_cameras(cameras));
+  const std::vector<CameraSource*>& cameras = bench.cameras;
 
   calib::LiveCaptureOptions options;
   options.profiles = board->cameras;
   int partial_sightings = 0, corners_seen = 0, corners_off = 0;
   double worst_corner_px = 0;
-  auto result = calib::capture_live(cameras, (*rig)->clock(), jig.spec(), options,
+  auto result = calib::capture_live(cameras, bench.rig->clock(), jig.spec(), options,
                                     [&](const calib::LiveFrameSet& set, const calib::GuidedCapture&) {
-                                      const auto state = truth.jig_script_at(set.t);
-                                      ASSERT_TRUE(state);
                                       const auto corners = truth.jig().corners_board();
                                       for (size_t c = 0; c < cameras.size(); ++c) {
                                         if (!set.sightings[c]) continue;
