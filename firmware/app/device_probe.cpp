@@ -43,7 +43,6 @@ const char* to_string(ProbeStatus status) {
     case ProbeStatus::available: return "available";
     case ProbeStatus::missing: return "missing";
     case ProbeStatus::backend_not_built: return "backend not built";
-    case ProbeStatus::not_implemented: return "not implemented yet";
   }
   return "?";
 }
@@ -67,11 +66,13 @@ std::vector<DeviceProbe> probe_devices(
         probes.push_back(probe_node("camera", c.name, "v4l2", "v4l2", c.device, exists));
         break;
       case CameraBackend::libcamera:
-        // libcamera names cameras by id, not by device node; only the build can be checked.
+        // libcamera names cameras by id or model, not by a device node: opening the camera
+        // looks it up (and waits for it when it is not there).
         probes.push_back({"camera", c.name, "libcamera",
-                          backend_built("libcamera") ? ProbeStatus::not_implemented
-                                                     : ProbeStatus::backend_not_built,
-                          "the libcamera capture backend is not written yet"});
+                          backend_built("libcamera") ? ProbeStatus::available : ProbeStatus::backend_not_built,
+                          backend_built("libcamera")
+                              ? fmt::format("'{}', looked up in libcamera when opened ('touchshell cameras list' shows what it has)", c.device)
+                              : std::string("this build has no libcamera backend; install libcamera-dev (toolchain/setup-host.sh) and rebuild")});
         break;
     }
   }

@@ -3,13 +3,19 @@
 # and tested; the calls into a library are built when that library is (TouchshellOptions).
 set(_hw_sources
   src/backoff.cpp src/retry.cpp src/v4l2_format.cpp src/v4l2_camera.cpp src/replay_camera.cpp
-  src/gpio_role.cpp src/hardware_devices.cpp src/user_space_v4l2.cpp)
+  src/gpio_role.cpp src/hardware_devices.cpp src/user_space_v4l2.cpp src/libcamera_stream.cpp src/libcamera_camera.cpp)
 set(_hw_libs)
 if(TOUCHSHELL_WITH_V4L2)
   list(APPEND _hw_sources src/system_v4l2_device.cpp)
   list(APPEND _hw_libs PkgConfig::TS_V4L2)
 else()
   list(APPEND _hw_sources src/no_v4l2_device.cpp)
+endif()
+if(TOUCHSHELL_WITH_LIBCAMERA)
+  list(APPEND _hw_sources src/system_libcamera.cpp)
+  list(APPEND _hw_libs PkgConfig::TS_LIBCAMERA)
+else()
+  list(APPEND _hw_sources src/no_libcamera.cpp)
 endif()
 if(TOUCHSHELL_WITH_GPIOD)
   list(APPEND _hw_sources src/gpiod_line.cpp)

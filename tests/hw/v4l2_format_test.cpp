@@ -100,6 +100,26 @@ TEST(ToGrey, ScalesTenAndSixteenBitGreysToEightBits) {
   EXPECT_EQ(to_grey(V4L2_PIX_FMT_Y16, y16, {1, 1}, 0)->at<uint8_t>(0, 0), 128);
 }
 
+TEST(ToGrey, TakesTheHighBytesOfMipiPackedGreysWithTheStride) {
+  // Y10P: 4 pixels in 5 bytes (their high 8 bits, then one byte of their low bits); 6
+  // pixels need two groups. Two rows with a stride of 12 bytes.
+  const std::vector<uint8_t> y10p{10, 20, 30, 40, 0xFF, 50, 60, 0, 0, 0xFF, 0xEE, 0xEE,
+                                  11, 21, 31, 41, 0xFF, 51, 61, 0, 0, 0xFF, 0xEE, 0xEE};
+  auto g10 = to_grey(V4L2_PIX_FMT_Y10P, y10p, {6, 2}, 12);
+  ASSERT_TRUE(g10) << g10.error().message;
+  EXPECT_EQ(g10->at<uint8_t>(0, 3), 40);
+  EXPECT_EQ(g10->at<uint8_t>(0, 4), 50);
+  EXPECT_EQ(g10->at<uint8_t>(1, 5), 61);
+  EXPECT_FALSE(to_grey(V4L2_PIX_FMT_Y10P, y10p, {6, 2}, 8));  // a line of 6 needs 10 bytes
+  // Y12P: 2 pixels in 3 bytes.
+  const std::vector<uint8_t> y12p{100, 200, 0xFF, 150, 0, 0xFF};
+  auto g12 = to_grey(v4l2_fourcc('Y', '1', '2', 'P'), y12p, {3, 1}, 0);
+  ASSERT_TRUE(g12) << g12.error().message;
+  EXPECT_EQ(g12->at<uint8_t>(0, 0), 100);
+  EXPECT_EQ(g12->at<uint8_t>(0, 1), 200);
+  EXPECT_EQ(g12->at<uint8_t>(0, 2), 150);
+}
+
 TEST(ToGrey, DecodesMjpegAndRefusesShortOrUndecodableBuffers) {
   cv::Mat picture(48, 64, CV_8UC1);
   cv::randu(picture, 0, 255);

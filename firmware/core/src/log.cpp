@@ -24,6 +24,7 @@ constexpr std::string_view kCategories[] = {
     "devices",  // the device interfaces: camera control profiles
     "hw",       // real device backends (devices as a set)
     "v4l2",     // V4L2 capture
+    "libcamera",  // libcamera capture (CSI cameras behind an ISP)
     "gpio",     // libgpiod lines
     "alsa",     // ALSA audio out
     "sim",      // simulated rig

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "touchshell/hw/gpiod_line.h"
+#include "touchshell/hw/libcamera_camera.h"
 #include "touchshell/hw/replay_camera.h"
 #include "touchshell/hw/v4l2_camera.h"
 
@@ -71,8 +72,17 @@ Result<std::unique_ptr<DeviceSet>> open_hardware_devices(const Board& board, con
       case CameraBackend::replay:
         devices->cameras.push_back(std::make_unique<ReplayCamera>(ReplayCameraOptions{c.name, c.device, c.resolution, c.fps, true}, devices->steady));
         break;
-      case CameraBackend::libcamera:
-        return make_error(fmt::format("camera {}: the libcamera backend is not written; a camera that libcamera drives usually also has a V4L2 node (backend v4l2)", c.name));
+      case CameraBackend::libcamera: {
+        auto system = system_libcamera();
+        if (!system) return make_error(fmt::format("camera {}: {}", c.name, system.error().message));
+        LibcameraCameraOptions options;
+        options.name = c.name;
+        options.device = c.device;
+        options.size = c.resolution;
+        options.fps = c.fps;
+        devices->cameras.push_back(std::make_unique<LibcameraCamera>(std::move(options), std::move(*system), devices->steady));
+        break;
+      }
       case CameraBackend::sim:
         return make_error(fmt::format("camera {}: a sim camera on a board with real devices; a board is all sim or none", c.name));
     }

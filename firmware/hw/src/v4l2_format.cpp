@@ -12,18 +12,25 @@
 namespace touchshell::hw {
 namespace {
 
-constexpr uint32_t kSupported[] = {V4L2_PIX_FMT_GREY, V4L2_PIX_FMT_Y16, V4L2_PIX_FMT_Y12, V4L2_PIX_FMT_Y10,
-                                   V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_UYVY, V4L2_PIX_FMT_MJPEG};
+// Y12P (MIPI-packed 12-bit grey) has a name in Linux 5.x headers on, not in every one.
+constexpr uint32_t kY12P = v4l2_fourcc('Y', '1', '2', 'P');
 
-// Bytes a pixel takes in a packed line, 0 for compressed formats.
-int bytes_per_pixel(uint32_t fourcc) {
+constexpr uint32_t kSupported[] = {V4L2_PIX_FMT_GREY, V4L2_PIX_FMT_Y16, V4L2_PIX_FMT_Y12, V4L2_PIX_FMT_Y10, kY12P,
+                                   V4L2_PIX_FMT_Y10P, V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_UYVY, V4L2_PIX_FMT_MJPEG};
+
+// Bytes a line of `width` pixels takes unpadded, 0 for compressed formats. The MIPI-packed
+// greys (what a CSI receiver writes) put 4 pixels in 5 bytes (10-bit) or 2 in 3 (12-bit).
+size_t line_bytes(uint32_t fourcc, int width) {
+  const auto w = static_cast<size_t>(width);
   switch (fourcc) {
-    case V4L2_PIX_FMT_GREY: return 1;
+    case V4L2_PIX_FMT_GREY: return w;
     case V4L2_PIX_FMT_Y10:
     case V4L2_PIX_FMT_Y12:
     case V4L2_PIX_FMT_Y16:
     case V4L2_PIX_FMT_YUYV:
-    case V4L2_PIX_FMT_UYVY: return 2;
+    case V4L2_PIX_FMT_UYVY: return 2 * w;
+    case V4L2_PIX_FMT_Y10P: return (w + 3) / 4 * 5;
+    case kY12P: return (w + 1) / 2 * 3;
     default: return 0;
   }
 }
@@ -121,13 +128,13 @@ Result<cv::Mat> to_grey(uint32_t fourcc, std::span<const uint8_t> data, ImageSiz
     }
     return grey;
   }
-  const int bpp = bytes_per_pixel(fourcc);
-  if (bpp == 0) return make_error(fmt::format("pixel format {} is not supported", fourcc_name(fourcc)));
-  const size_t stride = bytes_per_line != 0 ? bytes_per_line : static_cast<size_t>(size.width) * bpp;
-  if (stride < static_cast<size_t>(size.width) * bpp) {
+  const size_t line = line_bytes(fourcc, size.width);
+  if (line == 0) return make_error(fmt::format("pixel format {} is not supported", fourcc_name(fourcc)));
+  const size_t stride = bytes_per_line != 0 ? bytes_per_line : line;
+  if (stride < line) {
     return make_error(fmt::format("{}: a line of {} bytes is shorter than {} pixels", fourcc_name(fourcc), stride, size.width));
   }
-  const size_t needed = stride * (size.height - 1) + static_cast<size_t>(size.width) * bpp;
+  const size_t needed = stride * (size.height - 1) + line;
   if (data.size() < needed) {
     return make_error(fmt::format("{}: a buffer of {} bytes, {}x{} needs {}", fourcc_name(fourcc), data.size(), size.width,
                                   size.height, needed));
@@ -146,6 +153,12 @@ Result<cv::Mat> to_grey(uint32_t fourcc, std::span<const uint8_t> data, ImageSiz
         break;
       case V4L2_PIX_FMT_UYVY:  // U Y0 V Y1
         for (int x = 0; x < size.width; ++x) out[x] = in[2 * x + 1];
+        break;
+      case V4L2_PIX_FMT_Y10P:  // P0 P1 P2 P3 (the high 8 bits each), then their low bits in one byte
+        for (int x = 0; x < size.width; ++x) out[x] = in[x / 4 * 5 + x % 4];
+        break;
+      case kY12P:  // P0 P1 (the high 8 bits each), then their low nibbles in one byte
+        for (int x = 0; x < size.width; ++x) out[x] = in[x / 2 * 3 + x % 2];
         break;
       default:  // Y10, Y12, Y16: little-endian 16-bit words
         for (int x = 0; x < size.width; ++x) {

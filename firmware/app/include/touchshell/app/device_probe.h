@@ -15,7 +15,6 @@ enum class ProbeStatus {
   available,        // the backend is built and the device node exists
   missing,          // the backend is built, but the device is not there
   backend_not_built,// the board asks for a backend this build does not have
-  not_implemented,  // the backend is planned but not written yet
 };
 const char* to_string(ProbeStatus status);
 

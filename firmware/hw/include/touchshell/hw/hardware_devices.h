@@ -1,6 +1,6 @@
 #pragma once
 // The real devices of a board (every camera, projector and GPIO line that is not `sim`),
-// opened as one DeviceSet: V4L2 or replay cameras, an offscreen projector, libgpiod lines.
+// opened as one DeviceSet: V4L2, libcamera or replay cameras, an offscreen projector, libgpiod lines.
 // Each failure names the device and what is wrong; nothing stays open after one.
 
 #include <functional>

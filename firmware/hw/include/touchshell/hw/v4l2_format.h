@@ -20,7 +20,8 @@ namespace touchshell::hw {
 std::string fourcc_name(uint32_t fourcc);
 
 // The pixel formats this backend converts, best first: grey needs no conversion, the 16-bit
-// greys keep the sensor's depth until the shift, YUYV and UYVY carry the grey as luma, and
+// greys keep the sensor's depth until the shift, the MIPI-packed greys (Y12P, Y10P) are what
+// a CSI receiver writes, YUYV and UYVY carry the grey as luma, and
 // MJPEG costs a decode per frame (but is all that many USB cameras offer at 60 fps).
 std::span<const uint32_t> supported_pixel_formats();
 
