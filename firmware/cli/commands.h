@@ -20,6 +20,7 @@ inline double median_of(std::vector<double> v) {
 }
 
 void add_board_commands(CLI::App& app, int& result);
+void add_cameras_commands(CLI::App& app, int& result);  // cameras list
 void add_mesh_commands(CLI::App& app, int& result);
 void add_sim_commands(CLI::App& app, int& result);
 void add_calibrate_commands(CLI::App& app, int& result);  // calibrate ..., and eval calibration

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
     }
   });
   touchshell::cli::add_board_commands(app, result);
+  touchshell::cli::add_cameras_commands(app, result);
   touchshell::cli::add_mesh_commands(app, result);
   touchshell::cli::add_sim_commands(app, result);
   touchshell::cli::add_calibrate_commands(app, result);

@@ -34,6 +34,36 @@ TEST(BoardCheck, MissingArgumentIsAUsageError) {
   EXPECT_NE(result.err.find("PATH"), std::string::npos) << result.err;
 }
 
+TEST(CamerasList, SaysPlainlyWhatTheMachineHasAlsoWhenItHasNoCamera) {
+  auto result = run_program({TOUCHSHELL_TOOL_PATH, "cameras", "list"});
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.out.find("V4L2 (a board camera with \"backend\": \"v4l2\""), std::string::npos) << result.out;
+  EXPECT_NE(result.out.find("libcamera (a board camera with \"backend\": \"libcamera\""), std::string::npos) << result.out;
+  // This machine's cameras, or the sentence that says there are none.
+  const bool v4l2_listed = result.out.find("\n  /dev/video") != std::string::npos || result.out.find("no V4L2 video nodes (/dev/video*)") != std::string::npos;
+  EXPECT_TRUE(v4l2_listed) << result.out;
+  const bool libcamera_listed = result.out.find("libcamera finds no cameras on this machine") != std::string::npos ||
+                                result.out.find("': model ") != std::string::npos;
+  EXPECT_TRUE(libcamera_listed) << result.out;
+}
+
+TEST(CamerasList, NamesANodeItCannotReadWithItsStableLink) {
+  testing::TempDir dev;
+  testing::write_file(dev / "video2", "");  // a file, not a device
+  testing::write_file(dev / "video10", "");
+  std::filesystem::create_directories(dev / "v4l/by-path");
+  std::filesystem::create_symlink("../../video2", dev / "v4l/by-path/platform-xhci-hcd.0-usb-0:1:1.0-video-index0");
+  auto result = run_program({TOUCHSHELL_TOOL_PATH, "cameras", "list", "--dev", dev.path().string()});
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  const size_t two = result.out.find((dev / "video2").string() + ": cannot open");
+  const size_t ten = result.out.find((dev / "video10").string() + ": cannot open");
+  ASSERT_NE(two, std::string::npos) << result.out;
+  ASSERT_NE(ten, std::string::npos) << result.out;
+  EXPECT_LT(two, ten);  // in number order
+  EXPECT_NE(result.out.find("    link " + (dev / "v4l/by-path/platform-xhci-hcd.0-usb-0:1:1.0-video-index0").string()), std::string::npos)
+      << result.out;
+}
+
 TEST(MeshInfo, PrintsCountsOfSuzanne) {
   TOUCHSHELL_REQUIRE_SHARED_MESH(path, "suzanne.obj");
   auto result = run_program({TOUCHSHELL_TOOL_PATH, "mesh", "info", path.string()});

@@ -148,11 +148,21 @@ int UserSpaceV4l2Device::ioctl(unsigned long request, void* argument) {
 
 int UserSpaceV4l2Device::query_control(void* argument) const {
   auto* q = static_cast<v4l2_queryctrl*>(argument);
-  const uint32_t id = q->id;
+  uint32_t id = q->id;
+  if (id & V4L2_CTRL_FLAG_NEXT_CTRL) {
+    // The control after the one given, in id order, as drivers walk their controls.
+    constexpr uint32_t kIds[] = {V4L2_CID_AUTOGAIN, V4L2_CID_EXPOSURE_AUTO, V4L2_CID_EXPOSURE_ABSOLUTE, V4L2_CID_ANALOGUE_GAIN};
+    const uint32_t after = id & ~(V4L2_CTRL_FLAG_NEXT_CTRL | V4L2_CTRL_FLAG_NEXT_COMPOUND);
+    const auto* next = std::find_if(std::begin(kIds), std::end(kIds), [&](uint32_t k) { return k > after; });
+    if (next == std::end(kIds)) return fail(EINVAL);
+    id = *next;
+  }
   std::memset(q, 0, sizeof(*q));
   q->id = id;
+  const auto name = [&](const char* text) { std::snprintf(reinterpret_cast<char*>(q->name), sizeof(q->name), "%s", text); };
   switch (id) {
     case V4L2_CID_EXPOSURE_AUTO:
+      name("Auto Exposure");
       q->type = V4L2_CTRL_TYPE_MENU;
       q->minimum = V4L2_EXPOSURE_AUTO;
       q->maximum = V4L2_EXPOSURE_APERTURE_PRIORITY;
@@ -160,6 +170,7 @@ int UserSpaceV4l2Device::query_control(void* argument) const {
       q->default_value = V4L2_EXPOSURE_APERTURE_PRIORITY;  // on auto, as cameras ship
       return 0;
     case V4L2_CID_EXPOSURE_ABSOLUTE:
+      name("Exposure Time, Absolute");
       q->type = V4L2_CTRL_TYPE_INTEGER;
       q->minimum = 1;
       q->maximum = 10000;  // 1 s
@@ -167,12 +178,14 @@ int UserSpaceV4l2Device::query_control(void* argument) const {
       q->default_value = 80;
       return 0;
     case V4L2_CID_AUTOGAIN:
+      name("Gain, Automatic");
       q->type = V4L2_CTRL_TYPE_BOOLEAN;
       q->maximum = 1;
       q->step = 1;
       q->default_value = 1;
       return 0;
     case V4L2_CID_ANALOGUE_GAIN:
+      name("Analogue Gain");
       q->type = V4L2_CTRL_TYPE_INTEGER;
       q->minimum = 100;
       q->maximum = 6400;

@@ -9,6 +9,7 @@
 #include <cstring>
 
 #include "touchshell/core/log.h"
+#include "touchshell/hw/v4l2_enumerate.h"
 
 namespace touchshell::hw {
 namespace {
@@ -35,63 +36,8 @@ int V4l2Camera::call(unsigned long request, void* argument) {
 }
 
 Result<std::vector<OfferedFormat>> V4l2Camera::enumerate() {
-  std::vector<OfferedFormat> offered;
-  for (uint32_t index = 0;; ++index) {
-    v4l2_fmtdesc desc{};
-    desc.index = index;
-    desc.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-    if (call(VIDIOC_ENUM_FMT, &desc) != 0) break;  // EINVAL ends the list
-    OfferedFormat format{desc.pixelformat, {}};
-    for (uint32_t size_index = 0;; ++size_index) {
-      v4l2_frmsizeenum size{};
-      size.index = size_index;
-      size.pixel_format = desc.pixelformat;
-      if (call(VIDIOC_ENUM_FRAMESIZES, &size) != 0) break;
-      std::vector<ImageSize> sizes;
-      if (size.type == V4L2_FRMSIZE_TYPE_DISCRETE) {
-        sizes.push_back({static_cast<int>(size.discrete.width), static_cast<int>(size.discrete.height)});
-      } else {
-        // A stepwise range: only the board's size matters, if the range holds it.
-        const auto& s = size.stepwise;
-        const auto w = static_cast<uint32_t>(options_.size.width), h = static_cast<uint32_t>(options_.size.height);
-        const bool fits = w >= s.min_width && w <= s.max_width && h >= s.min_height && h <= s.max_height &&
-                          (s.step_width == 0 || (w - s.min_width) % s.step_width == 0) &&
-                          (s.step_height == 0 || (h - s.min_height) % s.step_height == 0);
-        if (fits) sizes.push_back(options_.size);
-      }
-      for (const ImageSize& image_size : sizes) {
-        OfferedSize entry{image_size, {}, false};
-        for (uint32_t interval_index = 0;; ++interval_index) {
-          v4l2_frmivalenum interval{};
-          interval.index = interval_index;
-          interval.pixel_format = desc.pixelformat;
-          interval.width = static_cast<uint32_t>(image_size.width);
-          interval.height = static_cast<uint32_t>(image_size.height);
-          if (call(VIDIOC_ENUM_FRAMEINTERVALS, &interval) != 0) break;
-          if (interval.type == V4L2_FRMIVAL_TYPE_DISCRETE) {
-            if (interval.discrete.numerator != 0) {
-              entry.fps.push_back(static_cast<double>(interval.discrete.denominator) / interval.discrete.numerator);
-            }
-          } else {
-            // Continuous or stepwise: the fastest rate is the shortest interval.
-            const auto& s = interval.stepwise;
-            if (s.min.numerator != 0 && s.max.numerator != 0) {
-              entry.fps = {static_cast<double>(s.max.denominator) / s.max.numerator,
-                           static_cast<double>(s.min.denominator) / s.min.numerator};
-              entry.fps_range = true;
-            }
-            break;
-          }
-        }
-        // A driver that lists no intervals streams at whatever rate it has: take it as the board's.
-        if (entry.fps.empty()) entry.fps.push_back(options_.fps);
-        format.sizes.push_back(std::move(entry));
-      }
-      if (size.type != V4L2_FRMSIZE_TYPE_DISCRETE) break;
-    }
-    offered.push_back(std::move(format));
-  }
-  return offered;
+  return enumerate_v4l2_formats([this](unsigned long request, void* argument) { return call(request, argument); }, options_.size,
+                                options_.fps);
 }
 
 Status V4l2Camera::open_device() {
