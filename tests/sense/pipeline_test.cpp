@@ -217,12 +217,13 @@ TEST(SensingPipeline, LearnsTheBackgroundThenPublishesTouchesWithTheirLatency) {
   ASSERT_EQ(results[0].events.size(), 1u) << results[0].fusion.touches.size() << " touches, " << results[0].fusion.rejected.size() << " rejected, after " << after_learning << (results[0].fusion.rejected.empty() ? std::string() : fmt::format(" (confidence {}, peak ratio {}, disparity {})", results[0].fusion.rejected[0].confidence, results[0].fusion.rejected[0].peak_ratio, results[0].fusion.rejected[0].disparity_mm));
   EXPECT_EQ(results[0].events[0].phase, TouchPhase::down);
   EXPECT_EQ(results[2].active.size(), 1u);
-  // From each set's capture to its event, on the pipeline's clock (a set left from the
-  // learning was stamped when pushed: 0 ms).
+  // From each set's capture to its event, on the pipeline's clock (the sets left queued
+  // from the learning were stamped when pushed: 0 ms; they are fewer than the queue's depth).
   const LatencyStats latency = pipeline.latency();
   EXPECT_EQ(latency.samples, after_learning + 3);
-  EXPECT_DOUBLE_EQ(latency.p50_ms, 5.0);
+  EXPECT_DOUBLE_EQ(latency.p99_ms, 5.0);
   EXPECT_DOUBLE_EQ(latency.max_ms, 5.0);
+  EXPECT_DOUBLE_EQ(pipeline.set_spread().max_ms, 0.0);  // every set's frames share a time
   EXPECT_EQ(pipeline.counters().processing_errors, 0u);
 }
 
@@ -267,15 +268,42 @@ TEST(SensingPipeline, ACameraThatStopsDeliveringIsLeftOutAndTheRestStillSense) {
   EXPECT_EQ(pipeline.counters().processing_errors, 0u) << pipeline.last_error();
 }
 
-TEST(SensingPipeline, KeepsOnlyTheNewestFrameOfEachCamera) {
+TEST(SensingPipeline, AFullQueueDropsItsOldestFrames) {
   auto engine = SensingEngine::create(bench().lut, {});
   ASSERT_TRUE(engine);
   SteadyClock clock;
   SensingPipeline pipeline(std::move(*engine), [&] { return clock.now(); });
-  // Not started: nothing takes the frames, so the second and third replace the first.
+  // Not started: nothing takes the frames; a camera's queue holds four.
   const cv::Mat frame(480, 640, CV_8UC1, cv::Scalar(0));
-  for (int k = 0; k < 3; ++k) pipeline.push(0, {frame, clock.now()});
+  for (int k = 0; k < 6; ++k) pipeline.push(0, {frame, clock.now()});
   EXPECT_EQ(pipeline.counters().frames_dropped, 2u);
+}
+
+TEST(SensingPipeline, FramesThatArriveOutOfStepAreSetByTheirCaptureTimes) {
+  LearntPipeline p;
+  ASSERT_NO_FATAL_FAILURE(start_learnt(p));
+  SensingPipeline& pipeline = *p.pipeline;
+  ASSERT_TRUE(wait_until_idle(pipeline));
+  const uint64_t before = pipeline.counters().frame_sets, dropped = pipeline.counters().frames_dropped;
+  ASSERT_TRUE(bench().rig->set_scenario(sim::Scenario{}, 0));
+  const auto frames = frame_set(0, 960);
+  // Camera c captures 1 ms after camera c-1. Camera 3 is slow to deliver: cameras 0-2 have
+  // their next frame in before its first arrives. Taking what arrived last would set
+  // camera 3's frame with the others' next ones (16.7 ms apart); by capture time, the first
+  // set is 3 ms wide and the next frames wait for camera 3's next.
+  p.clock.advance(100 * kFrame);
+  const Nanoseconds t0 = p.clock.now();
+  for (int n = 0; n < 2; ++n) {
+    for (int c = 0; c < 3; ++c) pipeline.push(c, {frames[static_cast<size_t>(c)], t0 + n * kFrame + c * 1'000'000});
+  }
+  pipeline.push(3, {frames[3], t0 + 3'000'000});
+  ASSERT_TRUE(wait_for([&] { return pipeline.counters().frame_sets == before + 1; }));
+  EXPECT_FALSE(pipeline.idle());  // the second frames of cameras 0-2 wait
+  pipeline.push(3, {frames[3], t0 + kFrame + 3'000'000});
+  ASSERT_TRUE(wait_until_idle(pipeline));
+  EXPECT_EQ(pipeline.counters().frame_sets, before + 2);
+  EXPECT_EQ(pipeline.counters().frames_dropped, dropped);
+  EXPECT_NEAR(pipeline.set_spread().max_ms, 3.0, 1e-6);
 }
 
 TEST(SensingPipeline, CaptureThreadsFeedItAndStopCleanly) {

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "touchshell/core/log.h"
+#include "touchshell/sense/frame_pairing.h"
 
 namespace touchshell::sense {
 namespace {
@@ -36,10 +37,10 @@ LatencyStats latency_stats(std::vector<double> latencies_ms) {
   return s;
 }
 
-SensingPipeline::SensingPipeline(SensingEngine engine, Now now)
-    : engine_(std::move(engine)), now_(std::move(now)), slots_(static_cast<size_t>(engine_.camera_count())),
-      last_delivery_(slots_.size(), 0) {
-  learning_frames_.resize(slots_.size());
+SensingPipeline::SensingPipeline(SensingEngine engine, Now now, Nanoseconds pairing_tolerance)
+    : engine_(std::move(engine)), now_(std::move(now)), pairing_tolerance_(pairing_tolerance),
+      queues_(static_cast<size_t>(engine_.camera_count())), last_delivery_(queues_.size(), 0) {
+  learning_frames_.resize(queues_.size());
   learning_ = !engine_.has_background();  // an engine given with a background senses at once
 }
 
@@ -47,8 +48,8 @@ SensingPipeline::~SensingPipeline() { stop(); }
 
 Status SensingPipeline::start(std::vector<Grabber> grabbers) {
   if (fusion_thread_.joinable()) return make_error("sensing: already started");
-  if (!grabbers.empty() && grabbers.size() != slots_.size()) {
-    return make_error(fmt::format("sensing: {} cameras for a lookup table of {}", grabbers.size(), slots_.size()));
+  if (!grabbers.empty() && grabbers.size() != queues_.size()) {
+    return make_error(fmt::format("sensing: {} cameras for a lookup table of {}", grabbers.size(), queues_.size()));
   }
   {
     std::lock_guard lock(mutex_);
@@ -75,13 +76,16 @@ void SensingPipeline::stop() {
 }
 
 void SensingPipeline::push(int camera, TimedFrame frame) {
-  if (camera < 0 || static_cast<size_t>(camera) >= slots_.size()) return;
+  if (camera < 0 || static_cast<size_t>(camera) >= queues_.size()) return;
   {
     std::lock_guard lock(mutex_);
-    auto& slot = slots_[static_cast<size_t>(camera)];
-    if (slot) ++counters_.frames_dropped;  // the fusion thread never took it: stale now
+    auto& queue = queues_[static_cast<size_t>(camera)];
     last_delivery_[static_cast<size_t>(camera)] = frame.timestamp;
-    slot = std::move(frame);
+    queue.push_back(std::move(frame));
+    if (queue.size() > kQueueDepth) {
+      queue.pop_front();  // the fusion thread fell behind, or another camera did: stale now
+      ++counters_.frames_dropped;
+    }
   }
   ready_.notify_one();
 }
@@ -103,9 +107,14 @@ LatencyStats SensingPipeline::latency() const {
   return latency_stats(latencies_ms_);
 }
 
+LatencyStats SensingPipeline::set_spread() const {
+  std::lock_guard lock(mutex_);
+  return latency_stats(spreads_ms_);
+}
+
 bool SensingPipeline::idle() const {
   std::lock_guard lock(mutex_);
-  return !busy_ && std::none_of(slots_.begin(), slots_.end(), [](const auto& s) { return s.has_value(); });
+  return !busy_ && std::all_of(queues_.begin(), queues_.end(), [](const auto& q) { return q.empty(); });
 }
 
 PipelineCounters SensingPipeline::counters() const {
@@ -142,48 +151,65 @@ void SensingPipeline::capture_loop(int camera, Grabber grabber) {
 }
 
 void SensingPipeline::fusion_loop() {
-  std::vector<cv::Mat> images(slots_.size());
+  std::vector<cv::Mat> images(queues_.size());
   for (;;) {
-    Nanoseconds oldest = 0;
+    Nanoseconds oldest = 0, spread = 0;
     bool learn = false;
     std::vector<std::vector<cv::Mat>> to_learn;  // taken out under the lock once there are enough
     uint64_t generation = 0;
     {
       std::unique_lock lock(mutex_);
-      // A frame set is every camera's newest frame. A camera that has delivered nothing for
+      // A frame set needs a frame of every camera. A camera that has delivered nothing for
       // kMissingCameraAfter while another has (unplugged, or stalled) is left out, with an
       // empty image, so that sensing goes on with the rest; the background is learnt from
       // whole sets only.
       for (;;) {
         if (stopping_) return;
-        const bool all = std::all_of(slots_.begin(), slots_.end(), [](const auto& s) { return s.has_value(); });
+        const bool all = std::none_of(queues_.begin(), queues_.end(), [](const auto& q) { return q.empty(); });
         if (all) break;
         // Every camera still missing has been silent that long (measured from its last
         // frame, not from the others', which a running camera keeps renewing).
         bool any = false, silent = true;
         const Nanoseconds now = now_();
-        for (size_t c = 0; c < slots_.size(); ++c) {
-          any = any || slots_[c].has_value();
-          if (!slots_[c] && now - last_delivery_[c] < kMissingCameraAfter) silent = false;
+        for (size_t c = 0; c < queues_.size(); ++c) {
+          any = any || !queues_[c].empty();
+          if (queues_[c].empty() && now - last_delivery_[c] < kMissingCameraAfter) silent = false;
         }
         if (!learning_ && any && silent) break;
         ready_.wait_for(lock, std::chrono::milliseconds(20));
       }
+      // The frames nearest in capture time, among the cameras that have any.
+      std::vector<size_t> present;
+      std::vector<std::vector<Nanoseconds>> waiting;
+      for (size_t c = 0; c < queues_.size(); ++c) {
+        if (queues_[c].empty()) continue;
+        present.push_back(c);
+        waiting.emplace_back();
+        for (const TimedFrame& f : queues_[c]) waiting.back().push_back(f.timestamp);
+      }
+      const FramePairing pairing = *pair_frames(waiting, pairing_tolerance_);
+      std::fill(images.begin(), images.end(), cv::Mat());
       oldest = std::numeric_limits<Nanoseconds>::max();
-      for (size_t c = 0; c < slots_.size(); ++c) {
-        if (!slots_[c]) {
-          images[c] = cv::Mat();
+      bool whole = present.size() == queues_.size();
+      for (size_t k = 0; k < present.size(); ++k) {
+        auto& queue = queues_[present[k]];
+        for (size_t i = 0; i < pairing.stale[k]; ++i) queue.pop_front();
+        counters_.frames_dropped += pairing.stale[k];
+        if (!pairing.chosen[k]) {
+          whole = false;
           continue;
         }
-        images[c] = std::move(slots_[c]->image);
-        oldest = std::min(oldest, slots_[c]->timestamp);
-        slots_[c].reset();
+        images[present[k]] = std::move(queue.front().image);
+        oldest = std::min(oldest, queue.front().timestamp);
+        queue.pop_front();
       }
+      spread = pairing.spread;
       learn = learning_;
       if (learn) {
-        for (size_t c = 0; c < slots_.size(); ++c) learning_frames_[c].push_back(images[c]);
+        if (!whole) continue;
+        for (size_t c = 0; c < queues_.size(); ++c) learning_frames_[c].push_back(images[c]);
         if (learning_frames_.front().size() >= static_cast<size_t>(engine_.options().background_frames)) {
-          to_learn = std::exchange(learning_frames_, std::vector<std::vector<cv::Mat>>(slots_.size()));
+          to_learn = std::exchange(learning_frames_, std::vector<std::vector<cv::Mat>>(queues_.size()));
           generation = learning_generation_;
         }
       }
@@ -215,10 +241,13 @@ void SensingPipeline::fusion_loop() {
     {
       std::lock_guard lock(mutex_);
       const double ms = static_cast<double>(now_() - oldest) * 1e-6;
+      const double spread_ms = static_cast<double>(spread) * 1e-6;
       if (latencies_ms_.size() < kLatencyWindow) {
         latencies_ms_.push_back(ms);
+        spreads_ms_.push_back(spread_ms);
       } else {
         latencies_ms_[latency_next_] = ms;
+        spreads_ms_[latency_next_] = spread_ms;
       }
       latency_next_ = (latency_next_ + 1) % kLatencyWindow;
       ++counters_.frame_sets;

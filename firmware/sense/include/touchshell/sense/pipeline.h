@@ -1,15 +1,18 @@
 #pragma once
 // Sensing at run time: one capture thread per camera, one fusion thread, and the event bus
-// (DESIGN.md §2). Each camera's slot keeps only its newest frame: a frame the fusion thread
-// has not taken when the next arrives is dropped and counted, so sensing never falls
-// behind the cameras. Latency, from a frame set's timestamp to its event, is measured on
-// every frame set and exposed as p50 and p99.
+// (DESIGN.md §2). Each camera's frames wait in a short queue, and a frame set is made of
+// the frames nearest in capture time (frame_pairing.h), not of whatever arrived last: free-
+// running cameras are out of step. A frame older than the set it could have joined, or
+// pushed out of a full queue, is dropped and counted, so sensing never falls behind the
+// cameras. Latency, from a frame set's timestamp to its event, and each set's time spread
+// are measured on every frame set and exposed as p50 and p99.
 //
 // Sensing may not use the devices layer, so a camera comes in as a function that blocks
 // until its next frame; the daemon wraps CameraSource::next_frame in it.
 
 #include <atomic>
 #include <condition_variable>
+#include <deque>
 #include <functional>
 #include <mutex>
 #include <thread>
@@ -31,7 +34,7 @@ struct LatencyStats {
 
 struct PipelineCounters {
   uint64_t frame_sets = 0;       // processed
-  uint64_t frames_dropped = 0;   // replaced in their slot before fusion took them
+  uint64_t frames_dropped = 0;   // never in a set: older than the set they could have joined, or pushed out of a full queue
   uint64_t capture_errors = 0;
   uint64_t processing_errors = 0;
 };
@@ -44,7 +47,10 @@ class SensingPipeline {
   // Unless the engine has a background already, the first background_frames frame sets
   // become the background: no touch may be present then (the appliance shows "hands off"
   // while it learns).
-  SensingPipeline(SensingEngine engine, Now now);
+  // `pairing_tolerance`: how far from a set's time a camera's frame may be and still join it
+  // (half the cameras' frame period).
+  SensingPipeline(SensingEngine engine, Now now, Nanoseconds pairing_tolerance = kDefaultPairingTolerance);
+  static constexpr Nanoseconds kDefaultPairingTolerance = 8'333'333;  // half a frame at 60 fps
   ~SensingPipeline();  // stops
   SensingPipeline(const SensingPipeline&) = delete;
   SensingPipeline& operator=(const SensingPipeline&) = delete;
@@ -55,18 +61,20 @@ class SensingPipeline {
   Status start(std::vector<Grabber> grabbers);
   void stop();  // joins every thread; grabbers must return (a camera stop() makes them)
 
-  // Hands camera `camera`'s frame to its slot. Thread-safe; capture threads call it.
+  // Hands camera `camera`'s frame to its queue. Thread-safe; capture threads call it.
   void push(int camera, TimedFrame frame);
   // The next background_frames frame sets are learnt as the new background.
   void recapture_background();
   bool learning_background() const;
 
-  // Nothing waiting in a slot and no frame set being learnt, sensed or published: every
+  // Nothing waiting in a queue and no frame set being learnt, sensed or published: every
   // frame pushed so far has been used or dropped. A partial set (a camera that stopped) is
   // waiting until the other frames come or the camera is left out. Tests wait on this rather
   // than on a time, which an emulator or a loaded machine stretches.
   bool idle() const;
   LatencyStats latency() const;
+  // The time between the first and the last capture of each recent frame set's frames.
+  LatencyStats set_spread() const;
   PipelineCounters counters() const;
   std::string last_error() const;
 
@@ -80,7 +88,11 @@ class SensingPipeline {
   EventBus<FrameSetResult> bus_;
   mutable std::mutex mutex_;
   std::condition_variable ready_;
-  std::vector<std::optional<TimedFrame>> slots_;
+  Nanoseconds pairing_tolerance_;
+  // Each camera's frames not yet in a set, oldest first; at most kQueueDepth (a camera
+  // further ahead than that of the slowest is running away, and its oldest go).
+  std::vector<std::deque<TimedFrame>> queues_;
+  static constexpr size_t kQueueDepth = 4;
   bool stopping_ = false, learning_ = true;
   bool busy_ = false;  // the fusion thread holds a frame set it has not finished with
   // A camera silent this long while others deliver is left out of the frame set.
@@ -88,7 +100,7 @@ class SensingPipeline {
   std::vector<Nanoseconds> last_delivery_;  // each camera's newest frame's timestamp
   std::vector<std::vector<cv::Mat>> learning_frames_;
   uint64_t learning_generation_ = 0;  // counts re-captures asked for
-  std::vector<double> latencies_ms_;  // a ring
+  std::vector<double> latencies_ms_, spreads_ms_;  // rings, written together
   size_t latency_next_ = 0;
   PipelineCounters counters_;
   std::string last_error_;

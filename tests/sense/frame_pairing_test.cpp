@@ -1,0 +1,52 @@
+// Frame sets by capture time (frame_pairing.h), with constructed timestamps.
+#include "touchshell/sense/frame_pairing.h"
+
+#include <gtest/gtest.h>
+
+namespace touchshell::sense {
+namespace {
+
+constexpr Nanoseconds kMs = 1'000'000;
+constexpr Nanoseconds kFrame = 16'666'667;
+
+TEST(PairFrames, NothingUntilEveryCameraHasAFrame) {
+  EXPECT_FALSE(pair_frames({}, 8 * kMs));
+  EXPECT_FALSE(pair_frames({{0}, {}}, 8 * kMs));
+}
+
+TEST(PairFrames, TheSetsTimeIsTheLaggardsNewestAndEachCameraGivesItsNearest) {
+  // Camera 1 is a frame behind in delivery; camera 2 captures 3 ms after camera 0.
+  const std::vector<std::vector<Nanoseconds>> waiting = {{0, kFrame}, {1 * kMs}, {3 * kMs, kFrame + 3 * kMs}};
+  const auto p = pair_frames(waiting, 8 * kMs);
+  ASSERT_TRUE(p);
+  EXPECT_EQ(p->set_time, 1 * kMs);
+  EXPECT_EQ(p->chosen, (std::vector<std::optional<size_t>>{0, 0, 0}));
+  EXPECT_EQ(p->stale, (std::vector<size_t>{0, 0, 0}));
+  EXPECT_EQ(p->spread, 3 * kMs);
+  // What the newest frames would have made.
+  EXPECT_EQ(newest_frames_spread(waiting), kFrame + 3 * kMs - 1 * kMs);
+}
+
+TEST(PairFrames, FramesOlderThanTheChosenOneAreStale) {
+  const auto p = pair_frames({{0, kFrame, 2 * kFrame}, {2 * kFrame + kMs}}, 8 * kMs);
+  ASSERT_TRUE(p);
+  EXPECT_EQ(p->set_time, 2 * kFrame);
+  EXPECT_EQ(p->chosen[0], 2u);
+  EXPECT_EQ(p->stale[0], 2u);
+  EXPECT_EQ(p->chosen[1], 0u);
+  EXPECT_EQ(p->spread, kMs);
+}
+
+TEST(PairFrames, ACameraWithNoFrameNearEnoughSitsTheSetOutAndKeepsItsLaterFrames) {
+  // Camera 1 dropped the frame near 0: its frames are a frame early and a frame late.
+  const auto p = pair_frames({{0}, {-kFrame, kFrame}}, 8 * kMs);
+  ASSERT_TRUE(p);
+  EXPECT_EQ(p->set_time, 0);
+  EXPECT_EQ(p->chosen[0], 0u);
+  EXPECT_FALSE(p->chosen[1]);
+  EXPECT_EQ(p->stale[1], 1u);  // the early one goes, the late one waits
+  EXPECT_EQ(p->spread, 0);
+}
+
+}  // namespace
+}  // namespace touchshell::sense
