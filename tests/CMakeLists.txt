@@ -38,7 +38,7 @@ touchshell_test(core_tests
   LIBS touchshell_core ${OpenCV_LIBS})
 
 touchshell_test(sim_tests
-  SOURCES sim/jig_script_test.cpp sim/rig_test.cpp sim/scenario_test.cpp sim/shells_test.cpp
+  SOURCES sim/jig_script_test.cpp sim/rig_test.cpp sim/scenario_test.cpp sim/shells_test.cpp sim/camera_clock_test.cpp
   LIBS touchshell_sim touchshell_core opencv_calib3d opencv_imgproc)
 
 # OpenCV's structured_light (contrib): only as the comparison for the import of its captures.
@@ -49,6 +49,7 @@ touchshell_test(calib_tests
 
 touchshell_test(sense_tests
   SOURCES sense/segmentation_test.cpp sense/fusion_test.cpp sense/tracking_test.cpp sense/pipeline_test.cpp sense/frame_pairing_test.cpp
+          eval/frame_set_timing_test.cpp
   LIBS touchshell_sense touchshell_eval opencv_imgproc)
 
 touchshell_test(app_tests

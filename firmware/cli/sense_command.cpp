@@ -21,6 +21,7 @@
 #include "touchshell/core/board.h"
 #include "touchshell/devices/ir_mode.h"
 #include "touchshell/eval/calibration_eval.h"
+#include "touchshell/eval/frame_set_timing.h"
 #include "touchshell/eval/touch_eval.h"
 #include "touchshell/sense/pipeline.h"
 #include "touchshell/sense/tuio.h"
@@ -253,6 +254,38 @@ int bench_sense(const BenchSenseOptions& o) {
     baseline.push_back(std::chrono::duration<double, std::milli>(t3 - t2).count());
   }
   const double speedup = median_of(baseline) / median_of(ours);
+  // Frame sets of four cameras at 60 fps, 3 ms apart in delivery (a CSI camera and USB ones
+  // take different times to hand over a frame) and each frame up to 1 ms later again, read
+  // by a reader busy for this run's sensing time per set.
+  const auto processing = static_cast<Nanoseconds>(median_of(ours) * 1e6);
+  nlohmann::json frame_sets = nlohmann::json::array();
+  for (const auto& [name, sync, phase_ms, drift_ppm, jitter_us] :
+       {std::tuple{"free running, started together", CameraSync::free_running, 0.5, 20.0, 0.0},
+        std::tuple{"free running, phases 0-12 ms apart", CameraSync::free_running, 12.0, 20.0, 0.0},
+        std::tuple{"triggered", CameraSync::triggered, 0.0, 0.0, 20.0}}) {
+    SimCameraTiming t;
+    t.sync = sync;
+    t.phase_spread_ms = phase_ms;
+    t.drift_ppm = drift_ppm;
+    t.trigger_jitter_us = jitter_us;
+    t.delivery_skew_ms = 3;
+    t.delivery_jitter_ms = 1;
+    eval::FrameSetTimingOptions fo;
+    fo.processing = processing;
+    const eval::FrameSetTiming r = eval::measure_frame_set_timing(t, fo);
+    const auto stats = [](const sense::LatencyStats& l) {
+      return nlohmann::json{{"median", l.p50_ms}, {"p99", l.p99_ms}, {"max", l.max_ms}, {"sets", l.samples}};
+    };
+    frame_sets.push_back({{"cameras", name},
+                          {"phase_spread_ms", phase_ms},
+                          {"drift_ppm", drift_ppm},
+                          {"trigger_jitter_us", jitter_us},
+                          {"delivery_skew_ms", t.delivery_skew_ms},
+                          {"delivery_jitter_ms", t.delivery_jitter_ms},
+                          {"spread_by_capture_time_ms", stats(r.by_capture_time)},
+                          {"sets_missing_a_camera_by_capture_time", r.sets_missing_a_camera},
+                          {"spread_by_arrival_ms", stats(r.by_arrival)}});
+  }
   const ImageSize size = board->cameras.front().resolution;
   nlohmann::json out = {
       {"board", board->name},
@@ -266,6 +299,9 @@ int bench_sense(const BenchSenseOptions& o) {
       {"baseline_opencv_ms", timing(baseline)},
       {"baseline_measures", "absdiff, threshold and connectedComponentsWithStats of every camera, one thread"},
       {"speedup", speedup},
+      {"frame_sets", frame_sets},
+      {"frame_sets_measure", "time between the first and last capture of a set's frames, 600 sets (10 s), the sim cameras' clocks "
+                             "replayed in arrival order; by capture time is what sensing does"},
   };
   fmt::print("{}\n", out.dump(2));
   if (touches != 3 || rejected_hovers < 1) {
@@ -377,7 +413,9 @@ int sense_live(const SenseOptions& o) {
   std::ostream& events = o.events.empty() ? std::cout : events_file;
   std::mutex out_mutex;
   std::string tuio_error;
-  sense::SensingPipeline pipeline(std::move(*engine), [&] { return clock.now(); });
+  double slowest_fps = 1e9;
+  for (const auto& c : board->cameras) slowest_fps = std::min(slowest_fps, c.fps);
+  sense::SensingPipeline pipeline(std::move(*engine), [&] { return clock.now(); }, period_of(slowest_fps) / 2);
   pipeline.bus().subscribe([&](const sense::FrameSetResult& r) {
     std::lock_guard lock(out_mutex);
     for (const auto& e : r.events) {
@@ -428,8 +466,9 @@ int sense_live(const SenseOptions& o) {
   if (auto s = set_ir_mode(devices->gpio_lines(), false); !s) fmt::print(stderr, "{}\n", s.error().message);  // safe levels
   const auto latency = pipeline.latency();
   const auto counters = pipeline.counters();
-  fmt::print(stderr, "{} frame sets, {} frames dropped, latency p50 {:.2f} ms, p99 {:.2f} ms{}\n", counters.frame_sets,
-             counters.frames_dropped, latency.p50_ms, latency.p99_ms,
+  const auto spread = pipeline.set_spread();
+  fmt::print(stderr, "{} frame sets, {} frames dropped, latency p50 {:.2f} ms, p99 {:.2f} ms, set spread p50 {:.2f} ms, p99 {:.2f} ms{}\n",
+             counters.frame_sets, counters.frames_dropped, latency.p50_ms, latency.p99_ms, spread.p50_ms, spread.p99_ms,
              pipeline.last_error().empty() ? std::string() : "; last error: " + pipeline.last_error());
   return counters.processing_errors == 0 && tuio_error.empty() ? kExitOk : kExitFailure;
 }

@@ -385,5 +385,32 @@ TEST(LoadBoard, BadCalibrationTargetsAreNamed) {
   expect_problem(load_copy(dir, doc), "calibration_target.squares: missing");
 }
 
+TEST(LoadBoard, SimCameraTimingSaysWhenTheCamerasCaptureAndDeliver) {
+  TempDir dir;
+  json doc = sim_board_json();
+  auto in_step = load_copy(dir, doc);
+  ASSERT_TRUE(in_step) << in_step.error().message;
+  EXPECT_EQ(in_step->sim->camera_timing.sync, CameraSync::free_running);
+  EXPECT_EQ(in_step->sim->camera_timing.phase_spread_ms, 0);
+  doc["sim"]["camera_timing"] = {{"phase_spread_ms", 3}, {"drift_ppm", 50}, {"delivery_skew_ms", 3}, {"delivery_jitter_ms", 1}};
+  auto free = load_copy(dir, doc);
+  ASSERT_TRUE(free) << free.error().message;
+  EXPECT_EQ(free->sim->camera_timing.phase_spread_ms, 3);
+  EXPECT_EQ(free->sim->camera_timing.drift_ppm, 50);
+  EXPECT_EQ(free->sim->camera_timing.delivery_jitter_ms, 1);
+  doc["sim"]["camera_timing"] = {{"sync", "triggered"}, {"trigger_jitter_us", 20}};
+  auto triggered = load_copy(dir, doc);
+  ASSERT_TRUE(triggered) << triggered.error().message;
+  EXPECT_EQ(triggered->sim->camera_timing.sync, CameraSync::triggered);
+  EXPECT_EQ(triggered->sim->camera_timing.trigger_jitter_us, 20);
+
+  doc["sim"]["camera_timing"] = {{"sync", "genlock"}};
+  expect_problem(load_copy(dir, doc), "sim.camera_timing.sync: unknown camera sync \"genlock\" (use free_running or triggered)");
+  doc["sim"]["camera_timing"] = {{"sync", "triggered"}, {"phase_spread_ms", 2}};
+  expect_problem(load_copy(dir, doc), "sim.camera_timing: triggered cameras expose at the pulse: phase_spread_ms and drift_ppm are for free-running ones");
+  doc["sim"]["camera_timing"] = {{"delivery_skew_ms", -1}};
+  expect_problem(load_copy(dir, doc), "sim.camera_timing.delivery_skew_ms: -1 is out of range");
+}
+
 }  // namespace
 }  // namespace touchshell

@@ -16,6 +16,7 @@
 
 #include "touchshell/core/log.h"
 #include "touchshell/core/ray_caster.h"
+#include "touchshell/sim/camera_clock.h"
 #include "touchshell/sim/shells.h"
 #include "printed_board.h"
 
@@ -115,8 +116,8 @@ class SimJig final : public CheckerboardJig {
 
 class SimCamera final : public CameraSource {
  public:
-  SimCamera(RigImpl& rig, size_t index, std::string name, ImageSize size, double fps)
-      : rig_(rig), index_(index), name_(std::move(name)), size_(size), fps_(fps) {}
+  SimCamera(RigImpl& rig, size_t index, std::string name, ImageSize size, double fps, SimCameraClock timing)
+      : rig_(rig), index_(index), name_(std::move(name)), size_(size), fps_(fps), timing_(timing) {}
   const std::string& name() const override { return name_; }
   ImageSize size() const override { return size_; }
   double fps() const override { return fps_; }
@@ -131,6 +132,7 @@ class SimCamera final : public CameraSource {
   std::string name_;
   ImageSize size_;
   double fps_;
+  SimCameraClock timing_;
   bool started_ = false;
   Nanoseconds t0_ = 0;
   uint64_t sequence_ = 0;
@@ -310,15 +312,12 @@ Status SimCamera::start() {
 
 Result<Frame> SimCamera::next_frame() {
   if (!started_) return make_error(fmt::format("camera {}: next_frame() before start()", name_));
-  const Nanoseconds period = period_of(fps_);
-  Nanoseconds t = t0_ + static_cast<Nanoseconds>(sequence_) * period;
-  rig_.clock().sleep_until(t);
-  // A real camera keeps its own pace: frames the reader was too slow for are lost.
+  rig_.clock().sleep_until(timing_.arrival(sequence_, t0_));
+  // A real camera keeps its own pace: frames the reader was too slow for are lost (a frame
+  // whose successor has arrived too is gone from a driver's queue).
   const Nanoseconds now = rig_.clock().now();
-  if (now >= t + period) {
-    sequence_ = static_cast<uint64_t>((now - t0_) / period);
-    t = t0_ + static_cast<Nanoseconds>(sequence_) * period;
-  }
+  while (timing_.arrival(sequence_ + 1, t0_) <= now) ++sequence_;
+  const Nanoseconds t = timing_.capture(sequence_, t0_);
   Frame frame;
   frame.sequence = sequence_++;
   frame.timestamp = t;
@@ -662,8 +661,9 @@ Status RigImpl::build() {
     controls_.back().exposure_ms = sim_.cameras[i].exposure_ms;
     controls_.back().gain = sim_.cameras[i].gain;
     build_camera_view(views_[i]);
-    cameras_.push_back(std::make_unique<SimCamera>(*this, i, board_.cameras[i].name,
-                                                   board_.cameras[i].resolution, board_.cameras[i].fps));
+    cameras_.push_back(std::make_unique<SimCamera>(
+        *this, i, board_.cameras[i].name, board_.cameras[i].resolution, board_.cameras[i].fps,
+        SimCameraClock(sim_.camera_timing, i, board_.cameras.size(), board_.cameras[i].fps, sim_.seed)));
   }
   projector_ = std::make_unique<SimProjector>(*this, board_.projectors[0].name,
                                               board_.projectors[0].resolution, board_.projectors[0].refresh_hz);

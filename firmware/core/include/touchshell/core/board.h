@@ -158,6 +158,20 @@ struct SimNoiseConfig {
   double shot_noise = 0.04;    // sigma of shot noise at full scale, relative (sqrt law)
 };
 
+// When the sim cameras capture and deliver their frames. Real cameras are not in step:
+// free-running ones start at their own phase and their clocks drift apart, and each
+// delivers after its own latency (USB transfer, an ISP). Triggered ones expose at a shared
+// pulse, within the sensor's trigger jitter. The defaults are cameras exactly in step.
+enum class CameraSync { free_running, triggered };
+struct SimCameraTiming {
+  CameraSync sync = CameraSync::free_running;
+  double phase_spread_ms = 0;     // free running: camera k of n exposes k/(n-1) of this after camera 0
+  double drift_ppm = 0;           // free running: the cameras' rates run from -this to +this off the board's
+  double trigger_jitter_us = 0;   // triggered: each exposure starts within +-this of the pulse
+  double delivery_skew_ms = 0;    // camera k of n delivers k/(n-1) of this later than camera 0
+  double delivery_jitter_ms = 0;  // and each frame up to this later again (uniform)
+};
+
 struct SimConfig {
   uint64_t seed = 1;
   SimShellConfig shell;
@@ -166,6 +180,7 @@ struct SimConfig {
   std::vector<SimIlluminatorConfig> ir_illuminators;
   SimMaterialConfig material;
   SimNoiseConfig noise;
+  SimCameraTiming camera_timing;
   SimJigConfig jig;
   // The sim cameras reached through the real V4L2 backend (firmware/hw's V4l2Camera) over
   // user-space V4L2 devices: a board that takes the hardware's capture path in tests
