@@ -624,7 +624,8 @@ class Daemon final : public web::Appliance {
       const TrainingStats t = training_->stats();
       s["training"] = {{"frame_sets", t.frame_sets}, {"touches", t.touches}, {"answers", t.answers}, {"frames_drawn", t.rendered},
                        {"late_frames", t.late_frames}, {"sensing_fps", t.recent_fps}, {"latency_p50_ms", t.recent_p50_ms},
-                       {"latency_p99_ms", t.recent_p99_ms}};
+                       {"latency_p99_ms", t.recent_p99_ms}, {"set_spread_p50_ms", t.set_spread_p50_ms},
+                       {"set_spread_p99_ms", t.set_spread_p99_ms}};
       s["speaking"] = training_->speaking();
     } else {
       s["training"] = nullptr;

@@ -171,7 +171,11 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, De
   if (!engine) return engine.error();
   if (auto s = set_ir_mode(devices.gpio_lines(), true); !s) return s.error();
   impl->ir_on = true;
-  impl->pipeline = std::make_unique<sense::SensingPipeline>(std::move(*engine), [self] { return self->clock.now(); });
+  // A frame joins a set within half the slowest camera's frame of the set's time.
+  double slowest_fps = 1e9;
+  for (const CameraSource* c : devices.camera_sources()) slowest_fps = std::min(slowest_fps, c->fps());
+  impl->pipeline = std::make_unique<sense::SensingPipeline>(std::move(*engine), [self] { return self->clock.now(); },
+                                                           period_of(slowest_fps) / 2);
   impl->pipeline->bus().subscribe([self](const sense::FrameSetResult& r) {
     std::lock_guard lock(self->mutex);
     for (const auto& e : r.events) self->touches.push_back(e);
@@ -465,6 +469,11 @@ TrainingStats TrainingMode::stats() const {
   const sense::LatencyStats recent = sense::latency_stats(std::move(latencies));
   stats.recent_p50_ms = recent.p50_ms;
   stats.recent_p99_ms = recent.p99_ms;
+  if (impl_->pipeline) {
+    const sense::LatencyStats spread = impl_->pipeline->set_spread();
+    stats.set_spread_p50_ms = spread.p50_ms;
+    stats.set_spread_p99_ms = spread.p99_ms;
+  }
   return stats;
 }
 

@@ -298,6 +298,37 @@ TEST(BenchSense, PrintsTheFrameSetTimeTheBaselineAndTheirRatio) {
               out.at("baseline_opencv_ms").at("median").get<double>() / out.at("frame_set_ms").at("median").get<double>(), 1e-9);
   EXPECT_EQ(out.at("touches").get<int>(), 3);
   EXPECT_GE(out.at("hovers_rejected").get<int>(), 1);  // the hover, as one candidate or more
+  // The frame sets of cameras out of step: by capture time within a millisecond when they
+  // started together, a tenth of one when triggered (FrameSetTiming.* holds the figures).
+  const json& sets = out.at("frame_sets");
+  ASSERT_EQ(sets.size(), 3u) << sets.dump();
+  EXPECT_EQ(sets[0].at("cameras"), "free running, started together");
+  EXPECT_LE(sets[0].at("spread_by_capture_time_ms").at("median").get<double>(), 1.0);
+  EXPECT_EQ(sets[2].at("cameras"), "triggered");
+  EXPECT_LE(sets[2].at("spread_by_capture_time_ms").at("median").get<double>(), 0.1);
+  EXPECT_EQ(sets[2].at("spread_by_capture_time_ms").at("sets").get<int>(), 600);
+}
+
+// The live pipeline on sim cameras that deliver 3 ms apart and up to 1 ms later again, free
+// running from nearly the same phase: its frame sets, made by capture time, stay within the
+// cameras' phases, whatever order the frames arrive in.
+TEST(SenseCommand, CamerasOutOfStepAreSetByCaptureTime) {
+  testing::TempDir dir;
+  auto doc = json::parse(testing::read_file(testing::source_dir() / "board/sim/board.json"));
+  doc["sim"]["camera_timing"] = {{"phase_spread_ms", 0.5}, {"drift_ppm", 20}, {"delivery_skew_ms", 3}, {"delivery_jitter_ms", 1}};
+  doc["storage"]["directory"] = (dir / "state").string();
+  doc["audio"] = {{"backend", "none"}};
+  testing::write_file(dir / "board.json", doc.dump());
+  auto run = run_program({TOUCHSHELL_TOOL_PATH, "sense", "--board", (dir / "board.json").string(), "--calibration",
+                          true_calibration().string(), "--seconds", "3", "--events", (dir / "events.jsonl").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(run.err, m, std::regex(R"((\d+) frame sets, .* set spread p50 ([0-9.]+) ms, p99 ([0-9.]+) ms)"))) << run.err;
+  EXPECT_GE(std::stoi(m[1]), 20) << run.err;  // slow as the simulator renders here, but many
+  // The phases: 0.5 ms, drifting 40 ppm apart (0.12 ms in 3 s). Measured: p50 0.58 ms, p99
+  // 0.64 ms; by arrival, the sets would be as wide as the delivery skew lets them.
+  EXPECT_LE(std::stod(m[2]), 0.8) << run.err;
+  EXPECT_LE(std::stod(m[3]), 0.9) << run.err;
 }
 
 TEST(EvalTouch, NeedsASimBoardAndALookupTable) {

@@ -46,7 +46,7 @@ TEST(ReplayCamera, PlaysARecordingAtItsPaceWithItsGapsAndLoopsWithTimeGoingOn) {
   }
   EXPECT_FALSE(FrameRecorder::create(folder)) << "never into a folder that has a recording";
   SteppedClock clock(100);
-  ReplayCamera camera({"cam0", folder, {6, 4}, 100, true}, clock);
+  ReplayCamera camera({"cam0", folder, {6, 4}, 100, true, nullptr}, clock);
   ASSERT_TRUE(camera.start());
   const uint64_t expected_sequence[] = {0, 1, 3, 4, 5, 7};
   const Nanoseconds expected_time[] = {100, 10'000'100, 30'000'100, 40'000'100, 50'000'100, 70'000'100};
@@ -61,6 +61,38 @@ TEST(ReplayCamera, PlaysARecordingAtItsPaceWithItsGapsAndLoopsWithTimeGoingOn) {
   }
 }
 
+TEST(ReplayCamera, TheCamerasOfARecordingKeepTheTimesBetweenThemHoweverLateEachStarts) {
+  const testing::TempDir dir;
+  // Camera 1 captured 3 ms after camera 0, as free-running cameras do.
+  for (const auto& [name, first] : {std::pair{"cam0", Nanoseconds{7'000'000'000}}, {"cam1", Nanoseconds{7'003'000'000}}}) {
+    auto recorder = FrameRecorder::create(dir / name);
+    ASSERT_TRUE(recorder) << recorder.error().message;
+    for (uint64_t k = 0; k < 3; ++k) {
+      ASSERT_TRUE(recorder->write({k, first + static_cast<Nanoseconds>(k) * 16'666'667, cv::Mat(4, 6, CV_8UC1, cv::Scalar(1))}));
+    }
+  }
+  SteppedClock clock(1'000);
+  auto timeline = std::make_shared<ReplayTimeline>();
+  ReplayCamera first({"cam0", dir / "cam0", {6, 4}, 60, true, timeline}, clock);
+  ReplayCamera second({"cam1", dir / "cam1", {6, 4}, 60, true, timeline}, clock);
+  ASSERT_TRUE(first.start());
+  clock.advance(40'000'000);  // the second starts 40 ms later (reading its recording, say)
+  ASSERT_TRUE(second.start());
+  auto a = first.next_frame();
+  auto b = second.next_frame();
+  ASSERT_TRUE(a && b);
+  EXPECT_EQ(a->timestamp, 1'000);
+  EXPECT_EQ(b->timestamp - a->timestamp, 3'000'000);  // as recorded, not 40 ms
+  // With all of them stopped, the next start fixes the timeline anew.
+  first.stop();
+  second.stop();
+  clock.advance(1'000'000'000);
+  ASSERT_TRUE(second.start());
+  auto again = second.next_frame();
+  ASSERT_TRUE(again);
+  EXPECT_EQ(again->timestamp, clock.now());
+}
+
 TEST(ReplayCamera, ARecordingOfAnotherSizeOrAMissingOneFailsAtStart) {
   const testing::TempDir dir;
   const auto folder = dir / "cam0";
@@ -68,11 +100,11 @@ TEST(ReplayCamera, ARecordingOfAnotherSizeOrAMissingOneFailsAtStart) {
   ASSERT_TRUE(recorder);
   ASSERT_TRUE(recorder->write({0, 1, cv::Mat(4, 6, CV_8UC1, cv::Scalar(9))}));
   SteppedClock clock;
-  ReplayCamera wrong({"cam0", folder, {640, 480}, 60, true}, clock);
+  ReplayCamera wrong({"cam0", folder, {640, 480}, 60, true, nullptr}, clock);
   const Status s = wrong.start();
   ASSERT_FALSE(s);
   EXPECT_NE(s.error().message.find("the recording is 6x4, the board says 640x480"), std::string::npos) << s.error().message;
-  ReplayCamera missing({"cam3", folder / "nothing", {6, 4}, 60, true}, clock);
+  ReplayCamera missing({"cam3", folder / "nothing", {6, 4}, 60, true, nullptr}, clock);
   const Status m = missing.start();
   ASSERT_FALSE(m);
   EXPECT_NE(m.error().message.find("cam3"), std::string::npos);

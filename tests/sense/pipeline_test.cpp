@@ -291,8 +291,9 @@ TEST(SensingPipeline, FramesThatArriveOutOfStepAreSetByTheirCaptureTimes) {
   // their next frame in before its first arrives. Taking what arrived last would set
   // camera 3's frame with the others' next ones (16.7 ms apart); by capture time, the first
   // set is 3 ms wide and the next frames wait for camera 3's next.
-  p.clock.advance(100 * kFrame);
-  const Nanoseconds t0 = p.clock.now();
+  // The pipeline's clock stays where the learning left it, so that no camera seems silent
+  // (that would leave it out of the set on purpose).
+  const Nanoseconds t0 = p.clock.now() + kFrame;
   for (int n = 0; n < 2; ++n) {
     for (int c = 0; c < 3; ++c) pipeline.push(c, {frames[static_cast<size_t>(c)], t0 + n * kFrame + c * 1'000'000});
   }

@@ -54,6 +54,7 @@ Result<std::unique_ptr<ProjectorOutput>> offscreen_in_place_of_kms(const Project
 
 Result<std::unique_ptr<DeviceSet>> open_hardware_devices(const Board& board, const KmsProjectorFactory& kms) {
   auto devices = std::make_unique<HardwareDevices>();
+  std::shared_ptr<ReplayTimeline> replay_timeline;
   for (const auto& c : board.cameras) {
     switch (c.backend) {
       case CameraBackend::v4l2: {
@@ -70,7 +71,10 @@ Result<std::unique_ptr<DeviceSet>> open_hardware_devices(const Board& board, con
         break;
       }
       case CameraBackend::replay:
-        devices->cameras.push_back(std::make_unique<ReplayCamera>(ReplayCameraOptions{c.name, c.device, c.resolution, c.fps, true}, devices->steady));
+        // The cameras of one recording keep the times between them.
+        if (!replay_timeline) replay_timeline = std::make_shared<ReplayTimeline>();
+        devices->cameras.push_back(
+            std::make_unique<ReplayCamera>(ReplayCameraOptions{c.name, c.device, c.resolution, c.fps, true, replay_timeline}, devices->steady));
         break;
       case CameraBackend::libcamera: {
         auto system = system_libcamera();

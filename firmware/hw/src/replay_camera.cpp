@@ -88,7 +88,19 @@ Status FrameRecorder::write(const Frame& frame) {
   return {};
 }
 
+Nanoseconds ReplayTimeline::join(Nanoseconds now, Nanoseconds recorded_first) {
+  std::lock_guard lock(mutex_);
+  if (playing_++ == 0) offset_ = now - recorded_first;
+  return offset_;
+}
+
+void ReplayTimeline::leave() {
+  std::lock_guard lock(mutex_);
+  if (playing_ > 0) --playing_;
+}
+
 Status ReplayCamera::start() {
+  if (started_) return {};
   const auto index = options_.folder / "frames.csv";
   std::ifstream in(index);
   if (!in) return make_error(fmt::format("camera {}: {}: cannot read (is it a recording made by `touchshell record`?)", options_.name, index.string()));
@@ -107,9 +119,15 @@ Status ReplayCamera::start() {
   next_ = 0;
   loop_offset_ = 0;
   sequence_offset_ = 0;
-  start_ = clock_.now();
+  const Nanoseconds now = clock_.now();
+  offset_ = options_.timeline ? options_.timeline->join(now, frames_.front().timestamp) : now - frames_.front().timestamp;
   started_ = true;
   return {};
+}
+
+void ReplayCamera::stop() {
+  if (started_ && options_.timeline) options_.timeline->leave();
+  started_ = false;
 }
 
 Result<Frame> ReplayCamera::next_frame() {
@@ -124,7 +142,7 @@ Result<Frame> ReplayCamera::next_frame() {
   }
   const RecordedFrame& recorded = frames_[next_++];
   Frame frame;
-  frame.timestamp = start_ + loop_offset_ + (recorded.timestamp - frames_.front().timestamp);
+  frame.timestamp = offset_ + loop_offset_ + recorded.timestamp;
   frame.sequence = sequence_offset_ + (recorded.sequence - frames_.front().sequence);
   clock_.sleep_until(frame.timestamp);
   frame.image = cv::imread(recorded.file.string(), cv::IMREAD_GRAYSCALE);

@@ -39,7 +39,8 @@ LatencyStats latency_stats(std::vector<double> latencies_ms) {
 
 SensingPipeline::SensingPipeline(SensingEngine engine, Now now, Nanoseconds pairing_tolerance)
     : engine_(std::move(engine)), now_(std::move(now)), pairing_tolerance_(pairing_tolerance),
-      queues_(static_cast<size_t>(engine_.camera_count())), last_delivery_(queues_.size(), 0) {
+      queues_(static_cast<size_t>(engine_.camera_count())), late_until_(queues_.size(), std::numeric_limits<Nanoseconds>::min()),
+      last_delivery_(queues_.size(), 0) {
   learning_frames_.resize(queues_.size());
   learning_ = !engine_.has_background();  // an engine given with a background senses at once
 }
@@ -165,6 +166,14 @@ void SensingPipeline::fusion_loop() {
       // whole sets only.
       for (;;) {
         if (stopping_) return;
+        // A frame of a camera that sat the last set out, captured for that set's time, came
+        // too late for it: it would hold every later set back by a frame.
+        for (size_t c = 0; c < queues_.size(); ++c) {
+          while (!queues_[c].empty() && queues_[c].front().timestamp <= late_until_[c]) {
+            queues_[c].pop_front();
+            ++counters_.frames_dropped;
+          }
+        }
         const bool all = std::none_of(queues_.begin(), queues_.end(), [](const auto& q) { return q.empty(); });
         if (all) break;
         // Every camera still missing has been silent that long (measured from its last
@@ -191,6 +200,8 @@ void SensingPipeline::fusion_loop() {
       std::fill(images.begin(), images.end(), cv::Mat());
       oldest = std::numeric_limits<Nanoseconds>::max();
       bool whole = present.size() == queues_.size();
+      // Until a camera joins a set again, its frames up to this set's time are late.
+      for (auto& late : late_until_) late = std::max(late, pairing.set_time + pairing_tolerance_);
       for (size_t k = 0; k < present.size(); ++k) {
         auto& queue = queues_[present[k]];
         for (size_t i = 0; i < pairing.stale[k]; ++i) queue.pop_front();
@@ -199,6 +210,7 @@ void SensingPipeline::fusion_loop() {
           whole = false;
           continue;
         }
+        late_until_[present[k]] = std::numeric_limits<Nanoseconds>::min();
         images[present[k]] = std::move(queue.front().image);
         oldest = std::min(oldest, queue.front().timestamp);
         queue.pop_front();

@@ -80,6 +80,9 @@ struct TrainingStats {
   // Over the last 10 s: frame sets a second, and the latency from a frame set's capture to
   // its touches (the web's status, the load benchmark).
   double recent_fps = 0, recent_p50_ms = 0, recent_p99_ms = 0;
+  // Over the pipeline's last 2,048 frame sets: the time between the first and the last
+  // capture of a set's frames (frame_pairing.h).
+  double set_spread_p50_ms = 0, set_spread_p99_ms = 0;
 };
 
 class TrainingMode {

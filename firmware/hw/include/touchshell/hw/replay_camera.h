@@ -8,6 +8,7 @@
 // frame, in order) and the frames it names as 8-bit grey PNG files beside it.
 
 #include <filesystem>
+#include <mutex>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -41,12 +42,30 @@ class FrameRecorder {
   size_t frames_ = 0;
 };
 
+// Where a recording's time lies on the clock, shared by the cameras of one recording: their
+// frames then keep the times between them they were recorded with (sensing makes frame sets
+// by capture time; cameras each starting their own time would be a start's length apart).
+// The first camera to start while none plays fixes it; it is let go when the last stops.
+class ReplayTimeline {
+ public:
+  // The clock time minus the recorded time, for a camera starting now whose recording starts
+  // at `recorded_first`.
+  Nanoseconds join(Nanoseconds now, Nanoseconds recorded_first);
+  void leave();
+
+ private:
+  std::mutex mutex_;
+  int playing_ = 0;
+  Nanoseconds offset_ = 0;
+};
+
 struct ReplayCameraOptions {
   std::string name;
   std::filesystem::path folder;
   ImageSize size;  // the board's: a recording at another size is an error
   double fps = 60;
   bool loop = true;  // start again at the end (sensing relearns nothing: the times go on)
+  std::shared_ptr<ReplayTimeline> timeline;  // shared by a recording's cameras; null: a time of its own
 };
 
 // Plays a recording at the pace it was recorded, with times on `clock` from start() on. A
@@ -58,7 +77,7 @@ class ReplayCamera final : public CameraSource {
   ImageSize size() const override { return options_.size; }
   double fps() const override { return options_.fps; }
   Status start() override;
-  void stop() override { started_ = false; }
+  void stop() override;
   Result<Frame> next_frame() override;
 
  private:
@@ -67,7 +86,7 @@ class ReplayCamera final : public CameraSource {
   std::vector<RecordedFrame> frames_;
   bool started_ = false;
   size_t next_ = 0;
-  Nanoseconds start_ = 0, loop_offset_ = 0;
+  Nanoseconds offset_ = 0, loop_offset_ = 0;  // a frame's time: its recorded time plus both
   uint64_t sequence_offset_ = 0;
 };
 

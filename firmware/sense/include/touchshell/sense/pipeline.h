@@ -93,6 +93,9 @@ class SensingPipeline {
   // further ahead than that of the slowest is running away, and its oldest go).
   std::vector<std::deque<TimedFrame>> queues_;
   static constexpr size_t kQueueDepth = 4;
+  // Per camera: the latest capture time of a set it sat out (plus the tolerance); a frame of
+  // it captured by then arrives after its set was made, and is dropped.
+  std::vector<Nanoseconds> late_until_;
   bool stopping_ = false, learning_ = true;
   bool busy_ = false;  // the fusion thread holds a frame set it has not finished with
   // A camera silent this long while others deliver is left out of the frame set.
