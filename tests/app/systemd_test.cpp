@@ -177,7 +177,10 @@ TEST(Systemd, TheUnitPassesSystemdAnalyzeVerify) {
   std::string unit = testing::read_file(testing::source_dir() / "systemd/touchshelld.service");
   unit = std::regex_replace(unit, std::regex("/usr/bin/touchshelld"), TOUCHSHELLD_PATH);
   testing::write_file(dir / "touchshelld.service", unit);
-  for (const char* needed : {"Type=notify", "WatchdogSec=", "Restart=on-failure", "ProtectSystem=strict", "StateDirectory=", "DeviceAllow=",
+  // The devices each camera backend opens: V4L2's nodes, and libcamera's media controllers,
+  // DMA heap and udev events.
+  for (const char* needed : {"Type=notify", "WatchdogSec=", "Restart=on-failure", "ProtectSystem=strict", "StateDirectory=",
+                             "DeviceAllow=char-video4linux rw", "DeviceAllow=char-media rw", "DeviceAllow=char-dma_heap rw", "AF_NETLINK",
                              "SupplementaryGroups=", "NoNewPrivileges=yes", "MemoryMax=", "WantedBy=multi-user.target"}) {
     EXPECT_NE(unit.find(needed), std::string::npos) << needed;
   }

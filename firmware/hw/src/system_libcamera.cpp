@@ -31,7 +31,9 @@ spdlog::logger& logger() {
 
 std::vector<LibcameraStreamOffer> offers_of(lc::Camera& camera, lc::StreamRole role) {
   std::vector<LibcameraStreamOffer> out;
-  const std::unique_ptr<lc::CameraConfiguration> config = camera.generateConfiguration({role});
+  // A StreamRoles vector: later libcamera takes a Span of roles, which a vector converts to.
+  const lc::StreamRoles roles{role};
+  const std::unique_ptr<lc::CameraConfiguration> config = camera.generateConfiguration(roles);
   if (!config || config->size() == 0) return out;
   const lc::StreamFormats& formats = config->at(0).formats();
   for (const lc::PixelFormat& format : formats.pixelformats()) {
@@ -136,7 +138,8 @@ class SystemSession final : public LibcameraSession {
 
   Result<LibcameraStream> configure(const LibcameraStreamRequest& request) override {
     const lc::StreamRole role = request.role == LibcameraRole::raw ? lc::StreamRole::Raw : lc::StreamRole::Viewfinder;
-    config_ = camera_->generateConfiguration({role});
+    const lc::StreamRoles roles{role};
+    config_ = camera_->generateConfiguration(roles);
     if (!config_ || config_->size() == 0) return make_error(fmt::format("it has no {} stream", to_string(request.role)));
     lc::StreamConfiguration& stream = config_->at(0);
     stream.pixelFormat = lc::PixelFormat::fromString(request.pixel_format);
