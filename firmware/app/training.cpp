@@ -171,11 +171,10 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, De
   if (!engine) return engine.error();
   if (auto s = set_ir_mode(devices.gpio_lines(), true); !s) return s.error();
   impl->ir_on = true;
-  // A frame joins a set within half the slowest camera's frame of the set's time.
-  double slowest_fps = 1e9;
-  for (const CameraSource* c : devices.camera_sources()) slowest_fps = std::min(slowest_fps, c->fps());
+  std::vector<double> rates;
+  for (const CameraSource* c : devices.camera_sources()) rates.push_back(c->fps());
   impl->pipeline = std::make_unique<sense::SensingPipeline>(std::move(*engine), [self] { return self->clock.now(); },
-                                                           period_of(slowest_fps) / 2);
+                                                           sense::pairing_tolerance(rates));
   impl->pipeline->bus().subscribe([self](const sense::FrameSetResult& r) {
     std::lock_guard lock(self->mutex);
     for (const auto& e : r.events) self->touches.push_back(e);

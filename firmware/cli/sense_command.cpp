@@ -413,9 +413,9 @@ int sense_live(const SenseOptions& o) {
   std::ostream& events = o.events.empty() ? std::cout : events_file;
   std::mutex out_mutex;
   std::string tuio_error;
-  double slowest_fps = 1e9;
-  for (const auto& c : board->cameras) slowest_fps = std::min(slowest_fps, c.fps);
-  sense::SensingPipeline pipeline(std::move(*engine), [&] { return clock.now(); }, period_of(slowest_fps) / 2);
+  std::vector<double> rates;
+  for (const auto& c : board->cameras) rates.push_back(c.fps);
+  sense::SensingPipeline pipeline(std::move(*engine), [&] { return clock.now(); }, sense::pairing_tolerance(rates));
   pipeline.bus().subscribe([&](const sense::FrameSetResult& r) {
     std::lock_guard lock(out_mutex);
     for (const auto& e : r.events) {

@@ -1,5 +1,6 @@
 // Frame sets by capture time (frame_pairing.h), with constructed timestamps.
 #include "touchshell/sense/frame_pairing.h"
+#include "touchshell/sense/pipeline.h"
 
 #include <gtest/gtest.h>
 
@@ -46,6 +47,47 @@ TEST(PairFrames, ACameraWithNoFrameNearEnoughSitsTheSetOutAndKeepsItsLaterFrames
   EXPECT_FALSE(p->chosen[1]);
   EXPECT_EQ(p->stale[1], 1u);  // the early one goes, the late one waits
   EXPECT_EQ(p->spread, 0);
+}
+
+struct Stamp {
+  Nanoseconds timestamp;
+};
+
+TEST(FrameSetQueues, AFullQueueDropsItsOldestAndASetTakesTheNearestFrames) {
+  FrameSetQueues<Stamp> q(2, 8 * kMs);
+  uint64_t dropped = 0;
+  for (int n = 0; n < 5; ++n) dropped += q.push(0, {n * kFrame});
+  EXPECT_EQ(dropped, 1u);  // four wait
+  EXPECT_FALSE(q.all_have_frames());
+  q.push(1, {2 * kFrame + kMs});
+  const auto set = q.take_set();
+  ASSERT_TRUE(set.whole());
+  EXPECT_EQ(set.frames[0]->timestamp, 2 * kFrame);
+  EXPECT_EQ(set.dropped, 1u);  // camera 0's frame at 1 frame: older than the set
+  EXPECT_EQ(set.spread, kMs);
+  EXPECT_TRUE(q.has_frame(0));  // its later frames wait
+  EXPECT_FALSE(q.has_frame(1));
+}
+
+TEST(FrameSetQueues, AFrameThatComesAfterItsSetWasMadeWithoutItIsDropped) {
+  FrameSetQueues<Stamp> q(2, 8 * kMs);
+  q.push(0, {0});
+  const auto without = q.take_set();  // camera 1 given up on
+  EXPECT_FALSE(without.whole());
+  q.push(1, {kMs});        // captured for that set: late
+  q.push(1, {kFrame});     // the next one is not
+  EXPECT_EQ(q.drop_late(), 1u);
+  q.push(0, {kFrame});
+  const auto next = q.take_set();
+  ASSERT_TRUE(next.whole());
+  EXPECT_EQ(next.spread, 0);
+  EXPECT_TRUE(q.empty());
+}
+
+TEST(PairingTolerance, HalfTheSlowestCamerasFramePeriod) {
+  EXPECT_EQ(pairing_tolerance({60, 30, 90}), 16'666'667);
+  EXPECT_EQ(pairing_tolerance({60}), 8'333'333);
+  EXPECT_EQ(pairing_tolerance({}), SensingPipeline::kDefaultPairingTolerance);
 }
 
 }  // namespace

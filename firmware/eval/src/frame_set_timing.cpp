@@ -1,7 +1,6 @@
 #include "touchshell/eval/frame_set_timing.h"
 
 #include <algorithm>
-#include <deque>
 #include <limits>
 #include <optional>
 
@@ -29,31 +28,24 @@ FrameSetTiming measure_frame_set_timing(const SimCameraTiming& timing, const Fra
   std::stable_sort(arrivals.begin(), arrivals.end(), [](const Arrival& a, const Arrival& b) { return a.at < b.at; });
 
   FrameSetTiming out;
-  // By capture time: queues of four, as the pipeline's.
+  // By capture time: the pipeline's own queues and rules.
   {
-    std::vector<std::deque<Nanoseconds>> queues(o.cameras);
+    struct Stamp {
+      Nanoseconds timestamp;
+    };
+    sense::FrameSetQueues<Stamp> queues(o.cameras, o.tolerance);
     std::vector<double> spreads;
     Nanoseconds free_at = std::numeric_limits<Nanoseconds>::min();
     for (const Arrival& a : arrivals) {
       if (spreads.size() >= o.sets) break;
-      auto& q = queues[a.camera];
-      q.push_back(a.captured);
-      if (q.size() > 4) {
-        q.pop_front();
-        ++out.frames_dropped_by_capture_time;
-      }
+      out.frames_dropped_by_capture_time += queues.push(a.camera, {a.captured});
       if (a.at < free_at) continue;  // busy: the frames wait (the next arrival after it looks again)
-      std::vector<std::vector<Nanoseconds>> waiting;
-      for (const auto& w : queues) waiting.emplace_back(w.begin(), w.end());
-      const auto pairing = sense::pair_frames(waiting, o.tolerance);
-      if (!pairing) continue;
-      for (size_t c = 0; c < o.cameras; ++c) {
-        for (size_t i = 0; i < pairing->stale[c]; ++i) queues[c].pop_front();
-        out.frames_dropped_by_capture_time += pairing->stale[c];
-        if (pairing->chosen[c]) queues[c].pop_front();
-      }
-      if (std::any_of(pairing->chosen.begin(), pairing->chosen.end(), [](const auto& k) { return !k; })) ++out.sets_missing_a_camera;
-      spreads.push_back(static_cast<double>(pairing->spread) * 1e-6);
+      out.frames_dropped_by_capture_time += queues.drop_late();
+      if (!queues.all_have_frames()) continue;
+      const auto set = queues.take_set();
+      out.frames_dropped_by_capture_time += set.dropped;
+      if (!set.whole()) ++out.sets_missing_a_camera;
+      spreads.push_back(static_cast<double>(set.spread) * 1e-6);
       free_at = a.at + o.processing;
     }
     out.by_capture_time = sense::latency_stats(spreads);

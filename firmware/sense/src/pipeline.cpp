@@ -8,7 +8,6 @@
 #include <utility>
 
 #include "touchshell/core/log.h"
-#include "touchshell/sense/frame_pairing.h"
 
 namespace touchshell::sense {
 namespace {
@@ -21,6 +20,12 @@ spdlog::logger& logger() {
 }
 
 }  // namespace
+
+Nanoseconds pairing_tolerance(const std::vector<double>& camera_fps) {
+  if (camera_fps.empty()) return SensingPipeline::kDefaultPairingTolerance;
+  const double slowest = *std::min_element(camera_fps.begin(), camera_fps.end());
+  return static_cast<Nanoseconds>(1e9 / slowest / 2 + 0.5);
+}
 
 LatencyStats latency_stats(std::vector<double> latencies_ms) {
   LatencyStats s;
@@ -38,10 +43,9 @@ LatencyStats latency_stats(std::vector<double> latencies_ms) {
 }
 
 SensingPipeline::SensingPipeline(SensingEngine engine, Now now, Nanoseconds pairing_tolerance)
-    : engine_(std::move(engine)), now_(std::move(now)), pairing_tolerance_(pairing_tolerance),
-      queues_(static_cast<size_t>(engine_.camera_count())), late_until_(queues_.size(), std::numeric_limits<Nanoseconds>::min()),
-      last_delivery_(queues_.size(), 0) {
-  learning_frames_.resize(queues_.size());
+    : engine_(std::move(engine)), now_(std::move(now)), queues_(static_cast<size_t>(engine_.camera_count()), pairing_tolerance),
+      last_delivery_(queues_.cameras(), 0) {
+  learning_frames_.resize(queues_.cameras());
   learning_ = !engine_.has_background();  // an engine given with a background senses at once
 }
 
@@ -49,8 +53,8 @@ SensingPipeline::~SensingPipeline() { stop(); }
 
 Status SensingPipeline::start(std::vector<Grabber> grabbers) {
   if (fusion_thread_.joinable()) return make_error("sensing: already started");
-  if (!grabbers.empty() && grabbers.size() != queues_.size()) {
-    return make_error(fmt::format("sensing: {} cameras for a lookup table of {}", grabbers.size(), queues_.size()));
+  if (!grabbers.empty() && grabbers.size() != queues_.cameras()) {
+    return make_error(fmt::format("sensing: {} cameras for a lookup table of {}", grabbers.size(), queues_.cameras()));
   }
   {
     std::lock_guard lock(mutex_);
@@ -77,16 +81,12 @@ void SensingPipeline::stop() {
 }
 
 void SensingPipeline::push(int camera, TimedFrame frame) {
-  if (camera < 0 || static_cast<size_t>(camera) >= queues_.size()) return;
+  if (camera < 0 || static_cast<size_t>(camera) >= queues_.cameras()) return;
   {
     std::lock_guard lock(mutex_);
-    auto& queue = queues_[static_cast<size_t>(camera)];
     last_delivery_[static_cast<size_t>(camera)] = frame.timestamp;
-    queue.push_back(std::move(frame));
-    if (queue.size() > kQueueDepth) {
-      queue.pop_front();  // the fusion thread fell behind, or another camera did: stale now
-      ++counters_.frames_dropped;
-    }
+    // A full queue: the fusion thread fell behind, or another camera did.
+    counters_.frames_dropped += queues_.push(static_cast<size_t>(camera), std::move(frame));
   }
   ready_.notify_one();
 }
@@ -115,7 +115,7 @@ LatencyStats SensingPipeline::set_spread() const {
 
 bool SensingPipeline::idle() const {
   std::lock_guard lock(mutex_);
-  return !busy_ && std::all_of(queues_.begin(), queues_.end(), [](const auto& q) { return q.empty(); });
+  return !busy_ && queues_.empty();
 }
 
 PipelineCounters SensingPipeline::counters() const {
@@ -152,7 +152,7 @@ void SensingPipeline::capture_loop(int camera, Grabber grabber) {
 }
 
 void SensingPipeline::fusion_loop() {
-  std::vector<cv::Mat> images(queues_.size());
+  std::vector<cv::Mat> images(queues_.cameras());
   for (;;) {
     Nanoseconds oldest = 0, spread = 0;
     bool learn = false;
@@ -166,62 +166,33 @@ void SensingPipeline::fusion_loop() {
       // whole sets only.
       for (;;) {
         if (stopping_) return;
-        // A frame of a camera that sat the last set out, captured for that set's time, came
-        // too late for it: it would hold every later set back by a frame.
-        for (size_t c = 0; c < queues_.size(); ++c) {
-          while (!queues_[c].empty() && queues_[c].front().timestamp <= late_until_[c]) {
-            queues_[c].pop_front();
-            ++counters_.frames_dropped;
-          }
-        }
-        const bool all = std::none_of(queues_.begin(), queues_.end(), [](const auto& q) { return q.empty(); });
-        if (all) break;
+        counters_.frames_dropped += queues_.drop_late();
+        if (queues_.all_have_frames()) break;
         // Every camera still missing has been silent that long (measured from its last
         // frame, not from the others', which a running camera keeps renewing).
         bool any = false, silent = true;
         const Nanoseconds now = now_();
-        for (size_t c = 0; c < queues_.size(); ++c) {
-          any = any || !queues_[c].empty();
-          if (queues_[c].empty() && now - last_delivery_[c] < kMissingCameraAfter) silent = false;
+        for (size_t c = 0; c < queues_.cameras(); ++c) {
+          any = any || queues_.has_frame(c);
+          if (!queues_.has_frame(c) && now - last_delivery_[c] < kMissingCameraAfter) silent = false;
         }
         if (!learning_ && any && silent) break;
         ready_.wait_for(lock, std::chrono::milliseconds(20));
       }
-      // The frames nearest in capture time, among the cameras that have any.
-      std::vector<size_t> present;
-      std::vector<std::vector<Nanoseconds>> waiting;
-      for (size_t c = 0; c < queues_.size(); ++c) {
-        if (queues_[c].empty()) continue;
-        present.push_back(c);
-        waiting.emplace_back();
-        for (const TimedFrame& f : queues_[c]) waiting.back().push_back(f.timestamp);
-      }
-      const FramePairing pairing = *pair_frames(waiting, pairing_tolerance_);
-      std::fill(images.begin(), images.end(), cv::Mat());
+      auto set = queues_.take_set();
+      counters_.frames_dropped += set.dropped;
+      spread = set.spread;
       oldest = std::numeric_limits<Nanoseconds>::max();
-      bool whole = present.size() == queues_.size();
-      // Until a camera joins a set again, its frames up to this set's time are late.
-      for (auto& late : late_until_) late = std::max(late, pairing.set_time + pairing_tolerance_);
-      for (size_t k = 0; k < present.size(); ++k) {
-        auto& queue = queues_[present[k]];
-        for (size_t i = 0; i < pairing.stale[k]; ++i) queue.pop_front();
-        counters_.frames_dropped += pairing.stale[k];
-        if (!pairing.chosen[k]) {
-          whole = false;
-          continue;
-        }
-        late_until_[present[k]] = std::numeric_limits<Nanoseconds>::min();
-        images[present[k]] = std::move(queue.front().image);
-        oldest = std::min(oldest, queue.front().timestamp);
-        queue.pop_front();
+      for (size_t c = 0; c < images.size(); ++c) {
+        images[c] = set.frames[c] ? std::move(set.frames[c]->image) : cv::Mat();
+        if (set.frames[c]) oldest = std::min(oldest, set.frames[c]->timestamp);
       }
-      spread = pairing.spread;
       learn = learning_;
       if (learn) {
-        if (!whole) continue;
-        for (size_t c = 0; c < queues_.size(); ++c) learning_frames_[c].push_back(images[c]);
+        if (!set.whole()) continue;
+        for (size_t c = 0; c < images.size(); ++c) learning_frames_[c].push_back(images[c]);
         if (learning_frames_.front().size() >= static_cast<size_t>(engine_.options().background_frames)) {
-          to_learn = std::exchange(learning_frames_, std::vector<std::vector<cv::Mat>>(queues_.size()));
+          to_learn = std::exchange(learning_frames_, std::vector<std::vector<cv::Mat>>(images.size()));
           generation = learning_generation_;
         }
       }

@@ -1,7 +1,7 @@
 #pragma once
 // How far apart in capture time the frames of a set are, for sim cameras with a given
 // timing (board.h's SimCameraTiming, through the sim cameras' own clock), under the two ways
-// of making sets: by capture time (sense/frame_pairing.h, what the pipeline does) and by
+// of making sets: by capture time (sense/frame_pairing.h's FrameSetQueues, the pipeline's own) and by
 // arrival (each camera's newest frame once every camera has one, what it did before). The
 // cameras' frames are replayed in the order they arrive, to a reader that is busy for
 // `processing` after taking each set, so that the times are exact and the run takes no

@@ -12,13 +12,13 @@
 
 #include <atomic>
 #include <condition_variable>
-#include <deque>
 #include <functional>
 #include <mutex>
 #include <thread>
 
 #include "touchshell/core/event_bus.h"
 #include "touchshell/sense/engine.h"
+#include "touchshell/sense/frame_pairing.h"
 
 namespace touchshell::sense {
 
@@ -88,14 +88,8 @@ class SensingPipeline {
   EventBus<FrameSetResult> bus_;
   mutable std::mutex mutex_;
   std::condition_variable ready_;
-  Nanoseconds pairing_tolerance_;
-  // Each camera's frames not yet in a set, oldest first; at most kQueueDepth (a camera
-  // further ahead than that of the slowest is running away, and its oldest go).
-  std::vector<std::deque<TimedFrame>> queues_;
-  static constexpr size_t kQueueDepth = 4;
-  // Per camera: the latest capture time of a set it sat out (plus the tolerance); a frame of
-  // it captured by then arrives after its set was made, and is dropped.
-  std::vector<Nanoseconds> late_until_;
+  // Each camera's frames not yet in a set, oldest first, and the rules that make the sets.
+  FrameSetQueues<TimedFrame> queues_;
   bool stopping_ = false, learning_ = true;
   bool busy_ = false;  // the fusion thread holds a frame set it has not finished with
   // A camera silent this long while others deliver is left out of the frame set.
@@ -110,6 +104,10 @@ class SensingPipeline {
   std::thread fusion_thread_;
   std::vector<std::thread> capture_threads_;
 };
+
+// The pairing tolerance for cameras at these rates: half the slowest one's frame period
+// (pure; no rates gives the default).
+Nanoseconds pairing_tolerance(const std::vector<double>& camera_fps);
 
 // p50, p99 and max of a set of latencies (pure; empty gives zeros).
 LatencyStats latency_stats(std::vector<double> latencies_ms);
