@@ -110,7 +110,7 @@ Error LibcameraCamera::lost(const std::string& what) {
   return make_error(fmt::format("{}: {}", where(), what));
 }
 
-Result<Frame> LibcameraCamera::to_frame(const LibcameraCompletion& completion, const cv::Mat& image) {
+Frame LibcameraCamera::to_frame(const LibcameraCompletion& completion, const cv::Mat& image) {
   const Nanoseconds period = period_of(options_.fps);
   Frame frame;
   frame.timestamp = libcamera_capture_time(completion.metadata, completion.buffer_timestamp_ns, period, clock_.now());
@@ -151,14 +151,17 @@ Result<Frame> LibcameraCamera::to_frame(const LibcameraCompletion& completion, c
   return frame;
 }
 
-Result<std::optional<Frame>> LibcameraCamera::take_completion() {
+Result<LibcameraCamera::Taken> LibcameraCamera::take_completion() {
   auto waited = session_->wait(options_.frame_timeout);
   if (!waited) return lost(fmt::format("disconnected ({})", waited.error().message));
   if (!*waited) {
     return make_error(fmt::format("{}: no frame for {:.1f} s", where(), static_cast<double>(options_.frame_timeout) / 1e9));
   }
   const LibcameraCompletion& completion = **waited;
-  if (completion.outcome == LibcameraCompletion::Outcome::cancelled) return std::optional<Frame>{};  // the camera is stopping
+  Taken taken;
+  taken.controls_tag = completion.controls_tag;
+  taken.metadata = completion.metadata;
+  if (completion.outcome == LibcameraCompletion::Outcome::cancelled) return taken;  // the camera is stopping
   Result<cv::Mat> image = make_error("the pipeline marked the frame failed");
   if (completion.outcome == LibcameraCompletion::Outcome::frame) {
     image = to_grey(grey_fourcc_, completion.plane, granted_->size, granted_->stride);
@@ -169,10 +172,12 @@ Result<std::optional<Frame>> LibcameraCamera::take_completion() {
   const Status requeued = session_->queue(completion.request, controls, controls ? controls_tag_ : 0);
   if (!requeued) return lost(fmt::format("queueing a request again failed ({})", requeued.error().message));
   queued_controls_.reset();
-  if (!image) return make_error(fmt::format("{}: frame {}: {}", where(), completion.sequence, image.error().message));
-  auto frame = to_frame(completion, *image);
-  if (!frame) return frame.error();
-  return std::optional<Frame>{std::move(*frame)};
+  if (!image) {
+    taken.problem = fmt::format("{}: frame {}: {}", where(), completion.sequence, image.error().message);
+    return taken;
+  }
+  taken.frame = to_frame(completion, *image);
+  return taken;
 }
 
 Result<Frame> LibcameraCamera::next_frame() {
@@ -207,7 +212,8 @@ Result<Frame> LibcameraCamera::next_frame() {
   for (;;) {
     auto taken = take_completion();
     if (!taken) return taken.error();
-    if (*taken) return std::move(**taken);
+    if (!taken->problem.empty()) return make_error(taken->problem);
+    if (taken->frame) return std::move(*taken->frame);
   }
 }
 
@@ -227,26 +233,14 @@ Result<CameraControls> LibcameraCamera::set_controls(const CameraControls& contr
   std::optional<CameraControls> seen;
   bool carried = false;
   for (int i = 0; i < options_.settle_frames; ++i) {
-    auto waited = session_->wait(options_.frame_timeout);
-    if (!waited) return lost(fmt::format("disconnected while its controls were set ({})", waited.error().message));
-    if (!*waited) return make_error(fmt::format("{}: no frame for {:.1f} s while its controls were set", where(),
-                                                static_cast<double>(options_.frame_timeout) / 1e9));
-    LibcameraCompletion completion = std::move(**waited);
-    carried = carried || completion.controls_tag == tag;
-    Result<cv::Mat> image = make_error("the pipeline marked the frame failed");
-    if (completion.outcome == LibcameraCompletion::Outcome::frame) image = to_grey(grey_fourcc_, completion.plane, granted_->size, granted_->stride);
-    const LibcameraControlValues* riding = queued_controls_ ? &*queued_controls_ : nullptr;
-    if (auto s = session_->queue(completion.request, riding, riding ? tag : 0); !s) {
-      return lost(fmt::format("queueing a request again failed ({})", s.error().message));
-    }
-    queued_controls_.reset();
-    if (!image) continue;
-    auto frame = to_frame(completion, *image);
-    if (!frame) continue;
-    pending_.push_back(std::move(*frame));
+    auto taken = take_completion();
+    if (!taken) return make_error(fmt::format("{} (while its controls were set)", taken.error().message));
+    carried = carried || taken->controls_tag == tag;
+    if (!taken->frame) continue;
+    pending_.push_back(std::move(*taken->frame));
     while (pending_.size() > 2) pending_.pop_front();  // the newest are what sensing wants
     if (!carried) continue;
-    seen = applied_controls(completion.metadata, controls);
+    seen = applied_controls(taken->metadata, controls);
     if (!seen) {
       logger().warn("{}: its metadata does not report the exposure; taking {} as set", where(), describe_controls(controls));
       return controls;

@@ -116,10 +116,16 @@ class LibcameraCamera final : public CameraSource {
   Result<Opened> open_and_stream();
   void close_session();
   Error lost(const std::string& what);
-  // Takes the next completion and turns it into a frame; requeues its request. nullopt: a
-  // completion that is no frame (a cancelled request), nothing to return yet.
-  Result<std::optional<Frame>> take_completion();
-  Result<Frame> to_frame(const LibcameraCompletion& completion, const cv::Mat& image);
+  // The next completed request, its request queued again (with the controls waiting to be
+  // sent). An error: the camera is lost or sent nothing in time.
+  struct Taken {
+    std::optional<Frame> frame;  // none: a cancelled request, or a frame that failed (problem)
+    std::string problem;
+    LibcameraMetadata metadata;
+    uint64_t controls_tag = 0;  // the controls that rode on its request
+  };
+  Result<Taken> take_completion();
+  Frame to_frame(const LibcameraCompletion& completion, const cv::Mat& image);
   std::string where() const;
 
   LibcameraCameraOptions options_;
