@@ -1,21 +1,12 @@
 #include "touchshell/sim/camera_clock.h"
 
+#include "splitmix.h"
 #include "touchshell/devices/clock.h"
 
 #include <algorithm>
 #include <cmath>
 
 namespace touchshell::sim {
-namespace {
-
-uint64_t mix(uint64_t x) {  // splitmix64's finaliser
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-
-}  // namespace
 
 SimCameraClock::SimCameraClock(const SimCameraTiming& timing, size_t index, size_t count, double fps, uint64_t seed)
     : timing_(timing), index_(index), seed_(seed) {
@@ -31,7 +22,7 @@ SimCameraClock::SimCameraClock(const SimCameraTiming& timing, size_t index, size
 }
 
 double SimCameraClock::unit(uint64_t sequence, uint64_t stream) const {
-  const uint64_t h = mix(seed_ ^ mix(stream ^ mix(index_ * 0x1000193ull + sequence)));
+  const uint64_t h = splitmix64(seed_ ^ splitmix64(stream ^ splitmix64(index_ * 0x1000193ull + sequence)));
   return static_cast<double>(h >> 11) * 0x1.0p-53;
 }
 
