@@ -84,6 +84,45 @@ TEST(FrameSetQueues, AFrameThatComesAfterItsSetWasMadeWithoutItIsDropped) {
   EXPECT_TRUE(q.empty());
 }
 
+TEST(FrameSetQueues, ACameraFallenFurtherBehindThanTheOthersKeepSitsOutInsteadOfMakingASetAlone) {
+  // Camera 0's capture thread was starved: its newest frame is at 0, while cameras 1 and 2
+  // kept only their four newest, the first a frame later. A set at 0 would be camera 0's
+  // alone, and a touch that takes two cameras to see would go unseen.
+  FrameSetQueues<Stamp> q(3, 8 * kMs);
+  q.push(0, {0});
+  for (int n = 0; n <= 4; ++n) {
+    q.push(1, {n * kFrame});
+    q.push(2, {n * kFrame});
+  }
+  const auto set = q.take_set();
+  EXPECT_FALSE(set.frames[0]);
+  ASSERT_TRUE(set.frames[1] && set.frames[2]);
+  EXPECT_EQ(set.set_time, 4 * kFrame);  // the newest, as for any set
+  EXPECT_EQ(set.dropped, 1u + 3u + 3u);  // camera 0's, and the others' older than the set
+  EXPECT_TRUE(q.empty());
+
+  // One frame behind, it still sets the time: the others have its frame.
+  FrameSetQueues<Stamp> behind(3, 8 * kMs);
+  behind.push(0, {kFrame});
+  for (int n = 1; n <= 4; ++n) {
+    behind.push(1, {n * kFrame});
+    behind.push(2, {n * kFrame});
+  }
+  const auto whole = behind.take_set();
+  ASSERT_TRUE(whole.whole());
+  EXPECT_EQ(whole.set_time, kFrame);
+  EXPECT_EQ(whole.dropped, 0u);
+
+  // Two fallen behind together make their set: neither is alone.
+  FrameSetQueues<Stamp> two(3, 8 * kMs);
+  two.push(0, {0});
+  two.push(1, {0});
+  for (int n = 1; n <= 4; ++n) two.push(2, {n * kFrame});
+  const auto pair = two.take_set();
+  EXPECT_TRUE(pair.frames[0] && pair.frames[1]);
+  EXPECT_FALSE(pair.frames[2]);
+}
+
 TEST(PairingTolerance, HalfTheSlowestCamerasFramePeriod) {
   EXPECT_EQ(pairing_tolerance({60, 30, 90}), 16'666'667);
   EXPECT_EQ(pairing_tolerance({60}), 8'333'333);

@@ -85,8 +85,10 @@ class FrameSetQueues {
   };
 
   // The set of the frames nearest in capture time (pair_frames) among the cameras that have
-  // any; the others sit it out. Needs a frame of one camera at least.
+  // any; the others sit it out. Needs a frame of one camera at least. A camera that has
+  // fallen further behind than the others keep frames sits out too (drop_fallen_behind).
   Set take_set() {
+    const uint64_t fallen_behind = drop_fallen_behind();
     present_.clear();
     waiting_.resize(queues_.size());
     size_t k = 0;
@@ -100,6 +102,7 @@ class FrameSetQueues {
     waiting_.resize(k);  // the buffers kept are reused by the next set
     const FramePairing pairing = *pair_frames(waiting_, tolerance_);
     Set set;
+    set.dropped = fallen_behind;
     set.frames.resize(queues_.size());
     set.set_time = pairing.set_time;
     set.spread = pairing.spread;
@@ -118,6 +121,29 @@ class FrameSetQueues {
   }
 
  private:
+  // A camera whose newest frame is older, by more than the tolerance, than everything the
+  // others keep, while their queues are full, has fallen further behind than they keep (its
+  // capture thread was starved): a set at its time would be of it alone, and a touch that
+  // takes two cameras to see would go unseen and end. Its frames are stale instead, and the
+  // others make the set. Returns how many were dropped.
+  uint64_t drop_fallen_behind() {
+    uint64_t dropped = 0;
+    for (size_t c = 0; c < queues_.size(); ++c) {
+      if (queues_[c].empty()) continue;
+      const Nanoseconds newest = queues_[c].back().timestamp;
+      bool behind = false, alone = true;
+      for (size_t d = 0; d < queues_.size(); ++d) {
+        if (d == c || queues_[d].empty()) continue;
+        behind = true;
+        if (queues_[d].size() < kDepth || queues_[d].front().timestamp <= newest + tolerance_) alone = false;
+      }
+      if (!behind || !alone) continue;
+      dropped += queues_[c].size();
+      queues_[c].clear();
+    }
+    return dropped;
+  }
+
   static constexpr Nanoseconds kNever = std::numeric_limits<Nanoseconds>::min();
   Nanoseconds tolerance_;
   std::vector<std::deque<Frame>> queues_;
