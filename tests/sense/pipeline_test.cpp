@@ -87,13 +87,14 @@ TEST(SensingEngine, RefusesFramesThatDoNotMatchTheTable) {
 
 TEST(SensingOptions, ReadFromSettingsWithClearErrors) {
   auto o = sensing_options_from_json(nlohmann::json::parse(R"({"fusion": {"min_confidence": 1.2, "agreement_weights": [0.1, 0.5, 1]},
-                                                                "tracking": {"gate_mm": 20}, "background": {"frames": 12}})"),
+                                                                "tracking": {"gate_mm": 20, "max_unseen_s": 0.5}, "background": {"frames": 12}})"),
                                      "board.sensing");
   ASSERT_TRUE(o) << o.error().message;
   EXPECT_EQ(o->fusion.min_confidence, 1.2);
   EXPECT_EQ(o->fusion.agreement_weight[2], 0.5);
   EXPECT_EQ(o->fusion.agreement_weight[4], 1.0);  // the last weight repeats
   EXPECT_EQ(o->tracking.gate_mm, 20);
+  EXPECT_EQ(o->tracking.max_unseen_s, 0.5);
   EXPECT_EQ(o->background_frames, 12);
   EXPECT_EQ(o->blobs.max_area_px, BlobOptions{}.max_area_px);  // the rest keeps its defaults
 

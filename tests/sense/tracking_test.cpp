@@ -97,6 +97,34 @@ TEST(TouchTracker, AMissedFrameDoesNotSplitADrag) {
   }
 }
 
+TEST(TouchTracker, SetsThatLackTheCamerasThatSawATouchDoNotEndIt) {
+  // Seen by cameras 0 and 1 (touch_at); fusion needs two cameras to see a touch.
+  TouchTracker tracker;
+  const uint32_t id = tracker.update({touch_at(0, 0)}, 0, {}, {0b1111, 2})[0].id;
+  // Five sets with only camera 2 or cameras 1 and 2 in them (0 fell behind): they could not
+  // have seen it, and it stays down.
+  for (int k = 1; k <= 5; ++k) {
+    EXPECT_TRUE(tracker.update({}, k * kFrame, {}, {k % 2 ? 0b0100u : 0b0110u, 2}).empty()) << "set " << k;
+  }
+  auto e = tracker.update({touch_at(1, 0)}, 6 * kFrame, {}, {0b1111, 2});
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(e[0].phase, TouchPhase::move);
+  EXPECT_EQ(e[0].id, id);
+  // Sets that hold its cameras and do not see it end it as before: two.
+  EXPECT_TRUE(tracker.update({}, 7 * kFrame, {}, {0b0011, 2}).empty());
+  e = tracker.update({}, 8 * kFrame, {}, {0b1011, 2});
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(e[0].phase, TouchPhase::up);
+
+  // Its camera gone for good while the finger is down: it ends after max_unseen_s.
+  TouchTracker gone;
+  gone.update({touch_at(0, 0)}, 0, {}, {0b1111, 2});
+  int k = 1;
+  for (; k < 60 && gone.update({}, k * kFrame, {}, {0b1110, 2}).empty(); ++k) {
+  }
+  EXPECT_EQ(k, 15) << "the first set more than 0.25 s after it was last seen (15 frames: 250.000005 ms)";
+}
+
 TEST(TouchTracker, FiveFingersDraggingSideBySideKeepTheirIds) {
   TouchTracker tracker;
   std::map<int, uint32_t> id_of_finger;
@@ -147,6 +175,9 @@ TEST(TrackerOptions, RefusesNonsense) {
   EXPECT_FALSE(o.check());
   o = {};
   o.frames_to_up = 0;
+  EXPECT_FALSE(o.check());
+  o = {};
+  o.max_unseen_s = 0;
   EXPECT_FALSE(o.check());
   o = {};
   o.smoothing.min_cutoff_hz = 0;

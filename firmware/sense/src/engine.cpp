@@ -99,8 +99,9 @@ Result<SensingOptions> sensing_options_from_json(const nlohmann::json& settings,
   if (settings.contains("tracking")) {
     const auto& t = settings["tracking"];
     const std::string wt = w + ".tracking";
-    if (auto s = only_keys(t, wt, {"gate_mm", "frames_to_up", "min_cutoff_hz", "beta_per_mm", "derivative_cutoff_hz"}); !s) return s.error();
+    if (auto s = only_keys(t, wt, {"gate_mm", "frames_to_up", "max_unseen_s", "min_cutoff_hz", "beta_per_mm", "derivative_cutoff_hz"}); !s) return s.error();
     for (auto s : {read_number(t, wt, "gate_mm", 0.1, 1000, o.tracking.gate_mm), read_number(t, wt, "frames_to_up", 1, 1000, o.tracking.frames_to_up),
+                   read_number(t, wt, "max_unseen_s", 0.001, 60, o.tracking.max_unseen_s),
                    read_number(t, wt, "min_cutoff_hz", 0.001, 1000, o.tracking.smoothing.min_cutoff_hz),
                    read_number(t, wt, "beta_per_mm", 0, 1000, o.tracking.smoothing.beta_per_mm),
                    read_number(t, wt, "derivative_cutoff_hz", 0.001, 1000, o.tracking.smoothing.derivative_cutoff_hz)}) {
@@ -170,7 +171,11 @@ Result<FrameSetResult> SensingEngine::process(std::span<const cv::Mat> frames, N
   for (const Touch& t : out.fusion.rejected) {
     if (t.can_continue) weak.push_back(t);
   }
-  out.events = tracker_.update(out.fusion.touches, timestamp, weak);
+  SetCameras cameras{0, options_.fusion.min_cameras};
+  for (size_t c = 0; c < frames.size() && c < 32; ++c) {
+    if (!frames[c].empty()) cameras.present |= 1u << c;
+  }
+  out.events = tracker_.update(out.fusion.touches, timestamp, weak, cameras);
   out.active = tracker_.active();
   return out;
 }

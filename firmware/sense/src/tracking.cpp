@@ -59,15 +59,13 @@ const char* to_string(TouchPhase phase) {
 
 Status TrackerOptions::check() const {
   if (!(gate_mm > 0) || frames_to_up < 1) return make_error("tracking: gate_mm must be above 0 and frames_to_up at least 1");
+  if (!(max_unseen_s > 0)) return make_error("tracking: max_unseen_s must be above 0");
   return smoothing.check();
 }
 
 TouchTracker::TouchTracker(TrackerOptions options) : options_(options) {}
 
-void TouchTracker::reset() {
-  tracks_.clear();
-  started_ = false;
-}
+void TouchTracker::reset() { tracks_.clear(); }
 
 std::vector<TouchEvent> TouchTracker::active() const {
   std::vector<TouchEvent> out;
@@ -76,14 +74,22 @@ std::vector<TouchEvent> TouchTracker::active() const {
   return out;
 }
 
-std::vector<TouchEvent> TouchTracker::update(const std::vector<Touch>& strong, Nanoseconds timestamp, const std::vector<Touch>& weak) {
+namespace {
+
+// Whether a set with these cameras could have seen a track last seen by `seen_by`.
+bool could_see(const std::vector<int>& seen_by, SetCameras cameras) {
+  const auto present = std::count_if(seen_by.begin(), seen_by.end(), [&](int c) { return c >= 0 && c < 32 && (cameras.present >> c) & 1u; });
+  return present >= std::min<std::ptrdiff_t>(cameras.needed, static_cast<std::ptrdiff_t>(seen_by.size()));
+}
+
+}  // namespace
+
+std::vector<TouchEvent> TouchTracker::update(const std::vector<Touch>& strong, Nanoseconds timestamp, const std::vector<Touch>& weak,
+                                             SetCameras cameras) {
   // The weak candidates come after the strong ones: only the pairs may use them.
   std::vector<Touch> touches = strong;
   touches.insert(touches.end(), weak.begin(), weak.end());
   const size_t strong_count = strong.size();
-  const double dt_s = started_ ? static_cast<double>(timestamp - last_timestamp_) * 1e-9 : 0.0;
-  last_timestamp_ = timestamp;
-  started_ = true;
   // Every (track, touch) pair within the gate of the track's predicted position, nearest first.
   struct Pair {
     double distance;
@@ -92,7 +98,7 @@ std::vector<TouchEvent> TouchTracker::update(const std::vector<Touch>& strong, N
   std::vector<Pair> pairs;
   for (size_t i = 0; i < tracks_.size(); ++i) {
     const Track& tr = tracks_[i];
-    const double since_s = dt_s * (tr.missed + 1);
+    const double since_s = static_cast<double>(timestamp - tr.state.timestamp) * 1e-9;
     const Eigen::Vector3d predicted = tr.state.gfx3.cast<double>() + tr.filter.velocity() * since_s;
     for (size_t j = 0; j < touches.size(); ++j) {
       const double d = (touches[j].gfx3.cast<double>() - predicted).norm();
@@ -135,10 +141,15 @@ std::vector<TouchEvent> TouchTracker::update(const std::vector<Touch>& strong, N
   for (size_t i = 0; i < tracks_.size(); ++i) {
     Track& tr = tracks_[i];
     if (touch_of_track[i] >= 0) {
-      take(tr, touches[static_cast<size_t>(touch_of_track[i])], TouchPhase::move, dt_s * (tr.missed + 1));
+      take(tr, touches[static_cast<size_t>(touch_of_track[i])], TouchPhase::move, static_cast<double>(timestamp - tr.state.timestamp) * 1e-9);
       moves.push_back(tr.state);
       kept.push_back(std::move(tr));
-    } else if (++tr.missed >= options_.frames_to_up) {
+      continue;
+    }
+    const bool seeable = could_see(tr.state.cameras, cameras);
+    if (seeable) ++tr.missed;
+    const double unseen_s = static_cast<double>(timestamp - tr.state.timestamp) * 1e-9;
+    if (tr.missed >= options_.frames_to_up || (!seeable && unseen_s > options_.max_unseen_s)) {
       TouchEvent up = tr.state;
       up.phase = TouchPhase::up;
       up.timestamp = timestamp;

@@ -68,8 +68,18 @@ struct TrackerOptions {
   // A track unseen for this many frame sets in a row ends (up): one missed frame does not
   // split a drag into two touches.
   int frames_to_up = 2;
+  // A set that lacks the cameras that saw a track (left out of it: late, or fallen behind)
+  // could not have seen it, and does not count; a track unseen for this long ends all the
+  // same (its camera unplugged while the finger was down).
+  double max_unseen_s = 0.25;
   OneEuroOptions smoothing;
   Status check() const;
+};
+
+// Which cameras a frame set holds.
+struct SetCameras {
+  uint32_t present = ~0u;  // bit c: camera c gave a frame
+  int needed = 1;          // how many of a touch's cameras it takes to see it (fusion's min_cameras)
 };
 
 // Assigns each frame set's touches to the live tracks, nearest first within the gate, and
@@ -80,7 +90,9 @@ class TouchTracker {
   explicit TouchTracker(TrackerOptions options = {});
   // Timestamps must increase. Returns this frame set's events: moves, then downs, then ups.
   // `weak` candidates (Touch::can_continue) may continue a live track but start none.
-  std::vector<TouchEvent> update(const std::vector<Touch>& touches, Nanoseconds timestamp, const std::vector<Touch>& weak = {});
+  // A track goes unseen only in a set that holds enough of the cameras that saw it last.
+  std::vector<TouchEvent> update(const std::vector<Touch>& touches, Nanoseconds timestamp, const std::vector<Touch>& weak = {},
+                                 SetCameras cameras = {});
   // Every live track's latest state (a track that missed a frame keeps its last one).
   std::vector<TouchEvent> active() const;
   void reset();  // forgets every track without events (after a background re-capture)
@@ -89,13 +101,11 @@ class TouchTracker {
   struct Track {
     TouchEvent state;
     OneEuroFilter filter;
-    int missed = 0;
+    int missed = 0;  // sets in a row that could have seen it and did not
   };
   TrackerOptions options_;
   std::vector<Track> tracks_;
   uint32_t next_id_ = 1;
-  Nanoseconds last_timestamp_ = 0;
-  bool started_ = false;
 };
 
 }  // namespace touchshell::sense
