@@ -54,6 +54,7 @@ touchshell_test(sense_tests
 
 touchshell_test(app_tests
   SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp app/systemd_test.cpp app/lifecycle_test.cpp app/button_test.cpp app/accuracy_test_test.cpp
+          app/board_device_set_test.cpp
   LIBS touchshell_app touchshell_store)
 target_compile_definitions(app_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:touchshelld>" TOUCHSHELL_TOOL_PATH="$<TARGET_FILE:touchshell>")
 add_dependencies(app_tests touchshell)
@@ -118,5 +119,5 @@ set_tests_properties(Package.DebianPackage PROPERTIES TIMEOUT 600)
 
 touchshell_test(hw_tests
   SOURCES hw/backoff_test.cpp hw/retry_test.cpp hw/v4l2_format_test.cpp hw/v4l2_camera_test.cpp hw/user_space_v4l2_test.cpp hw/replay_camera_test.cpp
-          hw/libcamera_stream_test.cpp hw/libcamera_camera_test.cpp hw/camera_inventory_test.cpp
+          hw/libcamera_stream_test.cpp hw/libcamera_camera_test.cpp hw/camera_inventory_test.cpp hw/pwm_trigger_test.cpp
   LIBS touchshell_hw opencv_imgcodecs opencv_imgproc)

@@ -33,6 +33,7 @@ class SimCamerasThroughV4l2 final : public DeviceSet {
   std::vector<GpioLine*> gpio_lines() override { return rig_->gpio_lines(); }
   Clock& clock() override { return rig_->clock(); }
   CheckerboardJig* calibration_jig() override { return rig_->calibration_jig(); }
+  CameraTrigger* camera_trigger() override { return rig_->camera_trigger(); }
   sim::Rig* rig() { return rig_.get(); }
 
  private:
@@ -40,9 +41,8 @@ class SimCamerasThroughV4l2 final : public DeviceSet {
   std::vector<std::unique_ptr<hw::V4l2Camera>> cameras_;
 };
 
-}  // namespace
-
-Result<OpenedDevices> open_board_devices(const Board& board, Clock& sim_clock, const hw::KmsProjectorFactory& kms) {
+// The board's devices, opened.
+Result<OpenedDevices> open_devices(const Board& board, Clock& sim_clock, const hw::KmsProjectorFactory& kms) {
   OpenedDevices out;
   if (!board.sim) {
     auto opened = hw::open_hardware_devices(board, kms);
@@ -61,6 +61,24 @@ Result<OpenedDevices> open_board_devices(const Board& board, Clock& sim_clock, c
     out.devices = std::move(*rig);
   }
   return out;
+}
+
+// Externally triggered cameras deliver nothing without the pulse: it runs while the
+// devices are open, for sensing and calibration alike.
+Status start_camera_trigger(const Board& board, DeviceSet& devices) {
+  CameraTrigger* trigger = devices.camera_trigger();
+  if (trigger == nullptr || !board.camera_trigger) return {};
+  const auto pulse = static_cast<Nanoseconds>(board.camera_trigger->pulse_us * 1e3);
+  return trigger->start(board.camera_trigger_hz(), pulse);
+}
+
+}  // namespace
+
+Result<OpenedDevices> open_board_devices(const Board& board, Clock& sim_clock, const hw::KmsProjectorFactory& kms) {
+  auto opened = open_devices(board, sim_clock, kms);
+  if (!opened) return opened.error();
+  if (auto s = start_camera_trigger(board, *opened->devices); !s) return s.error();
+  return opened;
 }
 
 }  // namespace touchshell::app

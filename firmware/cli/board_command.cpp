@@ -25,8 +25,9 @@ void add_board_commands(CLI::App& app, int& result) {
     const Board& b = *loaded;
     fmt::print("{}: ok: board '{}'\n", b.source_file.string(), b.name);
     for (const auto& c : b.cameras) {
-      fmt::print("  camera {}: {} {} {}x{} @ {} fps\n", c.name, to_string(c.backend),
-                 c.device.empty() ? "-" : c.device, c.resolution.width, c.resolution.height, c.fps);
+      fmt::print("  camera {}: {} {} {}x{} @ {} fps{}\n", c.name, to_string(c.backend),
+                 c.device.empty() ? "-" : c.device, c.resolution.width, c.resolution.height, c.fps,
+                 c.external_trigger ? ", triggered by camera_trigger" : "");
       for (CameraMode mode : {CameraMode::sensing, CameraMode::scan, CameraMode::checkerboard}) {
         const auto& profile = c.controls.of(mode);
         fmt::print("    {}: {}\n", to_string(mode),
@@ -41,6 +42,11 @@ void add_board_commands(CLI::App& app, int& result) {
     }
     for (const auto& g : b.gpio) {
       fmt::print("  gpio {}: {} line {}{}\n", g.role, g.chip, g.line, g.active_low ? " (active low)" : "");
+    }
+    if (const auto& t = b.camera_trigger) {
+      fmt::print("  camera trigger: {}{} pulsing {:g} us at {:g} Hz\n", to_string(t->backend),
+                 t->backend == CameraTriggerBackend::pwm ? fmt::format(" {} channel {}", t->chip, t->channel) : std::string(), t->pulse_us,
+                 b.camera_trigger_hz());
     }
     fmt::print("  audio: {}{}\n", to_string(b.audio.backend),
                b.audio.device.empty() ? "" : " " + b.audio.device);

@@ -259,12 +259,11 @@ int bench_sense(const BenchSenseOptions& o) {
   // by a reader busy for this run's sensing time per set.
   const auto processing = static_cast<Nanoseconds>(median_of(ours) * 1e6);
   nlohmann::json frame_sets = nlohmann::json::array();
-  for (const auto& [name, sync, phase_ms, drift_ppm, jitter_us] :
-       {std::tuple{"free running, started together", CameraSync::free_running, 0.5, 20.0, 0.0},
-        std::tuple{"free running, phases 0-12 ms apart", CameraSync::free_running, 12.0, 20.0, 0.0},
-        std::tuple{"triggered", CameraSync::triggered, 0.0, 0.0, 20.0}}) {
+  for (const auto& [name, triggered, phase_ms, drift_ppm, jitter_us] :
+       {std::tuple{"free running, started together", false, 0.5, 20.0, 0.0},
+        std::tuple{"free running, phases 0-12 ms apart", false, 12.0, 20.0, 0.0},
+        std::tuple{"triggered", true, 0.0, 0.0, 20.0}}) {
     SimCameraTiming t;
-    t.sync = sync;
     t.phase_spread_ms = phase_ms;
     t.drift_ppm = drift_ppm;
     t.trigger_jitter_us = jitter_us;
@@ -272,6 +271,7 @@ int bench_sense(const BenchSenseOptions& o) {
     t.delivery_jitter_ms = 1;
     eval::FrameSetTimingOptions fo;
     fo.processing = processing;
+    fo.triggered = triggered;
     const eval::FrameSetTiming r = eval::measure_frame_set_timing(t, fo);
     const auto stats = [](const sense::LatencyStats& l) {
       return nlohmann::json{{"median", l.p50_ms}, {"p99", l.p99_ms}, {"max", l.max_ms}, {"sets", l.samples}};

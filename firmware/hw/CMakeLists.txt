@@ -4,7 +4,7 @@
 set(_hw_sources
   src/backoff.cpp src/retry.cpp src/v4l2_format.cpp src/v4l2_camera.cpp src/replay_camera.cpp
   src/gpio_role.cpp src/hardware_devices.cpp src/user_space_v4l2.cpp src/libcamera_stream.cpp src/libcamera_camera.cpp
-  src/v4l2_enumerate.cpp src/camera_inventory.cpp)
+  src/v4l2_enumerate.cpp src/camera_inventory.cpp src/pwm_trigger.cpp)
 set(_hw_libs)
 if(TOUCHSHELL_WITH_V4L2)
   list(APPEND _hw_sources src/system_v4l2_device.cpp)

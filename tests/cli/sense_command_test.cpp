@@ -331,6 +331,36 @@ TEST(SenseCommand, CamerasOutOfStepAreSetByCaptureTime) {
   EXPECT_LE(std::stod(m[3]), 0.9) << run.err;
 }
 
+// The board's camera_trigger pulsing the sim cameras, as open_board_devices starts it for
+// every program: sets within the sensors' trigger jitter, whatever their delivery.
+TEST(SenseCommand, CamerasOnTheCameraTriggerMakeSetsWithinTheirJitter) {
+  testing::TempDir dir;
+  auto doc = json::parse(testing::read_file(testing::source_dir() / "board/sim/board.json"));
+  for (auto& c : doc["cameras"]) c["trigger"] = "external";
+  doc["camera_trigger"] = {{"backend", "sim"}, {"pulse_us", 100}};
+  doc["sim"]["camera_timing"] = {{"trigger_jitter_us", 20}, {"delivery_skew_ms", 3}, {"delivery_jitter_ms", 1}};
+  doc["storage"]["directory"] = (dir / "state").string();
+  doc["audio"] = {{"backend", "none"}};
+  testing::write_file(dir / "board.json", doc.dump());
+  auto run = run_program({TOUCHSHELL_TOOL_PATH, "sense", "--board", (dir / "board.json").string(), "--calibration",
+                          true_calibration().string(), "--seconds", "2", "--events", (dir / "events.jsonl").string()});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(run.err, m, std::regex(R"((\d+) frame sets, .* set spread p50 ([0-9.]+) ms, p99 ([0-9.]+) ms)"))) << run.err;
+  EXPECT_GE(std::stoi(m[1]), 20) << run.err;
+  // Two sensors' +-20 us at most: 0.04 ms (printed to a hundredth).
+  EXPECT_LE(std::stod(m[2]), 0.04) << run.err;
+  EXPECT_LE(std::stod(m[3]), 0.04) << run.err;
+
+  // A pulse that does not fit in the frame period is the board's error, named.
+  doc["camera_trigger"]["pulse_us"] = 20000;
+  testing::write_file(dir / "board.json", doc.dump());
+  auto wide = run_program({TOUCHSHELL_TOOL_PATH, "sense", "--board", (dir / "board.json").string(), "--calibration",
+                           true_calibration().string(), "--seconds", "1"});
+  EXPECT_NE(wide.exit_code, 0);
+  EXPECT_NE(wide.err.find("camera_trigger.pulse_us: 20000 us does not fit in a frame period at 60 fps"), std::string::npos) << wide.err;
+}
+
 TEST(EvalTouch, NeedsASimBoardAndALookupTable) {
   testing::TempDir dir;
   auto run = run_program({TOUCHSHELL_TOOL_PATH, "eval", "touch", "--board", (testing::source_dir() / "board/sim").string(), "--calibration",

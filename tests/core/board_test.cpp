@@ -390,26 +390,69 @@ TEST(LoadBoard, SimCameraTimingSaysWhenTheCamerasCaptureAndDeliver) {
   json doc = sim_board_json();
   auto in_step = load_copy(dir, doc);
   ASSERT_TRUE(in_step) << in_step.error().message;
-  EXPECT_EQ(in_step->sim->camera_timing.sync, CameraSync::free_running);
   EXPECT_EQ(in_step->sim->camera_timing.phase_spread_ms, 0);
-  doc["sim"]["camera_timing"] = {{"phase_spread_ms", 3}, {"drift_ppm", 50}, {"delivery_skew_ms", 3}, {"delivery_jitter_ms", 1}};
+  doc["sim"]["camera_timing"] = {{"phase_spread_ms", 3}, {"drift_ppm", 50}, {"delivery_skew_ms", 3}, {"delivery_jitter_ms", 1},
+                                 {"trigger_jitter_us", 20}};
   auto free = load_copy(dir, doc);
   ASSERT_TRUE(free) << free.error().message;
   EXPECT_EQ(free->sim->camera_timing.phase_spread_ms, 3);
   EXPECT_EQ(free->sim->camera_timing.drift_ppm, 50);
   EXPECT_EQ(free->sim->camera_timing.delivery_jitter_ms, 1);
-  doc["sim"]["camera_timing"] = {{"sync", "triggered"}, {"trigger_jitter_us", 20}};
-  auto triggered = load_copy(dir, doc);
-  ASSERT_TRUE(triggered) << triggered.error().message;
-  EXPECT_EQ(triggered->sim->camera_timing.sync, CameraSync::triggered);
-  EXPECT_EQ(triggered->sim->camera_timing.trigger_jitter_us, 20);
+  EXPECT_EQ(free->sim->camera_timing.trigger_jitter_us, 20);
 
-  doc["sim"]["camera_timing"] = {{"sync", "genlock"}};
-  expect_problem(load_copy(dir, doc), "sim.camera_timing.sync: unknown camera sync \"genlock\" (use free_running or triggered)");
-  doc["sim"]["camera_timing"] = {{"sync", "triggered"}, {"phase_spread_ms", 2}};
-  expect_problem(load_copy(dir, doc), "sim.camera_timing: triggered cameras expose at the pulse: phase_spread_ms and drift_ppm are for free-running ones");
+  // Whether a camera is triggered is the camera's own setting now.
+  doc["sim"]["camera_timing"] = {{"sync", "triggered"}};
+  expect_problem(load_copy(dir, doc), "sim.camera_timing.sync: unknown field");
   doc["sim"]["camera_timing"] = {{"delivery_skew_ms", -1}};
   expect_problem(load_copy(dir, doc), "sim.camera_timing.delivery_skew_ms: -1 is out of range");
+}
+
+TEST(LoadBoard, CamerasTriggeredExternallyNeedACameraTriggerThatFitsThem) {
+  TempDir dir;
+  json doc = sim_board_json();
+  EXPECT_FALSE(load_copy(dir, doc)->camera_trigger);
+  for (auto& c : doc["cameras"]) c["trigger"] = "external";
+  expect_problem(load_copy(dir, doc), "camera_trigger: a camera has \"trigger\": \"external\", but the board has no camera_trigger to pulse it");
+  doc["camera_trigger"] = {{"backend", "sim"}, {"pulse_us", 50}};
+  auto triggered = load_copy(dir, doc);
+  ASSERT_TRUE(triggered) << triggered.error().message;
+  ASSERT_TRUE(triggered->camera_trigger);
+  EXPECT_EQ(triggered->camera_trigger->backend, CameraTriggerBackend::sim);
+  EXPECT_EQ(triggered->camera_trigger->pulse_us, 50);
+  EXPECT_TRUE(triggered->cameras[2].external_trigger);
+  EXPECT_EQ(triggered->camera_trigger_hz(), 60);
+
+  json mixed = doc;
+  mixed["cameras"][1]["fps"] = 30;
+  expect_problem(load_copy(dir, mixed), "cameras[1].fps: 30 fps, but the cameras on camera_trigger run at 60: one pulse triggers them all");
+  json wide = doc;
+  wide["camera_trigger"]["pulse_us"] = 20000;
+  expect_problem(load_copy(dir, wide), "camera_trigger.pulse_us: 20000 us does not fit in a frame period at 60 fps");
+  json real = doc;
+  real["camera_trigger"] = {{"backend", "pwm"}, {"chip", "pwmchip0"}, {"channel", 2}};
+  expect_problem(load_copy(dir, real), "cameras[0].trigger: a sim camera cannot see a pwm camera_trigger's pulse");
+  json no_chip = doc;
+  no_chip["camera_trigger"] = {{"backend", "pwm"}};
+  expect_problem(load_copy(dir, no_chip), "camera_trigger.chip: missing");
+  json unknown = doc;
+  unknown["cameras"][0]["trigger"] = "genlock";
+  expect_problem(load_copy(dir, unknown), "cameras[0].trigger: unknown camera trigger \"genlock\" (use free_running or external)");
+  // On a board with real devices: a PWM channel, never the sim's pulse.
+  json pi = json::parse(testing::read_file(testing::source_dir() / "board" / "rpi5" / "board.json"));
+  pi["storage"]["directory"] = (dir / "state").string();
+  pi["cameras"][0]["trigger"] = "external";
+  pi["cameras"][1]["trigger"] = "external";
+  pi["camera_trigger"] = {{"backend", "pwm"}, {"chip", "pwmchip0"}, {"channel", 2}};
+  auto pwm = load_copy(dir, pi);
+  ASSERT_TRUE(pwm) << pwm.error().message;
+  EXPECT_EQ(pwm->camera_trigger->chip, "pwmchip0");
+  EXPECT_EQ(pwm->camera_trigger->channel, 2);
+  EXPECT_FALSE(pwm->cameras[2].external_trigger) << "the USB cameras run free";
+  pi["camera_trigger"]["backend"] = "sim";
+  expect_problem(load_copy(dir, pi), "camera_trigger.backend: \"sim\" needs a sim board");
+  json untriggered = sim_board_json();
+  untriggered["camera_trigger"] = {{"backend", "sim"}};
+  expect_problem(load_copy(dir, untriggered), "camera_trigger: no camera has \"trigger\": \"external\"; the pulse would trigger nothing");
 }
 
 }  // namespace

@@ -42,9 +42,10 @@ TEST(FrameSetTiming, ByCaptureTimeBeatsArrivalWhenThePhasesAreApart) {
 
 TEST(FrameSetTiming, TriggeredCamerasMakeSetsWithinATenthOfAMillisecond) {
   SimCameraTiming t = three_ms_delivery_skew();
-  t.sync = CameraSync::triggered;
   t.trigger_jitter_us = 20;
-  const FrameSetTiming r = measure_frame_set_timing(t, {});
+  FrameSetTimingOptions o;
+  o.triggered = true;
+  const FrameSetTiming r = measure_frame_set_timing(t, o);
   // Measured: median 0.025 ms, max 0.039 ms (two sensors' jitter of +-20 us).
   EXPECT_LE(r.by_capture_time.p50_ms, 0.04);
   EXPECT_LE(r.by_capture_time.max_ms, 0.04);

@@ -37,6 +37,8 @@ const std::vector<std::pair<std::string_view, CameraBackend>> kCameraBackends = 
     {"v4l2", CameraBackend::v4l2},
     {"libcamera", CameraBackend::libcamera},
     {"replay", CameraBackend::replay}};
+const std::vector<std::pair<std::string_view, CameraTriggerBackend>> kTriggerBackends = {
+    {"sim", CameraTriggerBackend::sim}, {"pwm", CameraTriggerBackend::pwm}};
 const std::vector<std::pair<std::string_view, ProjectorBackend>> kProjectorBackends = {
     {"sim", ProjectorBackend::sim}, {"kms", ProjectorBackend::kms}, {"offscreen", ProjectorBackend::offscreen}};
 const std::vector<std::pair<std::string_view, AudioBackend>> kAudioBackends = {
@@ -89,11 +91,54 @@ std::vector<CameraConfig> read_cameras(ObjectReader& root, Problems& problems) {
       c.resolution = r.size("resolution", "pixels");
       c.fps = r.number("fps", std::nullopt, 1, 1000, "frames per second");
       c.controls = read_profiles(r, problems);
+      c.external_trigger = r.choice("trigger", std::optional<bool>(false), {{"free_running", false}, {"external", true}}, "camera trigger");
     }
     cameras.push_back(std::move(c));
   }
   if (list.empty()) problems.add("cameras", "a board needs at least one camera");
   return cameras;
+}
+
+// The camera_trigger object, and what it must agree with: the cameras it triggers, at one
+// rate its pulse fits in, and a sim pulse on a sim board only.
+std::optional<CameraTriggerConfig> read_camera_trigger(ObjectReader& root, const std::vector<CameraConfig>& cameras, bool simulated,
+                                                       Problems& problems) {
+  const bool wanted = std::any_of(cameras.begin(), cameras.end(), [](const CameraConfig& c) { return c.external_trigger; });
+  const json* value = root.member("camera_trigger", false, "the pulse that triggers the cameras");
+  if (value == nullptr) {
+    if (wanted) problems.add("camera_trigger", "a camera has \"trigger\": \"external\", but the board has no camera_trigger to pulse it");
+    return std::nullopt;
+  }
+  ObjectReader r(*value, "camera_trigger", problems);
+  if (!r.ok()) return std::nullopt;
+  CameraTriggerConfig t;
+  t.backend = r.choice("backend", std::optional<CameraTriggerBackend>(), kTriggerBackends, "camera trigger backend");
+  t.chip = r.string("chip", t.backend == CameraTriggerBackend::pwm ? std::nullopt : std::optional<std::string>(""),
+                    "a PWM chip: pwmchipN or /sys/class/pwm/pwmchipN");
+  t.channel = r.integer("channel", 0, 0, 1023, "the PWM chip's channel");
+  t.pulse_us = r.number("pulse_us", t.pulse_us, 1, 1'000'000, "the pulse's width in microseconds");
+  if (t.backend == CameraTriggerBackend::sim && !simulated) problems.add(r.field("backend"), "\"sim\" needs a sim board");
+  if (!wanted) problems.add("camera_trigger", "no camera has \"trigger\": \"external\"; the pulse would trigger nothing");
+  std::optional<double> fps;
+  for (size_t i = 0; i < cameras.size(); ++i) {
+    if (!cameras[i].external_trigger) continue;
+    if (cameras[i].backend == CameraBackend::replay) {
+      problems.add(item("cameras", i) + ".trigger", "a replay camera plays its recorded times; it cannot be triggered");
+    } else if ((cameras[i].backend == CameraBackend::sim) != (t.backend == CameraTriggerBackend::sim)) {
+      problems.add(item("cameras", i) + ".trigger", fmt::format("a {} camera cannot see a {} camera_trigger's pulse", to_string(cameras[i].backend),
+                                                                to_string(t.backend)));
+    }
+    if (!fps) {
+      fps = cameras[i].fps;
+    } else if (cameras[i].fps != *fps) {
+      problems.add(item("cameras", i) + ".fps",
+                   fmt::format("{} fps, but the cameras on camera_trigger run at {}: one pulse triggers them all", cameras[i].fps, *fps));
+    }
+  }
+  if (fps && t.pulse_us * 1e-6 * *fps >= 1) {
+    problems.add(r.field("pulse_us"), fmt::format("{} us does not fit in a frame period at {} fps", t.pulse_us, *fps));
+  }
+  return t;
 }
 
 std::vector<ProjectorConfig> read_projectors(ObjectReader& root, Problems& problems) {
@@ -227,6 +272,14 @@ const std::optional<CameraControls>& CameraProfiles::of(CameraMode mode) const {
   return sensing;
 }
 const char* to_string(ProjectorBackend backend) { return name_of(backend, kProjectorBackends); }
+const char* to_string(CameraTriggerBackend backend) { return name_of(backend, kTriggerBackends); }
+
+double Board::camera_trigger_hz() const {
+  for (const CameraConfig& c : cameras) {
+    if (c.external_trigger) return c.fps;
+  }
+  return 0;
+}
 const char* to_string(AudioBackend backend) { return name_of(backend, kAudioBackends); }
 
 const GpioLineConfig* Board::gpio_line(std::string_view role) const {
@@ -368,6 +421,7 @@ Result<Board> parse_board(const json& document, const std::filesystem::path& sou
         board.sim = read_sim(*sim, board, base_dir, problems);
       }
     }
+    board.camera_trigger = read_camera_trigger(root, board.cameras, simulated, problems);
     if (const json* target = root.member("calibration_target", false, "the board held up to calibrate the cameras")) {
       ObjectReader t(*target, "calibration_target", problems);
       if (t.ok()) board.calibration_target = read_calibration_target(t, CheckerboardSpec{}, problems);

@@ -159,16 +159,11 @@ SimConfig read_sim(const json& value, const Board& board, const std::filesystem:
     ObjectReader t(*timing, "sim.camera_timing", problems);
     if (t.ok()) {
       auto& c = sim.camera_timing;
-      c.sync = t.choice("sync", std::optional<CameraSync>(CameraSync::free_running),
-                        {{"free_running", CameraSync::free_running}, {"triggered", CameraSync::triggered}}, "camera sync");
       c.phase_spread_ms = t.number("phase_spread_ms", c.phase_spread_ms, 0, 1000, "phase spread in ms");
       c.drift_ppm = t.number("drift_ppm", c.drift_ppm, 0, 10000, "clock drift in ppm");
       c.trigger_jitter_us = t.number("trigger_jitter_us", c.trigger_jitter_us, 0, 10000, "trigger jitter in us");
       c.delivery_skew_ms = t.number("delivery_skew_ms", c.delivery_skew_ms, 0, 1000, "delivery skew in ms");
       c.delivery_jitter_ms = t.number("delivery_jitter_ms", c.delivery_jitter_ms, 0, 1000, "delivery jitter in ms");
-      if (c.sync == CameraSync::triggered && (c.phase_spread_ms > 0 || c.drift_ppm > 0)) {
-        problems.add("sim.camera_timing", "triggered cameras expose at the pulse: phase_spread_ms and drift_ppm are for free-running ones");
-      }
     }
   }
   if (const json* jig = r.member("jig", false, "the checkerboard jig")) {

@@ -26,6 +26,7 @@ constexpr std::string_view kCategories[] = {
     "v4l2",     // V4L2 capture
     "libcamera",  // libcamera capture (CSI cameras behind an ISP)
     "gpio",     // libgpiod lines
+    "pwm",      // the camera trigger on a PWM channel
     "alsa",     // ALSA audio out
     "sim",      // simulated rig
     "calib",    // calibration

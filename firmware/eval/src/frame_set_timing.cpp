@@ -22,7 +22,7 @@ FrameSetTiming measure_frame_set_timing(const SimCameraTiming& timing, const Fra
   const uint64_t frames = o.sets + o.sets / 5 + 10;
   std::vector<Arrival> arrivals;
   for (size_t c = 0; c < o.cameras; ++c) {
-    const sim::SimCameraClock clock(timing, c, o.cameras, o.fps, o.seed);
+    const sim::SimCameraClock clock(timing, c, o.cameras, o.fps, o.seed, o.triggered);
     for (uint64_t n = 0; n < frames; ++n) arrivals.push_back({clock.arrival(n, 0), clock.capture(n, 0), c});
   }
   std::stable_sort(arrivals.begin(), arrivals.end(), [](const Arrival& a, const Arrival& b) { return a.at < b.at; });

@@ -4,6 +4,7 @@
 
 #include "touchshell/hw/gpiod_line.h"
 #include "touchshell/hw/libcamera_camera.h"
+#include "touchshell/hw/pwm_trigger.h"
 #include "touchshell/hw/replay_camera.h"
 #include "touchshell/hw/v4l2_camera.h"
 
@@ -24,11 +25,13 @@ class HardwareDevices final : public DeviceSet {
     return out;
   }
   Clock& clock() override { return steady; }
+  CameraTrigger* camera_trigger() override { return trigger.get(); }
 
   SteadyClock steady;
   std::vector<std::unique_ptr<CameraSource>> cameras;
   std::unique_ptr<ProjectorOutput> projector_output;
   std::vector<std::unique_ptr<GpioLine>> lines;
+  std::unique_ptr<CameraTrigger> trigger;
 };
 
 }  // namespace
@@ -110,6 +113,16 @@ Result<std::unique_ptr<DeviceSet>> open_hardware_devices(const Board& board, con
     auto line = open_gpiod_line(g, "touchshelld");
     if (!line) return line.error();
     devices->lines.push_back(std::move(*line));
+  }
+  if (board.camera_trigger) {
+    const CameraTriggerConfig& t = *board.camera_trigger;
+    if (t.backend != CameraTriggerBackend::pwm) {
+      return make_error(fmt::format("camera_trigger: a {} trigger on a board with real devices; a board is all sim or none", to_string(t.backend)));
+    }
+    PwmTriggerOptions options;
+    options.chip = pwm_chip_folder(t.chip);
+    options.channel = t.channel;
+    devices->trigger = std::make_unique<PwmTrigger>(std::move(options));
   }
   return std::unique_ptr<DeviceSet>(std::move(devices));
 }

@@ -8,11 +8,11 @@
 
 namespace touchshell::sim {
 
-SimCameraClock::SimCameraClock(const SimCameraTiming& timing, size_t index, size_t count, double fps, uint64_t seed)
-    : timing_(timing), index_(index), seed_(seed) {
+SimCameraClock::SimCameraClock(const SimCameraTiming& timing, size_t index, size_t count, double fps, uint64_t seed, bool triggered)
+    : timing_(timing), index_(index), triggered_(triggered), seed_(seed) {
   // Camera k's share of a spread: 0 for the first, all of it for the last.
   const double share = count > 1 ? static_cast<double>(index) / static_cast<double>(count - 1) : 0.0;
-  const bool free = timing.sync == CameraSync::free_running;
+  const bool free = !triggered;
   const double drift = free ? timing.drift_ppm * (2 * share - 1) * 1e-6 : 0.0;
   // The board's period rounded as everywhere else (period_of), so that cameras in step keep
   // exactly the timestamps they always had.
@@ -28,7 +28,7 @@ double SimCameraClock::unit(uint64_t sequence, uint64_t stream) const {
 
 Nanoseconds SimCameraClock::capture(uint64_t sequence, Nanoseconds t0) const {
   Nanoseconds t = t0 + phase_ + static_cast<Nanoseconds>(std::llround(static_cast<double>(sequence) * period_));
-  if (timing_.sync == CameraSync::triggered && timing_.trigger_jitter_us > 0) {
+  if (triggered_ && timing_.trigger_jitter_us > 0) {
     t += static_cast<Nanoseconds>(std::llround((2 * unit(sequence, 0x7419) - 1) * timing_.trigger_jitter_us * 1e3));
   }
   return t;

@@ -6,17 +6,67 @@
 namespace touchshell::sim {
 namespace detail {
 
+Status SimTrigger::start(double hz, Nanoseconds pulse) {
+  if (!(hz > 0)) return make_error(fmt::format("camera trigger {}: a rate of {} Hz cannot be pulsed", name_, hz));
+  const Nanoseconds period = period_of(hz);
+  if (pulse <= 0 || pulse >= period) {
+    return make_error(fmt::format("camera trigger {}: a {} ns pulse does not fit in the {} ns period of {} Hz", name_, pulse, period, hz));
+  }
+  const Nanoseconds now = clock_.now();
+  std::lock_guard lock(mutex_);
+  train_ = Train{(now / period + 1) * period, period};  // from the next frame boundary
+  return {};
+}
+
+void SimTrigger::stop() {
+  std::lock_guard lock(mutex_);
+  train_.reset();
+}
+
+std::optional<SimTrigger::Train> SimTrigger::train() const {
+  std::lock_guard lock(mutex_);
+  return train_;
+}
+
 Status SimCamera::start() {
   const Nanoseconds period = period_of(fps_);
   const Nanoseconds now = rig_.clock().now();
-  t0_ = (now / period + 1) * period;  // the next frame boundary
+  t0_ = triggered_ ? std::numeric_limits<Nanoseconds>::min() : (now / period + 1) * period;  // the next frame boundary
+  started_at_ = now;
+  // A triggered camera's sequences go on across starts, as the train's pulses do; a free
+  // one starts again at 0.
+  sequence_base_ = triggered_ ? sequence_base_ + sequence_ : 0;
   sequence_ = 0;
   started_ = true;
   return {};
 }
 
+Status SimCamera::follow_trigger() {
+  // As long as a V4L2 camera waits for a buffer before it reports a stalled stream.
+  constexpr Nanoseconds kWait = 250'000'000, kPoll = 1'000'000;
+  Clock& clock = rig_.clock();
+  const SimTrigger* trigger = rig_.sim_trigger();
+  const Nanoseconds give_up = clock.now() + kWait;
+  std::optional<SimTrigger::Train> train;
+  while (!(train = trigger ? trigger->train() : std::nullopt)) {
+    if (clock.now() >= give_up) return make_error(fmt::format("camera {}: triggered externally, and camera_trigger is not pulsing", name_));
+    clock.sleep_until(clock.now() + kPoll);
+  }
+  if (train->first != t0_) {
+    // A new train (or a new start): the frames of its pulses from the camera's start on; a
+    // reader too slow for them loses them as for a free camera.
+    sequence_base_ += sequence_;
+    t0_ = train->first;
+    sequence_ = started_at_ <= t0_ ? 0 : static_cast<uint64_t>((started_at_ - t0_ + train->period - 1) / train->period);
+  }
+  return {};
+}
+
 Result<Frame> SimCamera::next_frame() {
   if (!started_) return make_error(fmt::format("camera {}: next_frame() before start()", name_));
+  if (triggered_) {
+    if (auto s = follow_trigger(); !s) return s.error();
+  }
   rig_.clock().sleep_until(timing_.arrival(sequence_, t0_));
   // A real camera keeps its own pace: frames the reader was too slow for are lost (a frame
   // whose successor has arrived too is gone from a driver's queue).
@@ -24,7 +74,7 @@ Result<Frame> SimCamera::next_frame() {
   while (timing_.arrival(sequence_ + 1, t0_) <= now) ++sequence_;
   const Nanoseconds t = timing_.capture(sequence_, t0_);
   Frame frame;
-  frame.sequence = sequence_++;
+  frame.sequence = sequence_base_ + sequence_++;
   frame.timestamp = t;
   frame.image = rig_.render(index_, t, frame.sequence);
   return frame;
@@ -281,8 +331,10 @@ Status RigImpl::build() {
     build_camera_view(views_[i]);
     cameras_.push_back(std::make_unique<SimCamera>(
         *this, i, board_.cameras[i].name, board_.cameras[i].resolution, board_.cameras[i].fps,
-        SimCameraClock(sim_.camera_timing, i, board_.cameras.size(), board_.cameras[i].fps, sim_.seed)));
+        SimCameraClock(sim_.camera_timing, i, board_.cameras.size(), board_.cameras[i].fps, sim_.seed, board_.cameras[i].external_trigger),
+        board_.cameras[i].external_trigger));
   }
+  if (board_.camera_trigger) trigger_ = std::make_unique<SimTrigger>(clock_);
   projector_ = std::make_unique<SimProjector>(*this, board_.projectors[0].name,
                                               board_.projectors[0].resolution, board_.projectors[0].refresh_hz);
   for (const auto& g : board_.gpio) gpio_.emplace(g.role, std::make_unique<SimGpio>(g.role));

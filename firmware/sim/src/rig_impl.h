@@ -9,9 +9,11 @@
 #include <atomic>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <numbers>
+#include <optional>
 #include <opencv2/imgproc.hpp>
 #include <random>
 #include <thread>
@@ -111,10 +113,33 @@ class SimJig final : public CheckerboardJig {
   int poses_;
 };
 
+// The board's camera_trigger on a sim board: a pulse train from the frame boundary after
+// start() on, at its rate. Triggered sim cameras expose on its pulses; no thread toggles
+// anything, so a stepped clock stays exact.
+class SimTrigger final : public CameraTrigger {
+ public:
+  explicit SimTrigger(Clock& clock) : clock_(clock) {}
+  const std::string& name() const override { return name_; }
+  Status start(double hz, Nanoseconds pulse) override;
+  void stop() override;
+  bool running() const override { return train().has_value(); }
+
+  struct Train {
+    Nanoseconds first = 0, period = 0;  // the first pulse's rising edge, and the period
+  };
+  std::optional<Train> train() const;
+
+ private:
+  Clock& clock_;
+  std::string name_ = "camera_trigger";
+  mutable std::mutex mutex_;
+  std::optional<Train> train_;
+};
+
 class SimCamera final : public CameraSource {
  public:
-  SimCamera(RigImpl& rig, size_t index, std::string name, ImageSize size, double fps, SimCameraClock timing)
-      : rig_(rig), index_(index), name_(std::move(name)), size_(size), fps_(fps), timing_(timing) {}
+  SimCamera(RigImpl& rig, size_t index, std::string name, ImageSize size, double fps, SimCameraClock timing, bool triggered)
+      : rig_(rig), index_(index), name_(std::move(name)), size_(size), fps_(fps), timing_(timing), triggered_(triggered) {}
   const std::string& name() const override { return name_; }
   ImageSize size() const override { return size_; }
   double fps() const override { return fps_; }
@@ -124,15 +149,21 @@ class SimCamera final : public CameraSource {
   Result<CameraControls> set_controls(const CameraControls& controls) override;
 
  private:
+  // A triggered camera's frames follow the train: t0 is its first pulse. Without a train it
+  // waits as a real one does, and says so after a while.
+  Status follow_trigger();
+
   RigImpl& rig_;
   size_t index_;
   std::string name_;
   ImageSize size_;
   double fps_;
   SimCameraClock timing_;
+  bool triggered_;
   bool started_ = false;
-  Nanoseconds t0_ = 0;
-  uint64_t sequence_ = 0;
+  Nanoseconds t0_ = 0, started_at_ = 0;
+  uint64_t sequence_ = 0;       // of the frame next, counted from t0
+  uint64_t sequence_base_ = 0;  // added to it: sequences go on across trains
 };
 
 class SimProjector final : public ProjectorOutput {
@@ -220,6 +251,7 @@ class RigImpl final : public Rig, public Truth {
     return lines;
   }
   Clock& clock() override { return clock_; }
+  CameraTrigger* camera_trigger() override { return trigger_.get(); }
   Status set_scenario(const Scenario& scenario, Nanoseconds start) override;
   Status show_jig(std::optional<int> view) override;
   Status move_jig_by_hand() override;
@@ -237,6 +269,7 @@ class RigImpl final : public Rig, public Truth {
 
   // For the devices.
   Status accept_image(const cv::Mat& image);
+  const SimTrigger* sim_trigger() const { return trigger_.get(); }
   // A camera's exposure and gain from now on (clamped to what the board's sim cameras
   // accept); returns what was set.
   CameraControls set_camera_controls(size_t index, const CameraControls& controls);
@@ -279,6 +312,7 @@ class RigImpl final : public Rig, public Truth {
   std::deque<LiveControls> controls_;
   std::vector<std::unique_ptr<SimCamera>> cameras_;
   std::unique_ptr<SimProjector> projector_;
+  std::unique_ptr<SimTrigger> trigger_;  // the board's camera_trigger; null: none
   std::map<std::string, std::unique_ptr<SimGpio>, std::less<>> gpio_;
   std::vector<const SimGpio*> illuminator_lines_;  // per illuminator; null: no line
   std::vector<const SimGpio*> filter_lines_;       // per camera; null: no line

@@ -23,7 +23,8 @@ struct OpenedDevices {
 
 // `sim_clock`: the clock a sim rig runs on (real devices keep their own steady clock); it
 // must outlive the devices. `kms` opens a KMS projector (open_kms_projector, or an
-// offscreen one in its place for programs that project nothing).
+// offscreen one in its place for programs that project nothing). The board's camera_trigger,
+// if it has one, pulses from here on, at the triggered cameras' rate, until the devices close.
 Result<OpenedDevices> open_board_devices(const Board& board, Clock& sim_clock, const hw::KmsProjectorFactory& kms);
 
 }  // namespace touchshell::app

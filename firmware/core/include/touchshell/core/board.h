@@ -22,11 +22,13 @@ enum class CameraBackend { sim, v4l2, libcamera, replay };
 enum class ProjectorBackend { sim, kms, offscreen };
 enum class AudioBackend { none, wav, alsa };
 enum class ShellKind { procedural_head, cartoon_head, plane, mesh };
+enum class CameraTriggerBackend { sim, pwm };
 
 const char* to_string(CameraBackend backend);
 const char* to_string(ProjectorBackend backend);
 const char* to_string(AudioBackend backend);
 const char* to_string(ShellKind kind);
+const char* to_string(CameraTriggerBackend backend);
 
 // A camera's fixed exposure and gain for one mode, every auto mode off: real cameras ship
 // with auto exposure, gain and white balance, which wreck structured-light decoding and
@@ -54,6 +56,19 @@ struct CameraConfig {
   ImageSize resolution;
   double fps = 60;
   CameraProfiles controls;
+  // The camera exposes on the board's camera_trigger pulse ("trigger": "external"), not on
+  // its own clock; its driver must be in external-trigger mode (board/README.md).
+  bool external_trigger = false;
+};
+
+// The pulse that starts every externally triggered camera's exposure at the same moment,
+// at their frame rate, while the devices are open. A PWM channel times it in hardware: a
+// thread toggling a GPIO line would add its scheduling jitter to every period.
+struct CameraTriggerConfig {
+  CameraTriggerBackend backend = CameraTriggerBackend::sim;
+  std::string chip;        // pwm: pwmchipN, or its folder (/sys/class/pwm/pwmchipN)
+  int channel = 0;         // pwm: the chip's channel
+  double pulse_us = 100;   // the pulse's width
 };
 
 struct ProjectorConfig {
@@ -160,11 +175,10 @@ struct SimNoiseConfig {
 
 // When the sim cameras capture and deliver their frames. Real cameras are not in step:
 // free-running ones start at their own phase and their clocks drift apart, and each
-// delivers after its own latency (USB transfer, an ISP). Triggered ones expose at a shared
-// pulse, within the sensor's trigger jitter. The defaults are cameras exactly in step.
-enum class CameraSync { free_running, triggered };
+// delivers after its own latency (USB transfer, an ISP). Triggered ones (a camera's
+// "trigger": "external") expose at the board's camera_trigger pulse, within the sensor's
+// trigger jitter. The defaults are cameras exactly in step.
 struct SimCameraTiming {
-  CameraSync sync = CameraSync::free_running;
   double phase_spread_ms = 0;     // free running: camera k of n exposes k/(n-1) of this after camera 0
   double drift_ppm = 0;           // free running: the cameras' rates run from -this to +this off the board's
   double trigger_jitter_us = 0;   // triggered: each exposure starts within +-this of the pulse
@@ -222,12 +236,16 @@ struct Board {
   // (`calibrate cameras` without --squares uses it); a sim bench's jig holds its own board
   // (sim.jig), which the live capture uses instead.
   std::optional<CheckerboardSpec> calibration_target;
+  std::optional<CameraTriggerConfig> camera_trigger;  // present when a camera is triggered externally
   std::optional<SimConfig> sim;  // present on sim boards (any camera or projector is sim)
   // The shells this box takes, the default first; a board without a "shells" list has one,
   // named after the board.
   std::vector<ShellProfile> shells;
 
   const GpioLineConfig* gpio_line(std::string_view role) const;
+  // The rate camera_trigger pulses at: the externally triggered cameras' (one rate); 0
+  // when none is.
+  double camera_trigger_hz() const;
 };
 
 inline constexpr int kBoardFormatVersion = 1;

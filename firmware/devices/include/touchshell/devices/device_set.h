@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "touchshell/devices/camera_source.h"
+#include "touchshell/devices/camera_trigger.h"
 #include "touchshell/devices/checkerboard_jig.h"
 #include "touchshell/devices/clock.h"
 #include "touchshell/devices/gpio_line.h"
@@ -28,6 +29,9 @@ class DeviceSet {
   // The checkerboard jig of camera calibration when the board has one as a device (the
   // simulated bench moves its board by itself); null where a person holds the board.
   virtual CheckerboardJig* calibration_jig() { return nullptr; }
+  // The pulse of the externally triggered cameras (board: camera_trigger); null when the
+  // cameras run free. Opening the devices starts it (open_board_devices).
+  virtual CameraTrigger* camera_trigger() { return nullptr; }
 };
 
 // The line with this role, or null when the board has none.

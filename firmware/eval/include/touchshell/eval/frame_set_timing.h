@@ -15,6 +15,7 @@ namespace touchshell::eval {
 struct FrameSetTimingOptions {
   size_t cameras = 4;
   double fps = 60;
+  bool triggered = false;                    // on one camera_trigger's pulses, else free running
   size_t sets = 600;                         // 10 s at 60 fps
   Nanoseconds processing = 2'000'000;        // the reader's time per set
   Nanoseconds tolerance = 8'333'333;         // half a frame at 60 fps, as the pipeline's
