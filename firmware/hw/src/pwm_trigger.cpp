@@ -21,6 +21,14 @@ spdlog::logger& logger() {
   return l;
 }
 
+// Opening for writing fails first where it fails: a read-only /sys (the unit's
+// ProtectKernelTunables=) or the permissions udev gave the files.
+std::string open_failure_hint(int error) {
+  if (error == EROFS) return " (the service's unit keeps /sys read-only: add the chip's folder, readlink -f of it, to ReadWritePaths=; board/README.md)";
+  if (error == EACCES) return " (the service's user may not write the chip's files: a udev rule for the pwm subsystem; board/README.md)";
+  return "";
+}
+
 }  // namespace
 
 std::filesystem::path pwm_chip_folder(const std::string& chip) {
@@ -44,7 +52,10 @@ std::filesystem::path PwmTrigger::channel_folder() const { return options_.chip 
 Status PwmTrigger::write(const std::filesystem::path& file, const std::string& value) const {
   // sysfs reports a refused value as the write's error, which a stream would hide.
   const int fd = ::open(file.c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC);
-  if (fd < 0) return make_error(fmt::format("camera trigger {}: {}: cannot open: {}", options_.name, file.string(), std::strerror(errno)));
+  if (fd < 0) {
+    const int error = errno;
+    return make_error(fmt::format("camera trigger {}: {}: cannot open: {}{}", options_.name, file.string(), std::strerror(error), open_failure_hint(error)));
+  }
   const ssize_t n = ::write(fd, value.data(), value.size());
   const int error = errno;
   ::close(fd);

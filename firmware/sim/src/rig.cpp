@@ -42,7 +42,7 @@ Status SimCamera::start() {
 }
 
 Status SimCamera::follow_trigger() {
-  // As long as a V4L2 camera waits for a buffer before it reports a stalled stream.
+  // As long as sensing waits for a silent camera before it leaves the camera out.
   constexpr Nanoseconds kWait = 250'000'000, kPoll = 1'000'000;
   Clock& clock = rig_.clock();
   const SimTrigger* trigger = rig_.sim_trigger();

@@ -2,8 +2,9 @@
 // The camera trigger on a Linux PWM channel, through sysfs (/sys/class/pwm/pwmchipN/pwmM):
 // the pulse train is timed by the PWM hardware, so every period is the same length and the
 // cameras' exposures start together on each rising edge. The channel is exported when it is
-// not yet; the service's user needs write access to the chip's files (a udev rule,
-// board/rpi5/README.md). Tests drive it against a folder laid out like sysfs.
+// not yet; the service needs write access to the chip's files (a udev rule, and a
+// ReadWritePaths= drop-in for the unit, which protects /sys: board/README.md, camera_trigger).
+// Tests drive it against a folder laid out like sysfs.
 
 #include <chrono>
 #include <filesystem>

@@ -2,7 +2,8 @@
 // When sim camera k of n captures its frame number s and when it delivers it, from the
 // board's sim.camera_timing (board.h): the phase and rate of a free-running camera, or the
 // pulse of a triggered one (its camera_trigger's, t0 the first) with the sensor's jitter,
-// then the camera's own delivery latency. Pure: the same timing, index, count, rate and seed give the same times, so the
+// then the camera's own delivery latency. Pure: the same timing, index, count, rate and
+// seed give the same times, so the
 // sim cameras and the frame-set benchmark agree.
 
 #include <cstdint>
