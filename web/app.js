@@ -1120,6 +1120,10 @@ function showLiveView(live) {
 function calibRunning() {
   calib.phase = 'running';
   calibStep(2);
+  // The last run's result must not pass for this one's while this one's loads.
+  $('calib-result').textContent = '';
+  $('calib-pictures').replaceChildren();
+  fillKv($('calib-result-metrics'), []);
   say($('calib-message'), '', 'info');
   clearTimeout(calib.timer);
   calib.timer = setTimeout(refreshCalibration, 1000);

@@ -483,8 +483,10 @@ step('the camera step, live: the live view shows every camera, views come in as 
   assert.ok(await page.locator('#calib-live-box').isHidden(), 'the live view goes once the calibration ends');
   const s = await status();
   assert.ok(s.camera_calibration && s.camera_calibration.stored, `the new camera calibration is stored: ${JSON.stringify(s.camera_calibration)}`);
-  const pictures = await page.evaluate(() => [...document.querySelectorAll('#calib-pictures figure')].map((f) => f.dataset.picture));
-  assert.ok(pictures.includes('live_view.png'), `the result shows the guided capture's last view (pictures: ${pictures.join(', ')})`);
+  // The pictures come after the result line (one more request): wait for them.
+  const pictures = () => page.evaluate(() => [...document.querySelectorAll('#calib-pictures figure')].map((f) => f.dataset.picture));
+  await waitFor('the result pictures', async () => (await pictures()).length > 0, { timeoutMs: 20 * SECOND });
+  assert.ok((await pictures()).includes('live_view.png'), `the result shows the guided capture's last view (pictures: ${(await pictures()).join(', ')})`);
   await waitFor('training again after the live calibration', async () => (await page.getAttribute('#state-pill', 'data-state')) === 'training', { timeoutMs: 60 * SECOND });
 }, 600 * SECOND);
 
