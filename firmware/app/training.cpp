@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "touchshell/app/test_hooks.h"
 #include "touchshell/core/latest.h"
 #include "touchshell/core/log.h"
 #include "touchshell/core/mesh_io.h"
@@ -193,17 +194,17 @@ Result<std::unique_ptr<TrainingMode>> TrainingMode::start(const Board& board, De
   impl->camera_pictures.resize(impl->cameras.size());
   impl->camera_picture_at.assign(impl->cameras.size(), 0);
   impl->health_at = impl->clock.now();
-  // A test hook: "NAME:FROM:TO" unplugs camera NAME from FROM to TO seconds after training
-  // starts: its frames are dropped as if it had gone, so that a test can watch the state go
-  // degraded and come back.
+  // A test hook (sim boards only): "NAME:FROM:TO" unplugs camera NAME from FROM to TO seconds
+  // after training starts: its frames are dropped as if it had gone, so that a test can watch
+  // the state go degraded and come back.
   struct Unplug {
     std::string camera;
     Nanoseconds from = 0, to = 0;
   };
   std::optional<Unplug> unplug;
-  if (const char* hook = std::getenv("TOUCHSHELL_TEST_UNPLUG_CAMERA"); hook != nullptr) {
+  if (const auto hook = sim_test_hook("TOUCHSHELL_TEST_UNPLUG_CAMERA", board.sim.has_value())) {
     std::smatch m;
-    const std::string text = hook;
+    const std::string& text = *hook;
     if (std::regex_match(text, m, std::regex(R"(([^:]+):([0-9.]+):([0-9.]+))"))) {
       const Nanoseconds t0 = impl->clock.now();
       unplug = Unplug{m[1], t0 + static_cast<Nanoseconds>(std::stod(m[2]) * 1e9), t0 + static_cast<Nanoseconds>(std::stod(m[3]) * 1e9)};
