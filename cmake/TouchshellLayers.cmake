@@ -2,8 +2,10 @@
 #
 # Every touchshell library declares its layer. A library may link only libraries of the
 # layers its own layer is allowed to use; anything else is a configure-time error. This is
-# what keeps the simulator's ground truth out of calibration and sensing: `calib` and
-# `sense` may not link `sim` (nor `eval`, the only other code that reads the truth).
+# what keeps the simulator's ground truth out of the code that earns its answers: `calib`,
+# `sense`, `patient` and `render` may not link `sim` or `eval` (the only code that reads the
+# truth), and `app`, which holds a sim board's rig as its devices, may not link `eval`
+# (tests/layers/check_truth_isolation.cmake checks the sources too).
 # Headers follow the same rule: each library publishes only its own include/ folder.
 #
 # layer      may use
@@ -16,7 +18,7 @@ set(TOUCHSHELL_LAYER_USES_sense     "core")
 set(TOUCHSHELL_LAYER_USES_render    "core")
 set(TOUCHSHELL_LAYER_USES_patient   "core;devices;render")
 set(TOUCHSHELL_LAYER_USES_eval      "core;devices;sim;calib;sense;render")
-set(TOUCHSHELL_LAYER_USES_app       "core;devices;hw;sim;calib;sense;render;patient;eval;app")  # the daemon, the store and the web are one layer
+set(TOUCHSHELL_LAYER_USES_app       "core;devices;hw;sim;calib;sense;render;patient;app")  # the daemon, the store and the web are one layer; no eval: it reads the truth
 set(TOUCHSHELL_LAYERS core devices hw sim calib sense render patient eval app)
 
 # touchshell_library(<target> LAYER <layer> SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
