@@ -54,7 +54,7 @@ touchshell_test(sense_tests
 
 touchshell_test(app_tests
   SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp app/systemd_test.cpp app/lifecycle_test.cpp app/button_test.cpp app/accuracy_test_test.cpp
-          app/board_device_set_test.cpp
+          app/board_device_set_test.cpp app/test_hooks_test.cpp
   LIBS touchshell_app touchshell_store)
 target_compile_definitions(app_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:touchshelld>" TOUCHSHELL_TOOL_PATH="$<TARGET_FILE:touchshell>")
 add_dependencies(app_tests touchshell)
@@ -85,9 +85,13 @@ add_test(NAME layers.forbidden_link_is_rejected
           -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/layer_check
           -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_forbidden_link.cmake)
 
-add_test(NAME layers.truth_is_unreachable_from_calib_and_sense
+add_test(NAME layers.truth_is_unreachable_from_what_earns_answers
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_truth_isolation.cmake)
+add_test(NAME layers.truth_isolation_refuses_each_breach
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/truth_isolation_check
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_truth_isolation_refuses.cmake)
 
 touchshell_test(render_tests
   SOURCES render/projector_renderer_test.cpp render/render_loop_test.cpp render/display_mode_test.cpp render/kms_output_test.cpp
