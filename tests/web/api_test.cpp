@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "test_support.h"
+#include "touchshell/store/store.h"
 
 namespace touchshell {
 namespace {
@@ -446,11 +447,24 @@ TEST(Api, EveryRouteOnATrainingAppliance) {
   s = a.wait_status([&](const json& st) { return st["calibration"].is_object() && st["calibration"]["id"] == first_calibration; }, 60s,
                     "training on the calibration rolled back to");
 
-  // The rest, and stopping with an event-stream client connected.
   EXPECT_EQ(a.call("GET", "/api/settings").j()["schema"].size(), 3u);
+
+  // Stopping in the middle of an accuracy test, with an event-stream client connected: the
+  // daemon exits 0 within 2 s (systemd's TimeoutStopSec=5 would kill it otherwise), and the
+  // run so far is stored, marked stopped early.
+  ASSERT_EQ(a.call("POST", "/api/accuracy", R"({"targets": 40})").status, 202);
+  a.wait_status([](const json& st) { return st["state"] == "accuracy_test"; }, 5s, "the second accuracy test's state");
   EXPECT_EQ(a.call("POST", "/api/logout").status, 200);
   ASSERT_TRUE(a.daemon().signal(SIGTERM));
-  EXPECT_EQ(a.daemon().wait_exit(5s), 0) << a.daemon().log();
+  EXPECT_EQ(a.daemon().wait_exit(2s), 0) << a.daemon().log();
+  auto store = store::Store::open(a.state());
+  ASSERT_TRUE(store) << store.error().message;
+  auto runs = (*store)->accuracy_runs();
+  ASSERT_TRUE(runs) << runs.error().message;
+  ASSERT_EQ(runs->size(), 2u);
+  bool stopped_early = false;
+  for (const auto& run : *runs) stopped_early = stopped_early || run["results"].value("stopped_early", false);
+  EXPECT_TRUE(stopped_early) << "the run the stop interrupted is stored as stopped early";
 }
 
 TEST(Api, ACameraThatStopsDeliveringDegradesTheStateSensingGoesOnAndItRecovers) {
@@ -482,8 +496,10 @@ TEST(Api, ACameraThatStopsDeliveringDegradesTheStateSensingGoesOnAndItRecovers) 
   s = a.wait_status([](const json& st) { return st["state"] == "training"; }, 30s, "training again");
   EXPECT_EQ(s["reason"], "");
   EXPECT_NE(a.daemon().log().find("every camera delivers again"), std::string::npos);
+  // Stopping in training: within 2 s, as in the accuracy test (Api.EveryRoute…) and in each
+  // calibration stage (Lifecycle.SigtermInEachCalibrationStage…).
   ASSERT_TRUE(a.daemon().signal(SIGTERM));
-  EXPECT_EQ(a.daemon().wait_exit(5s), 0) << a.daemon().log();
+  EXPECT_EQ(a.daemon().wait_exit(2s), 0) << a.daemon().log();
 }
 
 }  // namespace
