@@ -3,7 +3,8 @@
 //
 // Written here rather than taken from a library because none in Debian 12 fits: Assimp 5.2
 // reads only the first triangle of each triangle strip and merges coincident vertices (so
-// counts change), RPly and happly are not packaged, and VTK, PCL and Open3D are large
+// counts change), and would add 12.6 MB to the appliance's image for one format (Debian 12's
+// libassimp5 9.8 MB and its libdraco7 2.8 MB installed, `apt-cache show`), RPly and happly are not packaged, and VTK, PCL and Open3D are large
 // frameworks whose PLY readers also handle faces only. The format is small: a text header,
 // then ASCII or binary records.
 
