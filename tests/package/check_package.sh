@@ -35,6 +35,11 @@ for f in usr/bin/touchshelld usr/bin/touchshell usr/share/touchshell/web/index.h
          usr/share/doc/touchshell/api.md; do
   [ -e "$root/$f" ] || fail "missing /$f"
 done
+# The panel's modules (app.js imports them): each one in the source tree is installed.
+source_web="$(cd "$(dirname "$0")/../../web" && pwd)"
+for m in $(cd "$source_web" && ls panel/*.js); do
+  [ -e "$root/usr/share/touchshell/web/$m" ] || fail "missing /usr/share/touchshell/web/$m (a module of the panel)"
+done
 grep -q '"directory": "/var/lib/touchshell"' "$root/etc/touchshell/board.json" || fail "/etc/touchshell/board.json does not keep its store in /var/lib/touchshell"
 grep -q '"device": "/var/lib/touchshell/audio"' "$root/etc/touchshell/board.json" || fail "/etc/touchshell/board.json does not write its audio under /var/lib/touchshell (the unit lets it write nowhere else)"
 "$root/usr/bin/touchshell" board check "$root/etc/touchshell/board.json" >/dev/null || fail "the installed board does not pass board check"
