@@ -81,6 +81,29 @@ TEST(TouchTracker, GivesDownMoveAndUpWithOneId) {
   EXPECT_NE(e[0].id, id);
 }
 
+// The hover hysteresis: a finger that fades (lifting, or pressing less) stays down while
+// fusion calls it weak (Touch::can_continue, above keep_peak_ratio), but a weak candidate
+// alone never puts a touch down.
+TEST(TouchTracker, AWeakCandidateKeepsATouchDownButStartsNone) {
+  TouchTracker tracker;
+  EXPECT_TRUE(tracker.update({}, 0, {touch_at(0, 0)}).empty()) << "a weak candidate put a touch down";
+  EXPECT_TRUE(tracker.active().empty());
+  const uint32_t id = tracker.update({touch_at(0, 0)}, kFrame)[0].id;
+  for (int k = 2; k < 12; ++k) {
+    const auto e = tracker.update({}, k * kFrame, {touch_at(0.5 * k, 0)});
+    ASSERT_EQ(e.size(), 1u) << "frame " << k;
+    EXPECT_EQ(e[0].phase, TouchPhase::move);
+    EXPECT_EQ(e[0].id, id);
+  }
+  // Weak candidates far from it continue nothing: it goes up after its missed frames.
+  EXPECT_TRUE(tracker.update({}, 12 * kFrame, {touch_at(200, 0)}).empty());
+  const auto e = tracker.update({}, 13 * kFrame, {touch_at(200, 0)});
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(e[0].phase, TouchPhase::up);
+  EXPECT_EQ(e[0].id, id);
+  EXPECT_TRUE(tracker.active().empty()) << "the far weak candidate started a track";
+}
+
 TEST(TouchTracker, AMissedFrameDoesNotSplitADrag) {
   TouchTracker tracker;
   uint32_t id = tracker.update({touch_at(0, 0)}, 0)[0].id;
