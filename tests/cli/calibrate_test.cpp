@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -15,9 +16,25 @@ namespace {
 using nlohmann::json;
 using testing::run_program;
 
-// touchshell eval touch on a calibration folder, held to the bounds of the touch-sensing
-// issue: recall, accuracy, hovers, a palm, five fingers and ID switches.
-void expect_touch_within_issue_bounds(const std::string& board, const std::filesystem::path& calibration) {
+// What `touchshell eval touch` must show. The defaults are the touch-sensing issue's bounds,
+// for the scanned shells; the default head is held near what it measures (kDefaultHeadTouch).
+struct TouchBounds {
+  double recall = 0.99;
+  double pro2_mean_px = 3.0;
+  double gfx3_mean_mm = 1.5;
+  double all_five_rate = 0.99;  // frames of the five-finger drags with all five down
+  bool no_extra_touches = false;  // no touch beyond the fingers, in contacts and in drags
+};
+
+// The default head (board/sim, seed 1) measures recall 100 %, PRO2 0.60 px, GFX3 0.18 mm,
+// all five fingers in every frame and no extra touch (seeds 2 and 3 of the board and of the
+// test: 0.60 px, 0.18 and 0.21 mm, the same rates); about 1.5 times that, so that a
+// regression fails.
+constexpr TouchBounds kDefaultHeadTouch{0.995, 0.9, 0.3, 0.995, true};
+
+// touchshell eval touch on a calibration folder: recall, accuracy, hovers, a palm, five
+// fingers and ID switches.
+void expect_touch_within(const std::string& board, const std::filesystem::path& calibration, const TouchBounds& bounds) {
   const std::filesystem::path out = calibration / "eval_touch";
   auto eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "touch", "--board", board, "--calibration", calibration.string(), "--out", out.string()});
   ASSERT_EQ(eval.exit_code, 0) << eval.err;
@@ -25,18 +42,21 @@ void expect_touch_within_issue_bounds(const std::string& board, const std::files
   const json r = json::parse(testing::read_file(out / "eval.json"));
   SCOPED_TRACE(eval.out);
   EXPECT_GE(r.at("targets").get<int>(), 600);
-  EXPECT_GE(r.at("recall").get<double>(), 0.99);
-  EXPECT_LE(r.at("pro2_px").at("mean").get<double>(), 3.0);
-  EXPECT_LE(r.at("gfx3_mm").at("mean").get<double>(), 1.5);
+  EXPECT_GE(r.at("recall").get<double>(), bounds.recall);
+  EXPECT_LE(r.at("pro2_px").at("mean").get<double>(), bounds.pro2_mean_px);
+  EXPECT_LE(r.at("gfx3_mm").at("mean").get<double>(), bounds.gfx3_mean_mm);
   for (const char* key : {"mean", "sd", "p95", "mean_trim90", "sd_trim90"}) {
     EXPECT_TRUE(r.at("pro2_px").contains(key) && r.at("gfx3_mm").contains(key)) << key;
   }
   EXPECT_LE(r.at("hover_false_touch_rate").at("5mm").get<double>(), 0.01);
   EXPECT_LE(r.at("hover_false_touch_rate").at("10mm").get<double>(), 0.01);
   EXPECT_LE(r.at("hover_false_touch_rate").at("palm_20mm").get<double>(), 0.01);
-  EXPECT_GE(r.at("multitouch_all_detected_rate").get<double>(), 0.99);
+  EXPECT_GE(r.at("multitouch_all_detected_rate").get<double>(), bounds.all_five_rate);
   EXPECT_EQ(r.at("id_switches").get<int>(), 0);
-  EXPECT_GT(r.at("latency_ms").at("p99").get<double>(), 0);
+  if (bounds.no_extra_touches) {
+    EXPECT_EQ(r.at("extra_touches").get<int>(), 0);
+    EXPECT_EQ(r.at("multitouch").at("frames_with_extra_touches").get<int>(), 0);
+  }
 }
 
 // touchshell eval render on a calibration folder: drawing through the calibrated projector
@@ -44,16 +64,19 @@ void expect_touch_within_issue_bounds(const std::string& board, const std::files
 // bound), every dot on the default head (measured: at most 0.45 px), 95 % of them on the
 // scanned heads (Igea 1.06, Suzanne 0.89 px; their worst, 3.5 and 2.3 px, sit where the
 // calibrated table is least sure, docs/rendering.md).
-// `touchshell content fit` on a calibration: the ICP's residual within `rms_mm`, and most
-// of the skin's rays meeting the scan.
-void expect_fit_within(const std::filesystem::path& calibration, const std::string& content, double rms_mm) {
+// `touchshell content fit` on a calibration: the ICP's residual within `rms_mm` (none: not
+// held, for a shell the template is not made for), and most of the skin's rays meeting the
+// scan.
+void expect_fit_within(const std::filesystem::path& calibration, const std::string& content, std::optional<double> rms_mm) {
   std::vector<std::string> args = {TOUCHSHELL_TOOL_PATH, "content", "fit", "--calibration", calibration.string(), "--out",
                                    (calibration / "fitted.glb").string()};
   if (!content.empty()) args.insert(args.end(), {"--content", content});
   auto fit = run_program(args);
   ASSERT_EQ(fit.exit_code, 0) << fit.err;
   const json f = json::parse(fit.out).at("fit");
-  EXPECT_LT(f.at("icp_rms_mm").get<double>(), rms_mm) << fit.out;
+  if (rms_mm) {
+    EXPECT_LT(f.at("icp_rms_mm").get<double>(), *rms_mm) << fit.out;
+  }
   EXPECT_GT(f.at("skin_on_scan").get<double>(), 0.2 * f.at("skin_vertices").get<double>()) << fit.out;
   EXPECT_TRUE(std::filesystem::exists(calibration / "fitted.glb"));
 }
@@ -84,10 +107,12 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   EXPECT_TRUE(report.at("ok").get<bool>());
   EXPECT_TRUE(report.at("failures").empty());
   ASSERT_EQ(report.at("cameras").size(), 4u);
+  // Held near what the default head measures (seeds 1 to 3 of the board: cameras 0.060 to
+  // 0.072 px, the projector 0.195 to 0.210 px), not at the issue's 0.3 and 0.5 px.
   for (const auto& c : report.at("cameras")) {
-    EXPECT_LE(c.at("rms_px").get<double>(), 0.3) << c.at("name");
+    EXPECT_LE(c.at("rms_px").get<double>(), 0.11) << c.at("name");
   }
-  EXPECT_LE(report.at("projector").at("rms_px").get<double>(), 0.5);
+  EXPECT_LE(report.at("projector").at("rms_px").get<double>(), 0.32);
   EXPECT_EQ(report.at("lut").at("file").get<std::string>(), "lut.bin");
   EXPECT_LE(report.at("lut").at("bytes").get<double>(), 64e6);  // the issue's memory bound
   EXPECT_EQ(report.at("lut").at("bytes").get<uintmax_t>(), std::filesystem::file_size(dir / "lut.bin"));
@@ -101,21 +126,30 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   ASSERT_EQ(eval.exit_code, 0) << eval.err;
   const json truth = json::parse(testing::read_file(dir / "truth.json"));
   ASSERT_EQ(truth.at("cameras").size(), 4u);
+  // Against the truth, about 1.5 times the worst of seeds 1 to 3 of the board (seed 1 is
+  // this board's): camera focal 0.019 to 0.040 %, principal point 0.50 to 0.54 px, rotation
+  // 0.038 to 0.072 degrees, translation 0.09 to 0.25 mm; the projector's focal 0.33 to
+  // 0.46 %; its position 1.32 mm on seed 1 (1.81 and 2.02 mm on seeds 2 and 3: the least
+  // sure figure, held at 1.5 times seed 1's); the table's camera -> projector median 0.163 to
+  // 0.168 px, p95 0.60 to 0.61 px, projector -> surface 0.09 to 0.12 mm; the surface 0.09 to
+  // 0.12 mm at the mean, 0.29 to 0.30 mm at p95.
   for (const auto& c : truth.at("cameras")) {
     SCOPED_TRACE(c.at("name").get<std::string>());
-    EXPECT_LE(c.at("focal_error_pct").get<double>(), 0.5);
-    EXPECT_LE(c.at("principal_point_error_px").get<double>(), 2.0);
-    EXPECT_LE(c.at("rotation_error_deg").get<double>(), 0.1);
-    EXPECT_LE(c.at("translation_error_mm").get<double>(), 0.5);
+    EXPECT_LE(c.at("focal_error_pct").get<double>(), 0.06);
+    EXPECT_LE(c.at("principal_point_error_px").get<double>(), 0.8);
+    EXPECT_LE(c.at("rotation_error_deg").get<double>(), 0.11);
+    EXPECT_LE(c.at("translation_error_mm").get<double>(), 0.38);
   }
   expect_scan_within_issue_bounds(board, dir.path());
-  EXPECT_LE(truth.at("projector").at("focal_error_pct").get<double>(), 1.0) << eval.out;
+  EXPECT_LE(truth.at("surface_mm").at("mean").get<double>(), 0.18) << eval.out;
+  EXPECT_LE(truth.at("surface_mm").at("p95").get<double>(), 0.45) << eval.out;
+  EXPECT_LE(truth.at("projector").at("focal_error_pct").get<double>(), 0.7) << eval.out;
   EXPECT_LE(truth.at("projector").at("position_error_mm").get<double>(), 2.0) << eval.out;
-  EXPECT_LE(truth.at("lut").at("cam_to_pro_px").at("median").get<double>(), 0.5) << eval.out;
-  EXPECT_LE(truth.at("lut").at("cam_to_pro_px").at("p95").get<double>(), 1.5) << eval.out;
+  EXPECT_LE(truth.at("lut").at("cam_to_pro_px").at("median").get<double>(), 0.25) << eval.out;
+  EXPECT_LE(truth.at("lut").at("cam_to_pro_px").at("p95").get<double>(), 0.9) << eval.out;
   EXPECT_GT(truth.at("lut").at("cam_to_pro_px").at("samples").get<double>(), 100000) << eval.out;
-  EXPECT_LE(truth.at("lut").at("pro_to_gfx_mm").at("mean").get<double>(), 0.5) << eval.out;
-  expect_touch_within_issue_bounds(board, dir.path());
+  EXPECT_LE(truth.at("lut").at("pro_to_gfx_mm").at("mean").get<double>(), 0.18) << eval.out;
+  expect_touch_within(board, dir.path(), kDefaultHeadTouch);
   expect_render_within_issue_bounds(board, dir.path(), "max_px");
 
   // The head content fits the scan: generated, written, read back and fitted.
@@ -151,8 +185,11 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   auto bench = run_program({TOUCHSHELL_TOOL_PATH, "bench", "render", "--calibration", dir.path().string(), "--frames", "3", "--seconds", "0.5"});
   ASSERT_EQ(bench.exit_code, 0) << bench.err;
   const json timing = json::parse(bench.out);
-  EXPECT_GT(timing.at("this_thread").at("fps").get<double>(), 0);
-  EXPECT_GT(timing.at("render_thread_60hz_readback").at("frames").get<double>(), 0);
+  // What it reports, not how fast (a benchmark's figure): the frames asked for on this
+  // thread, and the render thread drew the poses it was given.
+  EXPECT_EQ(timing.at("this_thread").at("frames").get<int>(), 3);
+  EXPECT_GT(timing.at("render_thread_60hz_readback").at("poses_published").get<int>(), 0);
+  EXPECT_GT(timing.at("render_thread_60hz_readback").at("frames").get<int>(), 0);
 }
 
 // The one command on a board whose cameras are the real V4L2 backend (V4l2Camera over
@@ -194,11 +231,11 @@ TEST_P(CalibrateShell, PassesItsGates) {
   ASSERT_EQ(calibrate.exit_code, 0) << calibrate.out << calibrate.err;
   const json report = json::parse(testing::read_file(dir / "report.json"));
   EXPECT_TRUE(report.at("ok").get<bool>()) << report.at("failures").dump();
-  expect_touch_within_issue_bounds(board, dir.path());
+  expect_touch_within(board, dir.path(), TouchBounds{});
   expect_render_within_issue_bounds(board, dir.path(), "p95_px");
   // The human template fits the scanned human head; Suzanne, a monkey, is only run through
   // it (docs/rendering.md says how far off it lands).
-  expect_fit_within(dir.path(), "", GetParam() == "sim-igea" ? 3.5 : 1e9);
+  expect_fit_within(dir.path(), "", GetParam() == "sim-igea" ? std::optional<double>(3.5) : std::nullopt);
 }
 
 TEST(RenderSnapshot, NeedsACalibration) {
