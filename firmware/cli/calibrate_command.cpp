@@ -51,10 +51,7 @@ int calibrate_cameras(const CameraOptions& o) {
   std::optional<Board> board;
   if (!o.board.empty()) {
     auto loaded = load_board(o.board);
-    if (!loaded) {
-      fmt::print(stderr, "{}\n", loaded.error().message);
-      return kExitFailure;
-    }
+    if (print_if_failed(loaded)) return kExitFailure;
     board = std::move(*loaded);
   }
   // Photographs: the person says which board they photographed. From the jig: the jig
@@ -86,10 +83,7 @@ int calibrate_cameras(const CameraOptions& o) {
   } else if (board) {
     SteppedClock clock;  // a sim board's; real devices keep their own steady clock
     auto devices = open_board_devices(*board, clock, ProjectorUse::none);
-    if (!devices) {
-      fmt::print(stderr, "{}\n", devices.error().message);
-      return kExitFailure;
-    }
+    if (print_if_failed(devices)) return kExitFailure;
     CheckerboardJig* jig = devices->devices->calibration_jig();
     if (jig == nullptr) {
       fmt::print(stderr, "calibrate cameras: board {} has no checkerboard jig that moves by itself; hold a checkerboard "
@@ -114,22 +108,13 @@ int calibrate_cameras(const CameraOptions& o) {
     fmt::print(stderr, "calibrate cameras: give --board (its jig) or --images DIR with --squares and --square-mm\n");
     return kExitUsage;
   }
-  if (!observations) {
-    fmt::print(stderr, "{}\n", observations.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(observations)) return kExitFailure;
   const double capture_s = seconds_since(start);
   const auto solve_start = std::chrono::steady_clock::now();
   auto calibration = calib::calibrate_cameras(*observations, spec, {});
-  if (!calibration) {
-    fmt::print(stderr, "{}\n", calibration.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(calibration)) return kExitFailure;
   const double solve_s = seconds_since(solve_start);
-  if (auto s = calib::write_camera_files(*calibration, o.out); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
+  if (auto s = calib::write_camera_files(*calibration, o.out); print_if_failed(s)) return kExitFailure;
   nlohmann::json report = calib::camera_report(*calibration);
   report["checkerboard"] = {{"squares", {spec.squares_x, spec.squares_y}}, {"square_mm", spec.square_mm}, {"pattern", to_string(spec.pattern)}};
   if (spec.charuco()) {
@@ -138,10 +123,7 @@ int calibrate_cameras(const CameraOptions& o) {
   }
   report["timings_s"] = {{"capture", capture_s}, {"camera_calibration", solve_s}};
   if (live_report.contains("live")) report["live"] = live_report["live"];
-  if (auto s = write_file_atomically(std::filesystem::path(o.out) / "report.json", report.dump(2) + "\n"); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
+  if (auto s = write_file_atomically(std::filesystem::path(o.out) / "report.json", report.dump(2) + "\n"); print_if_failed(s)) return kExitFailure;
   for (const auto& c : calibration->cameras) {
     const auto& k = c.model.intrinsics();
     fmt::print("{}: RMS {:.3f} px (joint {:.3f} px), f = ({:.2f}, {:.2f}) px, c = ({:.2f}, {:.2f}) px\n", c.name,
@@ -174,10 +156,7 @@ std::vector<std::string> failures_of_other_stages(const nlohmann::json& report, 
 int calibrate_lut(const std::string& board_path, const std::string& dir_name) {
   const std::filesystem::path dir(dir_name);
   auto board = load_board(board_path);
-  if (!board) {
-    fmt::print(stderr, "{}\n", board.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(board)) return kExitFailure;
   if (board->projectors.empty()) {
     fmt::print(stderr, "{}: the board has no projector\n", board_path);
     return kExitFailure;
@@ -209,10 +188,7 @@ int calibrate_lut(const std::string& board_path, const std::string& dir_name) {
   }
   report["failures"] = failures;
   report["ok"] = failures.empty();
-  if (auto s = write_file_atomically(dir / "report.json", report.dump(2) + "\n"); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
+  if (auto s = write_file_atomically(dir / "report.json", report.dump(2) + "\n"); print_if_failed(s)) return kExitFailure;
   for (const auto& f : failures) fmt::print(stderr, "failed: {}\n", f);
   fmt::print("{}: calibration.json, projector_*.yml, lut.bin, pictures/ and report.json ({})\n", dir_name,
              failures.empty() ? "ok" : "FAILED");

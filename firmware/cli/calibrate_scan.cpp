@@ -69,10 +69,7 @@ int calibrate_scan(const ScanOptions& o) {
   if (!o.board.empty()) {
     auto loaded = load_board(o.board);
     if (loaded) loaded = board_with_shell(*loaded, o.shell.empty() ? loaded->shells.front().name : o.shell);
-    if (!loaded) {
-      fmt::print(stderr, "{}\n", loaded.error().message);
-      return kExitFailure;
-    }
+    if (print_if_failed(loaded)) return kExitFailure;
     board = std::move(*loaded);
   } else if (!from_files) {
     fmt::print(stderr, "calibrate scan: --board is needed to scan on the devices (or --from-capture DIR)\n");
@@ -115,10 +112,7 @@ int calibrate_scan(const ScanOptions& o) {
   const calib::CircleGrid grid(pattern_options);
   const auto patterns = gray ? calib::gray_code_patterns(projector) : grid.patterns();
   if (!from_files) input = capture_on_devices(o, patterns, *board);
-  if (!input) {
-    fmt::print(stderr, "{}\n", input.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(input)) return kExitFailure;
   const calib::ScanCapture& capture = input->saved.capture;
   const std::vector<std::string>& names = input->saved.cameras;
   if (cameras->size() != names.size()) {
@@ -139,17 +133,11 @@ int calibrate_scan(const ScanOptions& o) {
     for (const auto& [name, per_camera] : capture.images) images[name] = per_camera[c];
     if (gray) {
       auto decoded = calib::decode_gray_code(projector, images, gray_options);
-      if (!decoded) {
-        fmt::print(stderr, "{}\n", decoded.error().message);
-        return kExitFailure;
-      }
+      if (print_if_failed(decoded)) return kExitFailure;
       decodings.push_back(calib::gray_code_correspondences(grid, *decoded, gray_options));
     } else {
       auto decoded = calib::decode_circles(grid, images, {});
-      if (!decoded) {
-        fmt::print(stderr, "{}\n", decoded.error().message);
-        return kExitFailure;
-      }
+      if (print_if_failed(decoded)) return kExitFailure;
       decodings.push_back(std::move(*decoded));
     }
   }
@@ -209,10 +197,7 @@ int calibrate_scan(const ScanOptions& o) {
   report["timings_s"]["scan_capture"] = capture_s;
   report["timings_s"]["decode"] = decode_s;
   report["timings_s"]["triangulation_and_surface"] = surface_s;
-  if (auto s = write_file_atomically(dir / "report.json", report.dump(2) + "\n"); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
+  if (auto s = write_file_atomically(dir / "report.json", report.dump(2) + "\n"); print_if_failed(s)) return kExitFailure;
   if (scan) {
     fmt::print("scan: {} circles projected, detected per camera {}, {} reliable, triangulation RMS {:.3f} px\n",
                scan->circles_projected, nlohmann::json(scan->circles_detected).dump(), scan->circles_reliable,

@@ -3,6 +3,7 @@
 // the callback's `result`.
 
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <vector>
@@ -12,6 +13,16 @@ namespace touchshell::cli {
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;  // the command ran and found a problem
 inline constexpr int kExitUsage = 2;    // bad flags or arguments
+
+// A command's steps end at the first failure, with its message (which names the file or
+// device) on stderr: `if (print_if_failed(board)) return kExitFailure;`. True when `result`
+// (a Result or a Status) failed.
+template <class R>
+bool print_if_failed(const R& result) {
+  if (result) return false;
+  fmt::print(stderr, "{}\n", result.error().message);
+  return true;
+}
 
 // The median of timings (the upper middle for an even count); not empty.
 inline double median_of(std::vector<double> v) {

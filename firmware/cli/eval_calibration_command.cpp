@@ -21,40 +21,25 @@ namespace {
 
 int eval_calibration(const std::string& board_path, const std::string& dir) {
   auto board = load_board(board_path);
-  if (!board) {
-    fmt::print(stderr, "{}\n", board.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(board)) return kExitFailure;
   if (!board->sim) {
     fmt::print(stderr, "{}: eval calibration needs a sim board (it compares with the simulator's truth)\n", board_path);
     return kExitUsage;
   }
   auto cameras = calib::read_cameras_json(std::filesystem::path(dir) / "cameras.json");
-  if (!cameras) {
-    fmt::print(stderr, "{}\n", cameras.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(cameras)) return kExitFailure;
   SteppedClock clock;
   auto rig = sim::Rig::create(*board, clock);
-  if (!rig) {
-    fmt::print(stderr, "{}\n", rig.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(rig)) return kExitFailure;
   auto errors = eval::camera_errors(*cameras, (*rig)->truth());
-  if (!errors) {
-    fmt::print(stderr, "{}\n", errors.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(errors)) return kExitFailure;
   nlohmann::json doc = {{"board", board->name}, {"cameras", nlohmann::json::array()}};
   // The scan, when there is one.
   const std::filesystem::path folder(dir);
   const nlohmann::json circles = read_json_or_empty(folder / "circles.json");
   if (circles.contains("circles") && std::filesystem::exists(folder / "surface.ply")) {
     auto surface = read_mesh(folder / "surface.ply");
-    if (!surface) {
-      fmt::print(stderr, "{}\n", surface.error().message);
-      return kExitFailure;
-    }
+    if (print_if_failed(surface)) return kExitFailure;
     calib::CirclePatternOptions pattern_options;
     pattern_options.projector = board->projectors[0].resolution;
     try {
@@ -92,10 +77,7 @@ int eval_calibration(const std::string& board_path, const std::string& dir) {
   // The projector and the lookup table, when stage II has run.
   if (std::filesystem::exists(folder / "calibration.json") && std::filesystem::exists(folder / "lut.bin")) {
     auto projector = calib::read_projector(folder / "calibration.json");
-    if (!projector) {
-      fmt::print(stderr, "{}\n", projector.error().message);
-      return kExitFailure;
-    }
+    if (print_if_failed(projector)) return kExitFailure;
     const eval::ProjectorError pe = eval::projector_errors(projector->model, projector->projector_from_gfx3, (*rig)->truth());
     doc["projector"] = {{"focal_error_pct", pe.focal_error_pct},
                         {"position_error_mm", pe.position_error_mm},
@@ -104,10 +86,7 @@ int eval_calibration(const std::string& board_path, const std::string& dir) {
     fmt::print("projector: focal {:.3f} %, position {:.2f} mm, principal point {:.2f} px, rotation {:.3f} deg\n",
                pe.focal_error_pct, pe.position_error_mm, pe.principal_point_error_px, pe.rotation_error_deg);
     auto lut = LookupTable::load(folder / "lut.bin", {board->name, static_cast<int>(board->cameras.size())});
-    if (!lut) {
-      fmt::print(stderr, "{}\n", lut.error().message);
-      return kExitFailure;
-    }
+    if (print_if_failed(lut)) return kExitFailure;
     const eval::LutError le = eval::lut_errors(*lut, (*rig)->truth());
     doc["lut"] = {{"cam_to_pro_px", {{"median", le.cam_to_pro_median_px}, {"p95", le.cam_to_pro_p95_px}, {"samples", le.cam_to_pro_samples}}},
                   {"pro_to_gfx_mm", {{"mean", le.pro_to_gfx_mean_mm}, {"p95", le.pro_to_gfx_p95_mm}, {"samples", le.pro_to_gfx_samples}}}};
@@ -123,10 +102,7 @@ int eval_calibration(const std::string& board_path, const std::string& dir) {
     fmt::print("{}: focal {:.3f} %, principal point {:.2f} px, rotation {:.4f} deg, translation {:.3f} mm\n",
                e.name, e.focal_error_pct, e.principal_point_error_px, e.rotation_error_deg, e.translation_error_mm);
   }
-  if (auto s = write_file_atomically(std::filesystem::path(dir) / "truth.json", doc.dump(2) + "\n"); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
+  if (auto s = write_file_atomically(std::filesystem::path(dir) / "truth.json", doc.dump(2) + "\n"); print_if_failed(s)) return kExitFailure;
   return kExitOk;
 }
 

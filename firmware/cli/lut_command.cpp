@@ -31,10 +31,7 @@ std::vector<std::string> camera_names(const std::filesystem::path& lut_file, int
 
 int lut_info(const std::string& file) {
   auto lut = LookupTable::load(file);
-  if (!lut) {
-    fmt::print(stderr, "{}\n", lut.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(lut)) return kExitFailure;
   const ImageSize p = lut->projector_size();
   fmt::print("{}: board \"{}\", calibration \"{}\", {:.1f} MB\n", file, lut->board_id(), lut->calibration_id(),
              lut->bytes().size() / 1e6);
@@ -50,19 +47,10 @@ int lut_info(const std::string& file) {
 
 int lut_export(const std::string& file, const std::string& out, int step) {
   auto lut = LookupTable::load(file);
-  if (!lut) {
-    fmt::print(stderr, "{}\n", lut.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(lut)) return kExitFailure;
   std::ostringstream csv;
-  if (auto s = calib::write_lut_csv(*lut, camera_names(file, lut->camera_count()), step, csv); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
-  if (auto s = write_file_atomically(out, csv.str()); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
+  if (auto s = calib::write_lut_csv(*lut, camera_names(file, lut->camera_count()), step, csv); print_if_failed(s)) return kExitFailure;
+  if (auto s = write_file_atomically(out, csv.str()); print_if_failed(s)) return kExitFailure;
   fmt::print("{}: {:.1f} MB of CSV\n", out, csv.str().size() / 1e6);
   return kExitOk;
 }
@@ -77,10 +65,7 @@ int export_calibration(const std::string& dir_name, const std::string& out_name,
     return kExitFailure;
   }
   auto surface = read_mesh(dir / "surface.ply");
-  if (!surface) {
-    fmt::print(stderr, "{}\n", surface.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(surface)) return kExitFailure;
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
   if (ec) {
@@ -91,18 +76,9 @@ int export_calibration(const std::string& dir_name, const std::string& out_name,
   for (const auto& c : *cameras) views.push_back({c.name, c.model, c.camera_from_gfx3});
   const nlohmann::json engines =
       calib::engine_calibration(views, {projector->name, projector->model, projector->projector_from_gfx3}, near_mm, far_mm);
-  if (auto s = write_file_atomically(out / "engines.json", engines.dump(2) + "\n"); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
-  if (auto s = calib::write_surface_glb(*surface, out / "surface.glb"); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
-  if (auto s = write_mesh(*surface, out / "surface.obj", MeshFormat::obj); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
+  if (auto s = write_file_atomically(out / "engines.json", engines.dump(2) + "\n"); print_if_failed(s)) return kExitFailure;
+  if (auto s = calib::write_surface_glb(*surface, out / "surface.glb"); print_if_failed(s)) return kExitFailure;
+  if (auto s = write_mesh(*surface, out / "surface.obj", MeshFormat::obj); print_if_failed(s)) return kExitFailure;
   for (const auto& entry : std::filesystem::directory_iterator(dir)) {
     const std::string name = entry.path().filename().string();
     if (name.ends_with(".yml") || name == "calibration.json") {

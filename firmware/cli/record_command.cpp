@@ -59,10 +59,7 @@ nlohmann::json replay_board_json(const nlohmann::json& source, const std::string
 
 int record(const RecordOptions& o) {
   auto board = load_board(o.board);
-  if (!board) {
-    fmt::print(stderr, "{}\n", board.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(board)) return kExitFailure;
   if (!board->sim && !o.scenario.empty()) {
     fmt::print(stderr, "{}: --scenario plays on sim boards only\n", o.board);
     return kExitUsage;
@@ -79,27 +76,18 @@ int record(const RecordOptions& o) {
   std::vector<hw::FrameRecorder> recorders;
   for (const auto& c : board->cameras) {
     auto recorder = hw::FrameRecorder::create(std::filesystem::path(o.out) / c.name);
-    if (!recorder) {
-      fmt::print(stderr, "{}\n", recorder.error().message);
-      return kExitFailure;
-    }
+    if (print_if_failed(recorder)) return kExitFailure;
     recorders.push_back(std::move(*recorder));
   }
   SteadyClock clock;
   auto opened = open_capture_devices(*board, clock);
-  if (!opened) {
-    fmt::print(stderr, "{}\n", opened.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(opened)) return kExitFailure;
   DeviceSet* devices = opened->devices.get();
   sim::Rig* rig = opened->rig;
   const Nanoseconds start = clock.now();
   if (!o.scenario.empty()) {
     auto scenario = sim::load_scenario(o.scenario);
-    if (!scenario) {
-      fmt::print(stderr, "{}\n", scenario.error().message);
-      return kExitFailure;
-    }
+    if (print_if_failed(scenario)) return kExitFailure;
     // The lead gives sensing a background to learn before the first finger.
     if (auto s = rig->set_scenario(*scenario, start + static_cast<Nanoseconds>(o.lead_s * 1e9)); !s) {
       fmt::print(stderr, "{}: {}\n", o.scenario, s.error().message);

@@ -84,16 +84,10 @@ int eval_touch(const EvalTouchOptions& o) {
                          exit_code);
   if (!board) return exit_code;
   auto lut = calibrated_table(*board, o.board, o.calibration);
-  if (!lut) {
-    fmt::print(stderr, "{}\n", lut.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(lut)) return kExitFailure;
   SteppedClock clock;
   auto rig = ir_rig(*board, clock);
-  if (!rig) {
-    fmt::print(stderr, "{}\n", rig.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(rig)) return kExitFailure;
   eval::TouchEvalOptions options;
   options.targets = o.targets;
   options.seed = o.seed;
@@ -101,10 +95,7 @@ int eval_touch(const EvalTouchOptions& o) {
   options.hover_spots = o.hover_spots;
   options.drag_trials = o.drag_trials;
   auto sensing = sensing_options_of(*board);
-  if (!sensing) {
-    fmt::print(stderr, "{}\n", sensing.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(sensing)) return kExitFailure;
   options.sensing = *sensing;
   const auto start = std::chrono::steady_clock::now();
   auto result = eval::evaluate_touch(**rig, std::make_shared<const LookupTable>(std::move(*lut)), options,
@@ -114,10 +105,7 @@ int eval_touch(const EvalTouchOptions& o) {
                                        if (done == total) fmt::print(stderr, "\n");
                                      });
   fmt::print(stderr, "\n");
-  if (!result) {
-    fmt::print(stderr, "{}\n", result.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(result)) return kExitFailure;
   nlohmann::json& r = result->report;
   r["board"] = board->name;
   r["calibration"] = o.calibration;
@@ -129,19 +117,13 @@ int eval_touch(const EvalTouchOptions& o) {
     fmt::print(stderr, "{}: cannot create the folder: {}\n", out.string(), ec.message());
     return kExitFailure;
   }
-  if (auto s = write_file_atomically(out / "eval.json", r.dump(2) + "\n"); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
+  if (auto s = write_file_atomically(out / "eval.json", r.dump(2) + "\n"); print_if_failed(s)) return kExitFailure;
   std::vector<uint8_t> png;
   if (!cv::imencode(".png", result->picture, png)) {
     fmt::print(stderr, "{}: cannot encode the picture\n", (out / "eval_touch.png").string());
     return kExitFailure;
   }
-  if (auto s = write_file_atomically(out / "eval_touch.png", std::string(png.begin(), png.end())); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
+  if (auto s = write_file_atomically(out / "eval_touch.png", std::string(png.begin(), png.end())); print_if_failed(s)) return kExitFailure;
   fmt::print("{} targets: recall {:.2f} %, PRO2 error mean {:.2f} px (p95 {:.2f}), GFX3 error mean {:.2f} mm (p95 {:.2f})\n",
              r["targets"].get<int>(), 100 * r["recall"].get<double>(), r["pro2_px"].value("mean", 0.0), r["pro2_px"].value("p95", 0.0),
              r["gfx3_mm"].value("mean", 0.0), r["gfx3_mm"].value("p95", 0.0));
@@ -176,30 +158,18 @@ int bench_sense(const BenchSenseOptions& o) {
   }
   SteppedClock clock;
   auto rig = ir_rig(*board, clock);
-  if (!rig) {
-    fmt::print(stderr, "{}\n", rig.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(rig)) return kExitFailure;
   // The true table: a benchmark, like a test, may read the truth; it times sensing alone.
   auto lut = eval::true_lookup_table((*rig)->truth(), board->name);
-  if (!lut) {
-    fmt::print(stderr, "{}\n", lut.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(lut)) return kExitFailure;
   auto engine = sense::SensingEngine::create(std::make_shared<const LookupTable>(std::move(*lut)), {});
-  if (!engine) {
-    fmt::print(stderr, "{}\n", engine.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(engine)) return kExitFailure;
   const size_t cameras = (*rig)->camera_count();
   std::vector<std::vector<cv::Mat>> background(cameras);
   for (uint64_t k = 0; k < 8; ++k) {
     for (size_t c = 0; c < cameras; ++c) background[c].push_back((*rig)->render(c, 0, 100 + k));
   }
-  if (auto s = engine->learn_background(background); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
+  if (auto s = engine->learn_background(background); print_if_failed(s)) return kExitFailure;
   // Three fingers in contact and one hovering 5 mm above the shell.
   sim::Scenario scenario;
   for (const auto& [spot, height] : {std::pair{"left_cheek", 0.0}, {"right_cheek", 0.0}, {"forehead", 0.0}, {"chin", 5.0}}) {
@@ -234,10 +204,7 @@ int bench_sense(const BenchSenseOptions& o) {
     const auto t0 = Clock::now();
     auto r = engine->process(frames, (run + 1) * 16'666'667LL);
     const auto t1 = Clock::now();
-    if (!r) {
-      fmt::print(stderr, "{}\n", r.error().message);
-      return kExitFailure;
-    }
+    if (print_if_failed(r)) return kExitFailure;
     touches = r->fusion.touches.size();
     rejected_hovers = static_cast<size_t>(std::count_if(r->fusion.rejected.begin(), r->fusion.rejected.end(), [](const auto& t) { return t.hover; }));
     int components = 0;
@@ -323,33 +290,21 @@ std::atomic<bool> g_stop{false};
 // the fusion thread, and the bus's subscribers: events as JSON lines and TUIO.
 int sense_live(const SenseOptions& o) {
   auto board = load_board(o.board);
-  if (!board) {
-    fmt::print(stderr, "{}\n", board.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(board)) return kExitFailure;
   if (!board->sim && !o.scenario.empty()) {
     fmt::print(stderr, "{}: --scenario plays on sim boards only (this board's cameras are real or replayed)\n", o.board);
     return kExitUsage;
   }
   auto lut = calibrated_table(*board, o.board, o.calibration);
-  if (!lut) {
-    fmt::print(stderr, "{}\n", lut.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(lut)) return kExitFailure;
   std::optional<sim::Scenario> scenario;
   if (!o.scenario.empty()) {
     auto loaded = sim::load_scenario(o.scenario);
-    if (!loaded) {
-      fmt::print(stderr, "{}\n", loaded.error().message);
-      return kExitFailure;
-    }
+    if (print_if_failed(loaded)) return kExitFailure;
     scenario = std::move(*loaded);
   }
   auto parsed = sensing_options_of(*board);
-  if (!parsed) {
-    fmt::print(stderr, "{}\n", parsed.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(parsed)) return kExitFailure;
   const sense::SensingOptions options = *parsed;
   // TUIO: the board's target, or --tuio host:port.
   TuioConfig tuio = board->tuio;
@@ -372,26 +327,17 @@ int sense_live(const SenseOptions& o) {
   if (tuio.enabled) {
     auto opened = sense::TuioSender::open(tuio.host, tuio.port,
                                           {tuio.version, "touchshell", table->projector_size(), sense::TuioSpace::for_table(*table)});
-    if (!opened) {
-      fmt::print(stderr, "{}\n", opened.error().message);
-      return kExitFailure;
-    }
+    if (print_if_failed(opened)) return kExitFailure;
     sender = std::move(*opened);
   }
   // The devices: the rig on a sim board, the real (or replayed) cameras otherwise.
   SteadyClock clock;
   auto opened = open_capture_devices(*board, clock);
-  if (!opened) {
-    fmt::print(stderr, "{}\n", opened.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(opened)) return kExitFailure;
   DeviceSet* devices = opened->devices.get();
   sim::Rig* rig = opened->rig;
   auto engine = sense::SensingEngine::create(table, options);
-  if (!engine) {
-    fmt::print(stderr, "{}\n", engine.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(engine)) return kExitFailure;
   // The scenario starts once the background is learnt (background_frames at the cameras'
   // rate, and a margin).
   const double fps = board->cameras.front().fps;
@@ -437,10 +383,7 @@ int sense_live(const SenseOptions& o) {
     });
   }
   const std::vector<CameraSource*> cameras = devices->camera_sources();
-  if (auto s = start_cameras(cameras); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
+  if (auto s = start_cameras(cameras); print_if_failed(s)) return kExitFailure;
   std::vector<sense::SensingPipeline::Grabber> grabbers;
   for (CameraSource* camera : cameras) {
     grabbers.push_back([camera]() -> Result<sense::TimedFrame> {
@@ -449,10 +392,7 @@ int sense_live(const SenseOptions& o) {
       return sense::TimedFrame{std::move(f->image), f->timestamp};
     });
   }
-  if (auto s = pipeline.start(std::move(grabbers)); !s) {
-    fmt::print(stderr, "{}\n", s.error().message);
-    return kExitFailure;
-  }
+  if (auto s = pipeline.start(std::move(grabbers)); print_if_failed(s)) return kExitFailure;
   const double run_s = o.seconds > 0 ? o.seconds : (scenario ? scenario->duration_s() + 0.5 : 0);
   fmt::print(stderr, "sensing on {} with {}{}; {}\n", board->name, (std::filesystem::path(o.calibration) / "lut.bin").string(),
              sender ? fmt::format(", TUIO {} to {}:{}", tuio.version, tuio.host, tuio.port) : std::string(),

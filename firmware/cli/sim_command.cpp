@@ -47,21 +47,12 @@ using calib::to_json;
 
 int snapshot(const SnapshotOptions& o) {
   auto board = load_board(o.board);
-  if (!board) {
-    fmt::print(stderr, "{}\n", board.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(board)) return kExitFailure;
   SteppedClock clock;
   auto rig = sim::Rig::create(*board, clock);
-  if (!rig) {
-    fmt::print(stderr, "{}\n", rig.error().message);
-    return kExitFailure;
-  }
+  if (print_if_failed(rig)) return kExitFailure;
   sim::Rig& r = **rig;
-  if (auto status = set_ir_mode(r.gpio_lines(), o.mode == "ir"); !status) {
-    fmt::print(stderr, "{}\n", status.error().message);
-    return kExitFailure;
-  }
+  if (auto status = set_ir_mode(r.gpio_lines(), o.mode == "ir"); print_if_failed(status)) return kExitFailure;
 
   cv::Mat pattern;
   if (o.mode == "visible") {
@@ -78,23 +69,14 @@ int snapshot(const SnapshotOptions& o) {
         cv::resize(pattern, pattern, cv::Size(size.width, size.height), 0, 0, cv::INTER_AREA);
       }
     }
-    if (auto status = r.projector().show(pattern); !status) {
-      fmt::print(stderr, "{}\n", status.error().message);
-      return kExitFailure;
-    }
+    if (auto status = r.projector().show(pattern); print_if_failed(status)) return kExitFailure;
   }
   if (o.mode == "jig") {
-    if (auto status = r.show_jig(o.view); !status) {
-      fmt::print(stderr, "{}\n", status.error().message);
-      return kExitFailure;
-    }
+    if (auto status = r.show_jig(o.view); print_if_failed(status)) return kExitFailure;
   }
   if (!o.scenario.empty()) {
     auto scenario = sim::load_scenario(o.scenario);
-    if (!scenario) {
-      fmt::print(stderr, "{}\n", scenario.error().message);
-      return kExitFailure;
-    }
+    if (print_if_failed(scenario)) return kExitFailure;
     if (auto status = r.set_scenario(*scenario, 0); !status) {
       fmt::print(stderr, "{}: {}\n", o.scenario, status.error().message);
       return kExitFailure;
@@ -167,10 +149,7 @@ int snapshot(const SnapshotOptions& o) {
                   {"square_mm", truth.jig().square_mm},
                   {"rig_from_board", to_json(truth.jig().rig_from_board[static_cast<size_t>(o.view)])}};
   }
-  if (auto status = write_file_atomically(std::filesystem::path(o.out) / "truth.json", doc.dump(2) + "\n"); !status) {
-    fmt::print(stderr, "{}\n", status.error().message);
-    return kExitFailure;
-  }
+  if (auto status = write_file_atomically(std::filesystem::path(o.out) / "truth.json", doc.dump(2) + "\n"); print_if_failed(status)) return kExitFailure;
   fmt::print("{}: {} camera images ({} mode, frame {}) and truth.json\n", o.out, r.camera_count(), o.mode, frame);
   return kExitOk;
 }
