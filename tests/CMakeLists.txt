@@ -124,4 +124,5 @@ set_tests_properties(Package.DebianPackage PROPERTIES TIMEOUT 600)
 touchshell_test(hw_tests
   SOURCES hw/backoff_test.cpp hw/retry_test.cpp hw/v4l2_format_test.cpp hw/v4l2_camera_test.cpp hw/user_space_v4l2_test.cpp hw/replay_camera_test.cpp
           hw/libcamera_stream_test.cpp hw/libcamera_camera_test.cpp hw/camera_inventory_test.cpp hw/pwm_trigger_test.cpp
+          devices/camera_trigger_test.cpp
   LIBS touchshell_hw opencv_imgcodecs opencv_imgproc)

@@ -37,14 +37,9 @@ std::filesystem::path pwm_chip_folder(const std::string& chip) {
 }
 
 Result<PwmSettings> pwm_settings(double hz, Nanoseconds pulse) {
-  if (!(hz > 0) || !std::isfinite(hz)) return make_error(fmt::format("a rate of {} Hz cannot be pulsed", hz));
-  PwmSettings s;
-  s.period_ns = period_of(hz);
-  s.duty_ns = pulse;
-  if (s.duty_ns <= 0 || s.duty_ns >= s.period_ns) {
-    return make_error(fmt::format("a {} us pulse does not fit in the {} ns period of {} Hz", static_cast<double>(pulse) * 1e-3, s.period_ns, hz));
-  }
-  return s;
+  auto period = trigger_period(hz, pulse);
+  if (!period) return make_error(period.error().message);
+  return PwmSettings{*period, pulse};
 }
 
 std::filesystem::path PwmTrigger::channel_folder() const { return options_.chip / fmt::format("pwm{}", options_.channel); }

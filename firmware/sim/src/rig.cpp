@@ -7,11 +7,9 @@ namespace touchshell::sim {
 namespace detail {
 
 Status SimTrigger::start(double hz, Nanoseconds pulse) {
-  if (!(hz > 0)) return make_error(fmt::format("camera trigger {}: a rate of {} Hz cannot be pulsed", name_, hz));
-  const Nanoseconds period = period_of(hz);
-  if (pulse <= 0 || pulse >= period) {
-    return make_error(fmt::format("camera trigger {}: a {} ns pulse does not fit in the {} ns period of {} Hz", name_, pulse, period, hz));
-  }
+  auto checked = trigger_period(hz, pulse);
+  if (!checked) return make_error(fmt::format("camera trigger {}: {}", name_, checked.error().message));
+  const Nanoseconds period = *checked;
   const Nanoseconds now = clock_.now();
   std::lock_guard lock(mutex_);
   train_ = Train{(now / period + 1) * period, period};  // from the next frame boundary

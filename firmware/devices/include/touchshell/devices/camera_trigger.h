@@ -11,6 +11,11 @@
 
 namespace touchshell {
 
+// The period of a pulse train at `hz`, when a pulse `pulse` long fits in it (longer than
+// nothing, shorter than the period); else what is wrong, for the backend to name itself in.
+// Pure: the sysfs PWM and the sim trigger check a rate and pulse by this one rule.
+Result<Nanoseconds> trigger_period(double hz, Nanoseconds pulse);
+
 class CameraTrigger {
  public:
   virtual ~CameraTrigger() = default;
