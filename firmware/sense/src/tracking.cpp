@@ -91,6 +91,7 @@ std::vector<TouchEvent> TouchTracker::update(const std::vector<Touch>& strong, N
   std::vector<Touch> touches = strong;
   touches.insert(touches.end(), weak.begin(), weak.end());
   const size_t strong_count = strong.size();
+  const auto seconds_since_seen = [timestamp](const Track& tr) { return static_cast<double>(timestamp - tr.state.timestamp) * 1e-9; };
   // Every (track, touch) pair within the gate of the track's predicted position, nearest first.
   struct Pair {
     double distance;
@@ -99,7 +100,7 @@ std::vector<TouchEvent> TouchTracker::update(const std::vector<Touch>& strong, N
   std::vector<Pair> pairs;
   for (size_t i = 0; i < tracks_.size(); ++i) {
     const Track& tr = tracks_[i];
-    const double since_s = static_cast<double>(timestamp - tr.state.timestamp) * 1e-9;
+    const double since_s = seconds_since_seen(tr);
     const Eigen::Vector3d predicted = tr.state.gfx3.cast<double>() + tr.filter.velocity() * since_s;
     for (size_t j = 0; j < touches.size(); ++j) {
       const double d = (touches[j].gfx3.cast<double>() - predicted).norm();
@@ -142,14 +143,14 @@ std::vector<TouchEvent> TouchTracker::update(const std::vector<Touch>& strong, N
   for (size_t i = 0; i < tracks_.size(); ++i) {
     Track& tr = tracks_[i];
     if (touch_of_track[i] >= 0) {
-      take(tr, touches[static_cast<size_t>(touch_of_track[i])], TouchPhase::move, static_cast<double>(timestamp - tr.state.timestamp) * 1e-9);
+      take(tr, touches[static_cast<size_t>(touch_of_track[i])], TouchPhase::move, seconds_since_seen(tr));
       moves.push_back(tr.state);
       kept.push_back(std::move(tr));
       continue;
     }
     const bool seeable = could_see(tr.state.cameras, cameras);
     if (seeable) ++tr.missed;
-    const double unseen_s = static_cast<double>(timestamp - tr.state.timestamp) * 1e-9;
+    const double unseen_s = seconds_since_seen(tr);
     if (tr.missed >= options_.frames_to_up || (!seeable && unseen_s > options_.max_unseen_s)) {
       TouchEvent up = tr.state;
       up.phase = TouchPhase::up;
