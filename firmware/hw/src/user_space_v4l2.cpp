@@ -146,55 +146,48 @@ int UserSpaceV4l2Device::ioctl(unsigned long request, void* argument) {
   }
 }
 
+namespace {
+
+// The controls this device has, in id order as drivers walk them, each as a UVC camera
+// describes it (every step is 1).
+struct ControlDescription {
+  uint32_t id;
+  const char* name;
+  v4l2_ctrl_type type;
+  int32_t minimum, maximum, default_value;
+};
+constexpr ControlDescription kControls[] = {
+    {V4L2_CID_AUTOGAIN, "Gain, Automatic", V4L2_CTRL_TYPE_BOOLEAN, 0, 1, 1},
+    // On auto, as cameras ship.
+    {V4L2_CID_EXPOSURE_AUTO, "Auto Exposure", V4L2_CTRL_TYPE_MENU, V4L2_EXPOSURE_AUTO, V4L2_EXPOSURE_APERTURE_PRIORITY,
+     V4L2_EXPOSURE_APERTURE_PRIORITY},
+    {V4L2_CID_EXPOSURE_ABSOLUTE, "Exposure Time, Absolute", V4L2_CTRL_TYPE_INTEGER, 1, 10000 /* 1 s */, 80},
+    {V4L2_CID_ANALOGUE_GAIN, "Analogue Gain", V4L2_CTRL_TYPE_INTEGER, 100, 6400, 100},
+};
+
+}  // namespace
+
 int UserSpaceV4l2Device::query_control(void* argument) const {
   auto* q = static_cast<v4l2_queryctrl*>(argument);
-  uint32_t id = q->id;
+  const uint32_t id = q->id;
+  const ControlDescription* control = nullptr;
   if (id & V4L2_CTRL_FLAG_NEXT_CTRL) {
-    // The control after the one given, in id order, as drivers walk their controls.
-    constexpr uint32_t kIds[] = {V4L2_CID_AUTOGAIN, V4L2_CID_EXPOSURE_AUTO, V4L2_CID_EXPOSURE_ABSOLUTE, V4L2_CID_ANALOGUE_GAIN};
+    // The control after the one given.
     const uint32_t after = id & ~(V4L2_CTRL_FLAG_NEXT_CTRL | V4L2_CTRL_FLAG_NEXT_COMPOUND);
-    const auto* next = std::find_if(std::begin(kIds), std::end(kIds), [&](uint32_t k) { return k > after; });
-    if (next == std::end(kIds)) return fail(EINVAL);
-    id = *next;
+    control = std::find_if(std::begin(kControls), std::end(kControls), [&](const ControlDescription& c) { return c.id > after; });
+  } else {
+    control = std::find_if(std::begin(kControls), std::end(kControls), [&](const ControlDescription& c) { return c.id == id; });
   }
+  if (control == std::end(kControls)) return fail(EINVAL);
   std::memset(q, 0, sizeof(*q));
-  q->id = id;
-  const auto name = [&](const char* text) { std::snprintf(reinterpret_cast<char*>(q->name), sizeof(q->name), "%s", text); };
-  switch (id) {
-    case V4L2_CID_EXPOSURE_AUTO:
-      name("Auto Exposure");
-      q->type = V4L2_CTRL_TYPE_MENU;
-      q->minimum = V4L2_EXPOSURE_AUTO;
-      q->maximum = V4L2_EXPOSURE_APERTURE_PRIORITY;
-      q->step = 1;
-      q->default_value = V4L2_EXPOSURE_APERTURE_PRIORITY;  // on auto, as cameras ship
-      return 0;
-    case V4L2_CID_EXPOSURE_ABSOLUTE:
-      name("Exposure Time, Absolute");
-      q->type = V4L2_CTRL_TYPE_INTEGER;
-      q->minimum = 1;
-      q->maximum = 10000;  // 1 s
-      q->step = 1;
-      q->default_value = 80;
-      return 0;
-    case V4L2_CID_AUTOGAIN:
-      name("Gain, Automatic");
-      q->type = V4L2_CTRL_TYPE_BOOLEAN;
-      q->maximum = 1;
-      q->step = 1;
-      q->default_value = 1;
-      return 0;
-    case V4L2_CID_ANALOGUE_GAIN:
-      name("Analogue Gain");
-      q->type = V4L2_CTRL_TYPE_INTEGER;
-      q->minimum = 100;
-      q->maximum = 6400;
-      q->step = 1;
-      q->default_value = 100;
-      return 0;
-    default:
-      return fail(EINVAL);
-  }
+  q->id = control->id;
+  std::snprintf(reinterpret_cast<char*>(q->name), sizeof(q->name), "%s", control->name);
+  q->type = control->type;
+  q->minimum = control->minimum;
+  q->maximum = control->maximum;
+  q->step = 1;
+  q->default_value = control->default_value;
+  return 0;
 }
 
 int UserSpaceV4l2Device::controls(unsigned long request, void* argument) {
