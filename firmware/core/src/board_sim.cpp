@@ -17,7 +17,8 @@ const std::vector<std::pair<std::string_view, ShellKind>> kShellKinds = {
     {"plane", ShellKind::plane},
     {"mesh", ShellKind::mesh}};
 
-SimLens read_lens(ObjectReader& r, ImageSize size) {
+// A camera's or projector's lens; its principal point defaults to the image's centre.
+SimLens read_lens(ObjectReader& r, ImageSize size, Problems& problems) {
   SimLens lens;
   lens.focal_px = r.vec2("focal_px", std::nullopt, "focal lengths in pixels");
   lens.principal_point_px = r.vec2(
@@ -26,6 +27,9 @@ SimLens read_lens(ObjectReader& r, ImageSize size) {
   if (auto d = r.numbers("distortion", 5, false, "[k1, k2, p1, p2, k3] (OpenCV)", true)) {
     d->resize(5, 0.0);
     lens.distortion = {(*d)[0], (*d)[1], (*d)[2], (*d)[3], (*d)[4]};
+  }
+  if (!(lens.focal_px.x() > 0 && lens.focal_px.y() > 0)) {
+    problems.add(r.field("focal_px"), "focal lengths must be positive");
   }
   return lens;
 }
@@ -43,12 +47,6 @@ SimPose read_pose(ObjectReader& r, Problems& problems, bool with_up = true) {
     problems.add(r.field("up"), "must not be zero or parallel to the view direction");
   }
   return pose;
-}
-
-void check_focal(ObjectReader& r, const SimLens& lens, Problems& problems) {
-  if (!(lens.focal_px.x() > 0 && lens.focal_px.y() > 0)) {
-    problems.add(r.field("focal_px"), "focal lengths must be positive");
-  }
 }
 
 }  // namespace
@@ -99,8 +97,7 @@ SimConfig read_sim(const json& value, const Board& board, const std::filesystem:
     SimCameraConfig cam;
     if (c.ok()) {
       const ImageSize size = i < board.cameras.size() ? board.cameras[i].resolution : ImageSize{};
-      cam.lens = read_lens(c, size);
-      check_focal(c, cam.lens, problems);
+      cam.lens = read_lens(c, size, problems);
       cam.pose = read_pose(c, problems);
       cam.vignetting = c.number("vignetting", cam.vignetting, 0, 1, "corner fall-off");
       cam.exposure_ms = c.number("exposure_ms", cam.exposure_ms, 0.01, 1000, "exposure in ms");
@@ -113,8 +110,7 @@ SimConfig read_sim(const json& value, const Board& board, const std::filesystem:
     ObjectReader p(*projector, "sim.projector", problems);
     if (p.ok()) {
       const ImageSize size = board.projectors.empty() ? ImageSize{} : board.projectors[0].resolution;
-      sim.projector.lens = read_lens(p, size);
-      check_focal(p, sim.projector.lens, problems);
+      sim.projector.lens = read_lens(p, size, problems);
       sim.projector.pose = read_pose(p, problems);
       sim.projector.gamma = p.number("gamma", sim.projector.gamma, 1, 4, "display gamma");
       sim.projector.black_level = p.number("black_level", sim.projector.black_level, 0, 0.5, "black level");
