@@ -192,34 +192,52 @@ int bench_sense(const BenchSenseOptions& o) {
     sum.convertTo(mean, CV_8U, 1.0 / static_cast<double>(background[c].size()));
     means.push_back(mean);
   }
-  // One thread for both, as the budget is stated (OpenCV would spread the baseline's
-  // connected components over every core).
-  cv::setNumThreads(1);
+  // Ours on one thread, as the budget is stated, against both baselines a user would pick:
+  // OpenCV on one thread, and OpenCV with the threads it takes by itself (its connected
+  // components spread over every core).
+  const int opencv_threads = cv::getNumThreads();
   using Clock = std::chrono::steady_clock;
-  std::vector<double> ours, baseline;
+  std::vector<double> ours, baseline, baseline_threaded;
   size_t touches = 0, rejected_hovers = 0;
-  // Interleaved, so that both see the same machine: these VMs' speed drifts over minutes.
-  for (int run = 0; run < o.runs; ++run) {
-    const auto& frames = sets[static_cast<size_t>(run % kFrameSets)];
-    const auto t0 = Clock::now();
-    auto r = engine->process(frames, (run + 1) * 16'666'667LL);
-    const auto t1 = Clock::now();
-    if (print_if_failed(r)) return kExitFailure;
-    touches = r->fusion.touches.size();
-    rejected_hovers = static_cast<size_t>(std::count_if(r->fusion.rejected.begin(), r->fusion.rejected.end(), [](const auto& t) { return t.hover; }));
+  const auto run_baseline = [&](const std::vector<cv::Mat>& frames) {
     int components = 0;
-    const auto t2 = Clock::now();
     for (size_t c = 0; c < cameras; ++c) {
       cv::Mat diff, mask, labels, stats, centroids;
       cv::absdiff(frames[c], means[c], diff);
       cv::threshold(diff, mask, 10, 255, cv::THRESH_BINARY);
       components += cv::connectedComponentsWithStats(mask, labels, stats, centroids, 8, CV_32S);
     }
+    return components;
+  };
+  const auto elapsed_ms = [](Clock::time_point from, Clock::time_point to) {
+    return std::chrono::duration<double, std::milli>(to - from).count();
+  };
+  // Interleaved, so that all three see the same machine: these VMs' speed drifts over minutes.
+  for (int run = 0; run < o.runs; ++run) {
+    const auto& frames = sets[static_cast<size_t>(run % kFrameSets)];
+    cv::setNumThreads(1);
+    const auto t0 = Clock::now();
+    auto r = engine->process(frames, (run + 1) * 16'666'667LL);
+    const auto t1 = Clock::now();
+    if (print_if_failed(r)) return kExitFailure;
+    touches = r->fusion.touches.size();
+    rejected_hovers = static_cast<size_t>(std::count_if(r->fusion.rejected.begin(), r->fusion.rejected.end(), [](const auto& t) { return t.hover; }));
+    const auto t2 = Clock::now();
+    const int components = run_baseline(frames);
     const auto t3 = Clock::now();
-    if (components < 0) return kExitFailure;  // keeps the baseline's work observable
-    ours.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
-    baseline.push_back(std::chrono::duration<double, std::milli>(t3 - t2).count());
+    // The thread pool is woken by an untimed pass first: its start is not the baseline's work.
+    cv::setNumThreads(opencv_threads);
+    const int warm = run_baseline(frames);
+    const auto t4 = Clock::now();
+    const int threaded = run_baseline(frames);
+    const auto t5 = Clock::now();
+    // Keeps the baselines' work observable, and both must find the same blobs.
+    if (components < 0 || threaded != components || warm != components) return kExitFailure;
+    ours.push_back(elapsed_ms(t0, t1));
+    baseline.push_back(elapsed_ms(t2, t3));
+    baseline_threaded.push_back(elapsed_ms(t4, t5));
   }
+  cv::setNumThreads(opencv_threads);
   const double speedup = median_of(baseline) / median_of(ours);
   // Frame sets of four cameras at 60 fps, 3 ms apart in delivery (a CSI camera and USB ones
   // take different times to hand over a frame) and each frame up to 1 ms later again, read
@@ -266,6 +284,10 @@ int bench_sense(const BenchSenseOptions& o) {
       {"baseline_opencv_ms", timing(baseline)},
       {"baseline_measures", "absdiff, threshold and connectedComponentsWithStats of every camera, one thread"},
       {"speedup", speedup},
+      {"baseline_opencv_threaded_ms", timing(baseline_threaded)},
+      {"baseline_threaded_measures", fmt::format("the same on OpenCV's own {} threads", opencv_threads)},
+      {"opencv_threads", opencv_threads},
+      {"speedup_over_threaded", median_of(baseline_threaded) / median_of(ours)},
       {"frame_sets", frame_sets},
       {"frame_sets_measure", "time between the first and last capture of a set's frames, 600 sets (10 s), the sim cameras' clocks "
                              "replayed in arrival order; by capture time is what sensing does"},

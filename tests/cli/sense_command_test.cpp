@@ -49,6 +49,23 @@ const std::filesystem::path& true_calibration() {
   return dir.path();
 }
 
+// The default sim board's board.json, its state and audio kept out of the way in `dir`: a
+// test edits it, then senses on it with sense_on().
+json sim_board_doc(const testing::TempDir& dir) {
+  auto doc = json::parse(testing::read_file(testing::source_dir() / "board/sim/board.json"));
+  doc["storage"]["directory"] = (dir / "state").string();
+  doc["audio"] = {{"backend", "none"}};
+  return doc;
+}
+
+// touchshell sense for `seconds` on `doc`, written to dir/board.json, with the true table
+// and its events in dir/events.jsonl.
+testing::ProgramResult sense_on(const testing::TempDir& dir, const json& doc, const std::string& seconds) {
+  testing::write_file(dir / "board.json", doc.dump());
+  return run_program({TOUCHSHELL_TOOL_PATH, "sense", "--board", (dir / "board.json").string(), "--calibration",
+                      true_calibration().string(), "--seconds", seconds, "--events", (dir / "events.jsonl").string()});
+}
+
 // oscdump listening on a free UDP port, its output in a file; stopped on destruction.
 class OscDump {
  public:
@@ -288,7 +305,7 @@ TEST(SenseCommand, NeedsALookupTable) {
   EXPECT_NE(run.err.find("run touchshell calibrate"), std::string::npos) << run.err;
 }
 
-TEST(BenchSense, PrintsTheFrameSetTimeTheBaselineAndTheirRatio) {
+TEST(BenchSense, PrintsTheFrameSetTimeBothBaselinesAndTheirRatios) {
   auto run = run_program({TOUCHSHELL_TOOL_PATH, "bench", "sense", "--board", (testing::source_dir() / "board/sim").string(), "--runs", "20"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const json out = json::parse(run.out);
@@ -296,6 +313,11 @@ TEST(BenchSense, PrintsTheFrameSetTimeTheBaselineAndTheirRatio) {
   EXPECT_GT(out.at("baseline_opencv_ms").at("median").get<double>(), 0);
   EXPECT_NEAR(out.at("speedup").get<double>(),
               out.at("baseline_opencv_ms").at("median").get<double>() / out.at("frame_set_ms").at("median").get<double>(), 1e-9);
+  // Both baselines a user would pick, in the same run: OpenCV's own threads as well.
+  EXPECT_GT(out.at("baseline_opencv_threaded_ms").at("median").get<double>(), 0);
+  EXPECT_GE(out.at("opencv_threads").get<int>(), 1);
+  EXPECT_NEAR(out.at("speedup_over_threaded").get<double>(),
+              out.at("baseline_opencv_threaded_ms").at("median").get<double>() / out.at("frame_set_ms").at("median").get<double>(), 1e-9);
   EXPECT_EQ(out.at("touches").get<int>(), 3);
   EXPECT_GE(out.at("hovers_rejected").get<int>(), 1);  // the hover, as one candidate or more
   // The frame sets of cameras out of step: by capture time within a millisecond when they
@@ -314,13 +336,9 @@ TEST(BenchSense, PrintsTheFrameSetTimeTheBaselineAndTheirRatio) {
 // cameras' phases, whatever order the frames arrive in.
 TEST(SenseCommand, CamerasOutOfStepAreSetByCaptureTime) {
   testing::TempDir dir;
-  auto doc = json::parse(testing::read_file(testing::source_dir() / "board/sim/board.json"));
+  auto doc = sim_board_doc(dir);
   doc["sim"]["camera_timing"] = {{"phase_spread_ms", 0.5}, {"drift_ppm", 20}, {"delivery_skew_ms", 3}, {"delivery_jitter_ms", 1}};
-  doc["storage"]["directory"] = (dir / "state").string();
-  doc["audio"] = {{"backend", "none"}};
-  testing::write_file(dir / "board.json", doc.dump());
-  auto run = run_program({TOUCHSHELL_TOOL_PATH, "sense", "--board", (dir / "board.json").string(), "--calibration",
-                          true_calibration().string(), "--seconds", "3", "--events", (dir / "events.jsonl").string()});
+  auto run = sense_on(dir, doc, "3");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(run.err, m, std::regex(R"((\d+) frame sets, .* set spread p50 ([0-9.]+) ms, p99 ([0-9.]+) ms)"))) << run.err;
@@ -335,15 +353,11 @@ TEST(SenseCommand, CamerasOutOfStepAreSetByCaptureTime) {
 // every program: sets within the sensors' trigger jitter, whatever their delivery.
 TEST(SenseCommand, CamerasOnTheCameraTriggerMakeSetsWithinTheirJitter) {
   testing::TempDir dir;
-  auto doc = json::parse(testing::read_file(testing::source_dir() / "board/sim/board.json"));
+  auto doc = sim_board_doc(dir);
   for (auto& c : doc["cameras"]) c["trigger"] = "external";
   doc["camera_trigger"] = {{"backend", "sim"}, {"pulse_us", 100}};
   doc["sim"]["camera_timing"] = {{"trigger_jitter_us", 20}, {"delivery_skew_ms", 3}, {"delivery_jitter_ms", 1}};
-  doc["storage"]["directory"] = (dir / "state").string();
-  doc["audio"] = {{"backend", "none"}};
-  testing::write_file(dir / "board.json", doc.dump());
-  auto run = run_program({TOUCHSHELL_TOOL_PATH, "sense", "--board", (dir / "board.json").string(), "--calibration",
-                          true_calibration().string(), "--seconds", "2", "--events", (dir / "events.jsonl").string()});
+  auto run = sense_on(dir, doc, "2");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(run.err, m, std::regex(R"((\d+) frame sets, .* set spread p50 ([0-9.]+) ms, p99 ([0-9.]+) ms)"))) << run.err;
@@ -354,9 +368,7 @@ TEST(SenseCommand, CamerasOnTheCameraTriggerMakeSetsWithinTheirJitter) {
 
   // A pulse that does not fit in the frame period is the board's error, named.
   doc["camera_trigger"]["pulse_us"] = 20000;
-  testing::write_file(dir / "board.json", doc.dump());
-  auto wide = run_program({TOUCHSHELL_TOOL_PATH, "sense", "--board", (dir / "board.json").string(), "--calibration",
-                           true_calibration().string(), "--seconds", "1"});
+  auto wide = sense_on(dir, doc, "1");
   EXPECT_NE(wide.exit_code, 0);
   EXPECT_NE(wide.err.find("camera_trigger.pulse_us: 20000 us does not fit in a frame period at 60 fps"), std::string::npos) << wide.err;
 }
