@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
-#include <optional>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -16,21 +15,29 @@ namespace {
 using nlohmann::json;
 using testing::run_program;
 
-// What `touchshell eval touch` must show. The defaults are the touch-sensing issue's bounds,
-// for the scanned shells; the default head is held near what it measures (kDefaultHeadTouch).
+// What `touchshell eval touch` must show, each about 1.5 times what the shell measures on
+// seeds 1 to 3 of its board (the rates: 1.5 times their shortfall), so that a regression
+// fails. Contacts and drags never see a frame with a touch beyond the fingers; the extra
+// touches counted over the whole run are held at max_extra_touches.
 struct TouchBounds {
   double recall = 0.99;
   double pro2_mean_px = 3.0;
   double gfx3_mean_mm = 1.5;
   double all_five_rate = 0.99;  // frames of the five-finger drags with all five down
-  bool no_extra_touches = false;  // no touch beyond the fingers, in contacts and in drags
+  int max_extra_touches = 0;
 };
 
 // The default head (board/sim, seed 1) measures recall 100 %, PRO2 0.60 px, GFX3 0.18 mm,
 // all five fingers in every frame and no extra touch (seeds 2 and 3 of the board and of the
-// test: 0.60 px, 0.18 and 0.21 mm, the same rates); about 1.5 times that, so that a
-// regression fails.
-constexpr TouchBounds kDefaultHeadTouch{0.995, 0.9, 0.3, 0.995, true};
+// test: 0.60 px, 0.18 and 0.21 mm, the same rates).
+constexpr TouchBounds kDefaultHeadTouch{0.995, 0.9, 0.3, 0.995, 0};
+// Igea, seeds 1 to 3: recall 100 %, PRO2 1.39 to 1.41 px, GFX3 0.36 to 0.38 mm, all five
+// in 99.05 to 100 % of the frames, no extra touch.
+constexpr TouchBounds kIgeaTouch{0.995, 2.1, 0.57, 0.985, 0};
+// Suzanne, seeds 1 to 3: recall 99.1 to 100 %, PRO2 1.26 to 1.29 px, GFX3 0.33 to 0.41 mm,
+// all five in 99.7 to 100 %, one or two extra touches (a hover by her brow taken for a
+// touch for a frame), never during a contact or a drag.
+constexpr TouchBounds kSuzanneTouch{0.986, 1.95, 0.61, 0.995, 3};
 
 // touchshell eval touch on a calibration folder: recall, accuracy, hovers, a palm, five
 // fingers and ID switches.
@@ -53,40 +60,42 @@ void expect_touch_within(const std::string& board, const std::filesystem::path& 
   EXPECT_LE(r.at("hover_false_touch_rate").at("palm_20mm").get<double>(), 0.01);
   EXPECT_GE(r.at("multitouch_all_detected_rate").get<double>(), bounds.all_five_rate);
   EXPECT_EQ(r.at("id_switches").get<int>(), 0);
-  if (bounds.no_extra_touches) {
-    EXPECT_EQ(r.at("extra_touches").get<int>(), 0);
-    EXPECT_EQ(r.at("multitouch").at("frames_with_extra_touches").get<int>(), 0);
-  }
+  EXPECT_LE(r.at("extra_touches").get<int>(), bounds.max_extra_touches);
+  EXPECT_EQ(r.at("multitouch").at("frames_with_extra_touches").get<int>(), 0);
 }
 
-// touchshell eval render on a calibration folder: drawing through the calibrated projector
-// lands within 1.5 camera px of where the calibrated table says (the rendering issue's
-// bound), every dot on the default head (measured: at most 0.45 px), 95 % of them on the
-// scanned heads (Igea 1.06, Suzanne 0.89 px; their worst, 3.5 and 2.3 px, sit where the
-// calibrated table is least sure, docs/rendering.md).
-// `touchshell content fit` on a calibration: the ICP's residual within `rms_mm` (none: not
-// held, for a shell the template is not made for), and most of the skin's rays meeting the
-// scan.
-void expect_fit_within(const std::filesystem::path& calibration, const std::string& content, std::optional<double> rms_mm) {
+// `touchshell content fit` on a calibration: the ICP's residual within `rms_mm` and at
+// least `min_skin_fraction` of the skin's rays meeting the scan, each about 1.5 times what
+// the shell measures on seeds 1 to 3 of its board (docs/rendering.md has the figures).
+struct FitBounds {
+  double rms_mm;
+  double min_skin_fraction;
+};
+
+void expect_fit_within(const std::filesystem::path& calibration, const std::string& content, const FitBounds& bounds) {
   std::vector<std::string> args = {TOUCHSHELL_TOOL_PATH, "content", "fit", "--calibration", calibration.string(), "--out",
                                    (calibration / "fitted.glb").string()};
   if (!content.empty()) args.insert(args.end(), {"--content", content});
   auto fit = run_program(args);
   ASSERT_EQ(fit.exit_code, 0) << fit.err;
   const json f = json::parse(fit.out).at("fit");
-  if (rms_mm) {
-    EXPECT_LT(f.at("icp_rms_mm").get<double>(), *rms_mm) << fit.out;
-  }
-  EXPECT_GT(f.at("skin_on_scan").get<double>(), 0.2 * f.at("skin_vertices").get<double>()) << fit.out;
+  EXPECT_LE(f.at("icp_rms_mm").get<double>(), bounds.rms_mm) << fit.out;
+  EXPECT_GE(f.at("skin_on_scan").get<double>(), bounds.min_skin_fraction * f.at("skin_vertices").get<double>()) << fit.out;
   EXPECT_TRUE(std::filesystem::exists(calibration / "fitted.glb"));
 }
 
-void expect_render_within_issue_bounds(const std::string& board, const std::filesystem::path& calibration, const char* statistic) {
+// touchshell eval render on a calibration folder: drawing through the calibrated projector
+// lands near where the calibrated table says, `statistic` of the dots within `bound_px`
+// (the rendering issue's bound is 1.5 px). The default head's every dot is held at about 1.5
+// times its worst on seeds 1 to 3 (0.38 to 0.46 px); the scanned heads' p95 at the issue's
+// bound (Igea 0.67 to 1.30 px; Suzanne 0.81 px on seed 1, its board's, but 1.77 and 1.59 on
+// seeds 2 and 3: the dots where the calibrated table is least sure, docs/rendering.md).
+void expect_render_within(const std::string& board, const std::filesystem::path& calibration, const char* statistic, double bound_px) {
   auto eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "render", "--board", board, "--calibration", calibration.string()});
   ASSERT_EQ(eval.exit_code, 0) << eval.err;
   const json r = json::parse(eval.out);
   EXPECT_GT(r.at("seen").get<int>(), 100) << eval.out;
-  EXPECT_LE(r.at(statistic).get<double>(), 1.5) << eval.out;
+  EXPECT_LE(r.at(statistic).get<double>(), bound_px) << eval.out;
 }
 
 // The one command on the default head, as a technician runs it: cameras from the jig, the
@@ -150,12 +159,13 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   EXPECT_GT(truth.at("lut").at("cam_to_pro_px").at("samples").get<double>(), 100000) << eval.out;
   EXPECT_LE(truth.at("lut").at("pro_to_gfx_mm").at("mean").get<double>(), 0.18) << eval.out;
   expect_touch_within(board, dir.path(), kDefaultHeadTouch);
-  expect_render_within_issue_bounds(board, dir.path(), "max_px");
+  expect_render_within(board, dir.path(), "max_px", 0.7);
 
   // The head content fits the scan: generated, written, read back and fitted.
   auto generate = run_program({TOUCHSHELL_TOOL_PATH, "content", "generate", "--out", (dir / "head.glb").string()});
   ASSERT_EQ(generate.exit_code, 0) << generate.err;
-  expect_fit_within(dir.path(), (dir / "head.glb").string(), 3.0);
+  // Seeds 1 to 3: residual 2.15 to 2.16 mm, 70 to 71 % of the skin on the scan.
+  expect_fit_within(dir.path(), (dir / "head.glb").string(), {3.0, 0.47});
 
   // The patient on this calibration: regions baked into its table, then a touch on the left
   // cheek, felt through the calibrated table, is named.
@@ -217,25 +227,63 @@ TEST(Calibrate, OnABoardWhoseCamerasAreTheV4l2BackendMeetsTheDefaultHeadsBounds)
   EXPECT_GE(r.at("recall").get<double>(), 0.99) << touch.out;
 }
 
-// The scanned and the cartoon heads pass every gate of the one command too, and sensing on
-// what it made meets the touch bounds.
+// The scanned heads pass every gate of the one command too, and what it made is held near
+// what each measures: against the truth, in sensing, drawing and the content's fit.
+struct ShellBounds {
+  double lut_median_px;         // the table's camera -> projector median
+  double pro_to_gfx_mean_mm;    // the table's projector -> surface mean
+  double surface_mean_mm, surface_p95_mm;
+  double projector_focal_pct, projector_position_mm, projector_principal_point_px;
+  TouchBounds touch;
+  FitBounds fit;
+};
+
+// About 1.5 times the worst of seeds 1 to 3 of each board (`touchshell calibrate`, then
+// `eval calibration`, `eval touch`, `eval render` and `content fit`, measured 2026-12-21;
+// docs/calibration.md, docs/sensing.md and docs/rendering.md have each seed's figures).
+ShellBounds shell_bounds(const std::string& board) {
+  // Igea: table 0.374 to 0.380 px, 0.22 to 0.24 mm; surface 0.23 to 0.25 mm, p95 0.64 to
+  // 0.66 mm; projector focal 0.37 to 0.45 %, position 1.38 to 1.78 mm, principal point 6.5
+  // to 7.0 px (her scan covers less of the projector's image than the default head's); fit
+  // residual 2.46 to 2.52 mm with 51 % of the skin on the scan.
+  if (board == "sim-igea") return {0.57, 0.37, 0.37, 0.98, 0.67, 2.7, 10.5, kIgeaTouch, {3.5, 0.34}};
+  // Suzanne: table 0.339 to 0.353 px, 0.23 to 0.25 mm; surface 0.24 to 0.26 mm, p95 0.80 to
+  // 0.93 mm; projector focal 0.30 to 0.40 %, position 1.54 to 1.74 mm, principal point 1.3
+  // to 1.8 px; the human template, only run through her, 4.8 to 4.9 mm with 28 % on the scan.
+  return {0.53, 0.38, 0.39, 1.4, 0.6, 2.6, 2.7, kSuzanneTouch, {7.4, 0.19}};
+}
+
 class CalibrateShell : public ::testing::TestWithParam<std::string> {};
 INSTANTIATE_TEST_SUITE_P(Shells, CalibrateShell, ::testing::Values("sim-igea", "sim-suzanne"),
                          [](const auto& test_info) { return test_info.param.substr(4); });
 
 TEST_P(CalibrateShell, PassesItsGates) {
   TOUCHSHELL_REQUIRE_SHARED_MESH(mesh, GetParam().substr(4) + ".obj");
+  const ShellBounds bounds = shell_bounds(GetParam());
   testing::TempDir dir;
   const std::string board = (testing::source_dir() / "board" / GetParam()).string();
   auto calibrate = run_program({TOUCHSHELL_TOOL_PATH, "calibrate", "--board", board, "--out", dir.path().string()});
   ASSERT_EQ(calibrate.exit_code, 0) << calibrate.out << calibrate.err;
   const json report = json::parse(testing::read_file(dir / "report.json"));
   EXPECT_TRUE(report.at("ok").get<bool>()) << report.at("failures").dump();
-  expect_touch_within(board, dir.path(), TouchBounds{});
-  expect_render_within_issue_bounds(board, dir.path(), "p95_px");
+
+  auto eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "calibration", "--board", board, "--calibration", dir.path().string()});
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  const json truth = json::parse(testing::read_file(dir / "truth.json"));
+  EXPECT_LE(truth.at("lut").at("cam_to_pro_px").at("median").get<double>(), bounds.lut_median_px) << eval.out;
+  EXPECT_LE(truth.at("lut").at("pro_to_gfx_mm").at("mean").get<double>(), bounds.pro_to_gfx_mean_mm) << eval.out;
+  EXPECT_LE(truth.at("surface_mm").at("mean").get<double>(), bounds.surface_mean_mm) << eval.out;
+  EXPECT_LE(truth.at("surface_mm").at("p95").get<double>(), bounds.surface_p95_mm) << eval.out;
+  EXPECT_LE(truth.at("projector").at("focal_error_pct").get<double>(), bounds.projector_focal_pct) << eval.out;
+  EXPECT_LE(truth.at("projector").at("position_error_mm").get<double>(), bounds.projector_position_mm) << eval.out;
+  EXPECT_LE(truth.at("projector").at("principal_point_error_px").get<double>(), bounds.projector_principal_point_px) << eval.out;
+  EXPECT_EQ(truth.at("scan").at("wrong_ids").get<int>(), 0) << eval.out;
+
+  expect_touch_within(board, dir.path(), bounds.touch);
+  expect_render_within(board, dir.path(), "p95_px", 1.5);
   // The human template fits the scanned human head; Suzanne, a monkey, is only run through
-  // it (docs/rendering.md says how far off it lands).
-  expect_fit_within(dir.path(), "", GetParam() == "sim-igea" ? std::optional<double>(3.5) : std::nullopt);
+  // it (docs/rendering.md says how far off it lands), but held where it lands.
+  expect_fit_within(dir.path(), "", bounds.fit);
 }
 
 TEST(RenderSnapshot, NeedsACalibration) {
