@@ -141,7 +141,10 @@ TEST(ProjectorRenderer, ThroughTheSimRigTheCamerasSeeDotsWhereTheTableSays) {
   std::sort(errors->px.begin(), errors->px.end());
   std::printf("dots seen %zu times: median %.3f px, worst %.3f px from where the table says\n", errors->px.size(),
               errors->px[errors->px.size() / 2], errors->px.back());
-  EXPECT_LT(errors->px.back(), 1.5);
+  // The bound is 1.5 px; held at about 1.5 times the worst of seeds 1 to 3 of the
+  // board (worst 0.32 to 0.37 px, median 0.084 to 0.089 px), so that a regression fails.
+  EXPECT_LT(errors->px.back(), 0.56);
+  EXPECT_LT(errors->px[errors->px.size() / 2], 0.135);
 }
 
 }  // namespace
