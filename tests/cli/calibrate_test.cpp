@@ -35,8 +35,8 @@ constexpr TouchBounds kDefaultHeadTouch{0.995, 0.9, 0.3, 0.995, 0};
 // in 99.05 to 100 % of the frames, no extra touch.
 constexpr TouchBounds kIgeaTouch{0.995, 2.1, 0.57, 0.985, 0};
 // Suzanne, seeds 1 to 3: recall 99.1 to 100 %, PRO2 1.26 to 1.29 px, GFX3 0.33 to 0.41 mm,
-// all five in 99.7 to 100 %, one or two extra touches (a hover by her brow taken for a
-// touch for a frame), never during a contact or a drag.
+// all five in 99.7 to 100 %, one or two extra touches a run, never during a contact or a
+// drag.
 constexpr TouchBounds kSuzanneTouch{0.986, 1.95, 0.61, 0.995, 3};
 
 // touchshell eval touch on a calibration folder: recall, accuracy, hovers, a palm, five
@@ -230,6 +230,7 @@ TEST(Calibrate, OnABoardWhoseCamerasAreTheV4l2BackendMeetsTheDefaultHeadsBounds)
 // The scanned heads pass every gate of the one command too, and what it made is held near
 // what each measures: against the truth, in sensing, drawing and the content's fit.
 struct ShellBounds {
+  double projector_rms_px;      // the projector's calibration, report.json
   double lut_median_px;         // the table's camera -> projector median
   double pro_to_gfx_mean_mm;    // the table's projector -> surface mean
   double surface_mean_mm, surface_p95_mm;
@@ -242,15 +243,16 @@ struct ShellBounds {
 // `eval calibration`, `eval touch`, `eval render` and `content fit`, measured 2026-12-21;
 // docs/calibration.md, docs/sensing.md and docs/rendering.md have each seed's figures).
 ShellBounds shell_bounds(const std::string& board) {
-  // Igea: table 0.374 to 0.380 px, 0.22 to 0.24 mm; surface 0.23 to 0.25 mm, p95 0.64 to
-  // 0.66 mm; projector focal 0.37 to 0.45 %, position 1.38 to 1.78 mm, principal point 6.5
-  // to 7.0 px (her scan covers less of the projector's image than the default head's); fit
-  // residual 2.46 to 2.52 mm with 51 % of the skin on the scan.
-  if (board == "sim-igea") return {0.57, 0.37, 0.37, 0.98, 0.67, 2.7, 10.5, kIgeaTouch, {3.5, 0.34}};
-  // Suzanne: table 0.339 to 0.353 px, 0.23 to 0.25 mm; surface 0.24 to 0.26 mm, p95 0.80 to
-  // 0.93 mm; projector focal 0.30 to 0.40 %, position 1.54 to 1.74 mm, principal point 1.3
-  // to 1.8 px; the human template, only run through her, 4.8 to 4.9 mm with 28 % on the scan.
-  return {0.53, 0.38, 0.39, 1.4, 0.6, 2.6, 2.7, kSuzanneTouch, {7.4, 0.19}};
+  // Igea: projector RMS 0.51 to 0.53 px; table 0.374 to 0.380 px, 0.22 to 0.24 mm; surface
+  // 0.23 to 0.25 mm, p95 0.64 to 0.66 mm; projector focal 0.37 to 0.45 %, position 1.38 to
+  // 1.78 mm, principal point 6.5 to 7.0 px; fit residual 2.46 to 2.52 mm with 51 % of the
+  // skin on the scan.
+  if (board == "sim-igea") return {0.79, 0.57, 0.37, 0.37, 0.98, 0.67, 2.7, 10.5, kIgeaTouch, {3.5, 0.34}};
+  // Suzanne: projector RMS 0.57 to 0.58 px; table 0.339 to 0.353 px, 0.23 to 0.25 mm;
+  // surface 0.24 to 0.26 mm, p95 0.80 to 0.93 mm; projector focal 0.30 to 0.40 %, position
+  // 1.54 to 1.74 mm, principal point 1.3 to 1.8 px; the human template, only run through
+  // her, 4.8 to 4.9 mm with 28 % of the skin on the scan.
+  return {0.87, 0.53, 0.38, 0.39, 1.4, 0.6, 2.6, 2.7, kSuzanneTouch, {7.4, 0.19}};
 }
 
 class CalibrateShell : public ::testing::TestWithParam<std::string> {};
@@ -266,6 +268,7 @@ TEST_P(CalibrateShell, PassesItsGates) {
   ASSERT_EQ(calibrate.exit_code, 0) << calibrate.out << calibrate.err;
   const json report = json::parse(testing::read_file(dir / "report.json"));
   EXPECT_TRUE(report.at("ok").get<bool>()) << report.at("failures").dump();
+  EXPECT_LE(report.at("projector").at("rms_px").get<double>(), bounds.projector_rms_px);
 
   auto eval = run_program({TOUCHSHELL_TOOL_PATH, "eval", "calibration", "--board", board, "--calibration", dir.path().string()});
   ASSERT_EQ(eval.exit_code, 0) << eval.err;
