@@ -149,7 +149,7 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
     EXPECT_LE(c.at("rotation_error_deg").get<double>(), 0.11);
     EXPECT_LE(c.at("translation_error_mm").get<double>(), 0.38);
   }
-  expect_scan_within_issue_bounds(board, dir.path());
+  expect_scan_within(board, dir.path(), kIssueScanBounds);  // the surface is held closer below
   EXPECT_LE(truth.at("surface_mm").at("mean").get<double>(), 0.18) << eval.out;
   EXPECT_LE(truth.at("surface_mm").at("p95").get<double>(), 0.45) << eval.out;
   EXPECT_LE(truth.at("projector").at("focal_error_pct").get<double>(), 0.7) << eval.out;

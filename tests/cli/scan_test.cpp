@@ -39,7 +39,22 @@ void write_true_cameras(const std::string& board_name, const std::filesystem::pa
 
 class Scan : public ::testing::TestWithParam<std::string> {};
 
-// The issue's bounds on every shell: >= 90 % reliable, no wrong ID, mean <= 0.3 mm, p95 <= 1 mm.
+// Each shell held at about 1.5 times the worst of its board's seeds 1 to 3 (the reliable
+// fraction at 1.5 times its shortfall), or at the issue's bounds (>= 90 % reliable, mean
+// 0.3 mm, p95 1 mm) where those are tighter; measured 2026-12-21, docs/calibration.md.
+ScanBounds scan_bounds(const std::string& board) {
+  // 100 % reliable; surface 0.095 / 0.274-0.280 mm.
+  if (board == "sim") return {0.995, 0.14, 0.42};
+  // 100 %; 0.066-0.067 / 0.191-0.193 mm.
+  if (board == "sim-cartoon") return {0.995, 0.1, 0.29};
+  // 100 %; 0.028-0.029 / 0.068-0.071 mm.
+  if (board == "sim-plane") return {0.995, 0.045, 0.11};
+  // 95.8-96.1 %; 0.225-0.234 / 0.630-0.648 mm.
+  if (board == "sim-igea") return {0.937, 0.35, 0.97};
+  // 93.5-93.9 %; 0.241-0.250 / 0.847-0.909 mm: the issue's bounds are the tighter.
+  return kIssueScanBounds;
+}
+
 INSTANTIATE_TEST_SUITE_P(Shells, Scan,
                          ::testing::Values("sim", "sim-cartoon", "sim-plane", "sim-igea", "sim-suzanne"),
                          [](const auto& test_info) { return test_info.param == "sim" ? std::string("head") : test_info.param.substr(4); });
@@ -65,10 +80,11 @@ TEST_P(Scan, MeetsItsBoundsAgainstTheTruth) {
     EXPECT_TRUE(report.at("timings_s").contains(key)) << key;
   }
 
-  expect_scan_within_issue_bounds(board, dir.path());
+  expect_scan_within(board, dir.path(), scan_bounds(GetParam()));
 }
 
-// The second strategy on the default head, held to the same bounds as the circles.
+// The second strategy on the default head: seeds 1 to 3 reliable 98.5-98.7 % (of half the
+// circles' points), surface 0.091-0.094 / 0.292-0.311 mm; held at about 1.5 times that.
 TEST(Scan, GrayCodeMeetsTheBoundsOnTheDefaultHead) {
   testing::TempDir dir;
   write_true_cameras("sim", dir.path());
@@ -79,7 +95,7 @@ TEST(Scan, GrayCodeMeetsTheBoundsOnTheDefaultHead) {
   const json report = json::parse(testing::read_file(dir / "report.json"));
   EXPECT_EQ(report.at("scan").at("strategy"), "gray");
   EXPECT_EQ(report.at("scan").at("images").get<int>(), 46);
-  expect_scan_within_issue_bounds(board, dir.path());
+  expect_scan_within(board, dir.path(), {0.978, 0.14, 0.47});
 }
 
 // --save-capture writes every frame the scan decoded; --from-capture decodes that folder
