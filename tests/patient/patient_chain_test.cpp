@@ -172,8 +172,10 @@ TEST(PatientChain, EveryRegionAnswersWithItsLineAndTheRegionIsRightForTouchesWel
   }
   std::printf("chain: %d touches well inside a region, %d felt, %d in the right region\n", touches, felt, right);
   ASSERT_GT(touches, 80);
-  EXPECT_GE(felt, touches - 1);
-  EXPECT_GE(static_cast<double>(right) / felt, 0.99) << right << " of " << felt;
+  // Every one, as the README says (88 of 88 today): a touch lost or put in the wrong region
+  // is a regression.
+  EXPECT_EQ(felt, touches);
+  EXPECT_EQ(right, felt);
   for (const auto& [region, pixels] : by_region) EXPECT_TRUE(answered[region]) << region_id(region) << " never answered with its line";
 }
 
