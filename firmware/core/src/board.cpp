@@ -76,25 +76,18 @@ CameraProfiles read_profiles(ObjectReader& camera, Problems& problems) {
 }
 
 std::vector<CameraConfig> read_cameras(ObjectReader& root, Problems& problems) {
-  std::vector<CameraConfig> cameras;
   const json& list = root.array("cameras", true, "a list of cameras");
   std::set<std::string> names;
-  for (size_t i = 0; i < list.size(); ++i) {
-    ObjectReader r(list[i], item("cameras", i), problems);
-    CameraConfig c;
-    if (r.ok()) {
-      read_name(r, c.name, fmt::format("cam{}", i), names, problems);
-      c.backend = r.choice("backend", std::optional<CameraBackend>(), kCameraBackends, "camera backend");
-      c.device = r.string("device", c.backend == CameraBackend::sim ? std::optional<std::string>("")
-                                                                   : std::nullopt,
-                          "a device: /dev/videoN, a libcamera id or a replay folder");
-      c.resolution = r.size("resolution", "pixels");
-      c.fps = r.number("fps", std::nullopt, 1, 1000, "frames per second");
-      c.controls = read_profiles(r, problems);
-      c.external_trigger = r.choice("trigger", std::optional<bool>(false), {{"free_running", false}, {"external", true}}, "camera trigger");
-    }
-    cameras.push_back(std::move(c));
-  }
+  auto cameras = read_each<CameraConfig>(list, "cameras", problems, [&](ObjectReader& r, size_t i, CameraConfig& c) {
+    read_name(r, c.name, fmt::format("cam{}", i), names, problems);
+    c.backend = r.choice("backend", std::optional<CameraBackend>(), kCameraBackends, "camera backend");
+    c.device = r.string("device", c.backend == CameraBackend::sim ? std::optional<std::string>("") : std::nullopt,
+                        "a device: /dev/videoN, a libcamera id or a replay folder");
+    c.resolution = r.size("resolution", "pixels");
+    c.fps = r.number("fps", std::nullopt, 1, 1000, "frames per second");
+    c.controls = read_profiles(r, problems);
+    c.external_trigger = r.choice("trigger", std::optional<bool>(false), {{"free_running", false}, {"external", true}}, "camera trigger");
+  });
   if (list.empty()) problems.add("cameras", "a board needs at least one camera");
   return cameras;
 }
@@ -142,25 +135,16 @@ std::optional<CameraTriggerConfig> read_camera_trigger(ObjectReader& root, const
 }
 
 std::vector<ProjectorConfig> read_projectors(ObjectReader& root, Problems& problems) {
-  std::vector<ProjectorConfig> projectors;
   const json& list = root.array("projectors", true, "a list of projectors");
   std::set<std::string> names;
-  for (size_t i = 0; i < list.size(); ++i) {
-    ObjectReader r(list[i], item("projectors", i), problems);
-    ProjectorConfig p;
-    if (r.ok()) {
-      read_name(r, p.name, fmt::format("proj{}", i), names, problems);
-      p.backend = r.choice("backend", std::optional<ProjectorBackend>(), kProjectorBackends,
-                           "projector backend");
-      p.device = r.string("device", p.backend == ProjectorBackend::kms
-                                        ? std::optional<std::string>("/dev/dri/card0")
-                                        : std::optional<std::string>(""));
-      p.connector = r.string("connector", std::string());
-      p.resolution = r.size("resolution", "pixels");
-      p.refresh_hz = r.number("refresh_hz", 60.0, 1, 1000, "refresh rate in Hz");
-    }
-    projectors.push_back(std::move(p));
-  }
+  auto projectors = read_each<ProjectorConfig>(list, "projectors", problems, [&](ObjectReader& r, size_t i, ProjectorConfig& p) {
+    read_name(r, p.name, fmt::format("proj{}", i), names, problems);
+    p.backend = r.choice("backend", std::optional<ProjectorBackend>(), kProjectorBackends, "projector backend");
+    p.device = r.string("device", p.backend == ProjectorBackend::kms ? std::optional<std::string>("/dev/dri/card0") : std::optional<std::string>(""));
+    p.connector = r.string("connector", std::string());
+    p.resolution = r.size("resolution", "pixels");
+    p.refresh_hz = r.number("refresh_hz", 60.0, 1, 1000, "refresh rate in Hz");
+  });
   if (list.empty()) problems.add("projectors", "a board needs at least one projector");
   return projectors;
 }

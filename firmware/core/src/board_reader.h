@@ -271,6 +271,22 @@ inline std::string item(std::string_view array, size_t index) {
   return fmt::format("{}[{}]", array, index);
 }
 
+// Each entry of the board's list `array` (found as `list`) read by read(reader, index,
+// config) into a Config; an entry that is not an object is named in the problems and keeps
+// the defaults, so the list keeps its length and order.
+template <class Config, class Read>
+std::vector<Config> read_each(const json& list, std::string_view array, Problems& problems, Read&& read) {
+  std::vector<Config> configs;
+  configs.reserve(list.size());
+  for (size_t i = 0; i < list.size(); ++i) {
+    ObjectReader r(list[i], item(array, i), problems);
+    Config config;
+    if (r.ok()) read(r, i, config);
+    configs.push_back(std::move(config));
+  }
+  return configs;
+}
+
 template <class Enum>
 const char* name_of(Enum value, const std::vector<std::pair<std::string_view, Enum>>& options) {
   for (const auto& [name, v] : options) {

@@ -92,19 +92,14 @@ SimConfig read_sim(const json& value, const Board& board, const std::filesystem:
                                             "give one per camera, in the same order",
                                             cameras.size(), board.cameras.size()));
   }
-  for (size_t i = 0; i < cameras.size(); ++i) {
-    ObjectReader c(cameras[i], item("sim.cameras", i), problems);
-    SimCameraConfig cam;
-    if (c.ok()) {
-      const ImageSize size = i < board.cameras.size() ? board.cameras[i].resolution : ImageSize{};
-      cam.lens = read_lens(c, size, problems);
-      cam.pose = read_pose(c, problems);
-      cam.vignetting = c.number("vignetting", cam.vignetting, 0, 1, "corner fall-off");
-      cam.exposure_ms = c.number("exposure_ms", cam.exposure_ms, 0.01, 1000, "exposure in ms");
-      cam.gain = c.number("gain", cam.gain, 0.01, 64, "analog gain");
-    }
-    sim.cameras.push_back(cam);
-  }
+  sim.cameras = read_each<SimCameraConfig>(cameras, "sim.cameras", problems, [&](ObjectReader& c, size_t i, SimCameraConfig& cam) {
+    const ImageSize size = i < board.cameras.size() ? board.cameras[i].resolution : ImageSize{};
+    cam.lens = read_lens(c, size, problems);
+    cam.pose = read_pose(c, problems);
+    cam.vignetting = c.number("vignetting", cam.vignetting, 0, 1, "corner fall-off");
+    cam.exposure_ms = c.number("exposure_ms", cam.exposure_ms, 0.01, 1000, "exposure in ms");
+    cam.gain = c.number("gain", cam.gain, 0.01, 64, "analog gain");
+  });
 
   if (const json* projector = r.member("projector", true, "the simulated projector")) {
     ObjectReader p(*projector, "sim.projector", problems);
@@ -121,17 +116,13 @@ SimConfig read_sim(const json& value, const Board& board, const std::filesystem:
   }
 
   const json& lights = r.array("ir_illuminators", false, "a list of IR illuminators");
-  for (size_t i = 0; i < lights.size(); ++i) {
-    ObjectReader l(lights[i], item("sim.ir_illuminators", i), problems);
-    SimIlluminatorConfig light;
-    if (l.ok()) {
-      light.pose = read_pose(l, problems, false);
-      light.beam_deg = l.number("beam_deg", light.beam_deg, 1, 180, "beam width in degrees");
-      light.power = l.number("power", light.power, 0, 100, "relative power");
-      light.hot_spot = l.number("hot_spot", light.hot_spot, 0, 10, "relative hot-spot brightness");
-    }
-    sim.ir_illuminators.push_back(light);
-  }
+  sim.ir_illuminators =
+      read_each<SimIlluminatorConfig>(lights, "sim.ir_illuminators", problems, [&](ObjectReader& l, size_t, SimIlluminatorConfig& light) {
+        light.pose = read_pose(l, problems, false);
+        light.beam_deg = l.number("beam_deg", light.beam_deg, 1, 180, "beam width in degrees");
+        light.power = l.number("power", light.power, 0, 100, "relative power");
+        light.hot_spot = l.number("hot_spot", light.hot_spot, 0, 10, "relative hot-spot brightness");
+      });
 
   if (const json* material = r.member("material", false, "the shell material")) {
     ObjectReader m(*material, "sim.material", problems);
