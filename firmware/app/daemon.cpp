@@ -3,6 +3,7 @@
 
 #include <fmt/format.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -88,6 +89,11 @@ int Daemon::boot(std::unique_ptr<web::WebServer>& web) {
     w.bind = board_.web.bind;
     w.port = options_.web_port.value_or(board_.web.port);
     w.panel_root = options_.web_root;
+    w.host_names = board_.web.hosts;
+    if (char name[256] = {}; gethostname(name, sizeof(name) - 1) == 0 && name[0] != '\0') {
+      w.host_names.push_back(name);
+      w.host_names.push_back(std::string(name) + ".local");  // as mDNS names it
+    }
     auto started = web::WebServer::start(w, *this, *store_, hub_);
     if (!started) {
       daemon_log().error("{} (the board's web address is {}:{})", started.error().message, board_.web.bind, board_.web.port);

@@ -230,6 +230,21 @@ TEST(LoadBoard, OutOfRangeNumbersAndBadAddress) {
   expect_problem(result, "web.bind: \"localhost:80\" is not an IPv4 or IPv6 address");
 }
 
+TEST(LoadBoard, WebHostsAreHostNames) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["web"]["hosts"] = {"touchshell-3.local", "Head.Ward7.example"};
+  auto board = load_copy(dir, doc);
+  ASSERT_TRUE(board) << board.error().message;
+  EXPECT_EQ(board->web.hosts, (std::vector<std::string>{"touchshell-3.local", "Head.Ward7.example"}));
+  doc["web"]["hosts"] = {"ok.local", "evil.example:80", 7, "-bad", ""};
+  auto result = load_copy(dir, doc);
+  expect_problem(result, "web.hosts[1]: must be a host name");
+  expect_problem(result, "web.hosts[2]: must be a host name");
+  expect_problem(result, "web.hosts[3]: must be a host name");
+  expect_problem(result, "web.hosts[4]: must be a host name");
+}
+
 TEST(LoadBoard, TuioAndSensingSections) {
   TempDir dir;
   json doc = sim_board_json();

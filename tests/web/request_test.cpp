@@ -60,6 +60,20 @@ TEST(Request, CookiesAreFoundByName) {
   EXPECT_EQ(cookie_value("", "ts_session"), "");
 }
 
+TEST(Request, AHostIsThisApplianceByAddressLocalhostOrItsNames) {
+  const std::vector<std::string> names = {"touchshell-3", "touchshell-3.local"};
+  for (const char* host : {"127.0.0.1", "127.0.0.1:8080", "10.0.4.17:8080", "localhost", "LocalHost:8080", "[::1]:8080", "[fe80::1]",
+                           "touchshell-3", "TOUCHSHELL-3.local:8080"}) {
+    EXPECT_TRUE(host_is_this_appliance(host, names)) << host;
+  }
+  // Another site's name (DNS rebinding), a name that only starts like ours, nothing, junk.
+  for (const char* host : {"evil.example", "evil.example:8080", "touchshell-3.local.evil.example", "touchshell", "", "[::1", "[nonsense]:80",
+                           "127.0.0.1.evil.example"}) {
+    EXPECT_FALSE(host_is_this_appliance(host, names)) << host;
+  }
+  EXPECT_FALSE(host_is_this_appliance("touchshell-3", {}));
+}
+
 TEST(Request, IdsArePositiveIntegersAndAnythingElseIsNotFound) {
   EXPECT_EQ(id_parameter("42"), 42);
   for (const char* bad : {"0", "-1", "4x", "", "1e3", "99999999999999999999"}) EXPECT_EQ(status_of([&] { id_parameter(bad); }), 404) << bad;

@@ -359,6 +359,15 @@ Result<Board> parse_board(const json& document, const std::filesystem::path& sou
                                    board.web.bind));
         }
         board.web.port = w.integer("port", board.web.port, 1, 65535, "TCP port");
+        static const std::regex kHostName(R"([A-Za-z0-9]([A-Za-z0-9-]*[A-Za-z0-9])?(\.[A-Za-z0-9]([A-Za-z0-9-]*[A-Za-z0-9])?)*)");
+        const json& hosts = w.array("hosts", false, "a list of the box's host names");
+        for (size_t i = 0; i < hosts.size(); ++i) {
+          if (!hosts[i].is_string() || !std::regex_match(hosts[i].get<std::string>(), kHostName) || hosts[i].get<std::string>().size() > 253) {
+            problems.add(item("web.hosts", i), "must be a host name (letters, digits, '-' and '.'), e.g. \"touchshell-3.local\"");
+          } else {
+            board.web.hosts.push_back(hosts[i].get<std::string>());
+          }
+        }
       }
     }
     if (const json* tuio = root.member("tuio", false, "TUIO output")) {

@@ -2,6 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <arpa/inet.h>
+
+#include <algorithm>
+#include <cctype>
 #include <charconv>
 
 namespace touchshell::web {
@@ -79,6 +83,27 @@ std::string string_field(const nlohmann::json& object, const std::string& key, s
   std::string s = object.at(key).get<std::string>();
   if (s.size() > max_size) throw ApiError{422, fmt::format("{} is longer than {} characters", key, max_size), key};
   return s;
+}
+
+bool host_is_this_appliance(std::string_view host, const std::vector<std::string>& names) {
+  if (host.empty()) return false;
+  if (host.front() == '[') {
+    // An IPv6 literal, with or without a port after it.
+    const size_t close = host.find(']');
+    if (close == std::string_view::npos) return false;
+    const std::string address(host.substr(1, close - 1));
+    const std::string_view rest = host.substr(close + 1);
+    unsigned char buffer[16];
+    return inet_pton(AF_INET6, address.c_str(), buffer) == 1 && (rest.empty() || rest.front() == ':');
+  }
+  const std::string_view name = host.substr(0, host.find(':'));
+  std::string lower(name);
+  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  unsigned char buffer[4];
+  if (inet_pton(AF_INET, lower.c_str(), buffer) == 1 || lower == "localhost") return true;
+  return std::any_of(names.begin(), names.end(), [&](const std::string& n) {
+    return n.size() == lower.size() && std::equal(n.begin(), n.end(), lower.begin(), [](char a, char b) { return std::tolower(static_cast<unsigned char>(a)) == b; });
+  });
 }
 
 std::string cookie_value(std::string_view header, std::string_view name) {

@@ -95,6 +95,9 @@ struct AudioConfig {
 struct WebConfig {
   std::string bind = "127.0.0.1";
   int port = 8080;
+  // Names a DNS or mDNS gives the box, besides its host name: a request's Host must be one
+  // of them, an IP address or localhost.
+  std::vector<std::string> hosts;
 };
 
 struct StorageConfig {

@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace touchshell::web {
 
@@ -34,6 +35,12 @@ int int_field(const nlohmann::json& object, const std::string& key, int min, int
 double number_field(const nlohmann::json& object, const std::string& key, double min, double max, std::optional<double> fallback = std::nullopt);
 bool bool_field(const nlohmann::json& object, const std::string& key, std::optional<bool> fallback = std::nullopt);
 std::string string_field(const nlohmann::json& object, const std::string& key, size_t max_size, std::optional<std::string> fallback = std::nullopt);
+
+// Whether a Host header ("name", "name:port", "1.2.3.4:port", "[::1]:port") names this
+// appliance: an IP address, "localhost", or one of `names` (case does not matter). A page
+// on another site that has its own name resolve to the box (DNS rebinding) sends its own
+// name, so it is refused. Pure.
+bool host_is_this_appliance(std::string_view host, const std::vector<std::string>& names);
 
 // The value of one cookie in a Cookie header ("a=1; b=2"); empty if it is not there.
 std::string cookie_value(std::string_view header, std::string_view name);

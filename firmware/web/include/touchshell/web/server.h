@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "touchshell/core/result.h"
 #include "touchshell/store/store.h"
@@ -21,6 +22,9 @@ struct ServerOptions {
   // Threads for requests; each event-stream client holds one while it listens (the hub
   // limits how many listen).
   int threads = 48;
+  // The names besides IP addresses and "localhost" a request's Host may give (the box's
+  // host name, NAME.local, the board's web.hosts); any other is refused (DNS rebinding).
+  std::vector<std::string> host_names;
 };
 
 class WebServer {
