@@ -61,6 +61,8 @@ nlohmann::json Daemon::set_findings(const nlohmann::json& request) {
     if (!findings) throw web::ApiError{422, findings.error().message, key};
     if (!training_) throw web::ApiError{409, fmt::format("the patient is not running (the appliance is {})", state_name())};
     if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
+    // The same findings again (a form sent twice) change nothing: no event in the session.
+    if (*findings == findings_) return patient::to_json(findings_);
     if (auto s = training_->set_findings(*findings); !s) throw web::ApiError{422, s.error().message};
     findings_ = *findings;
     const nlohmann::json j = patient::to_json(findings_);

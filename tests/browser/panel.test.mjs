@@ -552,6 +552,24 @@ step('settings: a value out of range is adjusted and reported', async () => {
   assert.equal(await page.inputValue('#setting-preview_fps'), '10');
 }, 30 * SECOND);
 
+step('settings: the password changed, given the one in use; a wrong one changes nothing', async () => {
+  await goto('settings');
+  await waitFor('the password form', () => visible('#password-form'));
+  const change = async (old, fresh) => {
+    await page.evaluate(() => { document.getElementById('password-message').textContent = ''; });
+    await page.fill('#password-old', old);
+    await page.fill('#password-new', fresh);
+    await page.fill('#password-new2', fresh);
+    await page.click('#password-submit');
+    return waitFor('the password form\'s answer', async () => (await text('#password-message')) || null, { timeoutMs: 10 * SECOND });
+  };
+  assert.match(await change('not the password', 'a new one for ward 7'), /not changed\. The password in use is not that one/);
+  assert.match(await change(PASSWORD, 'password1'), /not changed.*commonest/);
+  assert.match(await change(PASSWORD, 'a new one for ward 7'), /Password changed/);
+  assert.equal(await page.inputValue('#password-old'), '', 'the form is emptied');
+  assert.equal((await pageApi('GET', '/api/session')).data.logged_in, true, 'this browser stays logged in');
+}, 30 * SECOND);
+
 step('the dashboard\'s shell picker: mount cartoon (calibration needed), then human again', async (t) => {
   await goto('dashboard');
   const listed = async () => (await page.locator('#dash-shells li[data-shell]').evaluateAll((ls) => ls.map((l) => `${l.dataset.shell}${l.dataset.mounted === 'true' ? '*' : ''}`))).join(',');

@@ -1,10 +1,15 @@
 // The API of docs/api.md over real HTTP on loopback, against touchshelld on the sim board:
 // every route, and for each kind of bad input the right 4xx with nothing changed.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <httplib.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <atomic>
+#include <functional>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <regex>
@@ -80,6 +85,7 @@ class Appliance {
     csrf_.clear();
   }
   std::string csrf() const { return csrf_; }
+  std::string cookie() const { return cookie_; }
   void set_csrf(std::string token) { csrf_ = std::move(token); }
 
   json status() { return call("GET", "/api/status").j(); }
@@ -139,6 +145,48 @@ class EventListener {
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };
+
+// A TCP connection to the daemon that sends bytes as they are (what no well-behaved client
+// would send); closed on destruction.
+class RawConnection {
+ public:
+  RawConnection(int port, const std::string& bytes) : fd_(::socket(AF_INET, SOCK_STREAM, 0)) {
+    if (fd_ < 0) return;
+    timeval timeout{10, 0};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout));
+    sockaddr_in address{};
+    address.sin_family = AF_INET;
+    address.sin_port = htons(static_cast<uint16_t>(port));
+    address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    sent_ = ::connect(fd_, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) == 0 &&
+            ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(bytes.size());
+  }
+  ~RawConnection() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  RawConnection(const RawConnection&) = delete;
+  RawConnection& operator=(const RawConnection&) = delete;
+  // What came until `enough` holds of it, the server closed, or 10 s passed.
+  std::string read(const std::function<bool(const std::string&)>& enough = [](const std::string&) { return false; }) {
+    std::string reply;
+    char buffer[4096];
+    for (ssize_t n; sent_ && !enough(reply) && (n = ::recv(fd_, buffer, sizeof(buffer), 0)) > 0;) reply.append(buffer, static_cast<size_t>(n));
+    return reply;
+  }
+
+ private:
+  int fd_;
+  bool sent_ = false;
+};
+
+// Sends `bytes` and returns all the reply until the server closes the connection.
+std::string raw_exchange(int port, const std::string& bytes) { return RawConnection(port, bytes).read(); }
+
+// An event stream's reply head ("HTTP/1.1 200 ..." or the refusal), read on a connection
+// that stays open.
+std::string stream_head(RawConnection& c) {
+  return c.read([](const std::string& r) { return r.find("\r\n\r\n") != std::string::npos; }).substr(0, 12);
+}
 
 std::string concrete(const std::string& pattern) {
   std::string p = std::regex_replace(pattern, std::regex("\\{id\\}"), "1");
@@ -207,7 +255,23 @@ TEST(Api, BadInputGetsTheRight4xxAndChangesNothing) {
   EXPECT_EQ(r.status, 422);
   EXPECT_EQ(r.j()["field"], "jpeg_quality");
   EXPECT_EQ(a.call("PUT", "/api/settings", R"({"preview_fps": 2, "volume": 3})").j()["field"], "volume");
-  EXPECT_EQ(a.call("PUT", "/api/settings", json{{"preview_fps", 2}, {"pad", std::string(100 * 1024, 'x')}}.dump()).status, 413);
+  r = a.call("PUT", "/api/settings", json{{"preview_fps", 2}, {"pad", std::string(100 * 1024, 'x')}}.dump());
+  EXPECT_EQ(r.status, 413);
+  EXPECT_EQ(r.header("Cache-Control"), "no-store") << "httplib's own error replies too";
+  // A Host that is not this box (a page elsewhere reaching it by DNS rebinding), or none:
+  // refused before anything.
+  const std::string rebound = raw_exchange(a.port(), "GET /api/setup HTTP/1.1\r\nHost: evil.example:" + std::to_string(a.port()) +
+                                                         "\r\nConnection: close\r\n\r\n");
+  EXPECT_EQ(rebound.rfind("HTTP/1.1 421", 0), 0u) << rebound;
+  EXPECT_NE(rebound.find("Host 'evil.example:"), std::string::npos) << rebound;
+  EXPECT_EQ(raw_exchange(a.port(), "GET /api/setup HTTP/1.1\r\nConnection: close\r\n\r\n").rfind("HTTP/1.1 421", 0), 0u);
+  EXPECT_EQ(raw_exchange(a.port(), "GET /api/setup HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n").rfind("HTTP/1.1 200", 0), 0u);
+  // Two Content-Lengths (two readings of where the request ends): refused before anything.
+  const std::string two_lengths = raw_exchange(a.port(),
+                                               "PUT /api/settings HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
+                                               "Content-Length: 2\r\nContent-Length: 20\r\nConnection: close\r\n\r\n{}");
+  EXPECT_EQ(two_lengths.rfind("HTTP/1.1 400", 0), 0u) << two_lengths;
+  EXPECT_NE(two_lengths.find("more than one Content-Length"), std::string::npos) << two_lengths;
   EXPECT_EQ(a.call("GET", "/api/settings").j()["values"], settings);
   // Out of range: clamped, and said so.
   r = a.call("PUT", "/api/settings", R"({"preview_fps": 40})");
@@ -236,6 +300,30 @@ TEST(Api, BadInputGetsTheRight4xxAndChangesNothing) {
   EXPECT_EQ(a.call("POST", "/api/sim/finger", R"({"points": []})").j()["field"], "points");
   EXPECT_EQ(a.call("POST", "/api/sim/finger", R"({"points": [{"u": 1, "v": "x"}]})").j()["field"], "points[0].v");
   EXPECT_EQ(a.call("POST", "/api/sim/finger", R"({"points": [{"u": 1, "v": 2}]})").status, 409);
+  // The password changed, given the one in use: a wrong old one or a common new one
+  // changes nothing; a right one ends every other session and only the new one logs in.
+  const std::string first_cookie = a.cookie();
+  r = a.call("POST", "/api/password", R"({"old": "not it at all", "new": "a new one for ward 7"})");
+  EXPECT_EQ(r.status, 403);
+  EXPECT_EQ(r.j()["field"], "old");
+  r = a.call("POST", "/api/password", R"({"old": "correct horse", "new": "password1"})");
+  EXPECT_EQ(r.status, 422);
+  EXPECT_EQ(r.j()["field"], "new");
+  {
+    httplib::Client second("127.0.0.1", a.port());
+    auto login = second.Post("/api/login", R"({"password": "correct horse"})", "application/json");
+    ASSERT_TRUE(login && login->status == 200);
+    const std::string second_cookie = login->get_header_value("Set-Cookie").substr(0, login->get_header_value("Set-Cookie").find(';'));
+    ASSERT_NE(second.Get("/api/session", {{"Cookie", second_cookie}})->body.find("\"logged_in\":true"), std::string::npos);
+    r = a.call("POST", "/api/password", R"({"old": "correct horse", "new": "a new one for ward 7"})");
+    ASSERT_EQ(r.status, 200) << r.body;
+    EXPECT_NE(second.Get("/api/session", {{"Cookie", second_cookie}})->body.find("\"logged_in\":false"), std::string::npos)
+        << "the other session ended with the old password";
+  }
+  EXPECT_EQ(a.cookie(), first_cookie);
+  EXPECT_EQ(a.call("GET", "/api/session").j()["logged_in"], true) << "this session goes on";
+  EXPECT_EQ(a.call("POST", "/api/login", R"({"password": "correct horse"})").status, 401);
+  ASSERT_EQ(a.call("POST", "/api/login", R"({"password": "a new one for ward 7"})").status, 200);
   EXPECT_EQ(a.call("GET", "/api/sessions/abc/events").status, 404);
   EXPECT_EQ(a.call("GET", "/api/sessions/999/events").status, 404);
   EXPECT_EQ(a.call("GET", "/api/sessions/999/export?format=xml").status, 404);
@@ -337,14 +425,51 @@ TEST(Api, EveryRouteOnATrainingAppliance) {
   }
   EventListener events(a.port(), cookie);
   ASSERT_TRUE(events.wait_for("event: state", 10s)) << events.text();
+  {
+    // Event streams: the 31 places beside this listener taken, the next is refused; once
+    // those clients close, their places are free again within a few seconds (a closed
+    // client is noticed at the next keep-alive, one a second), not after 15 s.
+    const std::string request = "GET /api/events HTTP/1.1\r\nHost: 127.0.0.1\r\nCookie: " + cookie + "\r\n\r\n";
+    {
+      std::vector<std::unique_ptr<RawConnection>> streams;
+      for (int i = 0; i < 31; ++i) {
+        streams.push_back(std::make_unique<RawConnection>(a.port(), request));
+        ASSERT_EQ(stream_head(*streams.back()), "HTTP/1.1 200") << "stream " << i;
+      }
+      RawConnection one_more(a.port(), request);
+      EXPECT_EQ(stream_head(one_more), "HTTP/1.1 503");
+    }
+    const auto closed = std::chrono::steady_clock::now();
+    std::string head;
+    while (std::chrono::steady_clock::now() - closed < 5s) {
+      RawConnection again(a.port(), request);
+      head = stream_head(again);
+      if (head == "HTTP/1.1 200") break;
+      std::this_thread::sleep_for(200ms);
+    }
+    EXPECT_EQ(head, "HTTP/1.1 200") << "no place free 5 s after 31 streams closed";
+  }
 
-  // The patient: findings, responses, speech.
-  auto r = a.call("PUT", "/api/findings", R"({"mode": "neurological", "affected": "left", "facial_palsy": 2})");
+  // The patient: findings, responses, speech. The same findings sent twice are one change:
+  // of three PUTs, the second changes nothing and stores no event.
+  auto r = a.call("PUT", "/api/findings", R"({"mode": "neurological", "affected": "left", "facial_palsy": 1})");
+  ASSERT_EQ(r.status, 200) << r.body;
+  r = a.call("PUT", "/api/findings", R"({"mode": "neurological", "affected": "left", "facial_palsy": 1})");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.j()["findings"]["facial_palsy"], 1);
+  r = a.call("PUT", "/api/findings", R"({"mode": "neurological", "affected": "left", "facial_palsy": 2})");
   ASSERT_EQ(r.status, 200) << r.body;
   EXPECT_EQ(r.j()["findings"]["facial_palsy"], 2);
-  a.wait_status([](const json& st) { return st["findings"]["mode"] == "neurological"; }, 5s, "the findings in the status");
+  a.wait_status([](const json& st) { return st["findings"]["facial_palsy"] == 2; }, 5s, "the findings in the status");
   EXPECT_TRUE(events.wait_for("event: findings", 5s));
+  ASSERT_TRUE(events.wait_for("\"facial_palsy\":2", 5s)) << events.text();
   EXPECT_TRUE(events.wait_for("event: mode_change", 5s));
+  {
+    const std::string text = events.text();
+    size_t changes = 0;
+    for (size_t at = text.find("event: mode_change"); at != std::string::npos; at = text.find("event: mode_change", at + 1)) ++changes;
+    EXPECT_EQ(changes, 2u) << text;
+  }
   const json responses = a.call("GET", "/api/responses").j();
   EXPECT_GE(responses["actions"].size(), 8u);
   EXPECT_GE(responses["lines"].size(), 6u);
@@ -369,6 +494,7 @@ TEST(Api, EveryRouteOnATrainingAppliance) {
   r = a.call("GET", "/api/projector/preview.jpg");
   EXPECT_EQ(r.status, 200);
   EXPECT_EQ(r.body.substr(0, 2), "\xff\xd8");
+  EXPECT_EQ(r.header("Cache-Control"), "no-store");
   r = a.call("GET", "/api/cameras/3/frame.jpg");
   EXPECT_EQ(r.status, 200);
   EXPECT_EQ(r.body.substr(0, 2), "\xff\xd8");
@@ -407,6 +533,7 @@ TEST(Api, EveryRouteOnATrainingAppliance) {
   EXPECT_EQ(r.body.rfind("time,kind,region,mode,detail\r\n", 0), 0u) << r.body.substr(0, 100);
   EXPECT_NE(r.body.find(",touch,cheek_left,neurological,"), std::string::npos) << r.body;
   EXPECT_NE(r.header("Content-Disposition").find("session-" + session + ".csv"), std::string::npos);
+  EXPECT_EQ(r.header("Cache-Control"), "no-store") << "a session's record is for no cache";
   EXPECT_EQ(a.call("GET", "/api/sessions/" + session + "/export?format=json").j().size(), session_events.size());
   EXPECT_EQ(a.call("GET", "/api/sessions/" + session + "/export?format=xml").status, 422);
 
@@ -417,6 +544,7 @@ TEST(Api, EveryRouteOnATrainingAppliance) {
   r = a.call("GET", "/api/calibrations/" + std::to_string(first_calibration) + "/pictures/" + calibrations[0]["pictures"][0].get<std::string>());
   EXPECT_EQ(r.status, 200);
   EXPECT_EQ(r.body.substr(1, 3), "PNG");
+  EXPECT_EQ(r.header("Cache-Control"), "no-store");
   EXPECT_EQ(a.call("GET", "/api/calibrations/" + std::to_string(first_calibration) + "/pictures/..%2F..%2Fstore.sqlite").status, 404);
   r = a.call("GET", "/api/calibration/live.jpg");
   EXPECT_EQ(r.status, 404) << "no live camera calibration has run";

@@ -3,6 +3,10 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <future>
+#include <thread>
+
 namespace touchshell::web {
 namespace {
 
@@ -24,6 +28,20 @@ TEST(Auth, NewPasswordsHaveALengthBetween8And256) {
   EXPECT_NE(validate_new_password("short").error().message.find("at least 8"), std::string::npos);
   EXPECT_TRUE(validate_new_password("eight ch"));
   EXPECT_FALSE(validate_new_password(std::string(257, 'x')));
+}
+
+TEST(Auth, TheCommonestPasswordsAreRefusedWhateverTheirCase) {
+  for (const char* common : {"password", "Password1", "12345678", "87654321", "aaaaaaaa", "abcdefgh", "qwertyuiop", "iloveyou", "P@ssw0rd",
+                             "touchshell"}) {
+    EXPECT_TRUE(is_common_password(common)) << common;
+    const Status s = validate_new_password(common);
+    ASSERT_FALSE(s) << common;
+    EXPECT_NE(s.error().message.find("commonest"), std::string::npos) << s.error().message;
+  }
+  for (const char* fine : {"correct horse battery", "eight ch", "Tr0ub4dor&3x", "12345679"}) {
+    EXPECT_FALSE(is_common_password(fine)) << fine;
+    EXPECT_TRUE(validate_new_password(fine)) << fine;
+  }
 }
 
 TEST(Auth, TokensAreRandomAndComparedInConstantTime) {
@@ -89,6 +107,32 @@ TEST(LoginLimiter, AFloodOfAddressesIsBounded) {
   for (int i = 0; i < 10; ++i) limiter.failed("10.0.0." + std::to_string(i), 0);
   for (int k = 0; k < 5; ++k) limiter.failed("10.0.1.1", 0);
   EXPECT_TRUE(limiter.retry_after("10.0.1.1", 1));  // the newest is remembered
+}
+
+// One check runs, `max_waiting` wait behind it, and the next is refused at once without
+// running; once the queue drains, checks go through again.
+TEST(PasswordCheckGate, OneRunsSomeWaitAndTheRestAreRefusedAtOnce) {
+  PasswordCheckGate gate(1);
+  std::promise<void> release;
+  std::shared_future<void> released = release.get_future().share();
+  std::atomic<int> started{0};
+  const auto slow_check = [&] {
+    ++started;
+    released.wait();
+    return true;
+  };
+  std::thread running([&] { EXPECT_EQ(gate.run(slow_check), std::optional<bool>(true)); });
+  while (started.load() < 1) std::this_thread::yield();
+  std::thread waiting([&] { EXPECT_EQ(gate.run(slow_check), std::optional<bool>(true)); });
+  while (gate.queued() < 2) std::this_thread::yield();  // the second is waiting
+  bool ran = false;
+  EXPECT_EQ(gate.run([&] { return ran = true; }), std::nullopt);
+  EXPECT_FALSE(ran);
+  release.set_value();
+  running.join();
+  waiting.join();
+  EXPECT_EQ(started.load(), 2);
+  EXPECT_EQ(gate.run([] { return false; }), std::optional<bool>(false));
 }
 
 }  // namespace

@@ -103,4 +103,18 @@ export function wireSettings() {
     }
   });
   $('settings-reload').addEventListener('click', loadSettings);
+  $('password-form').addEventListener('submit', async (ev) => {
+    ev.preventDefault();
+    const old = $('password-old').value, fresh = $('password-new').value;
+    if (fresh !== $('password-new2').value) return say($('password-message'), 'The two new passwords differ.', 'error');
+    if (fresh.length < 8 || fresh.length > 256) return say($('password-message'), 'The new password needs 8 to 256 characters.', 'error');
+    try {
+      await api('POST', '/api/password', { old, new: fresh });
+      for (const id of ['password-old', 'password-new', 'password-new2']) $(id).value = '';
+      say($('password-message'), 'Password changed; every other browser is logged out.', 'ok');
+    } catch (e) {
+      const why = e.status === 403 && e.field === 'old' ? 'The password in use is not that one.' : explain(e);
+      say($('password-message'), `The password was not changed. ${why}`, 'error');
+    }
+  });
 }

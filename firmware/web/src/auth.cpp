@@ -4,6 +4,8 @@
 #include <sodium.h>
 
 #include <algorithm>
+#include <cctype>
+#include <string>
 #include <vector>
 
 namespace touchshell::web {
@@ -16,9 +18,38 @@ bool sodium_ready() {
 
 }  // namespace
 
+bool is_common_password(std::string_view password) {
+  std::string lower(password);
+  std::transform(lower.begin(), lower.end(), lower.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  // One character again and again, or a run up or down the alphabet or the digits.
+  const auto steps_by = [&](int step) {
+    for (size_t i = 1; i < lower.size(); ++i) {
+      if (lower[i] - lower[i - 1] != step) return false;
+    }
+    return true;
+  };
+  if (steps_by(0) || steps_by(1) || steps_by(-1)) return true;
+  // The commonest of at least 8 characters in the public breach lists (the NCSC's and
+  // SecLists' top lists), and the words a box like this one invites. A short list by
+  // design: it stops the first guesses, the login limit stops the rest.
+  static constexpr std::string_view kCommon[] = {
+      "password", "password1", "password12", "password123", "passw0rd", "p@ssw0rd", "p@ssword", "pa55word", "passport",
+      "123456789", "1234567890", "0987654321", "987654321", "12341234", "12121212", "11223344", "1q2w3e4r", "1q2w3e4r5t",
+      "1qaz2wsx", "zaq12wsx", "q1w2e3r4", "qazwsxedc", "1234qwer", "qwer1234", "qwertyui", "qwertyuiop", "qwerty12",
+      "qwerty123", "qwerty1234", "asdfghjk", "asdfghjkl", "zxcvbnm1", "aa123456", "abc12345", "abcd1234", "a1b2c3d4",
+      "iloveyou", "iloveyou1", "sunshine", "sunshine1", "princess", "princess1", "football", "football1", "baseball",
+      "superman", "starwars", "whatever", "trustno1", "letmein1", "letmein123", "welcome1", "welcome123", "michelle",
+      "computer", "jennifer", "liverpool", "chelsea1", "charlie1", "michael1", "jessica1", "babygirl1", "lovely123",
+      "monkey123", "dragon123", "master123", "hello123", "shadow12", "changeme", "admin123", "administrator",
+      "security", "hospital", "nurse123", "doctor123", "patient1", "touchshell", "instructor", "simulation",
+  };
+  return std::find(std::begin(kCommon), std::end(kCommon), lower) != std::end(kCommon);
+}
+
 Status validate_new_password(std::string_view password) {
   if (password.size() < 8) return make_error(fmt::format("password: at least 8 characters (this one has {})", password.size()));
   if (password.size() > 256) return make_error("password: at most 256 characters");
+  if (is_common_password(password)) return make_error("password: one of the commonest passwords, guessed first; choose another");
   return {};
 }
 
@@ -79,6 +110,11 @@ void SessionTable::remove(const std::string& token) {
   sessions_.erase(token);
 }
 
+void SessionTable::remove_all_but(const std::string& token) {
+  std::lock_guard lock(mutex_);
+  std::erase_if(sessions_, [&](const auto& entry) { return entry.first != token; });
+}
+
 void LoginLimiter::forget_old(const std::string& address, WallSeconds now) {
   auto it = failures_.find(address);
   if (it == failures_.end()) return;
@@ -122,6 +158,28 @@ std::optional<double> LoginLimiter::attempt(const std::string& address, WallSeco
 void LoginLimiter::succeeded(const std::string& address) {
   std::lock_guard lock(mutex_);
   failures_.erase(address);
+}
+
+std::optional<bool> PasswordCheckGate::run(const std::function<bool()>& check) {
+  {
+    std::lock_guard lock(count_mutex_);
+    if (queued_ > max_waiting_) return std::nullopt;
+    ++queued_;
+  }
+  struct Leave {
+    PasswordCheckGate& gate;
+    ~Leave() {
+      std::lock_guard lock(gate.count_mutex_);
+      --gate.queued_;
+    }
+  } leave{*this};
+  std::lock_guard lock(check_mutex_);
+  return check();
+}
+
+size_t PasswordCheckGate::queued() const {
+  std::lock_guard lock(count_mutex_);
+  return queued_;
 }
 
 }  // namespace touchshell::web

@@ -61,23 +61,47 @@ void post_setup(Call& c) {
   start_session(c);
 }
 
-void post_login(Call& c) {
+// Whether `password` is the instructor's, under the login limit of the caller's address
+// and the password-check queue (429 or 503 otherwise); a right one forgets the address.
+bool is_the_password(Call& c, const std::string& hash, const std::string& password) {
   const std::string address = c.request.remote_addr;
-  const std::string password = password_of(c);
-  const auto hash = stored_password_hash(c.state);
-  if (!hash) throw ApiError{409, "no instructor password is set yet; set one first (POST /api/setup)"};
   if (auto wait = c.state.limiter.attempt(address, c.state.now())) {
     c.response.set_header("Retry-After", fmt::format("{}", static_cast<int>(std::ceil(*wait))));
     throw ApiError{429, fmt::format("too many failed logins; try again in {:.0f} s", std::ceil(*wait))};
   }
-  bool right = false;
-  {
-    std::lock_guard lock(c.state.verify_mutex);
-    right = verify_password(*hash, password);
+  const std::optional<bool> right = c.state.password_checks.run([&] { return verify_password(hash, password); });
+  if (!right) {
+    // The attempt still counts against this address (it was counted when it started).
+    c.response.set_header("Retry-After", "1");
+    throw ApiError{503, "too many logins at once; try again in a second"};
   }
-  if (!right) throw ApiError{401, "wrong password"};
-  c.state.limiter.succeeded(address);
+  if (*right) c.state.limiter.succeeded(address);
+  return *right;
+}
+
+void post_login(Call& c) {
+  const std::string password = password_of(c);
+  const auto hash = stored_password_hash(c.state);
+  if (!hash) throw ApiError{409, "no instructor password is set yet; set one first (POST /api/setup)"};
+  if (!is_the_password(c, *hash, password)) throw ApiError{401, "wrong password"};
   start_session(c);
+}
+
+// A new password, given the one in use: checked like a login (a session left open on a
+// shared computer must not let anybody guess it freely), and every other session ends.
+void post_password(Call& c) {
+  const nlohmann::json body = body_of(c);
+  only_keys(body, {"old", "new"});
+  const std::string old_password = string_field(body, "old", 1024);
+  const std::string new_password = string_field(body, "new", 1024);
+  if (auto v = validate_new_password(new_password); !v) throw ApiError{422, v.error().message, "new"};
+  std::lock_guard lock(c.state.password_mutex);
+  const auto hash = stored_password_hash(c.state);
+  if (!hash) throw ApiError{409, "no instructor password is set yet; set one first (POST /api/setup)"};
+  if (!is_the_password(c, *hash, old_password)) throw ApiError{403, "the old password is wrong", "old"};
+  checked(c.state.store->set_setting(kPasswordKey, checked(hash_password(new_password))));
+  c.state.sessions.remove_all_but(c.session->token);
+  reply_json(c.response, {{"changed", true}});
 }
 
 void get_session(Call& c) {
@@ -359,7 +383,9 @@ void get_events(Call& c) {
           sink.done();
           return true;
         }
-        auto message = subscriber->next(std::chrono::seconds(15));
+        // A keep-alive after a second without events: writing to a client that has gone is
+        // how its stream ends, so a closed client frees its place within about two seconds.
+        auto message = subscriber->next(std::chrono::seconds(1));
         if (!message) {
           if (subscriber->closed()) {
             sink.done();
@@ -394,6 +420,7 @@ std::vector<Route> make_routes() {
       {"GET", "/api/setup", Access::open, get_setup, "whether the instructor password is set"},
       {"POST", "/api/setup", Access::open, post_setup, "set the first instructor password, and log in"},
       {"POST", "/api/login", Access::open, post_login, "log in; rate-limited"},
+      {"POST", "/api/password", Access::session, post_password, "change the instructor password, given the old one; other sessions end"},
       {"GET", "/api/session", Access::open, get_session, "whether this browser is logged in, and its CSRF token"},
       {"POST", "/api/logout", Access::session, post_logout, "log out"},
       {"GET", "/api/routes", Access::session, get_routes, "this table"},

@@ -25,9 +25,7 @@ struct ServerState {
   SessionTable sessions;
   LoginLimiter limiter;
   std::mutex password_mutex;  // setting the first password is check-then-write
-  // One password check at a time: each takes 64 MiB and a tenth of a second, so a crowd of
-  // logins must not take the box's memory and cores from sensing.
-  std::mutex verify_mutex;
+  PasswordCheckGate password_checks;
   std::mutex settings_mutex;  // a change of settings is read-modify-write
   std::atomic<bool> stopping{false};
   double now() const;  // monotonic seconds (sessions, the limiter)

@@ -68,7 +68,12 @@ void dispatch(ServerState& state, const httplib::Request& request, httplib::Resp
       Call call{request, response, state, match, session ? &*session : nullptr};
       route.handler(call);
     } catch (const ApiError& e) {
-      if (e.status >= 500) logger().error("{} {}: {}", request.method, path, e.message);
+      // A 503 is the box busy (too many streams or logins at once), not a fault.
+      if (e.status == 503) {
+        logger().warn("{} {}: {}", request.method, path, e.message);
+      } else if (e.status >= 500) {
+        logger().error("{} {}: {}", request.method, path, e.message);
+      }
       reply_json(response, e.to_json(), e.status);
     } catch (const std::exception& e) {
       logger().error("{} {}: {}", request.method, path, e.what());
@@ -131,13 +136,28 @@ Result<std::unique_ptr<WebServer>> WebServer::start(const ServerOptions& options
   // Before httplib reads a body: it limits only a declared Content-Length (0.11), so a
   // chunked or undeclared body, or a compressed one, could grow without bound. Only plain
   // bodies of a declared length are read.
-  server.set_pre_routing_handler([](const httplib::Request& request, httplib::Response& response) {
+  server.set_pre_routing_handler([state](const httplib::Request& request, httplib::Response& response) {
+    const std::string host = request.get_header_value("Host");
+    if (!host_is_this_appliance(host, state->options.host_names)) {
+      const std::string message = host.empty() ? "a Host header is required"
+                                               : fmt::format("Host '{}' is not a name of this appliance; use its address, or add the name to "
+                                                             "the board's web.hosts",
+                                                             host);
+      reply_json(response, ApiError{421, message}.to_json(), 421);
+      return httplib::Server::HandlerResponse::Handled;
+    }
     if (request.has_header("Transfer-Encoding")) {
       reply_json(response, ApiError{411, "send the body with a Content-Length, not chunked"}.to_json(), 411);
       return httplib::Server::HandlerResponse::Handled;
     }
     if (request.has_header("Content-Encoding")) {
       reply_json(response, ApiError{415, "compressed bodies are not accepted"}.to_json(), 415);
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    // Two lengths are two readings of where this request ends (request smuggling behind a
+    // proxy); httplib would take the first.
+    if (request.get_header_value_count("Content-Length") > 1) {
+      reply_json(response, ApiError{400, "more than one Content-Length"}.to_json(), 400);
       return httplib::Server::HandlerResponse::Handled;
     }
     const bool may_have_body = request.method == "POST" || request.method == "PUT" || request.method == "PATCH";
@@ -147,11 +167,17 @@ Result<std::unique_ptr<WebServer>> WebServer::start(const ServerOptions& options
     }
     return httplib::Server::HandlerResponse::Unhandled;
   });
-  const auto handler = [state](const httplib::Request& request, httplib::Response& response) { dispatch(*state, request, response); };
+  // Nothing the API answers is for a cache to keep (exports, pictures, sessions' records):
+  // a shared computer's browser cache would hand them to the next person.
+  const auto handler = [state](const httplib::Request& request, httplib::Response& response) {
+    dispatch(*state, request, response);
+    if (!response.has_header("Cache-Control")) response.set_header("Cache-Control", request.path.rfind("/api/", 0) == 0 ? "no-store" : "no-cache");
+  };
   server.Get(".*", handler).Post(".*", handler).Put(".*", handler).Delete(".*", handler).Patch(".*", handler).Options(".*", handler);
   // Errors that httplib answers itself (a body over the limit, a bad request line) get a
   // JSON body like ours.
   server.set_error_handler([](const httplib::Request&, httplib::Response& response) {
+    if (!response.has_header("Cache-Control")) response.set_header("Cache-Control", "no-store");
     if (!response.body.empty()) return;
     const std::string message = response.status == 413 ? "the body is too large" : fmt::format("HTTP {}", response.status);
     response.set_content(nlohmann::json{{"error", message}}.dump(), "application/json");

@@ -7,6 +7,7 @@
 // restart logs everybody out, which is what an appliance that just rebooted should do.
 
 #include <chrono>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -18,8 +19,11 @@
 
 namespace touchshell::web {
 
-// 8 to 256 characters; the error says which limit.
+// 8 to 256 characters and not one of the commonest passwords; the error says which.
 Status validate_new_password(std::string_view password);
+// One of the commonest passwords (case aside), one character repeated, or a run such as
+// "12345678" or "hgfedcba". Pure.
+bool is_common_password(std::string_view password);
 Result<std::string> hash_password(std::string_view password);
 bool verify_password(const std::string& hash, std::string_view password);
 
@@ -41,6 +45,8 @@ class SessionTable {
   LoginSession create(WallSeconds now);
   std::optional<LoginSession> find(const std::string& token, WallSeconds now);
   void remove(const std::string& token);
+  // Every session but `token`'s ends (the password changed: whoever knew the old one is out).
+  void remove_all_but(const std::string& token);
 
  private:
   std::mutex mutex_;
@@ -74,6 +80,25 @@ class LoginLimiter {
   int max_failures_;
   double window_s_;
   size_t max_addresses_;
+};
+
+// Password checks one at a time (each takes 64 MiB and a tenth of a second: a crowd of them
+// must not take the box's memory and cores from sensing), with at most `max_waiting`
+// waiting behind the one running. Past that a check is refused at once, so that a flood of
+// logins holds a few of the server's threads, not all of them. Thread-safe.
+class PasswordCheckGate {
+ public:
+  explicit PasswordCheckGate(size_t max_waiting = 4) : max_waiting_(max_waiting) {}
+  // check()'s answer when its turn came; nullopt when the queue was full (check() not run).
+  std::optional<bool> run(const std::function<bool()>& check);
+  // Checks running and waiting now.
+  size_t queued() const;
+
+ private:
+  mutable std::mutex count_mutex_;
+  std::mutex check_mutex_;
+  size_t queued_ = 0;  // running and waiting
+  size_t max_waiting_;
 };
 
 // Constant-time comparison (tokens).
