@@ -14,14 +14,18 @@ target_compile_definitions(touchshell_test_support PRIVATE
 add_library(touchshell_true_head_scene STATIC support/true_head_scene.cpp)
 target_link_libraries(touchshell_true_head_scene PUBLIC touchshell_test_support touchshell_render touchshell_sim opencv_imgproc touchshell_warnings)
 
-# touchshell_test(<name> SOURCES ... LIBS ...): one gtest program, each test case its own
-# ctest test.
+# touchshell_test(<name> [SERIAL] SOURCES ... LIBS ...): one gtest program, each test case
+# its own ctest test. SERIAL: its tests run with no other test beside them (RUN_SERIAL).
 function(touchshell_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} touchshell_test_support GTest::gtest_main
                         GTest::gmock touchshell_warnings)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  set(_properties TIMEOUT 600)
+  if(ARG_SERIAL)
+    list(APPEND _properties RUN_SERIAL TRUE)
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ${_properties})
 endfunction()
 
 touchshell_test(core_tests
@@ -52,7 +56,10 @@ touchshell_test(sense_tests
           eval/frame_set_timing_test.cpp
   LIBS touchshell_sense touchshell_eval opencv_imgproc)
 
-touchshell_test(app_tests
+# The daemon's own tests run alone: they boot touchshelld, which calibrates and senses in
+# real time while the sim renders four cameras inside its capture threads. Beside another
+# test on a 2-core machine it missed a scenario's touch (CI, 2026-12-21; the #26 note).
+touchshell_test(app_tests SERIAL
   SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp app/systemd_test.cpp app/lifecycle_test.cpp app/button_test.cpp app/accuracy_test_test.cpp
           app/board_device_set_test.cpp app/test_hooks_test.cpp
   LIBS touchshell_app touchshell_store)
@@ -63,8 +70,9 @@ touchshell_test(web_tests
   SOURCES web/auth_test.cpp web/request_test.cpp web/static_files_test.cpp web/settings_test.cpp web/event_stream_test.cpp
   LIBS touchshell_web)
 
-# The API over real HTTP against touchshelld on the sim board (docs/api.md, every route).
-touchshell_test(api_tests
+# The API over real HTTP against touchshelld on the sim board (docs/api.md, every route);
+# alone, as the daemon's own tests are (its training senses in real time).
+touchshell_test(api_tests SERIAL
   SOURCES web/api_test.cpp
   LIBS touchshell_store nlohmann_json::nlohmann_json PkgConfig::CPP_HTTPLIB)
 target_compile_definitions(api_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:touchshelld>")
