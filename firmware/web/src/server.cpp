@@ -171,7 +171,8 @@ Result<std::unique_ptr<WebServer>> WebServer::start(const ServerOptions& options
   // a shared computer's browser cache would hand them to the next person.
   const auto handler = [state](const httplib::Request& request, httplib::Response& response) {
     dispatch(*state, request, response);
-    if (!response.has_header("Cache-Control")) response.set_header("Cache-Control", request.path.rfind("/api/", 0) == 0 ? "no-store" : "no-cache");
+    // The panel's files set their own no-cache (serve_static).
+    if (request.path.rfind("/api/", 0) == 0 && !response.has_header("Cache-Control")) response.set_header("Cache-Control", "no-store");
   };
   server.Get(".*", handler).Post(".*", handler).Put(".*", handler).Delete(".*", handler).Patch(".*", handler).Options(".*", handler);
   // Errors that httplib answers itself (a body over the limit, a bad request line) get a
