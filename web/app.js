@@ -9,7 +9,7 @@
 
 import { $, num, sleep, say, banner } from './panel/dom.js';
 import { api, explain, setCsrf, setHandlers, startEvents, stopEvents } from './panel/api.js';
-import { STATE_LABELS, REGION_NAMES, regionName, findingsSummary } from './panel/vocabulary.js';
+import { STATE_LABELS, REGION_NAMES, FINDING_SILENCES, regionName, findingsSummary, touchedText, answerAbout } from './panel/vocabulary.js';
 import { session } from './panel/state.js';
 import { pollStatus, stopStatus, showState, renderDashboard, shells } from './panel/dashboard.js';
 import { enterLive, leaveLive, wireFinger, onTouch, logEvent } from './panel/live.js';
@@ -206,10 +206,10 @@ function onEvent(kind, d) {
       }
       break;
     case 'touched':
-      logEvent(kind, `Touched ${regionName(d.region || '')}${d.text ? `: “${d.text}”` : ''}`, d.region);
+      logEvent(kind, touchedText(d), d.region, FINDING_SILENCES.includes(d.reason) ? 'finding' : undefined);
       break;
     case 'response_started':
-      logEvent(kind, `Patient says: “${d.text || ''}”${d.reason ? ` (${regionName(d.reason)})` : ''}`, d.region && d.region !== 'none' ? d.region : d.reason in REGION_NAMES ? d.reason : undefined);
+      logEvent(kind, `Patient says: “${d.text || ''}”${d.reason ? ` (${answerAbout(d.reason)})` : ''}`, d.region && d.region !== 'none' ? d.region : d.reason in REGION_NAMES ? d.reason : undefined);
       onSpeech(d);
       break;
     case 'response_finished':

@@ -306,6 +306,8 @@ Status TrainingMode::step() {
   for (const patient::PatientEvent& e : m.answered) {
     if (e.kind == patient::PatientEvent::Kind::mode_changed) continue;  // set_findings() records it, with the findings
     nlohmann::json detail = {{"text", e.text}, {"reason", e.reason}};
+    if (e.stimulus > 0) detail["stimulus"] = e.stimulus;  // touches at once share it, and so does their answer
+    if (e.kind == patient::PatientEvent::Kind::touched) detail["side"] = e.side > 0 ? "left" : e.side < 0 ? "right" : "midline";
     if (e.kind == patient::PatientEvent::Kind::response_started) {
       ++m.stats.answers;
       if (const patient::Utterance* u = m.patient->utterance(); u != nullptr) {

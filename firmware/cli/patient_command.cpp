@@ -219,6 +219,7 @@ int patient_demo(const DemoOptions& o) {
   }
   if (!down) return fail("sensing did not feel the finger");
   patient.touch({down->id, patient::TouchPhase::down, 0, down->gfx3, static_cast<patient::Region>(down->region)});
+  patient.tick(static_cast<Nanoseconds>(patient::PatientOptions{}.stimulus_s * 1e9));  // the stimulus closes and is answered
   std::string answer;
   for (const auto& e : events) {
     if (e.kind == patient::PatientEvent::Kind::response_started) answer = e.text;

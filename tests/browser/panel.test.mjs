@@ -424,6 +424,31 @@ step('the virtual finger on the left cheek: the touch, its region and the patien
   t.diagnostic(`live view screenshot: ${await shot('live')}`);
 }, 120 * SECOND);
 
+step('sensory loss on the left: a tap on the left cheek is not felt, and the log says so, unlike a held-back touch', async (t) => {
+  assert.ok(found.cheek, 'the step before found the left cheek');
+  const setSensory = async (grade) => {
+    await goto('patient');
+    await page.check(`#finding-sensory-${grade}`);
+    await page.click('#findings-apply');
+    await waitFor(`"Applied" after sensory ${grade}`, async () => /Applied/.test(await text('#findings-message')));
+    await waitFor(`GET /api/status to report sensory ${grade}`, async () => (await status()).findings.sensory === grade, { timeoutMs: 5 * SECOND });
+  };
+  await setSensory(2);
+  await goto('live');
+  await page.click('#events-clear');
+  const s = await status();
+  const box = await page.locator('#overlay').boundingBox();
+  await page.mouse.click(box.x + (found.cheek[0] / s.projector.width) * box.width, box.y + (found.cheek[1] / s.projector.height) * box.height);
+  const silent = await waitFor('a touched event marked as a sign of the findings', async () => {
+    const li = page.locator('#event-list li.ev-finding[data-kind="touched"]');
+    return (await li.count()) ? li.first().locator('.text').textContent() : null;
+  }, { timeoutMs: 10 * SECOND });
+  t.diagnostic(`the log: ${silent}`);
+  assert.match(silent, /not felt: sensory loss/);
+  assert.doesNotMatch(silent, /“/, 'nothing is said');
+  await setSensory(0);
+}, 60 * SECOND);
+
 step('a calibration from the wizard: progress to 100 %, the result pictures, accept', async (t) => {
   await goto('calibration');
   await waitFor('the state "training" before calibrating', async () => (await status()).state === 'training', { timeoutMs: 30 * SECOND });

@@ -22,6 +22,10 @@ TEST(Findings, RangesAreTheScalesAndErrorsNameTheItem) {
   EXPECT_FALSE(validate_findings(f));
   f.best_gaze = 2;
   EXPECT_TRUE(validate_findings(f));
+  f.extinction = 3;
+  s = validate_findings(f);
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("extinction"), std::string::npos);
 }
 
 TEST(Findings, FromJsonKeepsWhatIsLeftOutAndNamesWhatIsWrong) {
@@ -30,10 +34,11 @@ TEST(Findings, FromJsonKeepsWhatIsLeftOutAndNamesWhatIsWrong) {
   EXPECT_EQ(f->mode, Mode::neurological);
   EXPECT_EQ(f->affected, Side::right);
   EXPECT_EQ(f->facial_palsy, 2);
-  auto g = findings_from_json(nlohmann::json::parse(R"({"sensory": 1})"), *f);
+  auto g = findings_from_json(nlohmann::json::parse(R"({"sensory": 1, "extinction": 1})"), *f);
   ASSERT_TRUE(g);
   EXPECT_EQ(g->facial_palsy, 2);
   EXPECT_EQ(g->sensory, 1);
+  EXPECT_EQ(g->extinction, 1);
   for (const char* bad : {R"({"facial_palsy": "two"})", R"({"sensory": 3})", R"({"mode": "asleep"})", R"({"colour": 1})", R"({"ptosis": 1})", R"([1])"}) {
     auto r = findings_from_json(nlohmann::json::parse(bad));
     EXPECT_FALSE(r) << bad;
@@ -91,6 +96,20 @@ TEST(Strength, TheAffectedSidesLowerFaceWeakensAndTheForeheadIsSparedUntilComple
   f.facial_palsy = 3;
   EXPECT_DOUBLE_EQ(strength(f, Side::right).lower, 0.0);
   EXPECT_LT(strength(f, Side::right).upper, 0.5);
+}
+
+TEST(MouthByStrength, TheWeakSidesShapesShrinkTheJawAndTheOtherSideStay) {
+  const render::MorphWeights viseme = {{"jaw_open", 0.6f}, {"lips_wide_L", 0.5f}, {"lips_wide_R", 0.5f}};
+  Findings f;
+  f.mode = Mode::neurological;
+  f.affected = Side::left;
+  f.facial_palsy = 2;
+  const auto w = mouth_by_strength(viseme, f);
+  EXPECT_FLOAT_EQ(w.at("jaw_open"), 0.6f);  // the jaw is not the facial nerve's
+  EXPECT_FLOAT_EQ(w.at("lips_wide_R"), 0.5f);
+  EXPECT_NEAR(w.at("lips_wide_L"), 0.5 * strength(f, Side::left).lower, 1e-6);
+  f.mode = Mode::normal;
+  EXPECT_EQ(mouth_by_strength(viseme, f), viseme);
 }
 
 }  // namespace

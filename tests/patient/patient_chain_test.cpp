@@ -163,6 +163,7 @@ TEST(PatientChain, EveryRegionAnswersWithItsLineAndTheRegionIsRightForTouchesWel
       patient_time += 10'000'000'000;  // far apart, so no answer is held back as a repeat
       events.clear();
       patient.touch({e.id, TouchPhase::down, patient_time, e.gfx3, sensed});
+      patient.tick(patient_time + 500 * kMs);  // the stimulus closes
       ASSERT_FALSE(events.empty());
       if (sensed == truth_region && events.front().reason == "named") {
         EXPECT_EQ(events.front().text, lines.touched.at(truth_region));
@@ -179,37 +180,137 @@ TEST(PatientChain, EveryRegionAnswersWithItsLineAndTheRegionIsRightForTouchesWel
   for (const auto& [region, pixels] : by_region) EXPECT_TRUE(answered[region]) << region_id(region) << " never answered with its line";
 }
 
-TEST(PatientChain, WithSensoryLossOnTheLeftTheLeftCheekCannotFeelAndTheRightIsNamed) {
+// The projector pixel deepest inside `region` on one side of the face (+1 the patient's
+// left, -1 the right), at least 8 mm from the midline and seen by two cameras.
+std::optional<Eigen::Vector2d> target_on(Region region, int side) {
   Chain& c = chain();
-  const auto by_region = targets(3);
-  ASSERT_TRUE(by_region.count(Region::cheek_left) && by_region.count(Region::cheek_right));
-  for (Mode mode : {Mode::neurological, Mode::normal}) {
-    EventBus<PatientEvent> bus;
-    std::vector<PatientEvent> touched;
-    bus.subscribe([&](const PatientEvent& e) {
-      if (e.kind == PatientEvent::Kind::touched) touched.push_back(e);
-    });
-    Patient patient({}, c.fitted.content, nullptr, nullptr, &bus);
-    Findings findings;
-    findings.mode = mode;
-    findings.affected = Side::left;
-    findings.sensory = 1;
-    ASSERT_TRUE(patient.set_findings(findings, 0));
-    Nanoseconds t = 0;
-    for (Region r : {Region::cheek_left, Region::cheek_right}) {
-      const auto f = touch_at(by_region.at(r).front(), 99 + static_cast<uint64_t>(r));
-      ASSERT_TRUE(f && !f->downs.empty()) << region_id(r);
-      t += 10'000'000'000;
-      patient.touch({f->downs[0].id, TouchPhase::down, t, f->downs[0].gfx3, static_cast<Region>(f->downs[0].region)});
+  const ImageSize p = c.lut->projector_size();
+  std::optional<Eigen::Vector2d> best;
+  double deepest = 0;
+  for (int y = 4; y < p.height; y += 8) {
+    for (int x = 4; x < p.width; x += 8) {
+      const auto s = c.lut->projector(x, y);
+      if (!s) continue;
+      int seen = 0;
+      for (const auto& cam : s->cam2) seen += cam.has_value();
+      const auto f = c.locator->face_point(s->gfx3);
+      if (seen < 2 || !f || region_at_face(f->x(), f->y()) != region || side_at_face(f->x(), 8) != side) continue;
+      const double depth = depth_inside_region(f->x(), f->y(), 6);
+      if (depth > deepest) deepest = depth, best = Eigen::Vector2d(x, y);
     }
-    ASSERT_EQ(touched.size(), 2u);
-    if (mode == Mode::neurological) {
-      EXPECT_EQ(touched[0].text, "I can't really feel that.");
-    } else {
-      EXPECT_EQ(touched[0].text, "You're touching my left cheek.");
-    }
-    EXPECT_EQ(touched[1].text, "You're touching my right cheek.");
   }
+  return best;
+}
+
+// Fingers put down through the chain, each `start_s` after the first, and the touch downs
+// sensing reports for them, in the order it reports them.
+std::vector<sense::TouchEvent> fingers_down(const std::vector<std::pair<Eigen::Vector2d, double>>& fingers, uint64_t seed) {
+  Chain& c = chain();
+  sim::Scenario s;
+  s.seed = seed;
+  for (const auto& [pro2, start_s] : fingers) {
+    const double at = 0.1 + start_s;  // the first after the frames have begun
+    s.actors.push_back({"finger", sim::ActorKind::finger, false, {{at, sim::Pro2Target{pro2}, 0.0}, {at + 10.0, std::nullopt, std::nullopt}}});
+  }
+  const Nanoseconds t0 = c.clock.now();
+  if (!c.rig->set_scenario(s, t0)) throw std::runtime_error("scenario");
+  c.engine->reset_tracking();
+  std::vector<sense::TouchEvent> downs;
+  double last_start = 0;
+  for (const auto& f : fingers) last_start = std::max(last_start, f.second);
+  for (Nanoseconds t = t0 + kFrame; t < t0 + 100 * kMs + static_cast<Nanoseconds>(last_start * 1e9) + 4 * kFrame; t += kFrame) {
+    auto r = c.engine->process(sim::render_frame_set(*c.rig, t, c.sequence++), t);
+    if (!r) throw std::runtime_error(r.error().message);
+    for (auto e : r->events) {
+      if (e.phase != sense::TouchPhase::down) continue;
+      e.timestamp -= t0;  // from the scenario's start
+      downs.push_back(e);
+    }
+  }
+  c.clock.sleep_until(c.clock.now() + 400 * kMs);
+  return downs;
+}
+
+// The touched events of a patient with these findings given these touch downs, each set of
+// downs `apart` from the one before, with every stimulus closed.
+std::vector<PatientEvent> answers(const Findings& findings, const std::vector<std::vector<sense::TouchEvent>>& stimuli, std::vector<PatientEvent>* said = nullptr) {
+  Chain& c = chain();
+  EventBus<PatientEvent> bus;
+  std::vector<PatientEvent> touched;
+  bus.subscribe([&](const PatientEvent& e) {
+    if (e.kind == PatientEvent::Kind::touched) touched.push_back(e);
+    if (e.kind == PatientEvent::Kind::response_started && said != nullptr) said->push_back(e);
+  });
+  Patient patient({}, c.fitted.content, nullptr, nullptr, &bus);
+  if (!patient.set_findings(findings, 0)) throw std::runtime_error("findings");
+  Nanoseconds base = 0;
+  for (const auto& downs : stimuli) {
+    base += 10'000'000'000;  // far apart, so no answer is held back as a repeat
+    for (const auto& e : downs) patient.touch({e.id, TouchPhase::down, base + e.timestamp, e.gfx3, static_cast<Region>(e.region)});
+    patient.tick(base + 2'000'000'000);
+  }
+  return touched;
+}
+
+TEST(PatientChain, SensoryLossFollowsTheSideOfTheFaceOnTheForeheadLipAndChinAndTheLogSaysWhy) {
+  // Left, then right, of each midline region, sensed once and answered under each finding.
+  std::vector<std::vector<sense::TouchEvent>> stimuli;
+  std::vector<int> sides;
+  uint64_t seed = 71;
+  for (Region r : {Region::forehead, Region::lip_upper, Region::chin}) {
+    for (int side : {1, -1}) {
+      const auto pro2 = target_on(r, side);
+      ASSERT_TRUE(pro2) << region_id(r) << " side " << side;
+      auto downs = fingers_down({{*pro2, 0.0}}, seed++);
+      ASSERT_EQ(downs.size(), 1u) << region_id(r) << " side " << side;
+      ASSERT_EQ(static_cast<Region>(downs[0].region), r);
+      stimuli.push_back(std::move(downs));
+      sides.push_back(side);
+    }
+  }
+  const PatientLines lines = default_lines();
+  for (int sensory : {0, 1, 2}) {
+    SCOPED_TRACE(sensory);
+    Findings f;
+    f.mode = Mode::neurological;
+    f.affected = Side::left;
+    f.sensory = sensory;
+    const auto touched = answers(f, stimuli);
+    ASSERT_EQ(touched.size(), stimuli.size());
+    for (size_t i = 0; i < touched.size(); ++i) {
+      SCOPED_TRACE(region_id(touched[i].region));
+      EXPECT_EQ(touched[i].side, sides[i]);
+      const bool affected = sides[i] > 0 && sensory > 0;
+      EXPECT_EQ(touched[i].reason, !affected ? "named" : sensory == 1 ? "dull" : "no_sensation");
+      EXPECT_EQ(touched[i].text, !affected ? lines.touched.at(touched[i].region) : sensory == 1 ? lines.dull : "");
+    }
+  }
+}
+
+TEST(PatientChain, BothCheeksTouchedWithin300MsAreOneStimulusAndExtinctionNamesOnlyTheGoodSide) {
+  const auto left = target_on(Region::cheek_left, 1), right = target_on(Region::cheek_right, -1);
+  ASSERT_TRUE(left && right);
+  const auto downs = fingers_down({{*left, 0.0}, {*right, 0.15}}, 81);
+  ASSERT_EQ(downs.size(), 2u);
+  EXPECT_NEAR(static_cast<double>(downs[1].timestamp - downs[0].timestamp) / 1e9, 0.15, 0.04);
+  Findings healthy;
+  std::vector<PatientEvent> said;
+  auto touched = answers(healthy, {downs}, &said);
+  ASSERT_EQ(touched.size(), 2u);
+  EXPECT_EQ(touched[0].stimulus, touched[1].stimulus);  // one stimulus in the log
+  ASSERT_EQ(said.size(), 1u);
+  EXPECT_EQ(said[0].text, "You're touching both my cheeks.");
+  Findings extinction;
+  extinction.mode = Mode::neurological;
+  extinction.affected = Side::left;
+  extinction.extinction = 1;
+  said.clear();
+  touched = answers(extinction, {downs}, &said);
+  ASSERT_EQ(touched.size(), 2u);
+  EXPECT_EQ(touched[0].region, Region::cheek_left);
+  EXPECT_EQ(touched[0].reason, "extinguished");
+  ASSERT_EQ(said.size(), 1u);
+  EXPECT_EQ(said[0].text, "You're touching my right cheek.");
 }
 
 }  // namespace

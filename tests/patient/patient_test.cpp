@@ -29,22 +29,34 @@ Eigen::Vector3f skin_at(double x, double y) {
   return skin.positions[best];
 }
 
+using Events = std::vector<PatientEvent>;
+Events of_kind(const Events& events, PatientEvent::Kind k) {
+  Events out;
+  for (const auto& e : events) {
+    if (e.kind == k) out.push_back(e);
+  }
+  return out;
+}
+
 struct Recorder {
   EventBus<PatientEvent> bus;
   std::vector<PatientEvent> events;
   Recorder() {
     bus.subscribe([this](const PatientEvent& e) { events.push_back(e); });
   }
-  std::vector<PatientEvent> of(PatientEvent::Kind k) const {
-    std::vector<PatientEvent> out;
-    for (const auto& e : events) {
-      if (e.kind == k) out.push_back(e);
-    }
-    return out;
-  }
+  Events of(PatientEvent::Kind k) const { return of_kind(events, k); }
 };
 
 TouchInput down(uint32_t id, Region r, Nanoseconds t, Eigen::Vector3f at = Eigen::Vector3f::Zero()) { return {id, TouchPhase::down, t, at, r}; }
+
+// A touch down, and the stimulus it starts closed (answered) once its window has passed.
+void touch_alone(Patient& p, const TouchInput& t) {
+  p.touch(t);
+  p.tick(t.t + static_cast<Nanoseconds>(PatientOptions{}.stimulus_s * 1e9));
+}
+
+// A touch down on the skin at face coordinates (x, y), with the region there.
+TouchInput down_at(uint32_t id, double x, double y, Nanoseconds t) { return down(id, region_at_face(x, y), t, skin_at(x, y)); }
 
 TEST(Patient, NamesEachRegionOnceAndHoldsBackRepeats) {
   Recorder rec;
@@ -53,28 +65,47 @@ TEST(Patient, NamesEachRegionOnceAndHoldsBackRepeats) {
   Nanoseconds t = kS;
   for (Region r : {Region::forehead, Region::chin, Region::eye_left, Region::eye_right, Region::cheek_left, Region::cheek_right, Region::nose,
                    Region::lip_upper, Region::lip_lower}) {
-    p.touch(down(static_cast<uint32_t>(r), r, t));
+    touch_alone(p, down(static_cast<uint32_t>(r), r, t));
     t += kS;
   }
   const auto said = rec.of(PatientEvent::Kind::response_started);
   ASSERT_EQ(said.size(), 9u);
   EXPECT_EQ(said[0].text, "That's my forehead.");
   EXPECT_EQ(said[4].text, lines.touched.at(Region::cheek_left));
+  // Answered when the stimulus closes, not before: a second finger may still join it.
+  p.touch(down(99, Region::forehead, t + 4 * kS));
+  EXPECT_EQ(rec.of(PatientEvent::Kind::touched).size(), 9u);
+  p.tick(t + 4 * kS + kS / 5);
+  EXPECT_EQ(rec.of(PatientEvent::Kind::touched).size(), 9u);
+  p.tick(t + 4 * kS + 3 * kS / 10);
+  EXPECT_EQ(rec.of(PatientEvent::Kind::touched).back().reason, "named");
+  t += 5 * kS;
   // The same region again within repeat_s: no answer; after it: answered.
-  p.touch(down(100, Region::lip_lower, t));  // named a second ago
+  touch_alone(p, down(100, Region::lip_lower, t));
+  touch_alone(p, down(101, Region::lip_lower, t + kS));  // named a second ago
   EXPECT_EQ(rec.of(PatientEvent::Kind::touched).back().reason, "repeat");
-  p.touch(down(101, Region::lip_lower, t + 4 * kS));
+  touch_alone(p, down(102, Region::lip_lower, t + 5 * kS));
   EXPECT_EQ(rec.of(PatientEvent::Kind::touched).back().reason, "named");
   // A finger held and moving says nothing more.
   const size_t before = rec.events.size();
-  p.touch({101, TouchPhase::move, t + 5 * kS, Eigen::Vector3f(1, 0, 0), Region::lip_lower});
+  p.touch({102, TouchPhase::move, t + 6 * kS, Eigen::Vector3f(1, 0, 0), Region::lip_lower});
+  p.tick(t + 7 * kS);
   EXPECT_EQ(rec.events.size(), before);
-  p.touch(down(102, Region::none, t + 6 * kS));
+  touch_alone(p, down(103, Region::none, t + 8 * kS));
   EXPECT_EQ(rec.of(PatientEvent::Kind::touched).back().reason, "no_line");
 }
 
-TEST(Patient, SensoryLossOnTheLeftSilencesOrDullsTheLeftOnly) {
+// Where the exam touches, on each side: x toward the patient's left (face coordinates).
+struct ExamSpot {
+  const char* name;
+  double x, y;
+};
+constexpr ExamSpot kExamSpots[] = {{"forehead", 20, 45}, {"upper lip", 10, -65}, {"chin", 12, -110}, {"cheek", 55, -40}};
+
+TEST(Patient, SensoryLossFollowsTheSideOfTheFaceNotTheRegionsName) {
+  const PatientLines lines = default_lines();
   for (int sensory : {1, 2}) {
+    SCOPED_TRACE(sensory);
     Recorder rec;
     Patient p({}, head(), nullptr, nullptr, &rec.bus);
     Findings f;
@@ -82,14 +113,31 @@ TEST(Patient, SensoryLossOnTheLeftSilencesOrDullsTheLeftOnly) {
     f.affected = Side::left;
     f.sensory = sensory;
     ASSERT_TRUE(p.set_findings(f, 0));
-    p.touch(down(1, Region::cheek_left, kS));
-    p.touch(down(2, Region::cheek_right, 2 * kS));
-    const auto touched = rec.of(PatientEvent::Kind::touched);
-    ASSERT_EQ(touched.size(), 2u);
-    EXPECT_EQ(touched[0].reason, sensory == 1 ? "cannot_feel" : "no_sensation");
-    EXPECT_EQ(touched[0].text, sensory == 1 ? "I can't really feel that." : "");
-    EXPECT_EQ(touched[1].reason, "named");
-    EXPECT_EQ(touched[1].text, "You're touching my right cheek.");
+    Nanoseconds t = kS;
+    uint32_t id = 1;
+    for (const ExamSpot& spot : kExamSpots) {
+      SCOPED_TRACE(spot.name);
+      for (double side : {1.0, -1.0}) {  // the left (affected), then the right
+        const TouchInput touch = down_at(id++, side * spot.x, spot.y, t);
+        touch_alone(p, touch);
+        t += 4 * kS;  // past repeat_s: the same midline region on the other side is named again
+        const PatientEvent e = rec.of(PatientEvent::Kind::touched).back();
+        EXPECT_EQ(e.side, side > 0 ? 1 : -1);
+        if (side > 0) {
+          EXPECT_EQ(e.reason, sensory == 1 ? "dull" : "no_sensation");
+          EXPECT_EQ(e.text, sensory == 1 ? lines.dull : "");
+        } else {
+          EXPECT_EQ(e.reason, "named");
+          EXPECT_EQ(e.text, lines.touched.at(touch.region));
+        }
+      }
+    }
+    // On the midline itself: felt, on neither side.
+    touch_alone(p, down_at(id++, 0, 45, t));
+    EXPECT_EQ(rec.of(PatientEvent::Kind::touched).back().side, 0);
+    EXPECT_EQ(rec.of(PatientEvent::Kind::touched).back().reason, "named");
+    // Silence says why: sensory loss, not a repeat or speech.
+    EXPECT_EQ(rec.of(PatientEvent::Kind::response_started).size(), sensory == 1 ? 9u : 5u);
   }
   // In normal mode, the same findings do nothing: both are named.
   Recorder rec;
@@ -97,8 +145,77 @@ TEST(Patient, SensoryLossOnTheLeftSilencesOrDullsTheLeftOnly) {
   Findings f;
   f.sensory = 2;
   ASSERT_TRUE(p.set_findings(f, 0));
-  p.touch(down(1, Region::cheek_left, kS));
+  touch_alone(p, down_at(1, 55, -40, kS));
   EXPECT_EQ(rec.of(PatientEvent::Kind::touched).back().reason, "named");
+}
+
+TEST(Patient, TouchesWithin300MsAreOneStimulusAnsweredAboutBoth) {
+  const auto both_cheeks = [](const Findings& f, Nanoseconds apart) {
+    Recorder rec;
+    Patient p({}, head(), nullptr, nullptr, &rec.bus);
+    EXPECT_TRUE(p.set_findings(f, 0));
+    p.touch(down_at(1, 55, -40, kS));
+    p.touch(down_at(2, -55, -40, kS + apart));
+    p.tick(3 * kS);
+    return rec.events;
+  };
+  Findings healthy;
+  {
+    const Events rec = both_cheeks(healthy, 150'000'000);
+    const auto touched = of_kind(rec, PatientEvent::Kind::touched);
+    const auto said = of_kind(rec, PatientEvent::Kind::response_started);
+    ASSERT_EQ(touched.size(), 2u);
+    ASSERT_EQ(said.size(), 1u);
+    EXPECT_EQ(said[0].text, "You're touching both my cheeks.");
+    EXPECT_EQ(touched[0].stimulus, touched[1].stimulus);  // one stimulus in the log
+    EXPECT_EQ(said[0].stimulus, touched[0].stimulus);
+    EXPECT_EQ(touched[0].reason, "named");
+    EXPECT_EQ(touched[1].reason, "named");
+  }
+  {
+    // Further apart than the window: two stimuli, each answered.
+    const Events rec = both_cheeks(healthy, 450'000'000);
+    const auto said = of_kind(rec, PatientEvent::Kind::response_started);
+    ASSERT_EQ(said.size(), 2u);
+    EXPECT_EQ(said[0].text, "You're touching my left cheek.");
+    EXPECT_EQ(said[1].text, "You're touching my right cheek.");
+    EXPECT_NE(said[0].stimulus, said[1].stimulus);
+  }
+  Findings f;
+  f.mode = Mode::neurological;
+  f.affected = Side::left;
+  f.extinction = 1;
+  {
+    // Extinction: the left touch is lost under double stimulation, named alone.
+    const Events rec = both_cheeks(f, 150'000'000);
+    const auto touched = of_kind(rec, PatientEvent::Kind::touched);
+    ASSERT_EQ(touched.size(), 2u);
+    EXPECT_EQ(touched[0].reason, "extinguished");
+    EXPECT_EQ(of_kind(rec, PatientEvent::Kind::response_started).at(0).text, "You're touching my right cheek.");
+    Recorder alone;
+    Patient p({}, head(), nullptr, nullptr, &alone.bus);
+    ASSERT_TRUE(p.set_findings(f, 0));
+    touch_alone(p, down_at(1, 55, -40, kS));
+    EXPECT_EQ(alone.of(PatientEvent::Kind::touched).back().reason, "named");
+    f.extinction = 2;  // profound inattention: the left is ignored even alone
+    ASSERT_TRUE(p.set_findings(f, 2 * kS));
+    touch_alone(p, down_at(2, 55, -40, 6 * kS));
+    EXPECT_EQ(alone.of(PatientEvent::Kind::touched).back().reason, "inattention");
+  }
+  {
+    // A dull side under double stimulation: both named, the dull one said.
+    f.extinction = 0;
+    f.sensory = 1;
+    const Events rec = both_cheeks(f, 100'000'000);
+    EXPECT_EQ(of_kind(rec, PatientEvent::Kind::response_started).at(0).text, "You're touching both my cheeks. It feels duller on the left.");
+    // Two places that are no pair.
+    Recorder two;
+    Patient p({}, head(), nullptr, nullptr, &two.bus);
+    p.touch(down_at(1, 20, 45, kS));
+    p.touch(down_at(2, 0, -110, kS + kS / 10));
+    p.tick(2 * kS);
+    EXPECT_EQ(two.of(PatientEvent::Kind::response_started).at(0).text, "You're touching my forehead and my chin.");
+  }
 }
 
 TEST(Patient, TwoFingersSpreadTheLipsInProportionAndReleaseBackToZero) {
@@ -214,8 +331,12 @@ TEST(Lines, FromJsonOverridesAndNamesBadKeys) {
   ASSERT_TRUE(l) << l.error().message;
   EXPECT_EQ(l->touched.at(Region::forehead), "My head!");
   EXPECT_EQ(l->touched.at(Region::chin), "You're touching my chin.");
+  auto both = lines_from_json(R"({"both": "Both {parts}!", "duller": "The {side} is dull."})");
+  ASSERT_TRUE(both) << both.error().message;
+  EXPECT_EQ(both->both, "Both {parts}!");
+  EXPECT_EQ(both->duller, "The {side} is dull.");
   EXPECT_DOUBLE_EQ(l->repeat_s, 1);
-  for (const char* bad : {R"({"touched": {"elbow": "x"}})", R"({"cannot_feel": 3})", R"({"volume": 1})", "not json"}) EXPECT_FALSE(lines_from_json(bad)) << bad;
+  for (const char* bad : {R"({"touched": {"elbow": "x"}})", R"({"dull": 3})", R"({"cannot_feel": "x"})", R"({"volume": 1})", "not json"}) EXPECT_FALSE(lines_from_json(bad)) << bad;
   auto e = lines_from_json(R"({"touched": {"elbow": "x"}})");
   EXPECT_NE(e.error().message.find("elbow"), std::string::npos);
 }
@@ -244,6 +365,23 @@ TEST(Patient, SpeakingMovesTheMouthAndFinishes) {
   ASSERT_TRUE(p.set_findings(f, 10 * kS));
   ASSERT_TRUE(p.say("pain", 11 * kS));
   EXPECT_GT(p.utterance()->seconds(), 1.3 * length);
+  // A complete palsy on the left: the left corner of the mouth stays still while speaking,
+  // the right moves as before, and the jaw opens on both.
+  f.dysarthria = 0;
+  f.facial_palsy = 3;
+  f.affected = Side::left;
+  ASSERT_TRUE(p.set_findings(f, 20 * kS));
+  ASSERT_TRUE(p.say("pain", 21 * kS));
+  float left = 0, right = 0, jaw = 0;
+  for (double t = 0; t < p.utterance()->seconds(); t += 0.01) {
+    auto w = p.weights(21 * kS + static_cast<Nanoseconds>(t * 1e9));
+    left = std::max({left, w["lips_wide_L"], w["lips_pucker_L"], w["lip_lower_down_L"]});
+    right = std::max({right, w["lips_wide_R"], w["lips_pucker_R"], w["lip_lower_down_R"]});
+    jaw = std::max(jaw, w["jaw_open"]);
+  }
+  EXPECT_GT(right, 0.3f);
+  EXPECT_EQ(left, 0.0f);
+  EXPECT_GT(jaw, 0.4f);
 }
 
 }  // namespace

@@ -2,7 +2,7 @@
 
 import { $, el, num, duration, clock, dateTime } from './dom.js';
 import { api, explain } from './api.js';
-import { REGION_NAMES, regionName, findingsSummary } from './vocabulary.js';
+import { REGION_NAMES, TOUCH_REASONS, regionName, findingsSummary } from './vocabulary.js';
 
 // --- debrief ---------------------------------------------------------------------------
 
@@ -51,6 +51,11 @@ function detailText(e) {
   const d = e.detail || {};
   if (typeof d !== 'object') return String(d);
   if (d.findings) return `${d.findings.mode === 'neurological' ? 'Neurological' : 'Normal'}: ${findingsSummary(d.findings)}`;
+  if (e.kind === 'touched') {
+    const why = d.reason && d.reason !== 'named' ? TOUCH_REASONS[d.reason] || d.reason : '';
+    const side = d.side && d.side !== 'midline' ? `${d.side} side` : '';
+    return [d.text ? `“${d.text}”` : '', why, side, d.stimulus ? `stimulus ${d.stimulus}` : ''].filter(Boolean).join(' — ');
+  }
   if (d.text) return `“${d.text}”${d.reason && !(d.reason in REGION_NAMES) ? ` (${d.reason})` : ''}`;
   if (e.kind === 'touch') {
     const at = Array.isArray(d.pro2) ? ` at (${num(d.pro2[0], 0)}, ${num(d.pro2[1], 0)}) px` : '';

@@ -209,9 +209,10 @@ const KIND_LABELS = {
   findings: 'findings', calibration_done: 'calibration', accuracy: 'accuracy', error: 'error',
 };
 
-export function logEvent(kind, text, region) {
+// `mark`: 'finding' for a silence that is a sign of the findings (sensory loss, extinction).
+export function logEvent(kind, text, region, mark) {
   const list = $('event-list');
-  const li = el('li', { class: `ev ev-${kind}`, dataset: { kind } },
+  const li = el('li', { class: `ev ev-${kind}${mark ? ` ev-${mark}` : ''}`, dataset: { kind } },
     el('time', { text: nowClock() }),
     el('span', { class: 'kind', text: KIND_LABELS[kind] || kind }),
     el('span', { class: 'text', text }));

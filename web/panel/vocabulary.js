@@ -49,6 +49,14 @@ export const NIHSS = [
     ],
   },
   {
+    key: 'extinction', item: 11, name: 'Extinction and inattention',
+    scores: [
+      'No abnormality',
+      'Extinction: a touch on the affected side is lost when both sides are touched at once',
+      'Profound hemi-inattention: the affected side is ignored, touched alone or not',
+    ],
+  },
+  {
     key: 'dysarthria', item: 10, name: 'Dysarthria',
     scores: [
       'Normal articulation',
@@ -57,6 +65,35 @@ export const NIHSS = [
     ],
   },
 ];
+
+// Why a touch was or was not answered (a touched event's reason), in words. The silences
+// differ: a sign of the findings (sensory loss, extinction) is not a touch held back.
+export const TOUCH_REASONS = {
+  named: 'named',
+  dull: 'felt dull (sensory loss)',
+  no_sensation: 'not felt: sensory loss',
+  extinguished: 'not felt: extinguished by the touch on the other side',
+  inattention: 'ignored: inattention to this side',
+  repeat: 'not answered: named a moment ago',
+  busy: 'not answered: the patient was speaking',
+  no_line: 'no line for this spot',
+};
+// The sign-bearing silences, which the log marks.
+export const FINDING_SILENCES = ['no_sensation', 'extinguished', 'inattention'];
+
+// What an answer is about: its reason is a line's name or the places touched ("cheek_left"
+// or, for touches at once, "cheek_left+cheek_right").
+export function answerAbout(reason) {
+  const spots = String(reason || '').split('+');
+  return spots.every((r) => r in REGION_NAMES) ? spots.map(regionName).join(' and ') : String(reason || '').replace(/_/g, ' ');
+}
+
+export function touchedText(d) {
+  const side = d.side && d.side !== 'midline' && !/_(left|right)$/.test(d.region || '') ? ` (${d.side} side)` : '';
+  const why = d.reason && d.reason !== 'named' ? ` — ${TOUCH_REASONS[d.reason] || d.reason}` : '';
+  const stim = d.stimulus ? ` [stimulus ${d.stimulus}]` : '';
+  return `Touched ${regionName(d.region || '')}${side}${d.text ? `: “${d.text}”` : ''}${why}${stim}`;
+}
 
 export function findingsSummary(f) {
   if (!f) return '';

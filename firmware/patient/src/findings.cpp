@@ -21,7 +21,8 @@ struct GradedItem {
   int top;
 };
 constexpr GradedItem kGradedItems[] = {
-    {"facial_palsy", &Findings::facial_palsy, 3}, {"sensory", &Findings::sensory, 2}, {"dysarthria", &Findings::dysarthria, 2}, {"best_gaze", &Findings::best_gaze, 2}};
+    {"facial_palsy", &Findings::facial_palsy, 3}, {"sensory", &Findings::sensory, 2}, {"dysarthria", &Findings::dysarthria, 2}, {"best_gaze", &Findings::best_gaze, 2},
+    {"extinction", &Findings::extinction, 2}};
 
 Status in_range(const GradedItem& item, int64_t v) {
   if (v < 0 || v > item.top) return make_error(fmt::format("findings: {} is {}; it goes from 0 to {}", item.name, v, item.top));
@@ -83,7 +84,7 @@ Result<Findings> findings_from_json(const nlohmann::json& j, const Findings& bas
 nlohmann::json to_json(const Findings& f) {
   return {{"mode", to_string(f.mode)},        {"affected", to_string(f.affected)}, {"facial_palsy", f.facial_palsy},
           {"sensory", f.sensory},             {"dysarthria", f.dysarthria},        {"best_gaze", f.best_gaze},
-          {"ptosis", f.ptosis}};
+          {"extinction", f.extinction},       {"ptosis", f.ptosis}};
 }
 
 render::MorphWeights resting_weights(const Findings& raw) {
@@ -105,6 +106,16 @@ SideStrength strength(const Findings& raw, Side side) {
   if (f.mode == Mode::normal || side != f.affected) return {};
   constexpr double kLower[] = {1.0, 0.75, 0.35, 0.0};
   return {kLower[f.facial_palsy], f.facial_palsy == 3 ? 0.15 : 1.0};  // a central palsy spares the forehead
+}
+
+render::MorphWeights mouth_by_strength(const render::MorphWeights& mouth, const Findings& f) {
+  const double left = strength(f, Side::left).lower, right = strength(f, Side::right).lower;
+  render::MorphWeights out;
+  for (const auto& [name, value] : mouth) {
+    const bool l = name.ends_with("_L"), r = name.ends_with("_R");
+    out[name] = static_cast<float>(value * (l ? left : r ? right : 1.0));
+  }
+  return out;
 }
 
 }  // namespace touchshell::patient

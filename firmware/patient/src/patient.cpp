@@ -43,7 +43,7 @@ render::MorphWeights action_weights(Action a, const Findings& f) {
   switch (a) {
     case Action::happy:
       return {{"smile_L", static_cast<float>(l.lower)}, {"smile_R", static_cast<float>(r.lower)},
-              {"lips_wide", static_cast<float>(0.3 * std::min(l.lower, r.lower))},
+              {"lips_wide_L", static_cast<float>(0.3 * l.lower)}, {"lips_wide_R", static_cast<float>(0.3 * r.lower)},
               {"eyelid_lower_L", static_cast<float>(0.25 * l.upper)}, {"eyelid_lower_R", static_cast<float>(0.25 * r.upper)}};
     case Action::surprise:
       return {{"brow_raise_L", static_cast<float>(l.upper)}, {"brow_raise_R", static_cast<float>(r.upper)},
@@ -51,7 +51,8 @@ render::MorphWeights action_weights(Action a, const Findings& f) {
     case Action::contempt:
       return {{"smile_R", static_cast<float>(0.6 * r.lower)}};
     case Action::anger:
-      return {{"brow_lower_L", static_cast<float>(l.upper)}, {"brow_lower_R", static_cast<float>(r.upper)}, {"nose_wrinkle", 0.6f}, {"lips_pucker", 0.3f}};
+      return {{"brow_lower_L", static_cast<float>(l.upper)}, {"brow_lower_R", static_cast<float>(r.upper)}, {"nose_wrinkle", 0.6f},
+              {"lips_pucker_L", static_cast<float>(0.3 * l.lower)}, {"lips_pucker_R", static_cast<float>(0.3 * r.lower)}};
     case Action::close_eyes:
       // A complete palsy leaves the lid unable to close fully.
       return {{"eyelid_upper_L", static_cast<float>(0.5 + 0.5 * l.upper)}, {"eyelid_upper_R", static_cast<float>(0.5 + 0.5 * r.upper)}};
@@ -112,6 +113,37 @@ PatientLines default_lines() {
   return l;
 }
 
+namespace {
+
+// The lines that are one string, by their JSON key.
+std::string* single_line(PatientLines& l, const std::string& key) {
+  if (key == "dull") return &l.dull;
+  if (key == "both") return &l.both;
+  if (key == "two") return &l.two;
+  if (key == "duller") return &l.duller;
+  return nullptr;
+}
+
+// A line with its {fields} filled in.
+std::string filled(std::string line, const std::vector<std::pair<std::string, std::string>>& fields) {
+  for (const auto& [name, value] : fields) {
+    const std::string mark = "{" + name + "}";
+    for (size_t at = line.find(mark); at != std::string::npos; at = line.find(mark, at + value.size())) line.replace(at, mark.size(), value);
+  }
+  return line;
+}
+
+// What a mirrored pair of regions is called together: "cheeks"; empty if they are not one.
+std::string pair_name(Region a, Region b) {
+  const auto is = [&](Region x, Region y) { return (a == x && b == y) || (a == y && b == x); };
+  if (is(Region::cheek_left, Region::cheek_right)) return "cheeks";
+  if (is(Region::eye_left, Region::eye_right)) return "eyes";
+  if (is(Region::ear_left, Region::ear_right)) return "ears";
+  return "";
+}
+
+}  // namespace
+
 Result<PatientLines> lines_from_json(const std::string& text) {
   const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
   if (j.is_discarded() || !j.is_object()) return make_error("lines: not a JSON object");
@@ -129,9 +161,9 @@ Result<PatientLines> lines_from_json(const std::string& text) {
           l.touched[*r] = v.get<std::string>();
         }
       }
-    } else if (key == "cannot_feel") {
-      if (!value.is_string()) return make_error("lines: cannot_feel must be a string");
-      l.cannot_feel = value.get<std::string>();
+    } else if (auto* line = single_line(l, key); line != nullptr) {
+      if (!value.is_string()) return make_error(fmt::format("lines: {} must be a string", key));
+      *line = value.get<std::string>();
     } else if (key == "repeat_s") {
       if (!value.is_number() || value.get<double>() < 0 || value.get<double>() > 600) return make_error("lines: repeat_s must be a number of seconds, 0 to 600");
       l.repeat_s = value.get<double>();
@@ -156,6 +188,18 @@ Patient::Patient(PatientOptions options, const render::HeadContent& fitted, Spee
       }
     }
   }
+  if (auto locator = FaceLocator::create(fitted)) {
+    locator_ = std::make_unique<FaceLocator>(std::move(*locator));
+  } else {
+    log::category("patient").warn("a touch's side comes from its region's name: {}", locator.error().message);
+  }
+}
+
+int Patient::side_of(const TouchInput& t) const {
+  if (locator_ != nullptr) {
+    if (const auto face = locator_->face_point(t.gfx3)) return side_at_face(face->x(), options_.midline_mm);
+  }
+  return region_side(t.region);
 }
 
 void Patient::publish(const PatientEvent& e) {
@@ -222,31 +266,80 @@ void Patient::touch(const TouchInput& t) {
     return;
   }
   if (auto drag = start_drag(t)) drags_[t.id] = *drag;
-  PatientEvent e;
-  e.kind = PatientEvent::Kind::touched;
-  e.t = t.t;
-  e.region = t.region;
+  // Answered when the stimulus closes (tick), so that a second finger within stimulus_s
+  // joins the first instead of being dropped while the first answer plays.
+  if (!pending_) pending_ = Stimulus{++stimuli_, t.t, {}};
+  pending_->touches.push_back(t);
+  if (options_.stimulus_s <= 0) answer(*std::exchange(pending_, std::nullopt), t.t);
+}
+
+void Patient::answer(const Stimulus& s, Nanoseconds now) {
   const Findings f = effective(target_);
   const int affected = f.affected == Side::left ? 1 : -1;
-  const bool numb = f.mode == Mode::neurological && f.sensory > 0 && region_side(t.region) == affected;
-  const auto line = options_.lines.touched.find(t.region);
-  const auto last = last_named_.find(t.region);
-  if (t.region == Region::none || line == options_.lines.touched.end()) {
-    e.reason = "no_line";
-  } else if (numb && f.sensory >= 2) {
-    e.reason = "no_sensation";  // a severe loss: the touch goes unnoticed
-  } else if (last != last_named_.end() && seconds_between(last->second, t.t) < options_.lines.repeat_s) {
-    e.reason = "repeat";
-  } else if (speaking(t.t)) {
-    e.reason = "busy";
-  } else {
-    e.reason = numb ? "cannot_feel" : "named";
-    e.text = numb ? options_.lines.cannot_feel : line->second;
+  const bool neurological = f.mode == Mode::neurological;
+  std::vector<PatientEvent> touched;
+  for (const TouchInput& t : s.touches) {
+    PatientEvent e;
+    e.kind = PatientEvent::Kind::touched;
+    e.t = t.t;
+    e.region = t.region;
+    e.side = side_of(t);
+    e.stimulus = s.number;
+    touched.push_back(e);
   }
-  publish(e);
-  if (e.text.empty()) return;
-  last_named_[t.region] = t.t;
-  if (auto s = say_text(e.text, region_id(t.region), t.t); !s) log::category("patient").warn("{}", s.error().message);
+  const bool other_side_touched = std::any_of(touched.begin(), touched.end(), [&](const PatientEvent& e) { return e.side == -affected && e.region != Region::none; });
+  // Why each touch is or is not felt; the ones felt, one per region (a named touch over a
+  // dull one), in the order they came.
+  std::vector<PatientEvent*> felt;
+  for (PatientEvent& e : touched) {
+    const bool on_affected = neurological && e.side == affected;
+    if (e.region == Region::none || !options_.lines.touched.contains(e.region)) {
+      e.reason = "no_line";
+    } else if (on_affected && f.sensory >= 2) {
+      e.reason = "no_sensation";  // a severe loss: the touch goes unnoticed
+    } else if (on_affected && f.extinction >= 2) {
+      e.reason = "inattention";  // that side is ignored, touched alone or not
+    } else if (on_affected && f.extinction == 1 && other_side_touched) {
+      e.reason = "extinguished";  // lost under double stimulation only
+    } else {
+      e.reason = on_affected && f.sensory == 1 ? "dull" : "named";
+      const auto same = std::find_if(felt.begin(), felt.end(), [&](const PatientEvent* x) { return x->region == e.region; });
+      if (same == felt.end()) {
+        felt.push_back(&e);
+      } else if ((*same)->reason == "dull" && e.reason == "named") {
+        *same = &e;
+      }
+    }
+  }
+  std::string said;
+  std::vector<std::string> ids;
+  for (const PatientEvent* e : felt) ids.emplace_back(region_id(e->region));
+  const std::string key = fmt::format("{}", fmt::join(ids, "+"));
+  const auto last = last_named_.find(key);
+  const bool repeat = last != last_named_.end() && seconds_between(last->second, now) < options_.lines.repeat_s;
+  if (!felt.empty() && !repeat && !speaking(now)) {
+    const bool dull = std::any_of(felt.begin(), felt.end(), [](const PatientEvent* e) { return e->reason == "dull"; });
+    if (felt.size() == 1) {
+      said = dull ? options_.lines.dull : options_.lines.touched.at(felt[0]->region);
+    } else {
+      const std::string parts = felt.size() == 2 ? pair_name(felt[0]->region, felt[1]->region) : "";
+      std::vector<std::string> names;
+      for (const PatientEvent* e : felt) names.emplace_back(region_name(e->region));
+      const std::string last_name = names.back();
+      names.pop_back();
+      said = !parts.empty() ? filled(options_.lines.both, {{"parts", parts}})
+                            : filled(options_.lines.two, {{"a", fmt::format("{}", fmt::join(names, ", my "))}, {"b", last_name}});
+      if (dull) said += " " + filled(options_.lines.duller, {{"side", to_string(f.affected)}});
+    }
+  }
+  for (PatientEvent* e : felt) {
+    if (said.empty()) e->reason = repeat ? "repeat" : "busy";
+    e->text = said;
+  }
+  for (const PatientEvent& e : touched) publish(e);
+  if (said.empty()) return;
+  last_named_[key] = now;
+  if (auto st = speak(said, key, now, s.number); !st) log::category("patient").warn("{}", st.error().message);
 }
 
 Status Patient::say(const std::string& id, Nanoseconds now) {
@@ -259,13 +352,16 @@ Status Patient::say(const std::string& id, Nanoseconds now) {
   return say_text(line->second, id, now);
 }
 
-Status Patient::say_text(const std::string& text, const std::string& name, Nanoseconds now) {
+Status Patient::say_text(const std::string& text, const std::string& name, Nanoseconds now) { return speak(text, name, now, 0); }
+
+Status Patient::speak(const std::string& text, const std::string& name, Nanoseconds now, int stimulus) {
   tick(now);
   PatientEvent started;
   started.kind = PatientEvent::Kind::response_started;
   started.t = now;
   started.text = text;
   started.reason = name;
+  started.stimulus = stimulus;
   if (speech_ == nullptr) {
     publish(started);
     PatientEvent done = started;
@@ -316,6 +412,7 @@ void Patient::tick(Nanoseconds now) {
     speech_now_.reset();
     publish(done);
   }
+  if (pending_ && seconds_between(pending_->first_down, now) >= options_.stimulus_s) answer(*std::exchange(pending_, std::nullopt), now);
   std::erase_if(expressions_, [&](const Expression& x) { return seconds_between(x.start, now) > kAttack + action_info(x.action).hold_s + kRelease; });
   std::erase_if(drags_, [&](const auto& d) { return d.second.released && seconds_between(d.second.released_at, now) > 8 * options_.spring_back_s; });
 }
@@ -338,7 +435,7 @@ render::MorphWeights Patient::weights(Nanoseconds now) const {
     if (k > 0) add(w, action_weights(x.action, target_), k);
   }
   // The mouth while speaking.
-  if (speaking(now)) add(w, mouth_at(speech_now_->utterance, seconds_between(speech_now_->start, now)), 1.0);
+  if (speaking(now)) add(w, mouth_by_strength(mouth_at(speech_now_->utterance, seconds_between(speech_now_->start, now)), target_), 1.0);
   // Drags, springing back once released; an eye drag also opens a closed lid.
   std::map<std::string, float> lift;
   for (const auto& [id, d] : drags_) {

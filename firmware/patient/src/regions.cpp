@@ -40,6 +40,7 @@ const RegionInfo& info(Region r) {
 const char* region_name(Region r) { return info(r).name; }
 const char* region_id(Region r) { return info(r).id; }
 int region_side(Region r) { return info(r).side; }
+int side_at_face(double x, double midline_mm) { return x > midline_mm ? 1 : x < -midline_mm ? -1 : 0; }
 std::optional<Region> region_from_id(const std::string& id) {
   for (const RegionInfo& r : kRegions) {
     if (id == r.id) return r.region;

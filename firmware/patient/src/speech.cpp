@@ -98,10 +98,13 @@ render::MorphWeights viseme(const std::string& p) {
   if (p.empty() || p[0] == '_') return {};  // a pause: the mouth rests
   const char c = p[0];
   if (c == 'm' || c == 'b' || c == 'p') return {{"jaw_open", 0.0f}};  // lips together
-  if (c == 'f' || c == 'v') return {{"jaw_open", 0.1f}, {"lip_upper_up", 0.2f}};
-  if (c == 'u' || c == 'U' || c == 'o' || c == 'O' || c == 'w') return {{"jaw_open", 0.3f}, {"lips_pucker", 0.6f}};
-  if (c == 'i' || c == 'I' || c == 'e' || c == 'E') return {{"jaw_open", 0.25f}, {"lips_wide", 0.5f}};
-  if (c == 'a' || c == 'A' || c == 'V' || c == '0' || c == '@' || c == '3') return {{"jaw_open", 0.6f}, {"lip_lower_down", 0.2f}};
+  // The lips' shapes per side, so that a palsy can weaken one (mouth_by_strength).
+  if (c == 'f' || c == 'v') return {{"jaw_open", 0.1f}, {"lip_upper_up_L", 0.2f}, {"lip_upper_up_R", 0.2f}};
+  if (c == 'u' || c == 'U' || c == 'o' || c == 'O' || c == 'w') return {{"jaw_open", 0.3f}, {"lips_pucker_L", 0.6f}, {"lips_pucker_R", 0.6f}};
+  if (c == 'i' || c == 'I' || c == 'e' || c == 'E') return {{"jaw_open", 0.25f}, {"lips_wide_L", 0.5f}, {"lips_wide_R", 0.5f}};
+  if (c == 'a' || c == 'A' || c == 'V' || c == '0' || c == '@' || c == '3') {
+    return {{"jaw_open", 0.6f}, {"lip_lower_down_L", 0.2f}, {"lip_lower_down_R", 0.2f}};
+  }
   return {{"jaw_open", 0.2f}};  // other consonants: a little open
 }
 

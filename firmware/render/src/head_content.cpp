@@ -18,7 +18,8 @@ std::optional<PartLayer> part_layer(const std::string& name) {
 const std::vector<std::string>& standard_morph_names() {
   static const std::vector<std::string> names = {
       // skin
-      "lip_upper_up", "lip_lower_down", "jaw_open", "lips_wide", "lips_pucker", "smile_L", "smile_R", "droop_L", "droop_R",
+      "lip_upper_up", "lip_lower_down", "lip_upper_up_L", "lip_upper_up_R", "lip_lower_down_L", "lip_lower_down_R", "jaw_open",
+      "lips_wide_L", "lips_wide_R", "lips_pucker_L", "lips_pucker_R", "smile_L", "smile_R", "droop_L", "droop_R",
       "eyelid_upper_L", "eyelid_upper_R", "eyelid_lower_L", "eyelid_lower_R", "eye_wide_L", "eye_wide_R", "brow_raise_L",
       "brow_raise_R", "brow_lower_L", "brow_lower_R", "nose_wrinkle",
       // eyes
@@ -90,7 +91,7 @@ std::optional<MorphWeights> named_pose(const std::string& name) {
   if (name == "gaze_right") return MorphWeights{{"gaze_right", 1}};
   if (name == "droop_left") return MorphWeights{{"droop_L", 1}};
   if (name == "droop_right") return MorphWeights{{"droop_R", 1}};
-  if (name == "smile") return MorphWeights{{"smile_L", 1}, {"smile_R", 1}, {"lips_wide", 0.4f}};
+  if (name == "smile") return MorphWeights{{"smile_L", 1}, {"smile_R", 1}, {"lips_wide_L", 0.4f}, {"lips_wide_R", 0.4f}};
   if (name == "jaw_open") return MorphWeights{{"jaw_open", 1}};
   if (name == "tongue_out") return MorphWeights{{"jaw_open", 0.5f}, {"tongue_out", 1}};
   if (name == "surprise") return MorphWeights{{"brow_raise_L", 1}, {"brow_raise_R", 1}, {"eye_wide_L", 1}, {"eye_wide_R", 1}, {"jaw_open", 0.6f}};

@@ -134,24 +134,35 @@ std::vector<std::pair<std::string, SkinShape>> skin_shapes() {
       return Slide{-s.dx, s.dy};
     });
   };
-  shapes.emplace_back("lip_upper_up", [=](double x, double y, double gy) {
+  const SkinShape lip_upper_up = [=](double x, double y, double gy) {
     if (y < ym) return Slide{};
     return Slide{0, 6 * cosfall(x, w + 3) * clamp01(1 - (gy - ym) / 18)};
-  });
-  shapes.emplace_back("lip_lower_down", [=](double x, double y, double gy) {
+  };
+  const SkinShape lip_lower_down = [=](double x, double y, double gy) {
     if (y >= ym) return Slide{};
     return Slide{0, -6 * cosfall(x, w + 3) * clamp01(1 - (ym - gy) / 20)};
-  });
+  };
+  // The lips whole (a finger's drag moves both sides, weak or not) and each side's half
+  // (speech, where a weak side moves less): the halves fade across the midline, so that
+  // they add up to the whole along the face (on the curved skin, to within a millimetre)
+  // and no crease shows between them.
+  shapes.emplace_back("lip_upper_up", lip_upper_up);
+  shapes.emplace_back("lip_lower_down", lip_lower_down);
+  const auto left_half = [](SkinShape whole) {
+    return [whole](double x, double y, double gy) {
+      const Slide s = whole(x, y, gy);
+      const double k = smoothstep(-4, 4, x);
+      return Slide{k * s.dx, k * s.dy};
+    };
+  };
+  both("lip_upper_up", left_half(lip_upper_up));
+  both("lip_lower_down", left_half(lip_lower_down));
   shapes.emplace_back("jaw_open", [=](double x, double y, double gy) {
     if (y >= ym) return Slide{};
     return Slide{0, -12 * jaw_share(x, ym - gy, gy)};
   });
-  shapes.emplace_back("lips_wide", [=](double x, double, double gy) {
-    return Slide{std::copysign(5 * gauss(std::abs(x) - w, gy - ym, 12, 10), x), 0};
-  });
-  shapes.emplace_back("lips_pucker", [=](double x, double, double gy) {
-    return Slide{-std::copysign(6 * gauss(std::abs(x) - w, gy - ym, 14, 10), x), 0};
-  });
+  both("lips_wide", left_half([=](double x, double, double gy) { return Slide{std::copysign(5 * gauss(std::abs(x) - w, gy - ym, 12, 10), x), 0}; }));
+  both("lips_pucker", left_half([=](double x, double, double gy) { return Slide{-std::copysign(6 * gauss(std::abs(x) - w, gy - ym, 14, 10), x), 0}; }));
   both("smile", [=](double x, double, double gy) {
     const double corner = gauss(x - w, gy - ym, 13, 11), cheek = gauss(x - 40, gy + 40, 16, 14);
     return Slide{4 * corner, 5 * corner + 3 * cheek};

@@ -23,6 +23,7 @@ struct Findings {
   int sensory = 0;       // NIHSS 8: 0 normal, 1 mild to moderate loss, 2 severe or total
   int dysarthria = 0;    // NIHSS 10: 0 normal, 1 mild to moderate, 2 severe
   int best_gaze = 0;     // NIHSS 2: 0 normal, 1 partial gaze palsy, 2 forced deviation
+  int extinction = 0;    // NIHSS 11: 0 normal, 1 extinction (the affected side's touch is lost under double stimulation), 2 profound hemi-inattention (that side ignored)
   bool ptosis = false;   // the upper lid droops on the affected side
   bool operator==(const Findings&) const = default;
 };
@@ -52,5 +53,10 @@ struct SideStrength {
   double lower = 1, upper = 1;
 };
 SideStrength strength(const Findings& findings, Side side);
+
+// The mouth's shapes while speaking, each side's ("..._L", "..._R") scaled by that side's
+// lower-face strength, so that the weak corner moves less; the jaw and the shapes of no side
+// are kept. Pure.
+render::MorphWeights mouth_by_strength(const render::MorphWeights& mouth, const Findings& findings);
 
 }  // namespace touchshell::patient

@@ -3,10 +3,14 @@
 // class: typed commands (set the findings, say a line, act), the state (findings, what is
 // being said, the blendshape weights now), and events on a bus for the store and the web.
 //
-// Touches come in with their region (from the lookup table's region channel). A touch down
-// makes the patient say where it was touched, once per touch and not again for the same
-// region within `repeat_s`; on the affected side with sensory loss the patient says it can't
-// really feel it (1) or says nothing (2). A touch that starts on a lip or an eye and moves
+// Touches come in with their region (from the lookup table's region channel). Touch downs
+// that start within `stimulus_s` (0.3 s) of the first form one stimulus, answered once it has
+// closed: the patient names where it was touched ("both my cheeks" for two at once), not
+// again for the same place within `repeat_s`. The side of a touch is where it is on the
+// fitted face, left or right of the midline, so a midline region has two sides. On the
+// affected side, sensory loss 1 makes the touch feel dull and 2 unfelt; extinction 1 loses
+// that side's touch when the other side is touched at once, and 2 ignores that side. Every
+// touch is published with why it was or was not answered. A touch that starts on a lip or an eye and moves
 // drives that blendshape by how far the finger has moved along the blendshape's own
 // displacement there, as the paper did; on release it springs back.
 //
@@ -46,13 +50,19 @@ std::optional<Action> action_from_string(const std::string& name);
 
 struct PatientLines {
   std::map<Region, std::string> touched;  // "That's my forehead." ...; a region missing here says nothing
-  std::string cannot_feel = "I can't really feel that.";
+  std::string dull = "It feels a bit dull on this side.";  // one touch, felt dull (sensory 1)
+  // Two places touched at once: a mirrored pair ({parts}: cheeks, eyes, ears) or any two
+  // ({a}, {b}: the regions' names); `duller` is added when one of them felt dull ({side}).
+  std::string both = "You're touching both my {parts}.";
+  std::string two = "You're touching my {a} and my {b}.";
+  std::string duller = "It feels duller on the {side}.";
   std::map<std::string, std::string> named;  // greeting, pain, confusion, month, age, ...
-  double repeat_s = 3.0;  // the same region is not named again within this
+  double repeat_s = 3.0;  // the same place is not named again within this
 };
 PatientLines default_lines();
-// Lines from JSON ({"touched": {"forehead": "..."}, "cannot_feel": "...", "named": {...},
-// "repeat_s": 3}); keys left out keep the defaults; errors name the key.
+// Lines from JSON ({"touched": {"forehead": "..."}, "dull": "...", "both": "...", "two": "...",
+// "duller": "...", "named": {...}, "repeat_s": 3}); keys left out keep the defaults; errors
+// name the key.
 Result<PatientLines> lines_from_json(const std::string& text);
 
 struct PatientEvent {
@@ -60,8 +70,13 @@ struct PatientEvent {
   Kind kind = Kind::touched;
   Nanoseconds t = 0;
   Region region = Region::none;  // touched
+  int side = 0;                  // touched: where on the face, +1 left of the midline, -1 right, 0 on it
+  int stimulus = 0;              // touched, and the answer to it: touches at once share the number
   std::string text;              // what is said; the action's name
-  std::string reason;            // touched: "named", "cannot_feel", "no_sensation", "repeat", "busy", "no_line"
+  // touched: "named", "dull" (answered), or why not: "no_sensation" (sensory 2),
+  // "extinguished" (extinction 1, the other side touched at once), "inattention"
+  // (extinction 2), "repeat", "busy" (speaking), "no_line"
+  std::string reason;
   Findings findings;             // mode_changed: the new ones
 };
 const char* to_string(PatientEvent::Kind kind);
@@ -71,6 +86,8 @@ struct PatientOptions {
   double blend_s = 0.5;           // switching findings blends over this
   double spring_back_s = 0.12;    // a released drag's time constant
   double drag_pick_mm = 12;       // a drag takes the blendshape's displacement within this of the touch
+  double stimulus_s = 0.3;        // touch downs this close to the first are one stimulus (double stimulation)
+  double midline_mm = 3;          // a touch this close to the face's midline is on neither side
 };
 
 class Patient {
@@ -115,7 +132,15 @@ class Patient {
     Action action;
     Nanoseconds start = 0;
   };
+  struct Stimulus {
+    int number = 0;
+    Nanoseconds first_down = 0;
+    std::vector<TouchInput> touches;
+  };
   void publish(const PatientEvent& e);
+  int side_of(const TouchInput& t) const;
+  void answer(const Stimulus& stimulus, Nanoseconds now);
+  Status speak(const std::string& text, const std::string& name, Nanoseconds now, int stimulus);
   render::MorphWeights resting_now(Nanoseconds now) const;
   std::optional<Drag> start_drag(const TouchInput& t) const;
 
@@ -127,7 +152,10 @@ class Patient {
   Findings target_;
   Nanoseconds switched_at_ = -1;
   std::map<uint32_t, Drag> drags_;
-  std::map<Region, Nanoseconds> last_named_;
+  std::map<std::string, Nanoseconds> last_named_;  // by what was named: a region's id, or two joined
+  std::optional<Stimulus> pending_;                // touches still gathering into one stimulus
+  int stimuli_ = 0;
+  std::unique_ptr<FaceLocator> locator_;           // the touch's side; null: the region's side
   std::optional<Speaking> speech_now_;
   std::vector<Expression> expressions_;
   // Per blendshape, the skin's vertices that move and how (GFX3).

@@ -29,6 +29,11 @@ std::optional<Region> region_from_id(const std::string& id);
 // Which side of the patient a region is on: -1 right, +1 left, 0 the midline.
 int region_side(Region region);
 
+// Which side of the patient a face point is on, from its face x: +1 left, -1 right, 0 within
+// `midline_mm` of the midline. Midline regions (forehead, nose, lips, chin) have two sides
+// too, and a hemisensory loss follows the side, not the region. Pure.
+int side_at_face(double x_mm, double midline_mm);
+
 // The region at face coordinates (x, y) of the default head's layout. Pure.
 Region region_at_face(double x_mm, double y_mm);
 

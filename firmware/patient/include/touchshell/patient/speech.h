@@ -50,8 +50,8 @@ class Speech {
   Speech() = default;
 };
 
-// The mouth's shape for a phoneme: jaw_open, lips_wide, lips_pucker, and closed lips for
-// m, b, p. Pure.
+// The mouth's shape for a phoneme: jaw_open, each side's lips_wide_L/R, lips_pucker_L/R and
+// lip halves, and closed lips for m, b, p. Pure.
 render::MorphWeights viseme(const std::string& phoneme);
 
 // The mouth at `seconds` into an utterance: each phoneme's viseme, cross-faded over 60 ms
