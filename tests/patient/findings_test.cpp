@@ -1,4 +1,5 @@
-// The mode and the NIHSS findings: ranges, JSON, the face at rest, each side's strength.
+// The mode and the NIHSS findings: ranges, JSON, the face at rest, each side's strength, and
+// whether they fit one lesion.
 #include "touchshell/patient/findings.h"
 
 #include <gtest/gtest.h>
@@ -10,6 +11,20 @@
 
 namespace touchshell::patient {
 namespace {
+
+Findings left_palsy(int grade, Palsy kind = Palsy::central) {
+  Findings f;
+  f.mode = Mode::neurological;
+  f.affected = Side::left;
+  f.facial_palsy = grade;
+  f.palsy = kind;
+  return f;
+}
+
+float at(const render::MorphWeights& w, const std::string& name) {
+  const auto i = w.find(name);
+  return i == w.end() ? 0.0f : i->second;
+}
 
 TEST(Findings, RangesAreTheScalesAndErrorsNameTheItem) {
   Findings f;
@@ -110,6 +125,102 @@ TEST(MouthByStrength, TheWeakSidesShapesShrinkTheJawAndTheOtherSideStay) {
   EXPECT_NEAR(w.at("lips_wide_L"), 0.5 * strength(f, Side::left).lower, 1e-6);
   f.mode = Mode::normal;
   EXPECT_EQ(mouth_by_strength(viseme, f), viseme);
+}
+
+TEST(Consistency, NamesTheLesionAndWarnsWhatDoesNotFitIt) {
+  Findings f = left_palsy(2);
+  f.sensory = 1;
+  f.extinction = 1;
+  f.best_gaze = 1;
+  auto c = check_consistency(f);
+  EXPECT_EQ(c.lesion, "right hemisphere");
+  EXPECT_TRUE(c.warnings.empty()) << c.warnings.front();  // a left face, fluent, neglect: a right-hemisphere stroke
+  f.gaze_to = Side::left;  // toward the weak side
+  c = check_consistency(f);
+  ASSERT_EQ(c.warnings.size(), 1u);
+  EXPECT_NE(c.warnings[0].find("toward the weak"), std::string::npos);
+  f.gaze_to.reset();
+  f.language = 2;  // aphasia with a left face
+  EXPECT_EQ(check_consistency(f).warnings.size(), 1u);
+  // A right face with neglect and no aphasia: warned; with aphasia: fits the left hemisphere.
+  Findings r;
+  r.mode = Mode::neurological;
+  r.affected = Side::right;
+  r.facial_palsy = 2;
+  r.extinction = 1;
+  c = check_consistency(r);
+  EXPECT_EQ(c.lesion, "left hemisphere");
+  ASSERT_EQ(c.warnings.size(), 1u);
+  EXPECT_NE(c.warnings[0].find("neglect"), std::string::npos);
+  r.language = 1;
+  EXPECT_TRUE(check_consistency(r).warnings.empty());
+  // Bell's palsy alone is the facial nerve; with a stroke's signs it is warned.
+  Findings bells = left_palsy(3, Palsy::peripheral);
+  c = check_consistency(bells);
+  EXPECT_EQ(c.lesion, "the left facial nerve (peripheral)");
+  EXPECT_TRUE(c.warnings.empty());
+  bells.sensory = 1;
+  EXPECT_EQ(check_consistency(bells).warnings.size(), 1u);
+  // The scale's own rules.
+  Findings coma;
+  coma.mode = Mode::neurological;
+  coma.consciousness = 3;
+  EXPECT_EQ(check_consistency(coma).warnings.size(), 1u);
+  coma.questions = coma.commands = 2;
+  EXPECT_TRUE(check_consistency(coma).warnings.empty());
+  // Normal mode: nothing.
+  f.mode = Mode::normal;
+  c = check_consistency(f);
+  EXPECT_EQ(c.lesion, "");
+  EXPECT_TRUE(c.warnings.empty());
+}
+
+TEST(Findings, TheExamsItemsRoundTripAndNameTheirKeys) {
+  auto f = findings_from_json(nlohmann::json::parse(
+      R"({"mode": "neurological", "consciousness": 1, "questions": 2, "commands": 1, "visual_fields": 2, "language": 3,
+          "palsy": "peripheral", "gaze_to": "left", "tongue_deviation": true})"));
+  ASSERT_TRUE(f) << f.error().message;
+  EXPECT_EQ(f->consciousness, 1);
+  EXPECT_EQ(f->language, 3);
+  EXPECT_EQ(f->palsy, Palsy::peripheral);
+  EXPECT_EQ(f->gaze_to, Side::left);
+  EXPECT_TRUE(f->tongue_deviation);
+  EXPECT_EQ(findings_from_json(to_json(*f)).value(), *f);
+  auto lesion = findings_from_json(nlohmann::json::parse(R"({"gaze_to": "lesion"})"), *f);
+  ASSERT_TRUE(lesion);
+  EXPECT_FALSE(lesion->gaze_to);
+  for (const auto& [bad, key] : std::vector<std::pair<std::string, std::string>>{{R"({"consciousness": 4})", "consciousness"},
+                                                                               {R"({"language": -1})", "language"},
+                                                                               {R"({"palsy": "bells"})", "palsy"},
+                                                                               {R"({"gaze_to": "up"})", "gaze_to"},
+                                                                               {R"({"tongue_deviation": "yes"})", "tongue_deviation"}}) {
+    std::string at_fault;
+    const auto r = findings_from_json(nlohmann::json::parse(bad), {}, &at_fault);
+    ASSERT_FALSE(r) << bad;
+    EXPECT_EQ(at_fault, key) << bad;
+    EXPECT_NE(r.error().message.find(key), std::string::npos) << r.error().message;
+  }
+}
+
+TEST(RestingWeights, TheLidsFallWithConsciousnessAndBellsPalsyTakesTheForehead) {
+  Findings f;
+  f.mode = Mode::neurological;
+  EXPECT_EQ(at(resting_weights(f), "eyelid_upper_L"), 0.0f);
+  f.consciousness = 1;
+  EXPECT_GT(at(resting_weights(f), "eyelid_upper_L"), 0.3f);
+  EXPECT_LT(at(resting_weights(f), "eyelid_upper_L"), 0.6f);
+  f.consciousness = 2;
+  EXPECT_GT(at(resting_weights(f), "eyelid_upper_R"), 0.8f);
+  const Findings bells = left_palsy(2, Palsy::peripheral);
+  EXPECT_GT(at(resting_weights(bells), "brow_lower_L"), 0.2f);
+  EXPECT_GT(at(resting_weights(bells), "eye_wide_L"), 0.2f);
+  EXPECT_EQ(at(resting_weights(left_palsy(2)), "brow_lower_L"), 0.0f);
+  EXPECT_DOUBLE_EQ(strength(bells, Side::left).upper, strength(bells, Side::left).lower);
+  Findings gaze = left_palsy(0);
+  gaze.best_gaze = 2;
+  EXPECT_FLOAT_EQ(at(resting_weights(gaze), "gaze_right"), 1.0f);  // toward the lesion
+  gaze.gaze_to = Side::left;
+  EXPECT_FLOAT_EQ(at(resting_weights(gaze), "gaze_left"), 1.0f);
 }
 
 }  // namespace

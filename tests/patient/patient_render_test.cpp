@@ -14,7 +14,9 @@ namespace {
 constexpr Nanoseconds kS = 1'000'000'000;
 
 TEST(PatientFace, PalsyTwoOnTheLeftChangesTheLeftLowerFaceAndSparesTheForehead) {
-  Patient patient({}, testing::true_head_scene().fitted.content, nullptr, nullptr, nullptr);
+  PatientOptions still;
+  still.idle_life = false;  // no blinks or eye movements: the images show the findings alone
+  Patient patient(still, testing::true_head_scene().fitted.content, nullptr, nullptr, nullptr);
   const cv::Mat normal = testing::draw_face_quarter(patient.weights(0));
   Findings f;
   f.mode = Mode::neurological;

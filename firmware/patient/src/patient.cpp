@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "touchshell/core/log.h"
+#include "touchshell/patient/exam.h"
 
 namespace touchshell::patient {
 namespace {
@@ -66,62 +67,22 @@ render::MorphWeights action_weights(Action a, const Findings& f) {
   return {};
 }
 
+// A number in [0, 1) for an index, the same for the same seed: the idle life's timing.
+double unit(uint64_t seed, int64_t k) {
+  uint64_t z = seed + 0x9e3779b97f4a7c15ull * static_cast<uint64_t>(k + (1ll << 40));  // splitmix64
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return static_cast<double>((z ^ (z >> 31)) >> 11) / 9007199254740992.0;
+}
+
+// How far a lid is shut `t` seconds into a blink: down in 80 ms, up again in 160 ms.
+double blink_shape(double t) {
+  if (t < 0 || t > 0.24) return 0;
+  return t < 0.08 ? smoothstep01(t / 0.08) : 1 - smoothstep01((t - 0.08) / 0.16);
+}
+
 void add(render::MorphWeights& to, const render::MorphWeights& w, double k) {
   for (const auto& [name, value] : w) to[name] += static_cast<float>(k * value);
-}
-
-}  // namespace
-
-const char* to_string(Action a) { return action_info(a).name; }
-std::optional<Action> action_from_string(const std::string& name) {
-  for (const ActionInfo& i : kActions) {
-    if (name == i.name) return i.action;
-  }
-  return std::nullopt;
-}
-
-const char* to_string(PatientEvent::Kind k) {
-  switch (k) {
-    case PatientEvent::Kind::touched: return "touched";
-    case PatientEvent::Kind::response_started: return "response_started";
-    case PatientEvent::Kind::response_finished: return "response_finished";
-    case PatientEvent::Kind::mode_changed: return "mode_changed";
-    case PatientEvent::Kind::action_started: return "action_started";
-  }
-  return "?";
-}
-
-PatientLines default_lines() {
-  PatientLines l;
-  l.touched = {{Region::forehead, "That's my forehead."},
-               {Region::chin, "You're touching my chin."},
-               {Region::eye_left, "Careful, that's my left eye."},
-               {Region::eye_right, "Careful, that's my right eye."},
-               {Region::cheek_left, "You're touching my left cheek."},
-               {Region::cheek_right, "You're touching my right cheek."},
-               {Region::nose, "That's my nose."},
-               {Region::lip_upper, "That's my upper lip."},
-               {Region::lip_lower, "That's my lower lip."},
-               {Region::ear_left, "That's my left ear."},
-               {Region::ear_right, "That's my right ear."}};
-  l.named = {{"greeting", "Hello. Are you my nurse today?"},
-             {"pain", "My head hurts. It really hurts."},
-             {"confusion", "I'm sorry, where am I? I don't understand."},
-             {"month", "It's December, I think."},
-             {"age", "I'm sixty seven."},
-             {"name", "My name is Sam Taylor."}};
-  return l;
-}
-
-namespace {
-
-// The lines that are one string, by their JSON key.
-std::string* single_line(PatientLines& l, const std::string& key) {
-  if (key == "dull") return &l.dull;
-  if (key == "both") return &l.both;
-  if (key == "two") return &l.two;
-  if (key == "duller") return &l.duller;
-  return nullptr;
 }
 
 // A line with its {fields} filled in.
@@ -144,34 +105,24 @@ std::string pair_name(Region a, Region b) {
 
 }  // namespace
 
-Result<PatientLines> lines_from_json(const std::string& text) {
-  const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
-  if (j.is_discarded() || !j.is_object()) return make_error("lines: not a JSON object");
-  PatientLines l = default_lines();
-  for (const auto& [key, value] : j.items()) {
-    if (key == "touched" || key == "named") {
-      if (!value.is_object()) return make_error(fmt::format("lines: {} must be an object of strings", key));
-      for (const auto& [k, v] : value.items()) {
-        if (!v.is_string()) return make_error(fmt::format("lines: {}.{} must be a string", key, k));
-        if (key == "named") {
-          l.named[k] = v.get<std::string>();
-        } else {
-          const auto r = region_from_id(k);
-          if (!r || *r == Region::none) return make_error(fmt::format("lines: touched.{}: not a region", k));
-          l.touched[*r] = v.get<std::string>();
-        }
-      }
-    } else if (auto* line = single_line(l, key); line != nullptr) {
-      if (!value.is_string()) return make_error(fmt::format("lines: {} must be a string", key));
-      *line = value.get<std::string>();
-    } else if (key == "repeat_s") {
-      if (!value.is_number() || value.get<double>() < 0 || value.get<double>() > 600) return make_error("lines: repeat_s must be a number of seconds, 0 to 600");
-      l.repeat_s = value.get<double>();
-    } else {
-      return make_error(fmt::format("lines: unknown key \"{}\"", key));
-    }
+const char* to_string(Action a) { return action_info(a).name; }
+std::optional<Action> action_from_string(const std::string& name) {
+  for (const ActionInfo& i : kActions) {
+    if (name == i.name) return i.action;
   }
-  return l;
+  return std::nullopt;
+}
+
+const char* to_string(PatientEvent::Kind k) {
+  switch (k) {
+    case PatientEvent::Kind::touched: return "touched";
+    case PatientEvent::Kind::response_started: return "response_started";
+    case PatientEvent::Kind::response_finished: return "response_finished";
+    case PatientEvent::Kind::mode_changed: return "mode_changed";
+    case PatientEvent::Kind::action_started: return "action_started";
+    case PatientEvent::Kind::command_given: return "command";
+  }
+  return "?";
 }
 
 Patient::Patient(PatientOptions options, const render::HeadContent& fitted, Speech* speech, AudioSink* audio, EventBus<PatientEvent>* events)
@@ -266,6 +217,15 @@ void Patient::touch(const TouchInput& t) {
     return;
   }
   if (auto drag = start_drag(t)) drags_[t.id] = *drag;
+  // The corneal reflex, at once: a touch on an eye blinks both (the other consensually),
+  // each lid as far as its muscle closes it; not if the touch is not felt.
+  if (t.region == Region::eye_left || t.region == Region::eye_right) {
+    const Findings f = effective(target_);
+    const int affected = f.affected == Side::left ? 1 : -1;
+    if (!(f.mode == Mode::neurological && f.sensory >= 2 && side_of(t) == affected)) {
+      blinks_.push_back({t.t, 0.5 + 0.5 * strength(f, Side::left).upper, 0.5 + 0.5 * strength(f, Side::right).upper});
+    }
+  }
   // Answered when the stimulus closes (tick), so that a second finger within stimulus_s
   // joins the first instead of being dropped while the first answer plays.
   if (!pending_) pending_ = Stimulus{++stimuli_, t.t, {}};
@@ -288,6 +248,15 @@ void Patient::answer(const Stimulus& s, Nanoseconds now) {
     touched.push_back(e);
   }
   const bool other_side_touched = std::any_of(touched.begin(), touched.end(), [&](const PatientEvent& e) { return e.side == -affected && e.region != Region::none; });
+  // Consciousness first: an obtunded patient answers only once touched again and again, an
+  // unresponsive one never; a mute one feels but cannot say.
+  std::erase_if(recent_stimuli_, [&](Nanoseconds at) { return seconds_between(at, s.first_down) > options_.rouse_window_s; });
+  recent_stimuli_.push_back(s.first_down);
+  std::string unanswered;
+  if (f.consciousness >= 3) unanswered = "unresponsive";
+  if (f.consciousness == 2 && recent_stimuli_.size() < static_cast<size_t>(options_.rouse_touches)) unanswered = "unroused";
+  if (f.consciousness == 2 && unanswered.empty()) roused_at_ = now;
+  if (unanswered.empty() && f.language >= 3) unanswered = "mute";
   // Why each touch is or is not felt; the ones felt, one per region (a named touch over a
   // dull one), in the order they came.
   std::vector<PatientEvent*> felt;
@@ -332,8 +301,10 @@ void Patient::answer(const Stimulus& s, Nanoseconds now) {
       if (dull) said += " " + filled(options_.lines.duller, {{"side", to_string(f.affected)}});
     }
   }
+  if (!unanswered.empty()) said.clear();
+  said = aphasic(said, f.language, options_.seed + utterances_);
   for (PatientEvent* e : felt) {
-    if (said.empty()) e->reason = repeat ? "repeat" : "busy";
+    if (said.empty()) e->reason = !unanswered.empty() ? unanswered : repeat ? "repeat" : "busy";
     e->text = said;
   }
   for (const PatientEvent& e : touched) publish(e);
@@ -349,13 +320,25 @@ Status Patient::say(const std::string& id, Nanoseconds now) {
     for (const auto& [k, v] : options_.lines.named) ids.push_back(k);
     return make_error(fmt::format("patient: no line \"{}\"; the lines are {}", id, fmt::join(ids, ", ")));
   }
-  return say_text(line->second, id, now);
+  // The orientation questions (1b): the month wrong from 1, the age too at 2.
+  const int questions = effective(target_).questions;
+  const bool wrong = (id == "month" && questions >= 1) || (id == "age" && questions >= 2);
+  const auto answer = options_.lines.exam.find(id + "_wrong");
+  return say_as_patient(wrong && answer != options_.lines.exam.end() ? answer->second : line->second, id, now);
 }
 
-Status Patient::say_text(const std::string& text, const std::string& name, Nanoseconds now) { return speak(text, name, now, 0); }
+Status Patient::say_text(const std::string& text, const std::string& name, Nanoseconds now) { return say_as_patient(text, name, now); }
+
+Status Patient::say_as_patient(const std::string& text, const std::string& name, Nanoseconds now) {
+  const Findings f = effective(target_);
+  if (f.consciousness >= 3) return make_error("patient: unresponsive (consciousness 3): the patient says nothing");
+  if (f.language >= 3) return make_error("patient: mute (language 3): the patient says nothing");
+  return speak(aphasic(text, f.language, options_.seed + utterances_), name, now, 0);
+}
 
 Status Patient::speak(const std::string& text, const std::string& name, Nanoseconds now, int stimulus) {
   tick(now);
+  ++utterances_;  // the next utterance's aphasia differs
   PatientEvent started;
   started.kind = PatientEvent::Kind::response_started;
   started.t = now;
@@ -390,12 +373,32 @@ Status Patient::speak(const std::string& text, const std::string& name, Nanoseco
 
 Status Patient::act(Action a, Nanoseconds now) {
   tick(now);
-  expressions_.push_back({a, now});
+  expressions_.push_back({action_weights(a, target_), action_info(a).hold_s, now});
   PatientEvent e;
   e.kind = PatientEvent::Kind::action_started;
   e.t = now;
   e.text = to_string(a);
   publish(e);
+  return {};
+}
+
+Status Patient::command(ExamCommand c, Nanoseconds now) {
+  tick(now);
+  PatientEvent e;
+  e.kind = PatientEvent::Kind::command_given;
+  e.t = now;
+  e.text = info(c).id;
+  const std::string refused = refusal(c, target_);
+  e.reason = refused.empty() ? "obeyed" : refused;
+  publish(e);
+  if (!refused.empty()) return {};
+  if (c == ExamCommand::fingers_left || c == ExamCommand::fingers_right) {
+    const std::string id = fingers_answer(c == ExamCommand::fingers_left ? Side::left : Side::right, target_);
+    const auto line = options_.lines.exam.find(id);
+    if (line == options_.lines.exam.end()) return make_error(fmt::format("patient: no exam line \"{}\"", id));
+    return say_as_patient(line->second, id, now);
+  }
+  expressions_.push_back({command_weights(c, target_), info(c).hold_s, now});
   return {};
 }
 
@@ -412,8 +415,11 @@ void Patient::tick(Nanoseconds now) {
     speech_now_.reset();
     publish(done);
   }
-  if (pending_ && seconds_between(pending_->first_down, now) >= options_.stimulus_s) answer(*std::exchange(pending_, std::nullopt), now);
-  std::erase_if(expressions_, [&](const Expression& x) { return seconds_between(x.start, now) > kAttack + action_info(x.action).hold_s + kRelease; });
+  // A drowsy patient answers late.
+  const double closes_s = options_.stimulus_s + (effective(target_).consciousness == 1 ? options_.slow_s : 0.0);
+  if (pending_ && seconds_between(pending_->first_down, now) >= closes_s) answer(*std::exchange(pending_, std::nullopt), now);
+  std::erase_if(expressions_, [&](const Expression& x) { return seconds_between(x.start, now) > kAttack + x.hold_s + kRelease; });
+  std::erase_if(blinks_, [&](const Blink& b) { return seconds_between(b.start, now) > 1; });
   std::erase_if(drags_, [&](const auto& d) { return d.second.released && seconds_between(d.second.released_at, now) > 8 * options_.spring_back_s; });
 }
 
@@ -426,14 +432,56 @@ render::MorphWeights Patient::resting_now(Nanoseconds now) const {
   return w;
 }
 
+void Patient::add_life(render::MorphWeights& w, Nanoseconds now) const {
+  const Findings f = effective(target_);
+  const double t = static_cast<double>(now) / 1e9;
+  // Roused, an obtunded patient's eyes open for a few seconds.
+  if (roused_at_ >= 0 && seconds_between(roused_at_, now) < 4) {
+    for (const char* lid : {"eyelid_upper_L", "eyelid_upper_R"}) w[lid] *= 0.25f;
+  }
+  // Blinks: the corneal ones, and about 15 a minute while awake (8 when drowsy), each lid as
+  // far as its muscle closes it.
+  const double reach_l = 0.5 + 0.5 * strength(f, Side::left).upper, reach_r = 0.5 + 0.5 * strength(f, Side::right).upper;
+  double shut_l = 0, shut_r = 0;
+  for (const Blink& b : blinks_) {
+    const double k = blink_shape(seconds_between(b.start, now));
+    shut_l = std::max(shut_l, k * b.left);
+    shut_r = std::max(shut_r, k * b.right);
+  }
+  if (options_.idle_life && f.consciousness < 2) {
+    const double period = f.consciousness == 1 ? 7.5 : 4.0;
+    const auto k = static_cast<int64_t>(std::floor(t / period));
+    for (int64_t j : {k - 1, k}) {
+      const double shape = blink_shape(t - (static_cast<double>(j) + 0.8 * unit(options_.seed, j)) * period);
+      shut_l = std::max(shut_l, shape * reach_l);
+      shut_r = std::max(shut_r, shape * reach_r);
+    }
+    // Small eye movements: a new fixation every 2 s, reached in a 60 ms saccade.
+    constexpr double kFixation = 2.0, kSaccade = 0.06;
+    const auto m = static_cast<int64_t>(std::floor(t / kFixation));
+    const auto at = [&](int64_t i) {
+      return Eigen::Vector2d(0.16 * (unit(options_.seed, 3 * i + 1) - 0.5), 0.1 * (unit(options_.seed, 3 * i + 2) - 0.5));
+    };
+    const double into = t - static_cast<double>(m) * kFixation;
+    const Eigen::Vector2d g = at(m - 1) + (at(m) - at(m - 1)) * smoothstep01(into / kSaccade);
+    add(w, {{"gaze_left", static_cast<float>(std::max(0.0, g.x()))}, {"gaze_right", static_cast<float>(std::max(0.0, -g.x()))},
+            {"gaze_up", static_cast<float>(std::max(0.0, g.y()))}, {"gaze_down", static_cast<float>(std::max(0.0, -g.y()))}},
+        1.0);
+  }
+  for (const auto& [lid, shut] : {std::pair{"eyelid_upper_L", shut_l}, std::pair{"eyelid_upper_R", shut_r}}) {
+    if (shut > 0) w[lid] += static_cast<float>((1 - w[lid]) * shut);
+  }
+}
+
 render::MorphWeights Patient::weights(Nanoseconds now) const {
   render::MorphWeights w = resting_now(now);
   // Actions: attack, hold, release.
   for (const Expression& x : expressions_) {
-    const double t = seconds_between(x.start, now), hold = action_info(x.action).hold_s;
+    const double t = seconds_between(x.start, now), hold = x.hold_s;
     const double k = t < kAttack ? smoothstep01(t / kAttack) : t < kAttack + hold ? 1.0 : 1 - smoothstep01((t - kAttack - hold) / kRelease);
-    if (k > 0) add(w, action_weights(x.action, target_), k);
+    if (k > 0) add(w, x.full, k);
   }
+  add_life(w, now);
   // The mouth while speaking.
   if (speaking(now)) add(w, mouth_by_strength(mouth_at(speech_now_->utterance, seconds_between(speech_now_->start, now)), target_), 1.0);
   // Drags, springing back once released; an eye drag also opens a closed lid.

@@ -19,13 +19,13 @@ const std::vector<std::string>& standard_morph_names() {
   static const std::vector<std::string> names = {
       // skin
       "lip_upper_up", "lip_lower_down", "lip_upper_up_L", "lip_upper_up_R", "lip_lower_down_L", "lip_lower_down_R", "jaw_open",
-      "lips_wide_L", "lips_wide_R", "lips_pucker_L", "lips_pucker_R", "smile_L", "smile_R", "droop_L", "droop_R",
+      "lips_wide_L", "lips_wide_R", "lips_pucker_L", "lips_pucker_R", "smile_L", "smile_R", "droop_L", "droop_R", "cheek_puff_L", "cheek_puff_R",
       "eyelid_upper_L", "eyelid_upper_R", "eyelid_lower_L", "eyelid_lower_R", "eye_wide_L", "eye_wide_R", "brow_raise_L",
       "brow_raise_R", "brow_lower_L", "brow_lower_R", "nose_wrinkle",
       // eyes
       "gaze_left", "gaze_right", "gaze_up", "gaze_down", "pupil_dilate",
       // tongue
-      "tongue_out"};
+      "tongue_out", "tongue_left", "tongue_right"};
   return names;
 }
 

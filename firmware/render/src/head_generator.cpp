@@ -163,6 +163,14 @@ std::vector<std::pair<std::string, SkinShape>> skin_shapes() {
   });
   both("lips_wide", left_half([=](double x, double, double gy) { return Slide{std::copysign(5 * gauss(std::abs(x) - w, gy - ym, 12, 10), x), 0}; }));
   both("lips_pucker", left_half([=](double x, double, double gy) { return Slide{-std::copysign(6 * gauss(std::abs(x) - w, gy - ym, 14, 10), x), 0}; }));
+  both("cheek_puff", [=](double x, double, double gy) {
+    // Air in the cheek: on a rigid shell the cheek's paint spreads out from its middle, up
+    // to 5 mm at 18 mm from it, as if the skin were stretched.
+    const double dx = x - 42, dy = gy + 42, r = std::hypot(dx, dy), s = r / 18;
+    if (r < 1e-9) return Slide{};
+    const double k = 5 * s * std::exp(0.5 - 0.5 * s * s) / r;
+    return Slide{k * dx, k * dy};
+  });
   both("smile", [=](double x, double, double gy) {
     const double corner = gauss(x - w, gy - ym, 13, 11), cheek = gauss(x - 40, gy + 40, 16, 14);
     return Slide{4 * corner, 5 * corner + 3 * cheek};
@@ -482,7 +490,14 @@ HeadContent generate_default_head(const HeadGeneratorOptions& o) {
   // out over the lower lip.
   const Eigen::Vector2d tongue_root(0, ym - 3), tongue_out(0, ym - 13);
   head.parts.push_back(grid_part("tongue", -kTongueX, kTongueX, -kTongueY, kTongueY, 1.0, [=](const Eigen::Vector2d&) { return tongue_root; },
-                                 {{"tongue_out", [=](const Eigen::Vector2d& f, const Eigen::Vector2d&) { return Eigen::Vector2d(tongue_out + f); }}}));
+                                 {{"tongue_out", [=](const Eigen::Vector2d& f, const Eigen::Vector2d&) { return Eigen::Vector2d(tongue_out + f); }},
+                                  // Put out, the tongue points to one side (a deviation): 2 mm at its root, 7 mm at the tip.
+                                  {"tongue_left", [=](const Eigen::Vector2d& f, const Eigen::Vector2d&) {
+                                     return Eigen::Vector2d(tongue_root + Eigen::Vector2d(2 + 5 * (kTongueY - f.y()) / (2 * kTongueY), 0));
+                                   }},
+                                  {"tongue_right", [=](const Eigen::Vector2d& f, const Eigen::Vector2d&) {
+                                     return Eigen::Vector2d(tongue_root - Eigen::Vector2d(2 + 5 * (kTongueY - f.y()) / (2 * kTongueY), 0));
+                                   }}}));
   head.parts.back().texture = paint_tongue();
 
   head.landmarks.centre = Eigen::Vector3f::Zero();

@@ -26,6 +26,7 @@
 
 #include "touchshell/core/event_bus.h"
 #include "touchshell/core/time.h"
+#include "touchshell/patient/exam.h"
 #include "touchshell/patient/findings.h"
 #include "touchshell/patient/regions.h"
 #include "touchshell/patient/speech.h"
@@ -56,26 +57,32 @@ struct PatientLines {
   std::string both = "You're touching both my {parts}.";
   std::string two = "You're touching my {a} and my {b}.";
   std::string duller = "It feels duller on the {side}.";
-  std::map<std::string, std::string> named;  // greeting, pain, confusion, month, age, ...
+  std::map<std::string, std::string> named;  // the instructor's: greeting, pain, confusion, month, age, ...
+  // The exam's answers that the findings choose: fingers_seen, fingers_unsure and
+  // fingers_unseen (the visual fields), month_wrong and age_wrong (the questions, 1b).
+  std::map<std::string, std::string> exam;
   double repeat_s = 3.0;  // the same place is not named again within this
 };
 PatientLines default_lines();
 // Lines from JSON ({"touched": {"forehead": "..."}, "dull": "...", "both": "...", "two": "...",
-// "duller": "...", "named": {...}, "repeat_s": 3}); keys left out keep the defaults; errors
-// name the key.
+// "duller": "...", "named": {...}, "exam": {...}, "repeat_s": 3}); keys left out keep the
+// defaults; errors name the key.
 Result<PatientLines> lines_from_json(const std::string& text);
 
 struct PatientEvent {
-  enum class Kind { touched, response_started, response_finished, mode_changed, action_started };
+  enum class Kind { touched, response_started, response_finished, mode_changed, action_started, command_given };
   Kind kind = Kind::touched;
   Nanoseconds t = 0;
   Region region = Region::none;  // touched
   int side = 0;                  // touched: where on the face, +1 left of the midline, -1 right, 0 on it
   int stimulus = 0;              // touched, and the answer to it: touches at once share the number
-  std::string text;              // what is said; the action's name
+  std::string text;              // what is said; the action's or the command's name
   // touched: "named", "dull" (answered), or why not: "no_sensation" (sensory 2),
   // "extinguished" (extinction 1, the other side touched at once), "inattention"
-  // (extinction 2), "repeat", "busy" (speaking), "no_line"
+  // (extinction 2), "unroused" (consciousness 2, not touched often enough yet),
+  // "unresponsive" (consciousness 3), "mute" (language 3), "repeat", "busy" (speaking),
+  // "no_line". command_given: "obeyed", or why not: "not_understood", "unroused",
+  // "unresponsive", "mute".
   std::string reason;
   Findings findings;             // mode_changed: the new ones
 };
@@ -88,6 +95,11 @@ struct PatientOptions {
   double drag_pick_mm = 12;       // a drag takes the blendshape's displacement within this of the touch
   double stimulus_s = 0.3;        // touch downs this close to the first are one stimulus (double stimulation)
   double midline_mm = 3;          // a touch this close to the face's midline is on neither side
+  double slow_s = 1.2;            // drowsy (consciousness 1): an answer comes this much later
+  double rouse_window_s = 6;      // obtunded (2): answers once touched rouse_touches times within this
+  int rouse_touches = 3;
+  bool idle_life = true;          // blinks and small eye movements between commands
+  uint64_t seed = 1;              // the aphasia's words and the idle life's timing
 };
 
 class Patient {
@@ -102,10 +114,13 @@ class Patient {
   Status say(const std::string& line_id, Nanoseconds now);  // a named line
   Status say_text(const std::string& text, const std::string& name, Nanoseconds now);
   Status act(Action action, Nanoseconds now);
+  // An exam command: obeyed or not as the findings say (a command_given event with the
+  // reason), the face it makes, or for a finger count the answer.
+  Status command(ExamCommand command, Nanoseconds now);
 
   // Every blendshape's weight now: the findings at rest (blended while switching), the
-  // actions' envelopes scaled by each side's strength, the drags, and the mouth while
-  // speaking.
+  // actions' and commands' envelopes scaled by each side's strength, blinks and the idle
+  // eye movements, the drags, and the mouth while speaking.
   render::MorphWeights weights(Nanoseconds now) const;
   bool speaking(Nanoseconds now) const;
   // The current utterance, if any (tests and the web's audio).
@@ -129,8 +144,13 @@ class Patient {
     Nanoseconds start = 0;
   };
   struct Expression {
-    Action action;
+    render::MorphWeights full;  // at the hold, as the findings allowed when it began
+    double hold_s = 0;
     Nanoseconds start = 0;
+  };
+  struct Blink {
+    Nanoseconds start = 0;
+    double left = 1, right = 1;  // how far each lid closes
   };
   struct Stimulus {
     int number = 0;
@@ -141,6 +161,9 @@ class Patient {
   int side_of(const TouchInput& t) const;
   void answer(const Stimulus& stimulus, Nanoseconds now);
   Status speak(const std::string& text, const std::string& name, Nanoseconds now, int stimulus);
+  Status say_as_patient(const std::string& text, const std::string& name, Nanoseconds now);
+  std::string reason_unanswered(Nanoseconds now);
+  void add_life(render::MorphWeights& w, Nanoseconds now) const;
   render::MorphWeights resting_now(Nanoseconds now) const;
   std::optional<Drag> start_drag(const TouchInput& t) const;
 
@@ -158,6 +181,10 @@ class Patient {
   std::unique_ptr<FaceLocator> locator_;           // the touch's side; null: the region's side
   std::optional<Speaking> speech_now_;
   std::vector<Expression> expressions_;
+  std::vector<Blink> blinks_;                      // corneal blinks (spontaneous ones follow from the time)
+  std::vector<Nanoseconds> recent_stimuli_;        // for rousing an obtunded patient
+  Nanoseconds roused_at_ = -1;
+  uint64_t utterances_ = 0;
   // Per blendshape, the skin's vertices that move and how (GFX3).
   struct Displacement {
     std::vector<Eigen::Vector3f> at, delta;
