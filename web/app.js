@@ -9,7 +9,7 @@
 
 import { $, num, sleep, say, banner } from './panel/dom.js';
 import { api, explain, setCsrf, setHandlers, startEvents, stopEvents } from './panel/api.js';
-import { STATE_LABELS, REGION_NAMES, FINDING_SILENCES, regionName, findingsSummary, touchedText, answerAbout } from './panel/vocabulary.js';
+import { STATE_LABELS, REGION_NAMES, FINDING_SILENCES, regionName, findingsSummary, touchedText, answerAbout, commandText } from './panel/vocabulary.js';
 import { session } from './panel/state.js';
 import { pollStatus, stopStatus, showState, renderDashboard, shells } from './panel/dashboard.js';
 import { enterLive, leaveLive, wireFinger, onTouch, logEvent } from './panel/live.js';
@@ -217,6 +217,9 @@ function onEvent(kind, d) {
       break;
     case 'manual':
       logEvent(kind, `Manual ${d.action ? `action: ${d.action}` : d.line ? `line: ${d.line}` : JSON.stringify(d)}`);
+      break;
+    case 'command':
+      logEvent(kind, commandText(d), undefined, d.reason && d.reason !== 'obeyed' ? 'finding' : undefined);
       break;
     case 'accuracy_done':
       logEvent(kind, `Accuracy test done${d.summary ? `: mean ${num(d.summary.mean_mm, 2)} mm, p95 ${num(d.summary.p95_mm, 2)} mm, missed ${d.summary.missed ?? 0}` : ''}`);

@@ -186,6 +186,7 @@ int Daemon::main_loop() {
       if (fired) recalibrate_on_button();
     }
     if (training_) {
+      training_->set_idle_life(idle_life_.load());  // a setting, changed from the web's threads
       if (auto st = training_->step(); !st) report_error("training: " + st.error().message);
       if (accuracy_) step_accuracy_test();
     }

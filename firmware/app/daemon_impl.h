@@ -72,7 +72,7 @@ class Daemon final : public web::Appliance {
   bool simulated() override { return board_.sim.has_value(); }
   nlohmann::json set_findings(const nlohmann::json& request) override;
   nlohmann::json responses() override;
-  void respond(const std::string& action, const std::string& line) override;
+  void respond(const std::string& action, const std::string& line, const std::string& command) override;
   std::optional<std::string> latest_speech_wav() override;
   void start_calibration(bool redo_cameras, bool live_cameras) override;
   nlohmann::json calibration_progress() override;
@@ -170,6 +170,7 @@ class Daemon final : public web::Appliance {
   JpegCache projector_jpeg_;
   std::deque<JpegCache> camera_jpegs_{board_.cameras.size()};
   std::atomic<double> preview_fps_{4}, blend_s_{0.5};
+  std::atomic<bool> idle_life_{true};
   std::atomic<int> jpeg_quality_{80};
   std::string published_state_, published_reason_;
   std::string last_error_;

@@ -57,6 +57,7 @@ void Daemon::apply_settings(const nlohmann::json& values) {
   preview_fps_ = values.value("preview_fps", 4.0);
   jpeg_quality_ = values.value("jpeg_quality", 80);
   blend_s_ = values.value("blend_s", 0.5);
+  idle_life_ = values.value("idle_life", 1) != 0;
 }
 
 std::string Daemon::state_name() const {
@@ -203,6 +204,7 @@ void Daemon::refresh_status() {
   s["shells"] = nlohmann::json::array();
   for (const ShellProfile& p : board_.shells) s["shells"].push_back(p.name);
   s["findings"] = patient::to_json(findings_);
+  s["consistency"] = patient::to_json(patient::check_consistency(findings_));  // the lesion the findings imply, and what does not fit it
   s["cameras"] = nlohmann::json::array();
   for (size_t i = 0; i < board_.cameras.size(); ++i) {
     const CameraHealth* h = i < health_.size() ? &health_[i] : nullptr;

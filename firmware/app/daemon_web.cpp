@@ -78,16 +78,21 @@ nlohmann::json Daemon::responses() {
   for (const char* a : {"happy", "surprise", "contempt", "anger", "close_eyes", "pupil_dilation", "brow_raise", "tongue_out"}) actions.push_back(a);
   nlohmann::json lines = nlohmann::json::array();
   for (const auto& [id, text] : patient::default_lines().named) lines.push_back({{"id", id}, {"text", text}});
-  return {{"actions", actions}, {"lines", lines}};
+  nlohmann::json commands = nlohmann::json::array();
+  for (const patient::ExamCommandInfo& c : patient::exam_commands()) commands.push_back({{"id", c.id}, {"text", c.words}});
+  return {{"actions", actions}, {"lines", lines}, {"commands", commands}};
 }
 
-void Daemon::respond(const std::string& action, const std::string& line) {
+void Daemon::respond(const std::string& action, const std::string& line, const std::string& command) {
   tasks_.run([&]() -> nlohmann::json {
     if (!training_) throw web::ApiError{409, fmt::format("the patient is not running (the appliance is {})", state_name())};
     if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
     if (!action.empty() && !patient::action_from_string(action)) throw web::ApiError{422, fmt::format("no action '{}' (GET /api/responses lists them)", action), "action"};
     if (!line.empty() && !patient::default_lines().named.contains(line)) throw web::ApiError{422, fmt::format("no line '{}' (GET /api/responses lists them)", line), "line"};
-    const Status s = action.empty() ? training_->respond_line(line) : training_->respond_action(action);
+    if (!command.empty() && !patient::exam_command_from_id(command)) {
+      throw web::ApiError{422, fmt::format("no exam command '{}' (GET /api/responses lists them)", command), "command"};
+    }
+    const Status s = !action.empty() ? training_->respond_action(action) : !line.empty() ? training_->respond_line(line) : training_->respond_command(command);
     if (!s) throw web::ApiError{409, s.error().message};
     return nullptr;
   });

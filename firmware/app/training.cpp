@@ -414,6 +414,15 @@ Status TrainingMode::respond_line(const std::string& line) {
   return {};
 }
 
+Status TrainingMode::respond_command(const std::string& name) {
+  Impl& m = *impl_;
+  const auto command = patient::exam_command_from_id(name);
+  if (!command) return make_error(fmt::format("no exam command '{}'", name));
+  return m.patient->command(*command, m.clock.now());  // the patient's command event is the session's record
+}
+
+void TrainingMode::set_idle_life(bool on) { impl_->patient->set_idle_life(on); }
+
 bool TrainingMode::speaking() const { return impl_->patient->speaking(impl_->clock.now()); }
 
 std::optional<std::pair<uint64_t, std::string>> TrainingMode::latest_speech() const {

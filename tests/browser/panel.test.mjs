@@ -189,6 +189,16 @@ async function goto(view) {
   await waitFor(`the ${view} view to show`, () => visible(`#view-${view}`), { timeoutMs: 5 * SECOND });
 }
 
+// The idle_life setting, through the settings view (a change needs the panel's CSRF token).
+async function setIdleLife(on) {
+  await goto('settings');
+  await waitFor('the idle_life field', () => visible('#setting-idle_life'));
+  if ((await page.inputValue('#setting-idle_life')) === String(on)) return;
+  await page.fill('#setting-idle_life', String(on));
+  await page.click('#settings-save');
+  await waitFor(`"Saved ... idle_life" (${on})`, async () => /Saved .*idle_life/.test(await text('#settings-message')), { timeoutMs: 10 * SECOND });
+}
+
 async function status() {
   const r = await pageApi('GET', '/api/status');
   assert.equal(r.status, 200, `GET /api/status: ${JSON.stringify(r.data)}`);
@@ -299,6 +309,8 @@ step('the first boot calibrates, then the dashboard shows training', async (t) =
 }, 260 * SECOND);
 
 step('neurological mode with a left facial palsy changes the findings shown and the projected face', async (t) => {
+  // A still face (no blinks or eye movements) for the comparison below; on again after it.
+  await setIdleLife(0);
   await goto('live');
   await grabPreview('before');
   await new Promise((r) => setTimeout(r, 1500));
@@ -334,6 +346,7 @@ step('neurological mode with a left facial palsy changes the findings shown and 
     return cmp.bytesDiffer && cmp.changed >= needed;
   }, { timeoutMs: 15 * SECOND, intervalMs: 1000 });
   t.diagnostic(`preview before/after the palsy: ${cmp.changed} pixels changed, within [${cmp.box}] (x0, y0, x1, y1), mean difference ${cmp.meanDiff.toFixed(2)} of 255`);
+  await setIdleLife(1);
   // A manual line: the patient says it (a response_started event with its text). After the
   // comparison above, as speaking moves the lips.
   await goto('patient');
@@ -447,6 +460,35 @@ step('sensory loss on the left: a tap on the left cheek is not felt, and the log
   assert.match(silent, /not felt: sensory loss/);
   assert.doesNotMatch(silent, /“/, 'nothing is said');
   await setSensory(0);
+}, 60 * SECOND);
+
+step('the exam: findings that do not fit one lesion are warned, and an exam command is obeyed as logged', async (t) => {
+  await goto('patient');
+  await page.check('#finding-best_gaze-1');
+  await page.check('#gaze_to-left');   // toward the weak (left) side
+  await page.click('#findings-apply');
+  await waitFor('"Applied" after the gaze to the left', async () => /Applied/.test(await text('#findings-message')));
+  const warning = await waitFor('a consistency warning under the findings', async () => {
+    const w = page.locator('[data-testid="consistency-warning"]');
+    return (await w.count()) ? w.first().textContent() : null;
+  }, { timeoutMs: 10 * SECOND });
+  t.diagnostic(`the panel: ${await text('#findings-consistency')}`);
+  assert.match(warning, /toward the weak/);
+  assert.match(await text('#findings-consistency'), /right hemisphere/);
+  await page.check('#finding-best_gaze-0');
+  await page.check('#gaze_to-lesion');
+  await page.click('#findings-apply');
+  await waitFor('the warning to go', async () => (await page.locator('[data-testid="consistency-warning"]').count()) === 0, { timeoutMs: 10 * SECOND });
+  await goto('live');
+  await page.click('#events-clear');
+  await goto('patient');
+  await page.click('#command-show_teeth');
+  const logged = await waitFor('the command in the event log', async () => {
+    const li = page.locator('#event-list li[data-kind="command"]');
+    return (await li.count()) ? li.first().locator('.text').textContent() : null;
+  }, { timeoutMs: 10 * SECOND });
+  t.diagnostic(`the log: ${logged}`);
+  assert.match(logged, /show teeth: obeyed/);
 }, 60 * SECOND);
 
 step('a calibration from the wizard: progress to 100 %, the result pictures, accept', async (t) => {

@@ -478,6 +478,15 @@ TEST(Api, EveryRouteOnATrainingAppliance) {
   EXPECT_EQ(a.call("POST", "/api/responses", R"({"line": "pain"})").status, 202);
   ASSERT_TRUE(events.wait_for("My head hurts", 10s)) << events.text();
   ASSERT_TRUE(events.wait_for("event: response_finished", 20s)) << events.text();  // a busy patient would not answer the touch
+  // An exam command: listed, obeyed (the event says so), an unknown one named.
+  EXPECT_GE(responses["commands"].size(), 7u);
+  EXPECT_EQ(a.call("POST", "/api/responses", R"({"command": "show_teeth"})").status, 202);
+  EXPECT_TRUE(events.wait_for("event: command", 5s)) << events.text();
+  EXPECT_TRUE(events.wait_for("\"reason\":\"obeyed\"", 5s)) << events.text();
+  EXPECT_EQ(a.call("POST", "/api/responses", R"({"command": "wink"})").j()["field"], "command");
+  EXPECT_EQ(a.call("POST", "/api/responses", R"({"command": "show_teeth", "line": "pain"})").status, 422);
+  // The consistency of the findings: a left palsy implies a right-hemisphere lesion.
+  EXPECT_EQ(a.call("GET", "/api/status").j()["consistency"]["lesion"], "right hemisphere");
   r = a.call("GET", "/api/speech/latest.wav");
   EXPECT_EQ(r.status, 200);
   EXPECT_EQ(r.header("Content-Type"), "audio/wav");
@@ -575,7 +584,7 @@ TEST(Api, EveryRouteOnATrainingAppliance) {
   s = a.wait_status([&](const json& st) { return st["calibration"].is_object() && st["calibration"]["id"] == first_calibration; }, 60s,
                     "training on the calibration rolled back to");
 
-  EXPECT_EQ(a.call("GET", "/api/settings").j()["schema"].size(), 3u);
+  EXPECT_EQ(a.call("GET", "/api/settings").j()["schema"].size(), 4u);  // preview_fps, jpeg_quality, blend_s, idle_life
 
   // Stopping in the middle of an accuracy test, with an event-stream client connected: the
   // daemon exits 0 within 2 s (systemd's TimeoutStopSec=5 would kill it otherwise), and the

@@ -12,6 +12,7 @@ TEST(Settings, MissingValuesTakeTheirDefaults) {
   const auto values = settings_with_defaults(nlohmann::json::object());
   EXPECT_EQ(values["preview_fps"], 4.0);
   EXPECT_EQ(values["jpeg_quality"], 80);
+  EXPECT_EQ(values["idle_life"], 1);  // the face lives unless the instructor stills it
   EXPECT_EQ(settings_schema_json().size(), setting_specs().size());
 }
 

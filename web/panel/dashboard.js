@@ -6,7 +6,7 @@ import { api, explain, retryBusy, setStreamStatus } from './api.js';
 import { STATE_LABELS, findingsSummary, calibrationMetrics } from './vocabulary.js';
 import { session, sameFindings } from './state.js';
 import { syncCameraViews, sizePreview } from './live.js';
-import { fillFindings } from './patient.js';
+import { fillFindings, showConsistency } from './patient.js';
 import { calib, calibStep, calibRunning, showCalibProgress, showCameraCalibration } from './calibration.js';
 import { acc, pollAccuracy } from './accuracy.js';
 
@@ -50,6 +50,7 @@ function onStatus(s) {
   if (s.calibrating && s.calibrating.running) showCalibProgress(s.calibrating.percent, s.calibrating.step);
   if (s.accuracy && s.accuracy.running && !acc.polling) pollAccuracy();
   if (!session.findingsDirty && s.findings) fillFindings(s.findings);
+  showConsistency(s.consistency);
 }
 
 export function showState(state, reason) {

@@ -2,7 +2,7 @@
 
 import { $, el, num, duration, clock, dateTime } from './dom.js';
 import { api, explain } from './api.js';
-import { REGION_NAMES, TOUCH_REASONS, regionName, findingsSummary } from './vocabulary.js';
+import { REGION_NAMES, TOUCH_REASONS, regionName, findingsSummary, commandText } from './vocabulary.js';
 
 // --- debrief ---------------------------------------------------------------------------
 
@@ -30,7 +30,7 @@ export async function enterDebrief() {
 
 const TIMELINE_KINDS = {
   touch: 'Touch', touched: 'Named the spot', response_started: 'Patient says', response_finished: 'Finished speaking',
-  mode_change: 'Findings set', mode_changed: 'Mode changed', manual: 'Manual response', response: 'Patient says',
+  mode_change: 'Findings set', mode_changed: 'Mode changed', manual: 'Manual response', response: 'Patient says', command: 'Exam command',
 };
 
 function timelineKind(e) {
@@ -51,6 +51,7 @@ function detailText(e) {
   const d = e.detail || {};
   if (typeof d !== 'object') return String(d);
   if (d.findings) return `${d.findings.mode === 'neurological' ? 'Neurological' : 'Normal'}: ${findingsSummary(d.findings)}`;
+  if (e.kind === 'command') return commandText(d);
   if (e.kind === 'touched') {
     const why = d.reason && d.reason !== 'named' ? TOUCH_REASONS[d.reason] || d.reason : '';
     const side = d.side && d.side !== 'midline' ? `${d.side} side` : '';

@@ -205,7 +205,7 @@ export function wireFinger() {
 const MAX_EVENTS = 300;
 const KIND_LABELS = {
   state: 'state', touch: 'touch', touched: 'touched', response_started: 'answer', response_finished: 'answer end', mode_change: 'mode',
-  manual: 'manual', accuracy_done: 'accuracy',
+  manual: 'manual', command: 'command', accuracy_done: 'accuracy',
   findings: 'findings', calibration_done: 'calibration', accuracy: 'accuracy', error: 'error',
 };
 

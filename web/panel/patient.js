@@ -3,7 +3,7 @@
 
 import { $, el, say } from './dom.js';
 import { api, explain } from './api.js';
-import { STATE_LABELS, NIHSS, findingsSummary } from './vocabulary.js';
+import { STATE_LABELS, NIHSS, OTHER_FINDINGS, findingsSummary } from './vocabulary.js';
 import { session } from './state.js';
 
 // --- patient: findings, responses, speech ----------------------------------------------
@@ -30,14 +30,29 @@ export function fillFindings(f) {
   if (f.mode) set('mode', f.mode);
   if (f.affected) set('affected', f.affected);
   for (const it of NIHSS) if (f[it.key] !== undefined) set(it.key, f[it.key]);
-  if (f.ptosis !== undefined) $('finding-ptosis').checked = !!f.ptosis;
+  for (const key of ['palsy', 'gaze_to']) if (f[key] !== undefined) set(key, f[key]);
+  for (const key of ['ptosis', 'tongue_deviation']) if (f[key] !== undefined) $(`finding-${key}`).checked = !!f[key];
   syncFindingsEnabled();
+}
+
+// The lesion the findings imply and what does not fit it (GET /api/status's consistency):
+// shown, never enforced.
+export function showConsistency(c) {
+  const box = $('findings-consistency');
+  if (!c) {
+    box.replaceChildren();
+    return;
+  }
+  box.replaceChildren(
+    el('p', {}, el('strong', { text: 'Implied lesion: ' }), c.lesion || 'none (nothing lateralised)'),
+    ...(c.warnings || []).map((w) => el('p', { class: 'warning', 'data-testid': 'consistency-warning', text: `Does not fit one lesion: ${w}` })));
 }
 
 function readFindings() {
   const form = $('findings-form');
   const val = (name) => (form.querySelector(`input[name="${name}"]:checked`) || {}).value;
-  const f = { mode: val('mode'), affected: val('affected'), ptosis: $('finding-ptosis').checked };
+  const f = { mode: val('mode'), affected: val('affected'), palsy: val('palsy') || OTHER_FINDINGS.palsy, gaze_to: val('gaze_to') || OTHER_FINDINGS.gaze_to,
+    ptosis: $('finding-ptosis').checked, tongue_deviation: $('finding-tongue_deviation').checked };
   for (const it of NIHSS) f[it.key] = Number(val(it.key) || 0);
   return f;
 }
@@ -62,6 +77,10 @@ async function loadResponses() {
     const r = await api('GET', '/api/responses');
     const actions = entries(r.actions);
     const lines = entries(r.lines);
+    const commands = entries(r.commands);
+    $('response-commands').replaceChildren(...commands.map((c) => el('button', {
+      type: 'button', id: `command-${c.id}`, 'data-testid': `command-${c.id}`, title: c.id, text: c.label, onclick: () => respond({ command: c.id }),
+    })));
     $('response-actions').replaceChildren(...actions.map((a) => el('button', {
       type: 'button', id: `action-${a.id}`, 'data-testid': `action-${a.id}`, text: a.label, onclick: () => respond({ action: a.id }),
     })));
@@ -78,8 +97,8 @@ let speechFallback = 0;
 async function respond(body) {
   try {
     await api('POST', '/api/responses', body);
-    say($('responses-message'), `Sent: ${body.action || body.line}`, 'ok');
-    if (body.line) {
+    say($('responses-message'), `Sent: ${body.action || body.line || body.command}`, 'ok');
+    if (body.line || body.command) {
       // The response_started event plays it; if none comes, play the newest utterance anyway.
       clearTimeout(speechFallback);
       speechFallback = setTimeout(() => playSpeech(`t${Date.now()}`), 3000);

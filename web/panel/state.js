@@ -1,7 +1,7 @@
 // The panel's state that more than one module reads or writes. A module cannot assign to a
 // `let` it imports, so this state lives in one shared object whose fields are changed in place.
 
-import { NIHSS } from './vocabulary.js';
+import { NIHSS, OTHER_FINDINGS } from './vocabulary.js';
 
 // --- application state -----------------------------------------------------------------
 
@@ -18,7 +18,7 @@ export const session = {
 };
 
 export function sameFindings(a, b) {
-  return !!a && !!b && ['mode', 'affected', 'ptosis', ...NIHSS.map((it) => it.key)].every((k) => a[k] === b[k]);
+  return !!a && !!b && ['mode', 'affected', ...Object.keys(OTHER_FINDINGS), ...NIHSS.map((it) => it.key)].every((k) => a[k] === b[k]);
 }
 
 // The projector's size from the last status (the live view's overlay and the accuracy plot).

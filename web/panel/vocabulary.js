@@ -21,16 +21,24 @@ export const REGION_NAMES = {
 };
 export const regionName = (r) => (r in REGION_NAMES ? REGION_NAMES[r] : String(r).replace(/_/g, ' '));
 
-// NIHSS items the patient simulates, with the scale's wording, shortened.
+// NIHSS items the patient simulates, with the scale's wording, shortened, in the scale's order.
 export const NIHSS = [
   {
-    key: 'facial_palsy', item: 4, name: 'Facial palsy',
+    key: 'consciousness', item: '1a', name: 'Level of consciousness',
     scores: [
-      'Normal symmetrical movements',
-      'Minor paralysis: flattened nasolabial fold, asymmetry on smiling',
-      'Partial paralysis: total or near-total paralysis of the lower face',
-      'Complete paralysis: no movement in the upper and lower face',
+      'Alert, keenly responsive',
+      'Drowsy: arousable by minor stimulation; answers slowly',
+      'Obtunded: answers only to repeated touch; eyes closed',
+      'Unresponsive',
     ],
+  },
+  {
+    key: 'questions', item: '1b', name: 'LOC questions (month, age)',
+    scores: ['Answers both correctly', 'Answers one correctly (the age)', 'Answers neither correctly'],
+  },
+  {
+    key: 'commands', item: '1c', name: 'LOC commands',
+    scores: ['Performs both tasks', 'Performs one task (the eye command)', 'Performs neither task'],
   },
   {
     key: 'best_gaze', item: 2, name: 'Best gaze',
@@ -38,6 +46,19 @@ export const NIHSS = [
       'Normal',
       'Partial gaze palsy: gaze abnormal in one or both eyes, no forced deviation',
       'Forced deviation or total gaze paresis',
+    ],
+  },
+  {
+    key: 'visual_fields', item: 3, name: 'Visual fields',
+    scores: ['No visual loss', 'Partial hemianopia (on the affected side)', 'Complete hemianopia (on the affected side)', 'Bilateral hemianopia: blind'],
+  },
+  {
+    key: 'facial_palsy', item: 4, name: 'Facial palsy',
+    scores: [
+      'Normal symmetrical movements',
+      'Minor paralysis: flattened nasolabial fold, asymmetry on smiling',
+      'Partial paralysis: total or near-total paralysis of the lower face',
+      'Complete paralysis: no movement in the upper and lower face',
     ],
   },
   {
@@ -49,11 +70,12 @@ export const NIHSS = [
     ],
   },
   {
-    key: 'extinction', item: 11, name: 'Extinction and inattention',
+    key: 'language', item: 9, name: 'Best language',
     scores: [
-      'No abnormality',
-      'Extinction: a touch on the affected side is lost when both sides are touched at once',
-      'Profound hemi-inattention: the affected side is ignored, touched alone or not',
+      'No aphasia, normal',
+      'Mild to moderate aphasia: some paraphasias and word-finding pauses',
+      'Severe aphasia: fragmentary speech, many words wrong',
+      'Mute, global aphasia',
     ],
   },
   {
@@ -64,12 +86,26 @@ export const NIHSS = [
       'Severe: so slurred as to be unintelligible, or mute',
     ],
   },
+  {
+    key: 'extinction', item: 11, name: 'Extinction and inattention',
+    scores: [
+      'No abnormality',
+      'Extinction: a touch on the affected side is lost when both sides are touched at once',
+      'Profound hemi-inattention: the affected side is ignored, touched alone or not',
+    ],
+  },
 ];
+
+// The findings that are no NIHSS grade, with their defaults.
+export const OTHER_FINDINGS = { palsy: 'central', gaze_to: 'lesion', ptosis: false, tongue_deviation: false };
 
 // Why a touch was or was not answered (a touched event's reason), in words. The silences
 // differ: a sign of the findings (sensory loss, extinction) is not a touch held back.
 export const TOUCH_REASONS = {
   named: 'named',
+  unroused: 'not answered: not roused yet (touch again)',
+  unresponsive: 'not answered: unresponsive',
+  mute: 'felt, not answered: mute',
   dull: 'felt dull (sensory loss)',
   no_sensation: 'not felt: sensory loss',
   extinguished: 'not felt: extinguished by the touch on the other side',
@@ -79,13 +115,25 @@ export const TOUCH_REASONS = {
   no_line: 'no line for this spot',
 };
 // The sign-bearing silences, which the log marks.
-export const FINDING_SILENCES = ['no_sensation', 'extinguished', 'inattention'];
+export const FINDING_SILENCES = ['no_sensation', 'extinguished', 'inattention', 'unroused', 'unresponsive', 'mute'];
 
 // What an answer is about: its reason is a line's name or the places touched ("cheek_left"
 // or, for touches at once, "cheek_left+cheek_right").
 export function answerAbout(reason) {
   const spots = String(reason || '').split('+');
   return spots.every((r) => r in REGION_NAMES) ? spots.map(regionName).join(' and ') : String(reason || '').replace(/_/g, ' ');
+}
+
+// An exam command as the log shows it: what was asked, and whether the patient obeyed.
+export const COMMAND_REASONS = {
+  obeyed: 'obeyed',
+  not_understood: 'not done: the command is not understood (LOC commands or aphasia)',
+  unroused: 'not done: the patient is not roused',
+  unresponsive: 'not done: the patient is unresponsive',
+  mute: 'not answered: the patient is mute',
+};
+export function commandText(d) {
+  return `Exam command ${String(d.text || '').replace(/_/g, ' ')}: ${COMMAND_REASONS[d.reason] || d.reason || ''}`;
 }
 
 export function touchedText(d) {
@@ -102,7 +150,10 @@ export function findingsSummary(f) {
     const v = f[it.key];
     if (v) parts.push(`${it.name.toLowerCase()} ${v}`);
   }
+  if (f.facial_palsy && f.palsy === 'peripheral') parts.push('peripheral (Bell\'s) palsy');
+  if (f.best_gaze && f.gaze_to && f.gaze_to !== 'lesion') parts.push(`gaze to the ${f.gaze_to}`);
   if (f.ptosis) parts.push('ptosis');
+  if (f.tongue_deviation) parts.push('tongue deviation');
   const side = f.affected ? `affected side ${f.affected}` : '';
   if (f.mode === 'neurological') {
     return parts.length ? `${side}: ${parts.join(', ')}` : `${side}: no findings set`;

@@ -134,11 +134,14 @@ void get_responses(Call& c) { reply_json(c.response, c.state.appliance->response
 
 void post_responses(Call& c) {
   const nlohmann::json body = body_of(c);
-  only_keys(body, {"action", "line"});
+  only_keys(body, {"action", "line", "command"});
   const std::string action = string_field(body, "action", 64, "");
   const std::string line = string_field(body, "line", 64, "");
-  if (action.empty() == line.empty()) throw ApiError{422, "give exactly one of action and line", action.empty() ? "action" : "line"};
-  c.state.appliance->respond(action, line);
+  const std::string command = string_field(body, "command", 64, "");
+  if (static_cast<int>(!action.empty()) + static_cast<int>(!line.empty()) + static_cast<int>(!command.empty()) != 1) {
+    throw ApiError{422, "give exactly one of action, line and command", action.empty() ? "action" : "line"};
+  }
+  c.state.appliance->respond(action, line, command);
   reply_json(c.response, {{"accepted", true}}, 202);
 }
 

@@ -104,6 +104,8 @@ class TrainingMode {
   const patient::Findings& findings() const;
   Status respond_action(const std::string& action);  // an error names an unknown action
   Status respond_line(const std::string& line);      // an error names an unknown line
+  Status respond_command(const std::string& command);  // an exam command; an error names an unknown one
+  void set_idle_life(bool on);                         // blinks and eye movements between commands
   bool speaking() const;
   // The last utterance as WAV and its number; nullopt before the first. Thread-safe.
   std::optional<std::pair<uint64_t, std::string>> latest_speech() const;

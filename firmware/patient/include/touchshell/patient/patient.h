@@ -110,6 +110,7 @@ class Patient {
 
   Status set_findings(const Findings& findings, Nanoseconds now);
   const Findings& findings() const { return target_; }
+  void set_idle_life(bool on) { options_.idle_life = on; }
   void touch(const TouchInput& touch);
   Status say(const std::string& line_id, Nanoseconds now);  // a named line
   Status say_text(const std::string& text, const std::string& name, Nanoseconds now);

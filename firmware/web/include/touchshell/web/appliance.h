@@ -30,9 +30,10 @@ class Appliance {
 
   // The patient. `request`: the findings' keys (validated by the appliance); returns them all.
   virtual nlohmann::json set_findings(const nlohmann::json& request) = 0;
-  virtual nlohmann::json responses() = 0;  // {"actions": [...], "lines": [...]}
-  // Exactly one of `action` and `line` is non-empty (checked by the caller).
-  virtual void respond(const std::string& action, const std::string& line) = 0;
+  virtual nlohmann::json responses() = 0;  // {"actions": [...], "lines": [...], "commands": [...]}
+  // Exactly one of `action`, `line` and `command` (an exam command) is non-empty (checked by
+  // the caller).
+  virtual void respond(const std::string& action, const std::string& line, const std::string& command) = 0;
   virtual std::optional<std::string> latest_speech_wav() = 0;
 
   // Calibration.
