@@ -73,6 +73,7 @@ class Daemon final : public web::Appliance {
   nlohmann::json set_findings(const nlohmann::json& request) override;
   nlohmann::json responses() override;
   void respond(const std::string& action, const std::string& line, const std::string& command) override;
+  void look_at(std::optional<std::pair<double, double>> pro2) override;
   std::optional<std::string> latest_speech_wav() override;
   void start_calibration(bool redo_cameras, bool live_cameras) override;
   nlohmann::json calibration_progress() override;

@@ -98,6 +98,15 @@ void Daemon::respond(const std::string& action, const std::string& line, const s
   });
 }
 
+void Daemon::look_at(std::optional<std::pair<double, double>> pro2) {
+  tasks_.run([&]() -> nlohmann::json {
+    if (!training_) throw web::ApiError{409, fmt::format("the patient is not running (the appliance is {})", state_name())};
+    const auto at = pro2 ? std::optional<Eigen::Vector2d>(Eigen::Vector2d(pro2->first, pro2->second)) : std::nullopt;
+    if (auto s = training_->look_at(at); !s) throw web::ApiError{422, s.error().message, "u"};
+    return nullptr;
+  });
+}
+
 std::optional<std::string> Daemon::latest_speech_wav() {
   std::lock_guard lock(speech_mutex_);
   return speech_wav_;

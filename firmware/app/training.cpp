@@ -423,6 +423,18 @@ Status TrainingMode::respond_command(const std::string& name) {
 
 void TrainingMode::set_idle_life(bool on) { impl_->patient->set_idle_life(on); }
 
+Status TrainingMode::look_at(std::optional<Eigen::Vector2d> pro2) {
+  Impl& m = *impl_;
+  if (!pro2) {
+    m.patient->look_at(std::nullopt, m.clock.now());
+    return {};
+  }
+  const auto sample = m.lut->projector(static_cast<int>(std::lround(pro2->x())), static_cast<int>(std::lround(pro2->y())));
+  if (!sample) return make_error(fmt::format("projector pixel ({:.0f}, {:.0f}) lights no point of the shell", pro2->x(), pro2->y()));
+  m.patient->look_at(sample->gfx3, m.clock.now());
+  return {};
+}
+
 bool TrainingMode::speaking() const { return impl_->patient->speaking(impl_->clock.now()); }
 
 std::optional<std::pair<uint64_t, std::string>> TrainingMode::latest_speech() const {

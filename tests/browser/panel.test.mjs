@@ -489,6 +489,18 @@ step('the exam: findings that do not fit one lesion are warned, and an exam comm
   }, { timeoutMs: 10 * SECOND });
   t.diagnostic(`the log: ${logged}`);
   assert.match(logged, /show teeth: obeyed/);
+  // Follow my finger: the pointer over the live view is sent as the eyes' target.
+  await goto('live');
+  await page.check('#follow-finger');
+  const box = await page.locator('#overlay').boundingBox();
+  for (let k = 0; k <= 10; ++k) {
+    await page.mouse.move(box.x + box.width * (0.4 + 0.02 * k), box.y + box.height * 0.5);
+    await new Promise((r) => setTimeout(r, 60));
+  }
+  await waitFor('"The eyes follow" after moving over the picture', async () => /The eyes follow/.test(await text('#follow-status')), { timeoutMs: 5 * SECOND });
+  t.diagnostic(`follow: ${await text('#follow-status')}`);
+  await page.uncheck('#follow-finger');
+  await waitFor('"Stopped" after unticking', async () => /Stopped/.test(await text('#follow-status')), { timeoutMs: 5 * SECOND });
 }, 60 * SECOND);
 
 step('a calibration from the wizard: progress to 100 %, the result pictures, accept', async (t) => {

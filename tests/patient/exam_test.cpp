@@ -35,7 +35,7 @@ TEST(ExamCommands, EachHasItsIdAndWords) {
     EXPECT_EQ(exam_command_from_id(c.id), c.command);
     EXPECT_STRNE(c.words, "");
   }
-  EXPECT_EQ(ids.size(), 7u);
+  EXPECT_EQ(ids.size(), 9u);
   EXPECT_FALSE(exam_command_from_id("wink"));
 }
 
@@ -102,6 +102,22 @@ TEST(CommandWeights, TheTonguePointsToTheWeakSideWithADeviation) {
   EXPECT_FLOAT_EQ(at(command_weights(ExamCommand::stick_out_tongue, f), "tongue_right"), 1.0f);
   f.mode = Mode::normal;
   EXPECT_EQ(at(command_weights(ExamCommand::stick_out_tongue, f), "tongue_right"), 0.0f);
+}
+
+TEST(CommandWeights, APenLightConstrictsEachPupilAsItReacts) {
+  Findings f;
+  f.mode = Mode::neurological;
+  auto w = command_weights(ExamCommand::pen_light_left, f);
+  EXPECT_GT(at(w, "pupil_constrict_L"), 0.8f);  // direct
+  EXPECT_FLOAT_EQ(at(w, "pupil_constrict_R"), at(w, "pupil_constrict_L"));  // consensual
+  f.pupil_left.reaction = PupilReaction::fixed;
+  f.pupil_right.reaction = PupilReaction::sluggish;
+  w = command_weights(ExamCommand::pen_light_left, f);
+  EXPECT_EQ(at(w, "pupil_constrict_L"), 0.0f);
+  EXPECT_GT(at(w, "pupil_constrict_R"), 0.2f);
+  EXPECT_LT(at(w, "pupil_constrict_R"), 0.5f);
+  f.consciousness = 3;  // a reflex: the unresponsive patient's pupils react too
+  EXPECT_EQ(refusal(ExamCommand::pen_light_right, f), "");
 }
 
 TEST(Refusal, FollowsConsciousnessCommandsAndLanguage) {

@@ -168,6 +168,11 @@ TEST(Consistency, NamesTheLesionAndWarnsWhatDoesNotFitIt) {
   EXPECT_EQ(check_consistency(coma).warnings.size(), 1u);
   coma.questions = coma.commands = 2;
   EXPECT_TRUE(check_consistency(coma).warnings.empty());
+  // A blown pupil is no hemispheric stroke's sign.
+  Findings blown = left_palsy(0);
+  blown.pupil_right = {PupilSize::dilated, PupilReaction::fixed};
+  ASSERT_EQ(check_consistency(blown).warnings.size(), 1u);
+  EXPECT_NE(check_consistency(blown).warnings[0].find("third nerve"), std::string::npos);
   // Normal mode: nothing.
   f.mode = Mode::normal;
   c = check_consistency(f);
@@ -186,6 +191,12 @@ TEST(Findings, TheExamsItemsRoundTripAndNameTheirKeys) {
   EXPECT_EQ(f->gaze_to, Side::left);
   EXPECT_TRUE(f->tongue_deviation);
   EXPECT_EQ(findings_from_json(to_json(*f)).value(), *f);
+  auto pupils = findings_from_json(nlohmann::json::parse(R"({"pupil_left": {"size": "dilated", "reaction": "fixed"}, "pupil_right": {"reaction": "sluggish"}})"), *f);
+  ASSERT_TRUE(pupils) << pupils.error().message;
+  EXPECT_EQ(pupils->pupil_left, (Pupil{PupilSize::dilated, PupilReaction::fixed}));
+  EXPECT_EQ(pupils->pupil_right, (Pupil{PupilSize::normal, PupilReaction::sluggish}));
+  EXPECT_EQ(findings_from_json(to_json(*pupils)).value(), *pupils);
+  EXPECT_FLOAT_EQ(at(resting_weights(*pupils), "pupil_dilate_L"), 1.0f);
   auto lesion = findings_from_json(nlohmann::json::parse(R"({"gaze_to": "lesion"})"), *f);
   ASSERT_TRUE(lesion);
   EXPECT_FALSE(lesion->gaze_to);
@@ -193,7 +204,10 @@ TEST(Findings, TheExamsItemsRoundTripAndNameTheirKeys) {
                                                                                {R"({"language": -1})", "language"},
                                                                                {R"({"palsy": "bells"})", "palsy"},
                                                                                {R"({"gaze_to": "up"})", "gaze_to"},
-                                                                               {R"({"tongue_deviation": "yes"})", "tongue_deviation"}}) {
+                                                                               {R"({"tongue_deviation": "yes"})", "tongue_deviation"},
+                                                                               {R"({"pupil_left": {"size": "huge"}})", "pupil_left"},
+                                                                               {R"({"pupil_right": {"colour": "blue"}})", "pupil_right"},
+                                                                               {R"({"pupil_right": "fixed"})", "pupil_right"}}) {
     std::string at_fault;
     const auto r = findings_from_json(nlohmann::json::parse(bad), {}, &at_fault);
     ASSERT_FALSE(r) << bad;

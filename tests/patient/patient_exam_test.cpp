@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "touchshell/patient/patient.h"
+#include "face_points.h"
 #include "touchshell/render/head_generator.h"
 
 namespace touchshell::patient {
@@ -13,10 +14,7 @@ namespace {
 
 constexpr Nanoseconds kS = 1'000'000'000, kMs = 1'000'000;
 
-const render::HeadContent& head() {
-  static const render::HeadContent h = render::generate_default_head();
-  return h;
-}
+const render::HeadContent& head() { return face::default_head(); }
 
 struct Recorder {
   EventBus<PatientEvent> bus;
@@ -240,6 +238,51 @@ TEST(PatientExam, TheEyesMoveALittleBetweenCommandsAndNotAtAllWithIdleLifeOff) {
   EXPECT_GT(most - least, 0.04f);  // never frozen
   Patient q(still(), head(), nullptr, nullptr, nullptr);
   EXPECT_EQ(at(q.weights(7 * kS), "gaze_left") + at(q.weights(7 * kS), "gaze_right"), 0.0f);
+}
+
+TEST(PatientExam, TheEyesFollowATargetWithin200MsAndStopAtTheMidlineTowardTheWeakSideWithGazeTwo) {
+  Patient p(still(), head(), nullptr, nullptr, nullptr);
+  const auto gaze = [&](Nanoseconds t) { const auto w = p.weights(t); return at(w, "gaze_left") - at(w, "gaze_right"); };  // + the patient's left
+  const double full = PatientOptions{}.full_gaze_mm;
+  p.look_at(face::skin_at(45, -20), kS);  // to the patient's left
+  EXPECT_GT(gaze(kS + 200 * kMs), 0.9 * 45 / full);
+  EXPECT_LT(gaze(kS + 200 * kMs), 1.05 * 45 / full);
+  p.look_at(face::skin_at(-45, -20), 2 * kS);  // across to the right
+  EXPECT_LT(gaze(2 * kS + 200 * kMs), -0.9 * 45 / full);
+  p.look_at(std::nullopt, 3 * kS);
+  EXPECT_EQ(gaze(4 * kS), 0.0f);  // back at rest
+  // A left gaze palsy of 2: the eyes rest turned right and follow only up to the midline.
+  Findings f = neurological();
+  f.best_gaze = 2;
+  ASSERT_TRUE(p.set_findings(f, 5 * kS));
+  EXPECT_LT(gaze(7 * kS), -0.9f);  // forced deviation toward the lesion
+  p.look_at(face::skin_at(45, -20), 8 * kS);
+  EXPECT_NEAR(gaze(8 * kS + 200 * kMs), 0.0f, 0.02f);
+  p.look_at(face::skin_at(-45, -20), 9 * kS);
+  EXPECT_LT(gaze(9 * kS + 200 * kMs), -0.9 * 45 / full);
+  f.best_gaze = 1;  // partial: half way toward the weak side
+  ASSERT_TRUE(p.set_findings(f, 10 * kS));
+  p.look_at(face::skin_at(60, -20), 11 * kS);
+  EXPECT_NEAR(gaze(11 * kS + 300 * kMs), 0.5f, 0.02f);
+  // No new point for 3 s: back to rest.
+  EXPECT_LT(gaze(15 * kS), 0.0f);
+}
+
+TEST(PatientExam, APenLightConstrictsBothPupilsAsEachReacts) {
+  Patient p(still(), head(), nullptr, nullptr, nullptr);
+  Findings f = neurological();
+  f.pupil_left = {PupilSize::dilated, PupilReaction::fixed};  // a blown left pupil
+  ASSERT_TRUE(p.set_findings(f, 0));
+  EXPECT_FLOAT_EQ(at(p.weights(kS), "pupil_dilate_L"), 1.0f);
+  EXPECT_EQ(at(p.weights(kS), "pupil_dilate_R"), 0.0f);
+  ASSERT_TRUE(p.command(ExamCommand::pen_light_left, 2 * kS));
+  const auto lit = p.weights(3 * kS);
+  EXPECT_EQ(at(lit, "pupil_constrict_L"), 0.0f);  // fixed: no direct reaction
+  EXPECT_GT(at(lit, "pupil_constrict_R"), 0.8f);  // the right reacts consensually
+  f.pupil_right.reaction = PupilReaction::sluggish;
+  ASSERT_TRUE(p.set_findings(f, 6 * kS));
+  ASSERT_TRUE(p.command(ExamCommand::pen_light_right, 7 * kS));
+  EXPECT_NEAR(at(p.weights(8 * kS), "pupil_constrict_R"), 0.35f, 0.01f);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include "face_points.h"
 #include "touchshell/render/head_generator.h"
 
 namespace touchshell::patient {
@@ -12,22 +13,8 @@ namespace {
 
 constexpr Nanoseconds kS = 1'000'000'000;
 
-const render::HeadContent& head() {
-  static const render::HeadContent h = render::generate_default_head();
-  return h;
-}
-
-// The skin's rest position at face coordinates (x, y).
-Eigen::Vector3f skin_at(double x, double y) {
-  const render::ContentPart& skin = head().parts.front();
-  const render::FaceLayout& L = render::default_face_layout();
-  const Eigen::Vector2f uv(static_cast<float>((x - L.x_min) / (L.x_max - L.x_min)), static_cast<float>((L.y_max - y) / (L.y_max - L.y_min)));
-  size_t best = 0;
-  for (size_t i = 0; i < skin.uvs.size(); ++i) {
-    if ((skin.uvs[i] - uv).squaredNorm() < (skin.uvs[best] - uv).squaredNorm()) best = i;
-  }
-  return skin.positions[best];
-}
+const render::HeadContent& head() { return face::default_head(); }
+using face::skin_at;
 
 using Events = std::vector<PatientEvent>;
 Events of_kind(const Events& events, PatientEvent::Kind k) {

@@ -108,6 +108,24 @@ TEST(DefaultHead, MorphTargetsMoveTheRightPlacesTheRightWay) {
   const size_t iris = vertex_at(eye, L.eye_x, 0, L.eye_x - 16, L.eye_x + 16, -10, 10);
   EXPECT_GT(morph(eye, "gaze_left").deltas[iris].x(), 3.0f);
   EXPECT_LT(morph(eye, "gaze_right").deltas[iris].x(), -3.0f);
+  // Each eye's pupil on its own: the left's rim moves in (constrict) or out (dilate); the
+  // right eye has its own.
+  const size_t rim = vertex_at(eye, L.eye_x + 2.4, 0, L.eye_x - 16, L.eye_x + 16, -10, 10);
+  EXPECT_LT(morph(eye, "pupil_constrict_L").deltas[rim].x(), -1.2f);
+  EXPECT_GT(morph(eye, "pupil_dilate_L").deltas[rim].x(), 1.2f);
+  for (const MorphTarget& m : eye.morphs) EXPECT_FALSE(m.name.ends_with("_R")) << m.name;
+  // The cheek puff spreads the left cheek's paint outward, and not the right's.
+  const size_t cheek_out = skin_vertex(60, -42);
+  EXPECT_GT(morph(skin, "cheek_puff_L").deltas[cheek_out].x(), 2.0f);
+  EXPECT_LT(morph(skin, "cheek_puff_L").deltas[skin_vertex(-60, -42)].norm(), 0.01f);
+  // Put out and turned, the tongue's tip goes to the patient's left or right.
+  const ContentPart& tongue = part(head(), "tongue");
+  size_t tip = 0;
+  for (size_t i = 0; i < tongue.uvs.size(); ++i) {
+    if (tongue.uvs[i].y() > tongue.uvs[tip].y()) tip = i;  // the lowest row: the tip
+  }
+  EXPECT_GT(morph(tongue, "tongue_left").deltas[tip].x(), 5.0f);
+  EXPECT_LT(morph(tongue, "tongue_right").deltas[tip].x(), -5.0f);
 }
 
 TEST(MorphedPositions, AddWeightedDeltas) {

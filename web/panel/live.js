@@ -153,10 +153,35 @@ function toProjector(ev) {
   return { u: Math.round(u * 10) / 10, v: Math.round(v * 10) / 10 };
 }
 
+// "Follow my finger": the pointer over the picture is the examiner's finger, sent at most
+// 20 times a second; the eyes go back to rest when it leaves or the box is unticked.
+let lookSentAt = 0;
+let lookBusy = false;
+async function sendLook(body, status) {
+  lookBusy = true;
+  try {
+    await api('POST', '/api/look', body);
+    if (status) say($('follow-status'), status, 'ok');
+  } catch (e) {
+    say($('follow-status'), explain(e), 'error');
+  } finally {
+    lookBusy = false;
+  }
+}
+function following() { return $('follow-finger').checked; }
+
 export function wireFinger() {
   const canvas = $('overlay');
+  canvas.addEventListener('pointermove', (ev) => {
+    if (!following() || lookBusy || performance.now() - lookSentAt < 50) return;
+    lookSentAt = performance.now();
+    const p = toProjector(ev);
+    sendLook(p, `The eyes follow (${num(p.u, 0)}, ${num(p.v, 0)}).`);
+  });
+  canvas.addEventListener('pointerleave', () => { if (following()) sendLook({ stop: true }, 'The pointer left the picture: the eyes are back at rest.'); });
+  $('follow-finger').addEventListener('change', () => { if (!following()) sendLook({ stop: true }, 'Stopped: the eyes are back at rest.'); });
   canvas.addEventListener('pointerdown', (ev) => {
-    if (!session.status || !session.status.sim || ev.button > 0) return;
+    if (following() || !session.status || !session.status.sim || ev.button > 0) return;
     ev.preventDefault();
     canvas.setPointerCapture(ev.pointerId);
     const p = toProjector(ev);
@@ -166,7 +191,7 @@ export function wireFinger() {
     };
   });
   canvas.addEventListener('pointermove', (ev) => {
-    if (!drag || ev.pointerId !== drag.id) return;
+    if (following() || !drag || ev.pointerId !== drag.id) return;
     const t = (performance.now() - drag.t0) / 1000;
     if (Math.hypot(ev.clientX - drag.x0, ev.clientY - drag.y0) > 8) drag.moved = true;
     const last = drag.points[drag.points.length - 1];

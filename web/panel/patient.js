@@ -3,12 +3,23 @@
 
 import { $, el, say } from './dom.js';
 import { api, explain } from './api.js';
-import { STATE_LABELS, NIHSS, OTHER_FINDINGS, findingsSummary } from './vocabulary.js';
+import { STATE_LABELS, NIHSS, OTHER_FINDINGS, PUPIL_CHOICES, findingsSummary } from './vocabulary.js';
 import { session } from './state.js';
 
 // --- patient: findings, responses, speech ----------------------------------------------
 
 let soundOn = false;
+
+function buildPupils() {
+  const box = $('finding-pupils');
+  for (const eye of ['left', 'right']) {
+    box.append(el('div', { class: 'pupil' }, el('strong', { text: `${eye[0].toUpperCase()}${eye.slice(1)} eye: ` }),
+      ...Object.entries(PUPIL_CHOICES).map(([what, choices]) => el('span', { class: 'segmented', role: 'radiogroup', 'aria-label': `${eye} pupil ${what}` },
+        ...choices.map((c) => el('label', {},
+          el('input', { type: 'radio', name: `pupil_${eye}_${what}`, value: c, id: `pupil_${eye}_${what}-${c}`, 'data-testid': `pupil_${eye}_${what}-${c}`, checked: c === OTHER_FINDINGS[`pupil_${eye}`][what] }),
+          ` ${c}`))))));
+  }
+}
 
 function buildFindingItems() {
   const box = $('finding-items');
@@ -32,6 +43,10 @@ export function fillFindings(f) {
   for (const it of NIHSS) if (f[it.key] !== undefined) set(it.key, f[it.key]);
   for (const key of ['palsy', 'gaze_to']) if (f[key] !== undefined) set(key, f[key]);
   for (const key of ['ptosis', 'tongue_deviation']) if (f[key] !== undefined) $(`finding-${key}`).checked = !!f[key];
+  for (const eye of ['left', 'right']) {
+    const p = f[`pupil_${eye}`];
+    if (p) for (const what of Object.keys(PUPIL_CHOICES)) if (p[what]) set(`pupil_${eye}_${what}`, p[what]);
+  }
   syncFindingsEnabled();
 }
 
@@ -53,6 +68,9 @@ function readFindings() {
   const val = (name) => (form.querySelector(`input[name="${name}"]:checked`) || {}).value;
   const f = { mode: val('mode'), affected: val('affected'), palsy: val('palsy') || OTHER_FINDINGS.palsy, gaze_to: val('gaze_to') || OTHER_FINDINGS.gaze_to,
     ptosis: $('finding-ptosis').checked, tongue_deviation: $('finding-tongue_deviation').checked };
+  for (const eye of ['left', 'right']) {
+    f[`pupil_${eye}`] = Object.fromEntries(Object.keys(PUPIL_CHOICES).map((what) => [what, val(`pupil_${eye}_${what}`) || OTHER_FINDINGS[`pupil_${eye}`][what]]));
+  }
   for (const it of NIHSS) f[it.key] = Number(val(it.key) || 0);
   return f;
 }
@@ -132,6 +150,7 @@ function setSound(on) {
 
 export function wirePatient() {
   buildFindingItems();
+  buildPupils();
   $('findings-form').addEventListener('change', () => { session.findingsDirty = true; syncFindingsEnabled(); say($('findings-message'), 'Not applied yet.', 'info'); });
   $('findings-form').addEventListener('submit', async (ev) => {
     ev.preventDefault();

@@ -18,7 +18,8 @@ export const session = {
 };
 
 export function sameFindings(a, b) {
-  return !!a && !!b && ['mode', 'affected', ...Object.keys(OTHER_FINDINGS), ...NIHSS.map((it) => it.key)].every((k) => a[k] === b[k]);
+  return !!a && !!b && ['mode', 'affected', ...Object.keys(OTHER_FINDINGS), ...NIHSS.map((it) => it.key)]
+    .every((k) => JSON.stringify(a[k]) === JSON.stringify(b[k]));
 }
 
 // The projector's size from the last status (the live view's overlay and the accuracy plot).

@@ -97,7 +97,11 @@ export const NIHSS = [
 ];
 
 // The findings that are no NIHSS grade, with their defaults.
-export const OTHER_FINDINGS = { palsy: 'central', gaze_to: 'lesion', ptosis: false, tongue_deviation: false };
+export const OTHER_FINDINGS = {
+  palsy: 'central', gaze_to: 'lesion', ptosis: false, tongue_deviation: false,
+  pupil_left: { size: 'normal', reaction: 'brisk' }, pupil_right: { size: 'normal', reaction: 'brisk' },
+};
+export const PUPIL_CHOICES = { size: ['small', 'normal', 'dilated'], reaction: ['brisk', 'sluggish', 'fixed'] };
 
 // Why a touch was or was not answered (a touched event's reason), in words. The silences
 // differ: a sign of the findings (sensory loss, extinction) is not a touch held back.
@@ -154,6 +158,10 @@ export function findingsSummary(f) {
   if (f.best_gaze && f.gaze_to && f.gaze_to !== 'lesion') parts.push(`gaze to the ${f.gaze_to}`);
   if (f.ptosis) parts.push('ptosis');
   if (f.tongue_deviation) parts.push('tongue deviation');
+  for (const eye of ['left', 'right']) {
+    const p = f[`pupil_${eye}`];
+    if (p && (p.size !== 'normal' || p.reaction !== 'brisk')) parts.push(`${eye} pupil ${p.size}, ${p.reaction}`);
+  }
   const side = f.affected ? `affected side ${f.affected}` : '';
   if (f.mode === 'neurological') {
     return parts.length ? `${side}: ${parts.join(', ')}` : `${side}: no findings set`;

@@ -19,6 +19,8 @@ const std::vector<ExamCommandInfo>& exam_commands() {
       {ExamCommand::stick_out_tongue, "stick_out_tongue", "Stick out your tongue.", 2.5},
       {ExamCommand::fingers_left, "fingers_left", "Can you see my fingers? (on the patient's left)", 0},
       {ExamCommand::fingers_right, "fingers_right", "Can you see my fingers? (on the patient's right)", 0},
+      {ExamCommand::pen_light_left, "pen_light_left", "A pen light in the left eye.", 2.0},
+      {ExamCommand::pen_light_right, "pen_light_right", "A pen light in the right eye.", 2.0},
   };
   return all;
 }
@@ -38,6 +40,7 @@ std::optional<ExamCommand> exam_command_from_id(const std::string& id) {
 }
 
 std::string refusal(ExamCommand c, const Findings& raw) {
+  if (c == ExamCommand::pen_light_left || c == ExamCommand::pen_light_right) return "";  // a reflex
   const Findings f = effective(raw);
   if (f.consciousness >= 3) return "unresponsive";
   if (f.consciousness == 2) return "unroused";
@@ -88,6 +91,15 @@ render::MorphWeights command_weights(ExamCommand c, const Findings& raw) {
       w["jaw_open"] = 0.4f;
       if (f.mode == Mode::neurological && f.tongue_deviation) w[f.affected == Side::left ? "tongue_left" : "tongue_right"] = 1.0f;
       break;
+    case ExamCommand::pen_light_left:
+    case ExamCommand::pen_light_right: {
+      // Light in either eye reaches both pupils; each constricts as far as it can.
+      constexpr float kConstrict[] = {0.9f, 0.35f, 0.0f};  // brisk, sluggish, fixed
+      w["pupil_constrict_L"] = kConstrict[static_cast<int>(f.pupil_left.reaction)];
+      w["pupil_constrict_R"] = kConstrict[static_cast<int>(f.pupil_right.reaction)];
+      w["eyelid_lower_L"] = w["eyelid_lower_R"] = 0.2f;  // a squint against the light
+      break;
+    }
     case ExamCommand::fingers_left:
     case ExamCommand::fingers_right:
       break;

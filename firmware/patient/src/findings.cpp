@@ -40,6 +40,32 @@ Status in_range(const GradedItem& item, int64_t v) {
   return {};
 }
 
+constexpr const char* kSizes[] = {"small", "normal", "dilated"};
+constexpr const char* kReactions[] = {"brisk", "sluggish", "fixed"};
+
+// One pupil from {"size": ..., "reaction": ...}; keys left out keep `p`'s.
+Result<Pupil> pupil_from_json(const nlohmann::json& j, Pupil p, const std::string& key) {
+  if (!j.is_object()) return make_error(fmt::format("findings: {} must be an object with size and reaction", key));
+  for (const auto& [k, v] : j.items()) {
+    const bool size = k == "size";
+    if (!size && k != "reaction") return make_error(fmt::format("findings: {}.{}: unknown (size or reaction)", key, k));
+    const auto& names = size ? kSizes : kReactions;
+    const auto at = v.is_string() ? std::find(std::begin(names), std::end(names), v.get<std::string>()) : std::end(names);
+    if (at == std::end(names)) {
+      return make_error(fmt::format("findings: {}.{} must be one of {}", key, k, fmt::join(std::begin(names), std::end(names), ", ")));
+    }
+    const auto index = static_cast<int>(at - std::begin(names));
+    if (size) {
+      p.size = static_cast<PupilSize>(index);
+    } else {
+      p.reaction = static_cast<PupilReaction>(index);
+    }
+  }
+  return p;
+}
+
+nlohmann::json pupil_json(const Pupil& p) { return {{"size", kSizes[static_cast<int>(p.size)]}, {"reaction", kReactions[static_cast<int>(p.reaction)]}}; }
+
 }  // namespace
 
 Status validate_findings(const Findings& f) {
@@ -84,6 +110,11 @@ Result<Findings> findings_from_json(const nlohmann::json& j, const Findings& bas
         return refuse(key, "findings: gaze_to must be \"lesion\" (away from the weak side), \"left\" or \"right\"");
       }
       f.gaze_to = value == "lesion" ? std::nullopt : std::optional<Side>(value == "left" ? Side::left : Side::right);
+    } else if (key == "pupil_left" || key == "pupil_right") {
+      Pupil& p = key == "pupil_left" ? f.pupil_left : f.pupil_right;
+      auto read = pupil_from_json(value, p, key);
+      if (!read) return refuse(key, read.error().message);
+      p = *read;
     } else if (flag != std::end(kFlagItems)) {
       if (!value.is_boolean()) return refuse(key, fmt::format("findings: {} must be true or false", key));
       f.*flag->flag = value.get<bool>();
@@ -106,6 +137,8 @@ nlohmann::json to_json(const Findings& f) {
                       {"gaze_to", f.gaze_to ? to_string(*f.gaze_to) : "lesion"}};
   for (const GradedItem& item : kGradedItems) j[item.name] = f.*item.grade;
   for (const FlagItem& item : kFlagItems) j[item.name] = f.*item.flag;
+  j["pupil_left"] = pupil_json(f.pupil_left);
+  j["pupil_right"] = pupil_json(f.pupil_right);
   return j;
 }
 
@@ -127,6 +160,10 @@ render::MorphWeights resting_weights(const Findings& raw) {
   constexpr float kLids[] = {0.0f, 0.4f, 0.85f, 1.0f};
   for (const char* s : {"L", "R"}) w[std::string("eyelid_upper_") + s] = kLids[f.consciousness];
   if (f.ptosis) w["eyelid_upper_" + side] = std::max(w["eyelid_upper_" + side], 0.35f);
+  for (const auto& [p, s] : {std::pair{f.pupil_left, "_L"}, std::pair{f.pupil_right, "_R"}}) {
+    if (p.size == PupilSize::dilated) w[std::string("pupil_dilate") + s] = 1.0f;
+    if (p.size == PupilSize::small) w[std::string("pupil_constrict") + s] = 0.6f;
+  }
   std::erase_if(w, [](const auto& kv) { return kv.second == 0.0f; });
   return w;
 }
@@ -183,6 +220,11 @@ Consistency check_consistency(const Findings& raw) {
   if (f.consciousness == 3 && (f.questions < 2 || f.commands < 2)) warn("an unresponsive patient (1a = 3) scores 2 on the questions and the commands (1b, 1c)");
   if (f.language == 3 && f.questions < 2) warn("a mute or globally aphasic patient (9 = 3) cannot answer the questions: 1b scores 2");
   if (f.tongue_deviation && f.palsy == Palsy::peripheral) warn("the tongue is the hypoglossal nerve: a Bell's palsy leaves it straight");
+  for (const auto& [p, eye] : {std::pair{f.pupil_left, "left"}, std::pair{f.pupil_right, "right"}}) {
+    if (p.size == PupilSize::dilated && p.reaction == PupilReaction::fixed) {
+      warn(fmt::format("a fixed, dilated {} pupil is a third nerve palsy (herniation, an aneurysm): an emergency beyond one hemispheric stroke", eye));
+    }
+  }
   return c;
 }
 

@@ -58,7 +58,7 @@ render::MorphWeights action_weights(Action a, const Findings& f) {
       // A complete palsy leaves the lid unable to close fully.
       return {{"eyelid_upper_L", static_cast<float>(0.5 + 0.5 * l.upper)}, {"eyelid_upper_R", static_cast<float>(0.5 + 0.5 * r.upper)}};
     case Action::pupil_dilation:
-      return {{"pupil_dilate", 1.0f}};
+      return {{"pupil_dilate_L", 1.0f}, {"pupil_dilate_R", 1.0f}};
     case Action::brow_raise:
       return {{"brow_raise_L", static_cast<float>(l.upper)}, {"brow_raise_R", static_cast<float>(r.upper)}};
     case Action::tongue_out:
@@ -402,6 +402,29 @@ Status Patient::command(ExamCommand c, Nanoseconds now) {
   return {};
 }
 
+void Patient::look_at(std::optional<Eigen::Vector3f> gfx3, Nanoseconds now) {
+  look_from_ = look_now(now).value_or(Eigen::Vector2d::Zero());
+  look_since_ = now;
+  look_to_.reset();
+  if (!gfx3 || locator_ == nullptr) return;
+  const auto face = locator_->face_point(*gfx3, 20);
+  if (!face) return;
+  const Findings f = effective(target_);
+  Eigen::Vector2d g(std::clamp(face->x() / options_.full_gaze_mm, -1.0, 1.0), std::clamp(face->y() / options_.full_gaze_mm, -1.0, 1.0));
+  // A gaze palsy stops the eyes toward the weak side: at 2 at the midline, at 1 half way.
+  if (f.best_gaze > 0) {
+    const double weak = f.affected == Side::left ? 1 : -1, limit = f.best_gaze >= 2 ? 0.0 : 0.5;
+    if (g.x() * weak > limit) g.x() = limit * weak;
+  }
+  look_to_ = g;
+}
+
+std::optional<Eigen::Vector2d> Patient::look_now(Nanoseconds now) const {
+  if (!look_to_ || seconds_between(look_since_, now) > 3) return std::nullopt;
+  const double k = 1 - std::exp(-std::max(0.0, seconds_between(look_since_, now)) / options_.pursuit_s);
+  return look_from_ + (*look_to_ - look_from_) * k;
+}
+
 bool Patient::speaking(Nanoseconds now) const {
   return speech_now_ && seconds_between(speech_now_->start, now) < speech_now_->utterance.seconds();
 }
@@ -456,6 +479,8 @@ void Patient::add_life(render::MorphWeights& w, Nanoseconds now) const {
       shut_l = std::max(shut_l, shape * reach_l);
       shut_r = std::max(shut_r, shape * reach_r);
     }
+  }
+  if (options_.idle_life && f.consciousness < 2 && !look_now(now)) {
     // Small eye movements: a new fixation every 2 s, reached in a 60 ms saccade.
     constexpr double kFixation = 2.0, kSaccade = 0.06;
     const auto m = static_cast<int64_t>(std::floor(t / kFixation));
@@ -480,6 +505,13 @@ render::MorphWeights Patient::weights(Nanoseconds now) const {
     const double t = seconds_between(x.start, now), hold = x.hold_s;
     const double k = t < kAttack ? smoothstep01(t / kAttack) : t < kAttack + hold ? 1.0 : 1 - smoothstep01((t - kAttack - hold) / kRelease);
     if (k > 0) add(w, x.full, k);
+  }
+  // Following a target: the eyes go where it is instead of their resting deviation.
+  if (const auto look = look_now(now)) {
+    for (const char* g : {"gaze_left", "gaze_right", "gaze_up", "gaze_down"}) w.erase(g);
+    add(w, {{"gaze_left", static_cast<float>(std::max(0.0, look->x()))}, {"gaze_right", static_cast<float>(std::max(0.0, -look->x()))},
+            {"gaze_up", static_cast<float>(std::max(0.0, look->y()))}, {"gaze_down", static_cast<float>(std::max(0.0, -look->y()))}},
+        1.0);
   }
   add_life(w, now);
   // The mouth while speaking.

@@ -23,7 +23,7 @@ const std::vector<std::string>& standard_morph_names() {
       "eyelid_upper_L", "eyelid_upper_R", "eyelid_lower_L", "eyelid_lower_R", "eye_wide_L", "eye_wide_R", "brow_raise_L",
       "brow_raise_R", "brow_lower_L", "brow_lower_R", "nose_wrinkle",
       // eyes
-      "gaze_left", "gaze_right", "gaze_up", "gaze_down", "pupil_dilate",
+      "gaze_left", "gaze_right", "gaze_up", "gaze_down", "pupil_dilate_L", "pupil_dilate_R", "pupil_constrict_L", "pupil_constrict_R",
       // tongue
       "tongue_out", "tongue_left", "tongue_right"};
   return names;

@@ -347,7 +347,7 @@ cv::Mat paint_skin(const HeadGeneratorOptions& o) {
 }
 
 // An eyeball's visible front: sclera, iris and pupil, centred in a 32 x 20 mm patch.
-constexpr double kEyePatchX = 16, kEyePatchY = 10, kIris = 5.8, kPupil = 2.4, kPupilDilated = 4.0;
+constexpr double kEyePatchX = 16, kEyePatchY = 10, kIris = 5.8, kPupil = 2.4, kPupilDilated = 4.0, kPupilConstricted = 0.8;
 
 cv::Mat paint_eye() {
   constexpr double ppm = 8;
@@ -466,13 +466,18 @@ HeadContent generate_default_head(const HeadGeneratorOptions& o) {
         return Eigen::Vector2d(f + move * iris_share(f - Eigen::Vector2d(cx, 0)));
       });
     }
-    eye.emplace_back("pupil_dilate", [=](const Eigen::Vector2d& f, const Eigen::Vector2d&) {
-      const Eigen::Vector2d local = f - Eigen::Vector2d(cx, 0);
-      const double r = local.norm();
-      if (r <= 1e-9 || r >= kIris) return f;
-      const double to = r < kPupil ? r * kPupilDilated / kPupil : kPupilDilated + (r - kPupil) * (kIris - kPupilDilated) / (kIris - kPupil);
-      return Eigen::Vector2d(Eigen::Vector2d(cx, 0) + local * (to / r));
-    });
+    // Each eye's pupil on its own (a blown pupil, a pen light): its radius from 2.4 mm to
+    // 4.0 (dilated) or 0.8 (constricted to a point), the iris stretched between it and its rim.
+    const std::string eye_side = side > 0 ? "_L" : "_R";
+    for (const auto& [name, radius] : {std::pair{"pupil_dilate", kPupilDilated}, std::pair{"pupil_constrict", kPupilConstricted}}) {
+      eye.emplace_back(name + eye_side, [=, radius = radius](const Eigen::Vector2d& f, const Eigen::Vector2d&) {
+        const Eigen::Vector2d local = f - Eigen::Vector2d(cx, 0);
+        const double r = local.norm();
+        if (r <= 1e-9 || r >= kIris) return f;
+        const double to = r < kPupil ? r * radius / kPupil : radius + (r - kPupil) * (kIris - radius) / (kIris - kPupil);
+        return Eigen::Vector2d(Eigen::Vector2d(cx, 0) + local * (to / r));
+      });
+    }
     head.parts.push_back(grid_part(side > 0 ? "eye_L" : "eye_R", cx - kEyePatchX, cx + kEyePatchX, -kEyePatchY, kEyePatchY, 0.5,
                                    [](const Eigen::Vector2d& f) { return f; }, eye));
     head.parts.back().texture = eye_texture;

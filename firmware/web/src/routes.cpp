@@ -145,6 +145,18 @@ void post_responses(Call& c) {
   reply_json(c.response, {{"accepted", true}}, 202);
 }
 
+void post_look(Call& c) {
+  const nlohmann::json body = body_of(c);
+  only_keys(body, {"u", "v", "stop"});
+  if (bool_field(body, "stop", false)) {
+    if (body.contains("u") || body.contains("v")) throw ApiError{422, "give u and v, or stop, not both", "stop"};
+    c.state.appliance->look_at(std::nullopt);
+  } else {
+    c.state.appliance->look_at(std::pair{number_field(body, "u", -1e5, 1e5), number_field(body, "v", -1e5, 1e5)});
+  }
+  reply_json(c.response, {{"accepted", true}}, 202);
+}
+
 void get_speech(Call& c) {
   auto wav = c.state.appliance->latest_speech_wav();
   if (!wav) throw ApiError{404, "the patient has not spoken yet"};
@@ -430,7 +442,8 @@ std::vector<Route> make_routes() {
       {"GET", "/api/status", Access::session, get_status, "state, findings, cameras, projector, calibration"},
       {"PUT", "/api/findings", Access::session, put_findings, "the patient's mode and NIHSS findings"},
       {"GET", "/api/responses", Access::session, get_responses, "the manual responses: actions and lines"},
-      {"POST", "/api/responses", Access::session, post_responses, "trigger an action or a line"},
+      {"POST", "/api/responses", Access::session, post_responses, "trigger an action, a line or an exam command"},
+      {"POST", "/api/look", Access::session, post_look, "\"follow my finger\": the patient's eyes to a projector pixel, or stop"},
       {"GET", "/api/speech/latest.wav", Access::session, get_speech, "the patient's last utterance"},
       {"POST", "/api/calibration", Access::session, post_calibration, "start a calibration"},
       {"GET", "/api/calibration", Access::session, get_calibration, "the running or last calibration's progress and result"},

@@ -106,6 +106,9 @@ class TrainingMode {
   Status respond_line(const std::string& line);      // an error names an unknown line
   Status respond_command(const std::string& command);  // an exam command; an error names an unknown one
   void set_idle_life(bool on);                         // blinks and eye movements between commands
+  // "Follow my finger": the eyes turn to the surface point a projector pixel lights; empty:
+  // back to rest. An error: the pixel lights no point of the shell.
+  Status look_at(std::optional<Eigen::Vector2d> pro2);
   bool speaking() const;
   // The last utterance as WAV and its number; nullopt before the first. Thread-safe.
   std::optional<std::pair<uint64_t, std::string>> latest_speech() const;

@@ -15,7 +15,17 @@ namespace touchshell::patient {
 
 // What the examiner asks. The face commands are answered with the face; the finger counts
 // (the visual fields, NIHSS 3: fingers held up on the patient's left or right) with words.
-enum class ExamCommand { close_eyes_tightly, show_teeth, puff_cheeks, raise_eyebrows, stick_out_tongue, fingers_left, fingers_right };
+enum class ExamCommand {
+  close_eyes_tightly,
+  show_teeth,
+  puff_cheeks,
+  raise_eyebrows,
+  stick_out_tongue,
+  fingers_left,
+  fingers_right,
+  pen_light_left,  // a pen light in the patient's left eye: that pupil (direct) and the other (consensual) react
+  pen_light_right,
+};
 struct ExamCommandInfo {
   ExamCommand command;
   const char* id;     // "show_teeth": the API's name
@@ -27,6 +37,7 @@ const ExamCommandInfo& info(ExamCommand command);
 std::optional<ExamCommand> exam_command_from_id(const std::string& id);
 
 // Whether the patient obeys, and if not why ("unresponsive", "unroused", "not_understood").
+// A pen light is a reflex: never refused.
 // NIHSS 1c: at 1 the patient does the eye command only (the scale's other command is the
 // hand's, which the head cannot show), at 2 none; obtunded or worse (1a >= 2), none; a
 // global aphasia (9 = 3) understands none. Finger counts are answered whenever the patient
@@ -36,7 +47,9 @@ std::string refusal(ExamCommand command, const Findings& findings);
 // The face a command makes at full strength, each side scaled by what its muscles can do:
 // the weak corner barely lifts in a grimace and leaks air in a cheek puff; the eye closes
 // incompletely at grade 3 and in a peripheral palsy, and the eyeball rolls up behind it
-// (Bell's phenomenon); the tongue points to the affected side with tongue_deviation.
+// (Bell's phenomenon); the tongue points to the affected side with tongue_deviation; under a
+// pen light each pupil constricts as its reaction allows (brisk, sluggish, fixed), the lit
+// one directly and the other consensually.
 render::MorphWeights command_weights(ExamCommand command, const Findings& findings);
 
 // Which of the patient's named lines answers a finger count held on `field` (the patient's

@@ -18,6 +18,14 @@ enum class Side { left, right };  // the patient's own
 // A central palsy (a stroke) spares the forehead below grade 3; a peripheral one (Bell's
 // palsy, the classic mimic) takes the whole side: forehead, and the eye does not close.
 enum class Palsy { central, peripheral };
+// A pupil's size at rest and how it reacts to light (direct and consensual).
+enum class PupilSize { small, normal, dilated };
+enum class PupilReaction { brisk, sluggish, fixed };
+struct Pupil {
+  PupilSize size = PupilSize::normal;
+  PupilReaction reaction = PupilReaction::brisk;
+  bool operator==(const Pupil&) const = default;
+};
 const char* to_string(Mode mode);
 const char* to_string(Side side);
 const char* to_string(Palsy palsy);
@@ -39,6 +47,7 @@ struct Findings {
   int extinction = 0;     // NIHSS 11: 0 normal, 1 extinction (the affected side's touch is lost under double stimulation), 2 profound hemi-inattention (that side ignored)
   bool ptosis = false;    // the upper lid droops on the affected side
   bool tongue_deviation = false;  // the tongue, put out, points to the affected side (a central lesion)
+  Pupil pupil_left, pupil_right;  // the patient's own eyes
   bool operator==(const Findings&) const = default;
 };
 

@@ -96,6 +96,8 @@ struct PatientOptions {
   double stimulus_s = 0.3;        // touch downs this close to the first are one stimulus (double stimulation)
   double midline_mm = 3;          // a touch this close to the face's midline is on neither side
   double slow_s = 1.2;            // drowsy (consciousness 1): an answer comes this much later
+  double pursuit_s = 0.04;        // following a target, the eyes' time constant
+  double full_gaze_mm = 60;       // a target this far from the face's middle turns the eyes fully
   double rouse_window_s = 6;      // obtunded (2): answers once touched rouse_touches times within this
   int rouse_touches = 3;
   bool idle_life = true;          // blinks and small eye movements between commands
@@ -118,6 +120,10 @@ class Patient {
   // An exam command: obeyed or not as the findings say (a command_given event with the
   // reason), the face it makes, or for a finger count the answer.
   Status command(ExamCommand command, Nanoseconds now);
+  // "Follow my finger": the eyes turn to a point on the face (GFX3), reaching it within
+  // about 150 ms, as far as the gaze finding lets them (at 2 not past the midline toward the
+  // weak side, at 1 half way); empty, or no new point for 3 s, and they go back to rest.
+  void look_at(std::optional<Eigen::Vector3f> gfx3, Nanoseconds now);
 
   // Every blendshape's weight now: the findings at rest (blended while switching), the
   // actions' and commands' envelopes scaled by each side's strength, blinks and the idle
@@ -165,6 +171,7 @@ class Patient {
   Status say_as_patient(const std::string& text, const std::string& name, Nanoseconds now);
   std::string reason_unanswered(Nanoseconds now);
   void add_life(render::MorphWeights& w, Nanoseconds now) const;
+  std::optional<Eigen::Vector2d> look_now(Nanoseconds now) const;  // the gaze while following: +x left, +y up, each -1 to 1
   render::MorphWeights resting_now(Nanoseconds now) const;
   std::optional<Drag> start_drag(const TouchInput& t) const;
 
@@ -186,6 +193,9 @@ class Patient {
   std::vector<Nanoseconds> recent_stimuli_;        // for rousing an obtunded patient
   Nanoseconds roused_at_ = -1;
   uint64_t utterances_ = 0;
+  std::optional<Eigen::Vector2d> look_to_;  // the gaze the target asks for
+  Eigen::Vector2d look_from_ = Eigen::Vector2d::Zero();
+  Nanoseconds look_since_ = 0;
   // Per blendshape, the skin's vertices that move and how (GFX3).
   struct Displacement {
     std::vector<Eigen::Vector3f> at, delta;

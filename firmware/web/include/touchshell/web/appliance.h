@@ -35,6 +35,9 @@ class Appliance {
   // the caller).
   virtual void respond(const std::string& action, const std::string& line, const std::string& command) = 0;
   virtual std::optional<std::string> latest_speech_wav() = 0;
+  // "Follow my finger": the patient's eyes to a projector pixel's surface point (u, v), or
+  // back to rest (empty).
+  virtual void look_at(std::optional<std::pair<double, double>> pro2) = 0;
 
   // Calibration.
   // The scan, the projector and the table; the stored camera calibration is kept unless
