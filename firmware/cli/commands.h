@@ -39,7 +39,8 @@ void add_eval_calibration_command(CLI::App& app, int& result);
 void add_lut_commands(CLI::App& app, int& result);  // lut info|export, export
 void add_render_commands(CLI::App& app, int& result);  // render snapshot, bench render (after add_sense_commands)
 void add_sense_commands(CLI::App& app, int& result);
-void add_patient_commands(CLI::App& app, int& result);  // patient say|regions|demo
+void add_patient_commands(CLI::App& app, int& result);  // patient say|regions|demo|exam
+void add_patient_exam_command(CLI::App& patient, int& result);  // patient exam, under the patient group
 void add_record_commands(CLI::App& app, int& result);  // record
 void add_store_commands(CLI::App& app, int& result);    // store check|stress  // eval touch, bench sense (after add_calibrate_commands)
 

@@ -1,6 +1,6 @@
 // touchshell patient say|regions|demo: the patient's voice to WAV, the face's regions baked
 // into a calibration's lookup table, and a picture sequence of a touch and its answer and of
-// a mode switch on the sim rig.
+// a mode switch on the sim rig (patient exam: patient_exam_command.cpp).
 #include <fmt/format.h>
 
 #include <filesystem>
@@ -8,15 +8,12 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "calibrated_patient.h"
 #include "commands.h"
-#include "touchshell/calib/calibration_stage2.h"
 #include "touchshell/core/board.h"
-#include "touchshell/core/mesh_io.h"
 #include "touchshell/devices/ir_mode.h"
 #include "touchshell/patient/patient.h"
-#include "touchshell/render/content_fit.h"
 #include "touchshell/render/gl_context.h"
-#include "touchshell/render/gltf_content.h"
 #include "touchshell/render/head_generator.h"
 #include "touchshell/render/scene.h"
 #include "touchshell/sense/engine.h"
@@ -63,34 +60,6 @@ int patient_say(const SayOptions& o) {
                                     {"rms", patient::rms(*u, 0, u->seconds())}}
                          .dump(2));
   return kExitOk;
-}
-
-// The calibration's pieces the patient needs: the projector, the fitted head, the table with
-// its regions baked in.
-struct CalibratedPatient {
-  calib::ProjectorFileEntry projector;
-  render::FittedHead fitted;
-  std::unique_ptr<patient::FaceLocator> locator;
-  std::shared_ptr<const LookupTable> lut;
-};
-
-Result<CalibratedPatient> load_calibrated_patient(const Board& board, const std::filesystem::path& dir, const std::string& content_file) {
-  auto projector = calib::read_projector(dir / "calibration.json");
-  if (!projector) return make_error(projector.error().message + " (run touchshell calibrate first)");
-  auto surface = read_mesh(dir / "surface.ply");
-  if (!surface) return surface.error();
-  auto content = render::load_head_content(content_file);
-  if (!content) return content.error();
-  auto fitted = render::fit_to_surface(*content, *surface, render::face_frame_from_projector(projector->projector_from_gfx3));
-  if (!fitted) return fitted.error();
-  auto locator = patient::FaceLocator::create(fitted->content);
-  if (!locator) return locator.error();
-  auto lut = LookupTable::load(dir / "lut.bin", {board.name, static_cast<int>(board.cameras.size())});
-  if (!lut) return lut.error();
-  auto baked = patient::with_regions(*lut, *locator);
-  if (!baked) return baked.error();
-  return CalibratedPatient{std::move(*projector), std::move(*fitted), std::make_unique<patient::FaceLocator>(std::move(*locator)),
-                           std::make_shared<const LookupTable>(std::move(*baked))};
 }
 
 // A colour per region for pictures.
@@ -156,9 +125,10 @@ int patient_demo(const DemoOptions& o) {
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
   if (ec) return fail(fmt::format("{}: cannot create the folder: {}", out.string(), ec.message()));
-  SteppedClock clock;
-  auto rig = sim::Rig::create(*board, clock);
-  if (!rig) return fail(rig.error().message);
+  auto touches = SimTouches::create(*board, loaded->lut);
+  if (!touches) return fail(touches.error().message);
+  SteppedClock& clock = (*touches)->clock();
+  sim::Rig* rig = &(*touches)->rig();
   auto context = render::GlContext::create_offscreen();
   if (!context) return fail(context.error().message);
   auto renderer = render::ProjectorRenderer::create({loaded->projector.model, loaded->projector.projector_from_gfx3});
@@ -172,52 +142,14 @@ int patient_demo(const DemoOptions& o) {
   bus.subscribe([&](const patient::PatientEvent& e) { events.push_back(e); });
   patient::Patient patient({}, loaded->fitted.content, speech->get(), &audio, &bus);
 
-  // Sensing's background, in IR with nobody touching.
-  auto engine = sense::SensingEngine::create(loaded->lut, {});
-  if (!engine) return fail(engine.error().message);
-  if (auto s = set_ir_mode((*rig)->gpio_lines(), true); !s) return fail(s.error().message);
-  uint64_t sequence = 1;
-  if (auto s = (*rig)->set_scenario(sim::Scenario{}, clock.now()); !s) return fail(s.error().message);
-  clock.sleep_until(clock.now() + 200 * kMs);
-  std::vector<std::vector<cv::Mat>> background((*rig)->camera_count());
-  for (int k = 0; k < sense::SensingOptions{}.background_frames; ++k) {
-    const auto set = sim::render_frame_set(**rig, clock.now() + k * kFrame, sequence++);
-    for (size_t c = 0; c < set.size(); ++c) background[c].push_back(set[c]);
-  }
-  if (auto s = engine->learn_background(background); !s) return fail(s.error().message);
-
-  // Where to touch: a projector pixel well inside the left cheek.
-  std::optional<Eigen::Vector2d> target;
-  const ImageSize p = loaded->lut->projector_size();
-  double deepest = 0;
-  for (int y = 0; y < p.height; y += 16) {
-    for (int x = 0; x < p.width; x += 16) {
-      const auto s = loaded->lut->projector(x, y);
-      if (!s || static_cast<patient::Region>(s->region) != patient::Region::cheek_left) continue;
-      const auto f = loaded->locator->face_point(s->gfx3);
-      const double depth = f ? patient::depth_inside_region(f->x(), f->y(), 12) : 0;
-      if (depth > deepest) deepest = depth, target = Eigen::Vector2d(x, y);
-    }
-  }
+  // A finger well inside the left cheek, felt through the table.
+  const auto target = deepest_pixel(*loaded, patient::Region::cheek_left);
   if (!target) return fail("the table has no left cheek to touch");
-  sim::Scenario s;
-  s.seed = 5;
-  s.actors.push_back({"finger", sim::ActorKind::finger, false, {{0.0, sim::Pro2Target{*target}, 0.0}, {10.0, std::nullopt, std::nullopt}}});
-  const Nanoseconds t0 = clock.now();
-  if (auto st = (*rig)->set_scenario(s, t0); !st) return fail(st.error().message);
-  std::optional<sense::TouchEvent> down;
   cv::Mat ir;
-  for (int k = 0; k < 3 && !down; ++k) {
-    const Nanoseconds t = t0 + 100 * kMs + k * kFrame;
-    const auto set = sim::render_frame_set(**rig, t, sequence++);
-    ir = set[0];
-    auto r = engine->process(set, t);
-    if (!r) return fail(r.error().message);
-    for (const auto& e : r->events) {
-      if (e.phase == sense::TouchPhase::down) down = e;
-    }
-  }
-  if (!down) return fail("sensing did not feel the finger");
+  auto downs = (*touches)->fingers_down({{*target, 0.0}}, 5, &ir);
+  if (!downs) return fail(downs.error().message);
+  if (downs->empty()) return fail("sensing did not feel the finger");
+  const std::optional<sense::TouchEvent> down = downs->front();
   patient.touch({down->id, patient::TouchPhase::down, 0, down->gfx3, static_cast<patient::Region>(down->region)});
   patient.tick(static_cast<Nanoseconds>(patient::PatientOptions{}.stimulus_s * 1e9));  // the stimulus closes and is answered
   std::string answer;
@@ -237,13 +169,13 @@ int patient_demo(const DemoOptions& o) {
   if (auto st = render::draw_scene(**renderer, scene); !st) return fail(st.error().message);
   auto projected = (*renderer)->read_back();
   if (!projected) return fail(projected.error().message);
-  if (auto st = set_ir_mode((*rig)->gpio_lines(), false); !st) return fail(st.error().message);
+  if (auto st = set_ir_mode(rig->gpio_lines(), false); !st) return fail(st.error().message);
   cv::Mat grey;
   cv::cvtColor(*projected, grey, cv::COLOR_BGR2GRAY);
-  if (auto st = (*rig)->projector().show(grey); !st) return fail(st.error().message);
+  if (auto st = rig->projector().show(grey); !st) return fail(st.error().message);
   clock.sleep_until(clock.now() + 300 * kMs);
   cv::Mat seen;
-  cv::cvtColor((*rig)->render(0, clock.now(), sequence++), seen, cv::COLOR_GRAY2BGR);
+  cv::cvtColor(rig->render(0, clock.now(), (*touches)->next_sequence()), seen, cv::COLOR_GRAY2BGR);
   caption(seen, fmt::format("\"{}\"", answer), 0.55);
   if (!cv::imwrite((out / "touch_2_answer.png").string(), seen)) return fail(fmt::format("{}: cannot write", (out / "touch_2_answer.png").string()));
 
@@ -262,6 +194,7 @@ int patient_demo(const DemoOptions& o) {
     auto image = (*renderer)->read_back();
     if (!image) return fail(image.error().message);
     // The face's part of the picture, at half size.
+    const ImageSize p = loaded->lut->projector_size();
     const cv::Rect face(p.width / 4, 0, p.width / 2, p.height);
     cv::Mat small;
     cv::resize((*image)(face & cv::Rect(0, 0, image->cols, image->rows)), small, cv::Size(), 0.4, 0.4, cv::INTER_AREA);
@@ -283,7 +216,7 @@ int patient_demo(const DemoOptions& o) {
 }  // namespace
 
 void add_patient_commands(CLI::App& app, int& result) {
-  CLI::App* patient = app.add_subcommand("patient", "The patient: voice, regions, a demonstration on the sim rig");
+  CLI::App* patient = app.add_subcommand("patient", "The patient: voice, regions, a demonstration and the exam by touch on the sim rig");
   patient->require_subcommand(1);
   auto say = std::make_shared<SayOptions>();
   CLI::App* s = patient->add_subcommand("say", "Synthesise one of the patient's lines (or any text) to WAV, JSON out");
@@ -305,6 +238,7 @@ void add_patient_commands(CLI::App& app, int& result) {
   d->add_option("--content", demo->content, "the head as .glb (default: the generated default head)");
   d->add_option("--out", demo->out, "the folder for the pictures and the audio")->required();
   d->callback([demo, &result] { result = patient_demo(*demo); });
+  add_patient_exam_command(*patient, result);
 }
 
 }  // namespace touchshell::cli

@@ -2,6 +2,8 @@
 // the simulated bench: the acceptance bounds of camera calibration.
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <nlohmann/json.hpp>
 
 #include <opencv2/imgcodecs.hpp>
@@ -98,6 +100,50 @@ void expect_render_within(const std::string& board, const std::filesystem::path&
   EXPECT_LE(r.at(statistic).get<double>(), bound_px) << eval.out;
 }
 
+// `touchshell patient exam` on a calibration, under three sets of findings with the left
+// affected: sensory 1 and 2, and extinction 1. Each of its eight single touches must be
+// felt in its own region on its own side; the left gets "dull", nothing, or its name; both
+// cheeks at once are one stimulus.
+void expect_exam_on(const std::string& board, const std::filesystem::path& calibration) {
+  for (const auto& [findings, left_reason] : std::vector<std::pair<std::string, std::string>>{
+           {R"({"affected": "left", "sensory": 1})", "dull"}, {R"({"affected": "left", "sensory": 2})", "no_sensation"}, {R"({"affected": "left", "extinction": 1})", "named"}}) {
+    SCOPED_TRACE(findings);
+    auto exam = run_program({TOUCHSHELL_TOOL_PATH, "patient", "exam", "--board", board, "--calibration", calibration.string(), "--findings", findings});
+    ASSERT_EQ(exam.exit_code, 0) << exam.err;
+    const json j = json::parse(exam.out);
+    ASSERT_EQ(j.at("single").size(), 8u);
+    for (const json& spot : j.at("single")) {
+      const std::string name = spot.at("spot");
+      SCOPED_TRACE(name);
+      ASSERT_EQ(spot.at("sensed"), 1) << spot.dump();
+      const json& touch = spot.at("touches").at(0);
+      const bool left = name.find("left") != std::string::npos;
+      EXPECT_EQ(touch.at("side"), left ? "left" : "right");
+      EXPECT_EQ(touch.at("reason"), left ? left_reason : "named");
+      const std::map<std::string, std::string> named = {{"forehead", "That's my forehead."},
+                                                        {"lip_upper", "That's my upper lip."},
+                                                        {"chin", "You're touching my chin."},
+                                                        {"cheek_left", "You're touching my left cheek."},
+                                                        {"cheek_right", "You're touching my right cheek."}};
+      ASSERT_TRUE(named.contains(touch.at("region").get<std::string>())) << touch.dump();
+      const std::string region = name.starts_with("forehead") ? "forehead" : name.starts_with("upper lip") ? "lip_upper" : name.starts_with("chin") ? "chin"
+                                 : left ? "cheek_left" : "cheek_right";
+      EXPECT_EQ(touch.at("region"), region);
+      const std::string expected_said = !left || left_reason == "named" ? named.at(touch.at("region").get<std::string>())
+                                        : left_reason == "dull"          ? "It feels a bit dull on this side."
+                                                                         : "";
+      EXPECT_EQ(spot.at("said"), expected_said);
+    }
+    const json& both = j.at("double_stimulation");
+    ASSERT_EQ(both.at("sensed"), 2) << both.dump();
+    EXPECT_EQ(both.at("stimuli"), 1);  // one stimulus in the log
+    const std::string said = both.at("said");
+    // Not felt on the left, or extinguished: only the right is named.
+    EXPECT_EQ(said, left_reason == "dull" ? "You're touching both my cheeks. It feels duller on the left." : "You're touching my right cheek.");
+    EXPECT_EQ(both.at("touches").at(0).at("reason"), left_reason == "named" ? "extinguished" : left_reason);
+  }
+}
+
 // The one command on the default head, as a technician runs it: cameras from the jig, the
 // scan, the projector and the lookup table, then every stage against the truth with the
 // bounds of both calibration issues.
@@ -182,6 +228,9 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   EXPECT_EQ(answer.at("touched_region").get<std::string>(), "cheek_left");
   EXPECT_EQ(answer.at("answer").get<std::string>(), "You're touching my left cheek.");
   EXPECT_TRUE(std::filesystem::exists(dir / "demo/mode_switch.png"));
+  // The exam by touch on this calibration's table (#21): sensory loss by the side of the
+  // face on the forehead, lip and chin, and double stimulation on the cheeks.
+  expect_exam_on(board, dir.path());
 
   // The calibration drives the virtual projector: the fitted head drawn through it, and seen.
   auto render = run_program({TOUCHSHELL_TOOL_PATH, "render", "snapshot", "--calibration", dir.path().string(), "--board", board, "--out",

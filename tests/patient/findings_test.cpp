@@ -9,22 +9,13 @@
 #include <utility>
 #include <vector>
 
+#include "patient_testing.h"
+
 namespace touchshell::patient {
 namespace {
 
-Findings left_palsy(int grade, Palsy kind = Palsy::central) {
-  Findings f;
-  f.mode = Mode::neurological;
-  f.affected = Side::left;
-  f.facial_palsy = grade;
-  f.palsy = kind;
-  return f;
-}
-
-float at(const render::MorphWeights& w, const std::string& name) {
-  const auto i = w.find(name);
-  return i == w.end() ? 0.0f : i->second;
-}
+using face::left_palsy;
+float at(const render::MorphWeights& w, const std::string& name) { return face::weight(w, name); }
 
 TEST(Findings, RangesAreTheScalesAndErrorsNameTheItem) {
   Findings f;

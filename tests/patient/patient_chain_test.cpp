@@ -104,25 +104,33 @@ std::optional<Felt> touch_at(const Eigen::Vector2d& pro2, uint64_t seed) {
   return felt;
 }
 
-// Projector pixels whose surface point lies at least 5 mm inside a region of the fitted face,
-// up to `per_region` of each region, spread over it.
-std::map<Region, std::vector<Eigen::Vector2d>> targets(int per_region) {
+// Every `step`-th projector pixel from `first` whose surface point two cameras or more see,
+// with its face coordinates on the fitted face.
+template <typename Visit>
+void for_each_seen_pixel(int first, int step, const Visit& visit) {
   Chain& c = chain();
-  std::map<Region, std::vector<Eigen::Vector2d>> all;
   const ImageSize p = c.lut->projector_size();
-  for (int y = 8; y < p.height; y += 24) {
-    for (int x = 8; x < p.width; x += 24) {
+  for (int y = first; y < p.height; y += step) {
+    for (int x = first; x < p.width; x += step) {
       const auto s = c.lut->projector(x, y);
       if (!s) continue;
       int seen = 0;
       for (const auto& cam : s->cam2) seen += cam.has_value();
-      if (seen < 2) continue;
       const auto f = c.locator->face_point(s->gfx3);
-      if (!f || depth_inside_region(f->x(), f->y(), 5) < 5) continue;
-      const Region r = region_at_face(f->x(), f->y());
-      if (r != Region::none) all[r].emplace_back(x, y);
+      if (seen >= 2 && f) visit(Eigen::Vector2d(x, y), *f);
     }
   }
+}
+
+// Projector pixels whose surface point lies at least 5 mm inside a region of the fitted face,
+// up to `per_region` of each region, spread over it.
+std::map<Region, std::vector<Eigen::Vector2d>> targets(int per_region) {
+  std::map<Region, std::vector<Eigen::Vector2d>> all;
+  for_each_seen_pixel(8, 24, [&](const Eigen::Vector2d& pro2, const Eigen::Vector2d& f) {
+    if (depth_inside_region(f.x(), f.y(), 5) < 5) return;
+    const Region r = region_at_face(f.x(), f.y());
+    if (r != Region::none) all[r].push_back(pro2);
+  });
   std::map<Region, std::vector<Eigen::Vector2d>> picked;
   for (auto& [r, v] : all) {
     const size_t step = std::max<size_t>(1, v.size() / static_cast<size_t>(per_region));
@@ -183,22 +191,13 @@ TEST(PatientChain, EveryRegionAnswersWithItsLineAndTheRegionIsRightForTouchesWel
 // The projector pixel deepest inside `region` on one side of the face (+1 the patient's
 // left, -1 the right), at least 8 mm from the midline and seen by two cameras.
 std::optional<Eigen::Vector2d> target_on(Region region, int side) {
-  Chain& c = chain();
-  const ImageSize p = c.lut->projector_size();
   std::optional<Eigen::Vector2d> best;
   double deepest = 0;
-  for (int y = 4; y < p.height; y += 8) {
-    for (int x = 4; x < p.width; x += 8) {
-      const auto s = c.lut->projector(x, y);
-      if (!s) continue;
-      int seen = 0;
-      for (const auto& cam : s->cam2) seen += cam.has_value();
-      const auto f = c.locator->face_point(s->gfx3);
-      if (seen < 2 || !f || region_at_face(f->x(), f->y()) != region || side_at_face(f->x(), 8) != side) continue;
-      const double depth = depth_inside_region(f->x(), f->y(), 6);
-      if (depth > deepest) deepest = depth, best = Eigen::Vector2d(x, y);
-    }
-  }
+  for_each_seen_pixel(4, 8, [&](const Eigen::Vector2d& pro2, const Eigen::Vector2d& f) {
+    if (region_at_face(f.x(), f.y()) != region || side_at_face(f.x(), 8) != side) return;
+    const double depth = depth_inside_region(f.x(), f.y(), 6);
+    if (depth > deepest) deepest = depth, best = pro2;
+  });
   return best;
 }
 

@@ -6,7 +6,7 @@
 #include <cstdio>
 
 #include "touchshell/patient/patient.h"
-#include "face_points.h"
+#include "patient_testing.h"
 #include "touchshell/render/head_generator.h"
 
 namespace touchshell::patient {
@@ -16,20 +16,7 @@ constexpr Nanoseconds kS = 1'000'000'000, kMs = 1'000'000;
 
 const render::HeadContent& head() { return face::default_head(); }
 
-struct Recorder {
-  EventBus<PatientEvent> bus;
-  std::vector<PatientEvent> events;
-  Recorder() {
-    bus.subscribe([this](const PatientEvent& e) { events.push_back(e); });
-  }
-  std::vector<PatientEvent> of(PatientEvent::Kind k) const {
-    std::vector<PatientEvent> out;
-    for (const auto& e : events) {
-      if (e.kind == k) out.push_back(e);
-    }
-    return out;
-  }
-};
+using face::Recorder;
 
 PatientOptions still() {
   PatientOptions o;
@@ -44,12 +31,17 @@ Findings neurological() {
   return f;
 }
 
-float at(const render::MorphWeights& w, const std::string& name) {
-  const auto i = w.find(name);
-  return i == w.end() ? 0.0f : i->second;
-}
+float at(const render::MorphWeights& w, const std::string& name) { return face::weight(w, name); }
 
 TouchInput down(uint32_t id, Region r, Nanoseconds t) { return {id, TouchPhase::down, t, Eigen::Vector3f::Zero(), r}; }
+
+// `times` touches on `region` a second apart from `from`, each stimulus closed.
+void touch_repeatedly(Patient& p, int times, Region region, Nanoseconds from) {
+  for (int k = 0; k < times; ++k) {
+    p.touch(down(static_cast<uint32_t>(k + 1), region, from + k * kS));
+    p.tick(from + k * kS + 500 * kMs);
+  }
+}
 
 TEST(PatientExam, ACommandIsObeyedAsTheFindingsAllowAndTheEventSaysSo) {
   Recorder rec;
@@ -95,10 +87,7 @@ TEST(PatientExam, ObtundedAnswersOnlyToRepeatedTouchAndDrowsyAnswersLate) {
     f.consciousness = 2;
     ASSERT_TRUE(p.set_findings(f, 0));
     EXPECT_GT(at(p.weights(kS), "eyelid_upper_L"), 0.8f);  // the eyes are closed
-    for (int k = 0; k < 3; ++k) {
-      p.touch(down(static_cast<uint32_t>(k + 1), Region::cheek_right, kS + k * kS));
-      p.tick(kS + k * kS + 500 * kMs);
-    }
+    touch_repeatedly(p, 3, Region::cheek_right, kS);
     const auto touched = rec.of(PatientEvent::Kind::touched);
     ASSERT_EQ(touched.size(), 3u);
     EXPECT_EQ(touched[0].reason, "unroused");
@@ -114,10 +103,7 @@ TEST(PatientExam, ObtundedAnswersOnlyToRepeatedTouchAndDrowsyAnswersLate) {
     Findings f = neurological();
     f.consciousness = 3;
     ASSERT_TRUE(p.set_findings(f, 0));
-    for (int k = 0; k < 4; ++k) {
-      p.touch(down(static_cast<uint32_t>(k + 1), Region::cheek_right, kS + k * kS));
-      p.tick(kS + k * kS + 500 * kMs);
-    }
+    touch_repeatedly(p, 4, Region::cheek_right, kS);
     for (const auto& e : rec.of(PatientEvent::Kind::touched)) EXPECT_EQ(e.reason, "unresponsive");
     EXPECT_FALSE(p.say("greeting", 10 * kS));  // the instructor is told, not obeyed
   }

@@ -5,7 +5,7 @@
 
 #include <gtest/gtest.h>
 
-#include "face_points.h"
+#include "patient_testing.h"
 #include "touchshell/render/head_generator.h"
 
 namespace touchshell::patient {
@@ -16,23 +16,9 @@ constexpr Nanoseconds kS = 1'000'000'000;
 const render::HeadContent& head() { return face::default_head(); }
 using face::skin_at;
 
-using Events = std::vector<PatientEvent>;
-Events of_kind(const Events& events, PatientEvent::Kind k) {
-  Events out;
-  for (const auto& e : events) {
-    if (e.kind == k) out.push_back(e);
-  }
-  return out;
-}
-
-struct Recorder {
-  EventBus<PatientEvent> bus;
-  std::vector<PatientEvent> events;
-  Recorder() {
-    bus.subscribe([this](const PatientEvent& e) { events.push_back(e); });
-  }
-  Events of(PatientEvent::Kind k) const { return of_kind(events, k); }
-};
+using face::Events;
+using face::of_kind;
+using face::Recorder;
 
 TouchInput down(uint32_t id, Region r, Nanoseconds t, Eigen::Vector3f at = Eigen::Vector3f::Zero()) { return {id, TouchPhase::down, t, at, r}; }
 
