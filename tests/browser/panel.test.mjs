@@ -309,8 +309,10 @@ step('the first boot calibrates, then the dashboard shows training', async (t) =
 }, 260 * SECOND);
 
 step('neurological mode with a left facial palsy changes the findings shown and the projected face', async (t) => {
-  // A still face (no blinks or eye movements) for the comparison below; on again after it.
+  // A still face (no blinks, eye movements or breathing) for the comparison below; on again
+  // after it. The preview shows the face up to half a second late, so it waits that out.
   await setIdleLife(0);
+  await new Promise((r) => setTimeout(r, 1500));
   await goto('live');
   await grabPreview('before');
   await new Promise((r) => setTimeout(r, 1500));

@@ -211,19 +211,24 @@ TEST(PatientExam, BlinksAboutFifteenTimesAMinuteFewerWhenDrowsyAndATouchOnTheEye
   EXPECT_LT(at(p.weights(9 * kS + 80 * kMs), "eyelid_upper_R"), 0.05f);
 }
 
-TEST(PatientExam, TheEyesMoveALittleBetweenCommandsAndNotAtAllWithIdleLifeOff) {
+TEST(PatientExam, TheEyesMoveALittleAndThePatientBreathesBetweenCommandsAndNotAtAllWithIdleLifeOff) {
   Patient p({}, head(), nullptr, nullptr, nullptr);
-  float most = 0, least = 1;
+  float most = 0, least = 1, breath_most = 0, breath_least = 1;
   for (Nanoseconds t = 0; t < 20 * kS; t += 100 * kMs) {
     const auto w = p.weights(t);
     const float g = at(w, "gaze_left") - at(w, "gaze_right");
     most = std::max(most, g);
     least = std::min(least, g);
     EXPECT_LE(std::abs(g), 0.08f);
+    breath_most = std::max(breath_most, at(w, "nose_wrinkle"));
+    breath_least = std::min(breath_least, at(w, "nose_wrinkle"));
   }
   EXPECT_GT(most - least, 0.04f);  // never frozen
+  EXPECT_GT(breath_most - breath_least, 0.07f);  // breathing
+  EXPECT_LE(breath_most, 0.08f);                 // and no more than that
   Patient q(still(), head(), nullptr, nullptr, nullptr);
   EXPECT_EQ(at(q.weights(7 * kS), "gaze_left") + at(q.weights(7 * kS), "gaze_right"), 0.0f);
+  EXPECT_EQ(at(q.weights(2 * kS), "nose_wrinkle"), 0.0f);
 }
 
 TEST(PatientExam, TheEyesFollowATargetWithin200MsAndStopAtTheMidlineTowardTheWeakSideWithGazeTwo) {

@@ -154,26 +154,30 @@ function toProjector(ev) {
 }
 
 // "Follow my finger": the pointer over the picture is the examiner's finger, sent at most
-// 20 times a second; the eyes go back to rest when it leaves or the box is unticked.
+// 20 times a second; the eyes go back to rest when it leaves or the box is unticked. The
+// requests go one after another, so that a stop is never overtaken by a move sent before it.
 let lookSentAt = 0;
-let lookBusy = false;
-async function sendLook(body, status) {
-  lookBusy = true;
-  try {
-    await api('POST', '/api/look', body);
-    if (status) say($('follow-status'), status, 'ok');
-  } catch (e) {
-    say($('follow-status'), explain(e), 'error');
-  } finally {
-    lookBusy = false;
-  }
+let lookPending = 0;
+let lookChain = Promise.resolve();
+function sendLook(body, status) {
+  ++lookPending;
+  lookChain = lookChain.then(async () => {
+    try {
+      await api('POST', '/api/look', body);
+      if (status) say($('follow-status'), status, 'ok');
+    } catch (e) {
+      say($('follow-status'), explain(e), 'error');
+    } finally {
+      --lookPending;
+    }
+  });
 }
 function following() { return $('follow-finger').checked; }
 
 export function wireFinger() {
   const canvas = $('overlay');
   canvas.addEventListener('pointermove', (ev) => {
-    if (!following() || lookBusy || performance.now() - lookSentAt < 50) return;
+    if (!following() || lookPending > 0 || performance.now() - lookSentAt < 50) return;
     lookSentAt = performance.now();
     const p = toProjector(ev);
     sendLook(p, `The eyes follow (${num(p.u, 0)}, ${num(p.v, 0)}).`);

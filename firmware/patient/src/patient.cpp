@@ -480,6 +480,12 @@ void Patient::add_life(render::MorphWeights& w, Nanoseconds now) const {
       shut_r = std::max(shut_r, shape * reach_r);
     }
   }
+  if (options_.idle_life) {
+    // Breathing, about 14 times a minute: the nostrils lift and the jaw drops a little on
+    // each breath in (a quarter of a millimetre each, about a projector pixel).
+    const double breath = 0.5 - 0.5 * std::cos(2 * 3.141592653589793 * t / 4.3);
+    add(w, {{"nose_wrinkle", static_cast<float>(0.08 * breath)}, {"jaw_open", static_cast<float>(0.02 * breath)}}, 1.0);
+  }
   if (options_.idle_life && f.consciousness < 2 && !look_now(now)) {
     // Small eye movements: a new fixation every 2 s, reached in a 60 ms saccade.
     constexpr double kFixation = 2.0, kSaccade = 0.06;

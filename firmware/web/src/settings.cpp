@@ -14,7 +14,7 @@ const std::vector<SettingSpec>& setting_specs() {
       {"preview_fps", false, 0.5, 10, 4, "New projector and camera pictures a second for the panel (each picture costs the box an encode)", false},
       {"jpeg_quality", true, 40, 95, 80, "JPEG quality of the panel's pictures", false},
       {"blend_s", false, 0.1, 3, 0.5, "Seconds over which the face blends into new findings", true},
-      {"idle_life", true, 0, 1, 1, "Blinks and small eye movements between commands (1 on, 0 off: a still face)", false},
+      {"idle_life", true, 0, 1, 1, "Blinks, small eye movements and breathing between commands (1 on, 0 off: a still face)", false},
   };
   return specs;
 }

@@ -100,7 +100,7 @@ struct PatientOptions {
   double full_gaze_mm = 60;       // a target this far from the face's middle turns the eyes fully
   double rouse_window_s = 6;      // obtunded (2): answers once touched rouse_touches times within this
   int rouse_touches = 3;
-  bool idle_life = true;          // blinks and small eye movements between commands
+  bool idle_life = true;          // blinks, small eye movements and breathing between commands
   uint64_t seed = 1;              // the aphasia's words and the idle life's timing
 };
 
