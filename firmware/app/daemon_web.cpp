@@ -74,8 +74,7 @@ nlohmann::json Daemon::set_findings(const nlohmann::json& request) {
 }
 
 nlohmann::json Daemon::responses() {
-  nlohmann::json actions = nlohmann::json::array();
-  for (const char* a : {"happy", "surprise", "contempt", "anger", "close_eyes", "pupil_dilation", "brow_raise", "tongue_out"}) actions.push_back(a);
+  const nlohmann::json actions = patient::action_names();
   nlohmann::json lines = nlohmann::json::array();
   for (const auto& [id, text] : patient::default_lines().named) lines.push_back({{"id", id}, {"text", text}});
   nlohmann::json commands = nlohmann::json::array();

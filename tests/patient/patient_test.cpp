@@ -289,6 +289,7 @@ TEST(Patient, NamedLinesAndActions) {
   auto missing = p.say("weather", 0);
   ASSERT_FALSE(missing);
   EXPECT_NE(missing.error().message.find("greeting"), std::string::npos);  // lists the lines
+  EXPECT_EQ(action_names().size(), 8u);
   for (const char* a : {"happy", "surprise", "contempt", "anger", "close_eyes", "pupil_dilation", "brow_raise", "tongue_out"}) {
     const auto action = action_from_string(a);
     ASSERT_TRUE(action) << a;

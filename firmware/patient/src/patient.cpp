@@ -106,6 +106,12 @@ std::string pair_name(Region a, Region b) {
 }  // namespace
 
 const char* to_string(Action a) { return action_info(a).name; }
+std::vector<std::string> action_names() {
+  std::vector<std::string> names;
+  for (const ActionInfo& i : kActions) names.emplace_back(i.name);
+  return names;
+}
+
 std::optional<Action> action_from_string(const std::string& name) {
   for (const ActionInfo& i : kActions) {
     if (name == i.name) return i.action;
@@ -324,12 +330,10 @@ Status Patient::say(const std::string& id, Nanoseconds now) {
   const int questions = effective(target_).questions;
   const bool wrong = (id == "month" && questions >= 1) || (id == "age" && questions >= 2);
   const auto answer = options_.lines.exam.find(id + "_wrong");
-  return say_as_patient(wrong && answer != options_.lines.exam.end() ? answer->second : line->second, id, now);
+  return say_text(wrong && answer != options_.lines.exam.end() ? answer->second : line->second, id, now);
 }
 
-Status Patient::say_text(const std::string& text, const std::string& name, Nanoseconds now) { return say_as_patient(text, name, now); }
-
-Status Patient::say_as_patient(const std::string& text, const std::string& name, Nanoseconds now) {
+Status Patient::say_text(const std::string& text, const std::string& name, Nanoseconds now) {
   const Findings f = effective(target_);
   if (f.consciousness >= 3) return make_error("patient: unresponsive (consciousness 3): the patient says nothing");
   if (f.language >= 3) return make_error("patient: mute (language 3): the patient says nothing");
@@ -396,7 +400,7 @@ Status Patient::command(ExamCommand c, Nanoseconds now) {
     const std::string id = fingers_answer(c == ExamCommand::fingers_left ? Side::left : Side::right, target_);
     const auto line = options_.lines.exam.find(id);
     if (line == options_.lines.exam.end()) return make_error(fmt::format("patient: no exam line \"{}\"", id));
-    return say_as_patient(line->second, id, now);
+    return say_text(line->second, id, now);
   }
   expressions_.push_back({command_weights(c, target_), info(c).hold_s, now});
   return {};

@@ -48,6 +48,7 @@ struct TouchInput {
 enum class Action { happy, surprise, contempt, anger, close_eyes, pupil_dilation, brow_raise, tongue_out };
 const char* to_string(Action action);
 std::optional<Action> action_from_string(const std::string& name);
+std::vector<std::string> action_names();  // every action's name, for a list to choose from
 
 struct PatientLines {
   std::map<Region, std::string> touched;  // "That's my forehead." ...; a region missing here says nothing
@@ -115,6 +116,7 @@ class Patient {
   void set_idle_life(bool on) { options_.idle_life = on; }
   void touch(const TouchInput& touch);
   Status say(const std::string& line_id, Nanoseconds now);  // a named line
+  // Any text, as this patient says it (aphasia applied); refused when unresponsive or mute.
   Status say_text(const std::string& text, const std::string& name, Nanoseconds now);
   Status act(Action action, Nanoseconds now);
   // An exam command: obeyed or not as the findings say (a command_given event with the
@@ -168,7 +170,6 @@ class Patient {
   int side_of(const TouchInput& t) const;
   void answer(const Stimulus& stimulus, Nanoseconds now);
   Status speak(const std::string& text, const std::string& name, Nanoseconds now, int stimulus);
-  Status say_as_patient(const std::string& text, const std::string& name, Nanoseconds now);
   std::string reason_unanswered(Nanoseconds now);
   void add_life(render::MorphWeights& w, Nanoseconds now) const;
   std::optional<Eigen::Vector2d> look_now(Nanoseconds now) const;  // the gaze while following: +x left, +y up, each -1 to 1
