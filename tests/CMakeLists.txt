@@ -107,7 +107,7 @@ touchshell_test(render_tests
   LIBS touchshell_render touchshell_eval touchshell_true_head_scene opencv_imgproc opencv_imgcodecs PkgConfig::LIBDRM)
 
 touchshell_test(patient_tests
-  SOURCES patient/regions_test.cpp patient/findings_test.cpp patient/exam_test.cpp patient/speech_test.cpp patient/patient_test.cpp
+  SOURCES patient/regions_test.cpp patient/findings_test.cpp patient/exam_test.cpp patient/case_test.cpp patient/debrief_test.cpp patient/speech_test.cpp patient/patient_test.cpp
           patient/patient_exam_test.cpp patient/patient_chain_test.cpp
           patient/patient_render_test.cpp
   LIBS touchshell_patient touchshell_render touchshell_sense touchshell_sim touchshell_eval touchshell_devices touchshell_true_head_scene opencv_imgproc opencv_imgcodecs)

@@ -48,7 +48,12 @@ std::string* single_line(PatientLines& l, const std::string& key) {
 
 Result<PatientLines> lines_from_json(const std::string& text) {
   const nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
-  if (j.is_discarded() || !j.is_object()) return make_error("lines: not a JSON object");
+  if (j.is_discarded()) return make_error("lines: not valid JSON");
+  return lines_from_json(j);
+}
+
+Result<PatientLines> lines_from_json(const nlohmann::json& j) {
+  if (!j.is_object()) return make_error("lines: not a JSON object");
   PatientLines l = default_lines();
   for (const auto& [key, value] : j.items()) {
     if (key == "touched" || key == "named" || key == "exam") {

@@ -164,12 +164,14 @@ void Patient::publish(const PatientEvent& e) {
   if (events_ != nullptr) events_->publish(e);
 }
 
-Status Patient::set_findings(const Findings& f, Nanoseconds now) {
+Status Patient::set_findings(const Findings& f, Nanoseconds now, std::optional<double> blend_s) {
   if (auto s = validate_findings(f); !s) return s;
+  if (blend_s && !(*blend_s >= 0)) return make_error(fmt::format("patient: a blend of {} s; it must be 0 or more", *blend_s));
   // A switch during a blend starts from where the face is, not where it was heading.
   from_rest_ = resting_now(now);
   target_ = f;
   switched_at_ = now;
+  blend_now_s_ = blend_s.value_or(options_.blend_s);
   PatientEvent e;
   e.kind = PatientEvent::Kind::mode_changed;
   e.t = now;
@@ -452,7 +454,7 @@ void Patient::tick(Nanoseconds now) {
 
 render::MorphWeights Patient::resting_now(Nanoseconds now) const {
   // The findings at rest, blended from where the face was to the new findings over blend_s.
-  const double blend = switched_at_ < 0 ? 1.0 : smoothstep01(seconds_between(switched_at_, now) / options_.blend_s);
+  const double blend = switched_at_ < 0 ? 1.0 : (blend_now_s_ <= 0 ? 1.0 : smoothstep01(seconds_between(switched_at_, now) / blend_now_s_));
   render::MorphWeights w;
   add(w, from_rest_, 1 - blend);
   add(w, resting_weights(target_), blend);

@@ -18,6 +18,7 @@
 // the weights through Latest.
 
 #include <Eigen/Core>
+#include <nlohmann/json_fwd.hpp>
 #include <map>
 #include <memory>
 #include <optional>
@@ -69,6 +70,7 @@ PatientLines default_lines();
 // "duller": "...", "named": {...}, "exam": {...}, "repeat_s": 3}); keys left out keep the
 // defaults; errors name the key.
 Result<PatientLines> lines_from_json(const std::string& text);
+Result<PatientLines> lines_from_json(const nlohmann::json& j);
 
 struct PatientEvent {
   enum class Kind { touched, response_started, response_finished, mode_changed, action_started, command_given };
@@ -111,7 +113,11 @@ class Patient {
   // may be null (then lines are published but not heard); `events` may be null.
   Patient(PatientOptions options, const render::HeadContent& fitted, Speech* speech, AudioSink* audio, EventBus<PatientEvent>* events);
 
-  Status set_findings(const Findings& findings, Nanoseconds now);
+  // The face blends into them over `blend_s` (empty: the options' blend_s).
+  Status set_findings(const Findings& findings, Nanoseconds now, std::optional<double> blend_s = std::nullopt);
+  // The lines said from now on (a case's own); the defaults are default_lines().
+  void set_lines(PatientLines lines) { options_.lines = std::move(lines); }
+  const PatientLines& lines() const { return options_.lines; }
   const Findings& findings() const { return target_; }
   void set_idle_life(bool on) { options_.idle_life = on; }
   void touch(const TouchInput& touch);
@@ -183,6 +189,7 @@ class Patient {
   render::MorphWeights from_rest_;  // the face at rest when the findings last changed
   Findings target_;
   Nanoseconds switched_at_ = -1;
+  double blend_now_s_ = 0.5;  // this switch's blend
   std::map<uint32_t, Drag> drags_;
   std::map<std::string, Nanoseconds> last_named_;  // by what was named: a region's id, or two joined
   std::optional<Stimulus> pending_;                // touches still gathering into one stimulus

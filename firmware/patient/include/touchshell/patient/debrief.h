@@ -1,0 +1,85 @@
+#pragma once
+// The debrief after a case: the trainee's own NIHSS scored item by item against the
+// findings the case had set when it was entered, a checklist of what the exam should have
+// included (from the session's log), and the timeline of touches, answers, commands and
+// finding changes against the case's steps. Pure: the session's log in, the debrief out,
+// and the debrief as CSV or printable HTML.
+//
+// The head shows the NIHSS items of the face, speech and awareness; the limbs' items (5
+// motor arm, 6 motor leg, 7 limb ataxia) are not on the head, so they are not scored.
+
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "touchshell/core/result.h"
+#include "touchshell/patient/findings.h"
+
+namespace touchshell::patient {
+
+struct NihssItem {
+  const char* id;    // "1a", ..., "11": the scale's own numbering
+  const char* name;  // "Level of consciousness"
+  int top;           // the item's highest score
+};
+const std::vector<NihssItem>& nihss_items();
+
+using NihssScores = std::map<std::string, int>;  // by item id
+// The scale as these findings score it (0 for each item in normal mode).
+NihssScores nihss_of(const Findings& findings);
+// A trainee's entry: {"1a": 0, "4": 2, ...}; items left out were not entered. An unknown
+// item or a score out of its range is an error naming the item.
+Result<NihssScores> nihss_from_json(const nlohmann::json& j);
+
+// One entry of a session's log (the store's events, made neutral): its time from the
+// session's start, kind, region and detail as the training mode records them.
+struct SessionEntry {
+  double t_s = 0;
+  std::string kind, region;
+  nlohmann::json detail;
+};
+
+struct ItemResult {
+  std::string id, name;
+  int expected = 0;
+  std::optional<int> entered;
+  bool correct = false;
+};
+struct NihssResult {
+  std::vector<ItemResult> items;
+  int expected_total = 0, entered_total = 0;
+  std::vector<std::string> missed;  // the items entered wrong or not at all
+  double at_s = 0;                  // when it was entered, on the case's clock
+};
+NihssResult score_nihss(const NihssScores& entered, const Findings& truth);
+
+struct ChecklistItem {
+  std::string id, text;
+  bool done = false;
+  std::optional<double> at_s;  // when it was done, on the case's clock
+};
+
+struct Debrief {
+  std::string case_id, case_title, trainee;  // case_id empty: no case was run in the session
+  std::optional<NihssResult> score;          // the last entry's
+  std::vector<ChecklistItem> checklist;
+  // The first entry that scored an abnormal item right (the case's clock), if any.
+  std::optional<double> first_correct_s;
+  // The case's part of the log, times on the case's clock: touches (as the patient took
+  // them), answers, commands, lines, finding changes, steps and notes.
+  std::vector<SessionEntry> timeline;
+};
+// The last case run in the log, to the log's end (the entry may follow the case's end);
+// without a case, the whole log. An entry is scored against the findings in force when it
+// was entered, or at the case's end if it came after.
+Debrief debrief(const std::vector<SessionEntry>& log);
+
+nlohmann::json to_json(const Debrief& d);
+// One row per scored item, then the checklist, then the timeline.
+std::string debrief_csv(const Debrief& d);
+// One printable page (A4): the score, the items missed, the checklist, the timeline.
+std::string debrief_html(const Debrief& d, const std::string& session_label);
+
+}  // namespace touchshell::patient

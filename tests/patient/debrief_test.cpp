@@ -1,0 +1,139 @@
+// The debrief: the trainee's NIHSS scored item by item against the findings in force when it
+// was entered, the checklist from the log, and the exports. Three recorded sessions
+// (tests/patient/sessions, in the export's JSON) are scored against totals worked out by hand.
+#include "touchshell/patient/debrief.h"
+
+#include <gtest/gtest.h>
+
+#include "test_support.h"
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+namespace touchshell::patient {
+namespace {
+
+std::vector<SessionEntry> recorded(const std::string& name) {
+  std::ifstream in(testing::source_dir() / "tests/patient/sessions" / (name + ".json"));
+  EXPECT_TRUE(in) << name;
+  const nlohmann::json j = nlohmann::json::parse(in);
+  std::vector<SessionEntry> log;
+  for (const auto& e : j) log.push_back({e["t_s"].get<double>(), e["kind"], e["region"], e["detail"]});
+  return log;
+}
+
+const ChecklistItem& item(const Debrief& d, const std::string& id) {
+  for (const ChecklistItem& c : d.checklist) {
+    if (c.id == id) return c;
+  }
+  ADD_FAILURE() << "no checklist item " << id;
+  static const ChecklistItem none;
+  return none;
+}
+
+TEST(Nihss, TheFindingsScoreAndEntriesAreChecked) {
+  Findings f;
+  f.mode = Mode::neurological;
+  f.facial_palsy = 2;
+  f.language = 1;
+  const NihssScores s = nihss_of(f);
+  EXPECT_EQ(s.at("4"), 2);
+  EXPECT_EQ(s.at("9"), 1);
+  EXPECT_EQ(s.size(), nihss_items().size());
+  f.mode = Mode::normal;
+  EXPECT_EQ(nihss_of(f).at("4"), 0);  // normal mode: nothing acts
+  EXPECT_FALSE(nihss_from_json(nlohmann::json::parse(R"({"5a": 1})")));
+  const auto wrong = nihss_from_json(nlohmann::json::parse(R"({"4": 4})"));
+  ASSERT_FALSE(wrong);
+  EXPECT_EQ(wrong.error().message, "nihss: 4 (Facial palsy) must be a whole number from 0 to 3");
+  EXPECT_FALSE(nihss_from_json(nlohmann::json::parse(R"({"4": 1.5})")));
+}
+
+// Hand-computed: at 8:00 on the case's clock the worsening case is at its second step, right
+// side: 1b 1 + 4 2 + 8 1 + 9 1 + 10 1 = 6. The trainee entered 1b 1, 4 2, 9 1, 10 1 and
+// missed the sensory loss (8 entered 0): 5, item 8 missed.
+TEST(Debrief, WorseningSessionScoresAgainstTheFindingsWhenEntered) {
+  const Debrief d = debrief(recorded("worsening"));
+  EXPECT_EQ(d.case_id, "worsening");
+  EXPECT_EQ(d.trainee, "J. Nurse");
+  ASSERT_TRUE(d.score);
+  EXPECT_EQ(d.score->expected_total, 6);
+  EXPECT_EQ(d.score->entered_total, 5);
+  EXPECT_EQ(d.score->missed, std::vector<std::string>{"8"});
+  EXPECT_NEAR(d.score->at_s, 480, 1e-3);
+  EXPECT_TRUE(item(d, "sensation_both_sides").done);
+  EXPECT_NEAR(*item(d, "sensation_both_sides").at_s, 390, 1e-3);  // the right side first at 6:30
+  EXPECT_TRUE(item(d, "double_stimulation").done);                // stimulus 3: both cheeks
+  EXPECT_NEAR(*item(d, "double_stimulation").at_s, 410.1, 1e-3);
+  EXPECT_TRUE(item(d, "show_teeth").done);
+  EXPECT_FALSE(item(d, "raise_eyebrows").done);
+  EXPECT_TRUE(item(d, "questions").done);
+  EXPECT_FALSE(item(d, "visual_fields").done);
+  ASSERT_TRUE(d.first_correct_s);
+  EXPECT_NEAR(*d.first_correct_s, 480, 1e-3);
+  // The timeline: the patient's view of touches, not the sensor's.
+  for (const SessionEntry& e : d.timeline) EXPECT_NE(e.kind, "touch");
+}
+
+// Hand-computed: Bell's palsy, left, peripheral, complete: 4 = 3, total 3. Entered after the
+// case ended and after the instructor reset the patient to normal: scored against the
+// findings at the case's end. Only item 4 entered (3, right): 3; the nine left blank are missed.
+TEST(Debrief, BellsPalsyEnteredAfterTheEndScoresAgainstTheEnd) {
+  const Debrief d = debrief(recorded("bells_palsy"));
+  ASSERT_TRUE(d.score);
+  EXPECT_EQ(d.score->expected_total, 3);
+  EXPECT_EQ(d.score->entered_total, 3);
+  EXPECT_EQ(d.score->missed.size(), 9u);
+  EXPECT_EQ(std::count(d.score->missed.begin(), d.score->missed.end(), "4"), 0);
+  EXPECT_TRUE(item(d, "raise_eyebrows").done);
+  EXPECT_TRUE(item(d, "visual_fields").done);
+  EXPECT_FALSE(item(d, "sensation_both_sides").done);
+  EXPECT_NEAR(*d.first_correct_s, 200, 1e-3);
+}
+
+// Hand-computed: hypoglycaemia before glucose, left: 1a 1 + 1b 1 + 4 2 + 9 1 + 10 1 = 6, all
+// entered right at 1:00; after glucose (normal) the second entry of zeros scores 0 of 0. The
+// debrief shows the last entry; the first correct finding stays at 1:00.
+TEST(Debrief, HypoglycaemiaScoresEachEntryAtItsTime) {
+  const std::vector<SessionEntry> log = recorded("hypoglycaemia");
+  const Debrief d = debrief(log);
+  ASSERT_TRUE(d.score);
+  EXPECT_EQ(d.score->expected_total, 0);
+  EXPECT_EQ(d.score->entered_total, 0);
+  EXPECT_TRUE(d.score->missed.empty());
+  ASSERT_TRUE(d.first_correct_s);
+  EXPECT_NEAR(*d.first_correct_s, 60, 1e-3);
+  // The first entry alone: 6 of 6.
+  const Debrief early = debrief(std::vector<SessionEntry>(log.begin(), log.begin() + 3));
+  ASSERT_TRUE(early.score);
+  EXPECT_EQ(early.score->expected_total, 6);
+  EXPECT_EQ(early.score->entered_total, 6);
+  EXPECT_TRUE(early.score->missed.empty());
+}
+
+TEST(Debrief, ExportsCarryTheScoreAndTheMissedItems) {
+  const Debrief d = debrief(recorded("worsening"));
+  const std::string csv = debrief_csv(d);
+  EXPECT_NE(csv.find("nihss,8,Sensory,1,0,no,480.0"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("nihss,total,Total,6,5"), std::string::npos);
+  EXPECT_NE(csv.find("checklist,double_stimulation"), std::string::npos);
+  const std::string html = debrief_html(d, "session 3");
+  EXPECT_NE(html.find("items missed: <b>8</b>"), std::string::npos);
+  EXPECT_NE(html.find("J. Nurse"), std::string::npos);
+  const nlohmann::json j = to_json(d);
+  EXPECT_EQ(j["score"]["missed"], nlohmann::json::array({"8"}));
+  EXPECT_FALSE(j["timeline"].empty());
+}
+
+TEST(Debrief, ASessionWithoutACaseOrAnEntry) {
+  const Debrief d = debrief({{10, "touched", "chin", {{"side", "midline"}, {"stimulus", 1}}}});
+  EXPECT_TRUE(d.case_id.empty());
+  EXPECT_FALSE(d.score);
+  EXPECT_FALSE(item(d, "sensation_both_sides").done);
+  EXPECT_NE(debrief_html(d, "s").find("No NIHSS was entered"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace touchshell::patient
