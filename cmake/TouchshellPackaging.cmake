@@ -5,6 +5,7 @@
 #   /usr/bin/touchshelld, /usr/bin/touchshell
 #   /usr/share/touchshell/web          the panel
 #   /usr/share/touchshell/boards       the shipped boards (sim and its shells)
+#   /usr/share/touchshell/cases        the shipped case library
 #   /etc/touchshell/board.json         the board the unit runs: the sim board, its store in
 #                                      /var/lib/touchshell (the unit's StateDirectory)
 #   /lib/systemd/system/touchshelld.service
@@ -15,6 +16,7 @@ install(TARGETS touchshelld touchshell RUNTIME DESTINATION ${CMAKE_INSTALL_BINDI
 install(DIRECTORY "${PROJECT_SOURCE_DIR}/web/" DESTINATION ${CMAKE_INSTALL_DATADIR}/touchshell/web
         FILES_MATCHING PATTERN "*.html" PATTERN "*.js" PATTERN "*.css" PATTERN "*.svg" PATTERN "*.png")
 install(DIRECTORY "${PROJECT_SOURCE_DIR}/board/" DESTINATION ${CMAKE_INSTALL_DATADIR}/touchshell/boards)
+install(DIRECTORY "${PROJECT_SOURCE_DIR}/cases/" DESTINATION ${CMAKE_INSTALL_DATADIR}/touchshell/cases FILES_MATCHING PATTERN "*.json")
 
 # The installed board: the sim board with its store where systemd's StateDirectory is.
 file(READ "${PROJECT_SOURCE_DIR}/board/sim/board.json" _touchshell_board)

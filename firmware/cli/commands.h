@@ -42,6 +42,7 @@ void add_sense_commands(CLI::App& app, int& result);
 void add_patient_commands(CLI::App& app, int& result);  // patient say|regions|demo|exam
 void add_patient_exam_command(CLI::App& patient, int& result);  // patient exam, under the patient group
 void add_record_commands(CLI::App& app, int& result);  // record
+void add_case_commands(CLI::App& app, int& result);    // case check|list
 void add_store_commands(CLI::App& app, int& result);    // store check|stress  // eval touch, bench sense (after add_calibrate_commands)
 
 }  // namespace touchshell::cli

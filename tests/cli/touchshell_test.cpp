@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "test_support.h"
 
@@ -80,6 +82,26 @@ TEST(MeshConvert, WritesAPlyThatReadsBack) {
   auto info = run_program({TOUCHSHELL_TOOL_PATH, "mesh", "info", (dir / "s.ply").string()});
   EXPECT_EQ(info.exit_code, 0) << info.err;
   EXPECT_NE(info.out.find("507 vertices"), std::string::npos) << info.out;
+}
+
+TEST(CaseCheck, EveryShippedCasePasses) {
+  std::vector<std::string> args = {TOUCHSHELL_TOOL_PATH, "case", "check"};
+  for (const char* name : {"left_mca", "right_mca", "brainstem", "bells_palsy", "hypoglycaemia", "worsening"}) {
+    args.push_back((testing::source_dir() / "cases" / (std::string(name) + ".json")).string());
+  }
+  auto result = run_program(args);
+  EXPECT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.out.find("worsening.json: ok: \"Worsening"), std::string::npos) << result.out;
+}
+
+TEST(CaseCheck, ABadFieldFailsWithItsNameAndPath) {
+  testing::TempDir dir;
+  auto doc = nlohmann::json::parse(testing::read_file(testing::source_dir() / "cases/worsening.json"));
+  doc["steps"][2]["findings"]["facial_palsy"] = 4;
+  testing::write_file(dir / "worse.json", doc.dump());
+  auto result = run_program({TOUCHSHELL_TOOL_PATH, "case", "check", (dir / "worse.json").string()});
+  EXPECT_EQ(result.exit_code, 1);
+  EXPECT_NE(result.err.find("worse.json: steps[2].findings.facial_palsy: facial_palsy is 4; it goes from 0 to 3"), std::string::npos) << result.err;
 }
 
 TEST(Touchshell, HelpListsTheCommands) {
