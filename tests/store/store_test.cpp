@@ -112,6 +112,20 @@ TEST(Store, SessionsEventsSettingsAndAccuracyRuns) {
   EXPECT_EQ(**again->setting("sense.min_confidence"), 0.85);
 }
 
+TEST(Store, DeletingASessionTakesItsEventsAndNothingElse) {
+  testing::TempDir dir;
+  auto s = open_store(dir.path());
+  const int64_t kept = *s->begin_session("human", 1000), gone = *s->begin_session("human", 3000);
+  ASSERT_TRUE(s->add_events(kept, {{0, kept, 1100, "touch", "chin", "normal", {}}}));
+  ASSERT_TRUE(s->add_events(gone, {{0, gone, 3100, "nihss", "none", "normal", {{"trainee", "A. Student"}}}}));
+  ASSERT_TRUE(s->delete_session(gone));
+  EXPECT_FALSE(s->delete_session(gone));  // no such session: nothing changes
+  ASSERT_EQ(s->sessions()->size(), 1u);
+  EXPECT_EQ(s->sessions()->at(0).id, kept);
+  EXPECT_TRUE(s->events(gone)->empty());
+  EXPECT_EQ(s->events(kept)->size(), 1u);
+}
+
 TEST(StorePowerLoss, KilledAtFiftyRandomPointsTheStoreOpensWholeWithOneActiveCalibrationPerShell) {
   testing::TempDir dir;
   {

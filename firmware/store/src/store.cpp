@@ -363,6 +363,20 @@ Result<std::vector<SessionRecord>> Store::sessions() {
   return out;
 }
 
+Status Store::delete_session(int64_t session) {
+  std::lock_guard lock(mutex_);
+  Transaction t(db_);
+  if (auto s = t.begun(); !s) return s;
+  Statement events(db_, "DELETE FROM events WHERE session_id = ?");
+  events.bind(1, session);
+  if (auto st = events.run("deleting a session's events"); !st) return st;
+  Statement row(db_, "DELETE FROM sessions WHERE id = ?");
+  row.bind(1, session);
+  if (auto st = row.run("deleting a session"); !st) return st;
+  if (sqlite3_changes(db_) != 1) return make_error(fmt::format("store: no session {}", session));
+  return t.commit();
+}
+
 Status Store::set_setting(const std::string& key, const nlohmann::json& value) {
   std::lock_guard lock(mutex_);
   if (key.empty()) return make_error("store: a setting needs a key");

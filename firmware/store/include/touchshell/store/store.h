@@ -107,6 +107,8 @@ class Store {
   Status add_events(int64_t session, const std::vector<EventRecord>& events);
   Result<std::vector<EventRecord>> events(int64_t session);
   Result<std::vector<SessionRecord>> sessions();
+  // A session and all its events, in one transaction (a trainee's record, deleted on request).
+  Status delete_session(int64_t session);
 
   Status set_setting(const std::string& key, const nlohmann::json& value);
   Result<std::optional<nlohmann::json>> setting(const std::string& key);
