@@ -1,6 +1,7 @@
 // The debrief: the trainee's NIHSS scored item by item against the findings in force when it
-// was entered, the checklist from the log, and the exports. Three recorded sessions
-// (tests/patient/sessions, in the export's JSON) are scored against totals worked out by hand.
+// was entered, the checklist from the log, and its JSON. Sessions in the export's JSON
+// (tests/patient/sessions: one recorded from the daemon, three written in its shape to
+// reach the other rules) are scored against totals worked out by hand.
 #include "touchshell/patient/debrief.h"
 
 #include <gtest/gtest.h>
@@ -113,18 +114,34 @@ TEST(Debrief, HypoglycaemiaScoresEachEntryAtItsTime) {
   EXPECT_TRUE(early.score->missed.empty());
 }
 
-TEST(Debrief, ExportsCarryTheScoreAndTheMissedItems) {
+// Recorded from touchshelld on the sim board (its store's events, as the JSON export has
+// them): the worsening case at 30 times, ended by the panel at its second step (5:00 to
+// 10:00 on its clock), then a trainee's entry. Hand-computed against the second step, right
+// side: 1b 1 + 4 2 + 8 1 + 9 1 + 10 1 = 6. Entered 1a 1, 1b 2, 1c 1, 2 1, 4 3, 9 2, 10 1 (the
+// third step's grades, which never came): 11; wrong: 1a, 1b, 1c, 2, 4, 8 and 9.
+TEST(Debrief, ARecordedSessionScoresAgainstTheStepInForceAtTheEnd) {
+  const Debrief d = debrief(recorded("recorded_worsening"));
+  EXPECT_EQ(d.case_id, "worsening");
+  ASSERT_TRUE(d.score);
+  EXPECT_EQ(d.score->expected_total, 6);
+  EXPECT_EQ(d.score->entered_total, 11);
+  EXPECT_EQ(d.score->missed, (std::vector<std::string>{"1a", "1b", "1c", "2", "4", "8", "9"}));
+  EXPECT_NEAR(d.score->at_s, 18.19, 0.01);  // real seconds from the start
+  EXPECT_FALSE(item(d, "sensation_both_sides").done);
+  bool said = false;
+  for (const SessionEntry& e : d.timeline) said = said || (e.kind == "say" && e.detail.value("text", "") == "I feel dizzy, nurse.");
+  EXPECT_TRUE(said);
+}
+
+TEST(Debrief, TheJsonCarriesTheScoreAndTheTimelineInWords) {
   const Debrief d = debrief(recorded("worsening"));
-  const std::string csv = debrief_csv(d);
-  EXPECT_NE(csv.find("nihss,8,Sensory,1,0,no,480.0"), std::string::npos) << csv;
-  EXPECT_NE(csv.find("nihss,total,Total,6,5"), std::string::npos);
-  EXPECT_NE(csv.find("checklist,double_stimulation"), std::string::npos);
-  const std::string html = debrief_html(d, "session 3");
-  EXPECT_NE(html.find("items missed: <b>8</b>"), std::string::npos);
-  EXPECT_NE(html.find("J. Nurse"), std::string::npos);
   const nlohmann::json j = to_json(d);
   EXPECT_EQ(j["score"]["missed"], nlohmann::json::array({"8"}));
-  EXPECT_FALSE(j["timeline"].empty());
+  EXPECT_EQ(j["score"]["expected_total"], 6);
+  ASSERT_FALSE(j["timeline"].empty());
+  bool dull = false;
+  for (const auto& e : j["timeline"]) dull = dull || e["text"] == "touched cheek_right (right): dull";
+  EXPECT_TRUE(dull) << j["timeline"].dump();
 }
 
 TEST(Debrief, ASessionWithoutACaseOrAnEntry) {
@@ -132,7 +149,6 @@ TEST(Debrief, ASessionWithoutACaseOrAnEntry) {
   EXPECT_TRUE(d.case_id.empty());
   EXPECT_FALSE(d.score);
   EXPECT_FALSE(item(d, "sensation_both_sides").done);
-  EXPECT_NE(debrief_html(d, "s").find("No NIHSS was entered"), std::string::npos);
 }
 
 }  // namespace

@@ -77,8 +77,12 @@ Debrief debrief(const std::vector<SessionEntry>& log) {
   // The last case's start, and its end if it ended.
   size_t begin = 0, end_of_case = log.size();
   for (size_t i = 0; i < log.size(); ++i) {
-    if (is_case(log[i], "started")) begin = i, end_of_case = log.size();
-    if (is_case(log[i], "ended") && i >= begin) end_of_case = i;
+    if (is_case(log[i], "started")) {
+      begin = i;
+      end_of_case = log.size();
+    } else if (is_case(log[i], "ended")) {
+      end_of_case = i;
+    }
   }
   const bool has_case = !log.empty() && is_case(log[begin], "started");
   const double t0 = has_case ? log[begin].t_s : (log.empty() ? 0 : log.front().t_s);
@@ -162,36 +166,16 @@ namespace {
 
 nlohmann::json opt(std::optional<double> v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
 
-std::string csv_field(const std::string& s) {
-  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
-}
+}  // namespace
 
-std::string html_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
-// The timeline's line for an entry, in words.
-std::string describe(const SessionEntry& e) {
+std::string timeline_text(const SessionEntry& e) {
   const nlohmann::json& d = e.detail;
   if (e.kind == "touched") return fmt::format("touched {} ({}): {}", e.region, d.value("side", ""), d.value("reason", ""));
   if (e.kind == "response_started") return fmt::format("said \"{}\"", d.value("text", ""));
   if (e.kind == "command") return fmt::format("command {}: {}", d.value("text", ""), d.value("reason", ""));
   if (e.kind == "mode_change") return fmt::format("findings: {}", d.contains("findings") ? d["findings"].dump() : "");
   if (e.kind == "manual") return d.contains("line") ? fmt::format("line {}", d.value("line", "")) : fmt::format("action {}", d.value("action", ""));
-  if (e.kind == "say") return fmt::format("instructor's words: \"{}\"", d.value("text", ""));
+  if (e.kind == "say") return fmt::format("{}: \"{}\"", d.value("by", "instructor") == "case" ? "the case's line" : "the instructor's words", d.value("text", ""));
   if (e.kind == "nihss") return fmt::format("trainee's NIHSS entered ({})", d.value("trainee", ""));
   if (e.kind == "case") {
     const std::string what = d.value("event", "");
@@ -200,13 +184,6 @@ std::string describe(const SessionEntry& e) {
   }
   return e.kind;
 }
-
-std::string clock(double t_s) {
-  const int s = static_cast<int>(std::max(0.0, t_s));
-  return fmt::format("{}:{:02d}", s / 60, s % 60);
-}
-
-}  // namespace
 
 nlohmann::json to_json(const Debrief& d) {
   nlohmann::json j = {{"case_id", d.case_id}, {"case_title", d.case_title}, {"trainee", d.trainee}, {"first_correct_s", opt(d.first_correct_s)}};
@@ -224,61 +201,9 @@ nlohmann::json to_json(const Debrief& d) {
   for (const ChecklistItem& c : d.checklist) checklist.push_back({{"id", c.id}, {"text", c.text}, {"done", c.done}, {"at_s", opt(c.at_s)}});
   j["checklist"] = checklist;
   nlohmann::json timeline = nlohmann::json::array();
-  for (const SessionEntry& e : d.timeline) timeline.push_back({{"t_s", e.t_s}, {"kind", e.kind}, {"region", e.region}, {"text", describe(e)}});
+  for (const SessionEntry& e : d.timeline) timeline.push_back({{"t_s", e.t_s}, {"kind", e.kind}, {"region", e.region}, {"text", timeline_text(e)}});
   j["timeline"] = timeline;
   return j;
-}
-
-std::string debrief_csv(const Debrief& d) {
-  std::string out = "section,id,name,expected,entered,correct_or_done,time_s\r\n";
-  if (d.score) {
-    for (const ItemResult& i : d.score->items) {
-      out += fmt::format("nihss,{},{},{},{},{},{:.1f}\r\n", i.id, csv_field(i.name), i.expected, i.entered ? std::to_string(*i.entered) : "", i.correct ? "yes" : "no",
-                         d.score->at_s);
-    }
-    out += fmt::format("nihss,total,Total,{},{},,\r\n", d.score->expected_total, d.score->entered_total);
-  }
-  for (const ChecklistItem& c : d.checklist) {
-    out += fmt::format("checklist,{},{},,,{},{}\r\n", c.id, csv_field(c.text), c.done ? "yes" : "no", c.at_s ? fmt::format("{:.1f}", *c.at_s) : "");
-  }
-  for (const SessionEntry& e : d.timeline) out += fmt::format("timeline,{},{},,,,{:.1f}\r\n", e.kind, csv_field(describe(e)), e.t_s);
-  return out;
-}
-
-std::string debrief_html(const Debrief& d, const std::string& session_label) {
-  std::string h = "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>Debrief</title><style>"
-                  "@page{size:A4;margin:14mm}body{font:10pt sans-serif;color:#111}h1{font-size:15pt;margin:0 0 4pt}"
-                  "table{border-collapse:collapse;width:100%;margin:6pt 0}td,th{border:1px solid #999;padding:2pt 4pt;text-align:left}"
-                  ".wrong{background:#fdd}.timeline td{font-size:8pt}</style></head><body>";
-  h += fmt::format("<h1>Debrief: {}</h1><p>{} &middot; trainee: <b>{}</b></p>", html_escape(d.case_title.empty() ? "no case" : d.case_title),
-                   html_escape(session_label), html_escape(d.trainee.empty() ? "(not named)" : d.trainee));
-  if (d.score) {
-    h += fmt::format("<p>NIHSS (the head's items): entered <b>{}</b>, the case's <b>{}</b>; items missed: <b>{}</b></p>", d.score->entered_total,
-                     d.score->expected_total, d.score->missed.empty() ? std::string("none") : html_escape(fmt::format("{}", fmt::join(d.score->missed, ", "))));
-    h += "<table><tr><th>Item</th><th>Entered</th><th>The case's</th></tr>";
-    for (const ItemResult& i : d.score->items) {
-      h += fmt::format("<tr class=\"{}\"><td>{} {}</td><td>{}</td><td>{}</td></tr>", i.correct ? "" : "wrong", i.id, html_escape(i.name),
-                       i.entered ? std::to_string(*i.entered) : "&ndash;", i.expected);
-    }
-    h += "</table>";
-  } else {
-    h += "<p>No NIHSS was entered.</p>";
-  }
-  h += "<table><tr><th>Checklist</th><th>Done</th></tr>";
-  for (const ChecklistItem& c : d.checklist) {
-    h += fmt::format("<tr class=\"{}\"><td>{}</td><td>{}</td></tr>", c.done ? "" : "wrong", html_escape(c.text), c.done ? "at " + clock(*c.at_s) : "no");
-  }
-  h += "</table>";
-  if (d.first_correct_s) h += fmt::format("<p>First correct abnormal finding entered at {}.</p>", clock(*d.first_correct_s));
-  h += "<table class=\"timeline\"><tr><th>Time</th><th>What happened</th></tr>";
-  size_t shown = 0;
-  for (const SessionEntry& e : d.timeline) {
-    if (e.kind == "response_started" || ++shown > 60) continue;  // one page: the answers are in the touches' and commands' rows
-    h += fmt::format("<tr><td>{}</td><td>{}</td></tr>", clock(e.t_s), html_escape(describe(e)));
-  }
-  if (shown > 60) h += fmt::format("<tr><td></td><td>... and {} more (the CSV has them all)</td></tr>", shown - 60);
-  h += "</table></body></html>";
-  return h;
 }
 
 }  // namespace touchshell::patient

@@ -102,6 +102,7 @@ class CaseRun {
   void pause(Nanoseconds now);
   void resume(Nanoseconds now);
   bool paused() const { return paused_at_.has_value(); }
+  double speed() const { return speed_; }
 
   double clock_s(Nanoseconds now) const;  // the case's time since its start
   double since_last_known_well_s(Nanoseconds now) const { return case_.last_known_well_min * 60 + clock_s(now); }

@@ -2,8 +2,8 @@
 // The debrief after a case: the trainee's own NIHSS scored item by item against the
 // findings the case had set when it was entered, a checklist of what the exam should have
 // included (from the session's log), and the timeline of touches, answers, commands and
-// finding changes against the case's steps. Pure: the session's log in, the debrief out,
-// and the debrief as CSV or printable HTML.
+// finding changes against the case's steps. Pure: the session's log in, the debrief out
+// (the web's debrief_export.h writes it as CSV and a printable page).
 //
 // The head shows the NIHSS items of the face, speech and awareness; the limbs' items (5
 // motor arm, 6 motor leg, 7 limb ataxia) are not on the head, so they are not scored.
@@ -51,35 +51,34 @@ struct NihssResult {
   std::vector<ItemResult> items;
   int expected_total = 0, entered_total = 0;
   std::vector<std::string> missed;  // the items entered wrong or not at all
-  double at_s = 0;                  // when it was entered, on the case's clock
+  double at_s = 0;                  // when it was entered, from the case's start
 };
 NihssResult score_nihss(const NihssScores& entered, const Findings& truth);
 
 struct ChecklistItem {
   std::string id, text;
   bool done = false;
-  std::optional<double> at_s;  // when it was done, on the case's clock
+  std::optional<double> at_s;  // when it was done, from the case's start
 };
 
 struct Debrief {
   std::string case_id, case_title, trainee;  // case_id empty: no case was run in the session
   std::optional<NihssResult> score;          // the last entry's
   std::vector<ChecklistItem> checklist;
-  // The first entry that scored an abnormal item right (the case's clock), if any.
+  // When the first entry that scored an abnormal item right came, if any.
   std::optional<double> first_correct_s;
-  // The case's part of the log, times on the case's clock: touches (as the patient took
-  // them), answers, commands, lines, finding changes, steps and notes.
+  // The case's part of the log: touches (as the patient took them), answers, commands,
+  // lines, finding changes, steps and notes.
   std::vector<SessionEntry> timeline;
 };
 // The last case run in the log, to the log's end (the entry may follow the case's end);
 // without a case, the whole log. An entry is scored against the findings in force when it
-// was entered, or at the case's end if it came after.
+// was entered, or at the case's end if it came after. Times are the trainee's: real seconds
+// from the case's start (a rehearsal at a faster speed runs the case's clock, not these).
 Debrief debrief(const std::vector<SessionEntry>& log);
 
 nlohmann::json to_json(const Debrief& d);
-// One row per scored item, then the checklist, then the timeline.
-std::string debrief_csv(const Debrief& d);
-// One printable page (A4): the score, the items missed, the checklist, the timeline.
-std::string debrief_html(const Debrief& d, const std::string& session_label);
+// A timeline entry in words ("touched cheek_left (left): dull").
+std::string timeline_text(const SessionEntry& e);
 
 }  // namespace touchshell::patient
