@@ -68,6 +68,7 @@ add_dependencies(app_tests touchshell)
 
 touchshell_test(web_tests
   SOURCES web/auth_test.cpp web/request_test.cpp web/static_files_test.cpp web/settings_test.cpp web/event_stream_test.cpp
+          web/debrief_export_test.cpp
   LIBS touchshell_web)
 
 # The API over real HTTP against touchshelld on the sim board (docs/api.md, every route);

@@ -1,6 +1,6 @@
 # firmware/app: the daemon, touchshelld.
 touchshell_library(touchshell_app LAYER app
-  SOURCES daemon.cpp daemon_web.cpp daemon_states.cpp daemon_calibration.cpp daemon_accuracy.cpp calibration_run.cpp board_device_set.cpp device_probe.cpp kms_projector.cpp notify.cpp training.cpp button.cpp accuracy_test.cpp case_library.cpp
+  SOURCES daemon.cpp daemon_web.cpp daemon_states.cpp daemon_calibration.cpp daemon_accuracy.cpp daemon_case.cpp calibration_run.cpp board_device_set.cpp device_probe.cpp kms_projector.cpp notify.cpp training.cpp button.cpp accuracy_test.cpp case_library.cpp
   PUBLIC_DEPS touchshell_core touchshell_store touchshell_calib touchshell_sim touchshell_hw touchshell_patient
   PRIVATE_DEPS touchshell_sense touchshell_render touchshell_web Threads::Threads PkgConfig::LIBSYSTEMD opencv_imgproc)
 

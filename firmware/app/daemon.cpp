@@ -188,6 +188,7 @@ int Daemon::main_loop() {
     if (training_) {
       training_->set_idle_life(idle_life_.load());  // a setting, changed from the web's threads
       if (auto st = training_->step(); !st) report_error("training: " + st.error().message);
+      step_case();
       if (accuracy_) step_accuracy_test();
     }
     if (woke - last_health >= std::chrono::seconds(1)) {
@@ -196,6 +197,7 @@ int Daemon::main_loop() {
     }
     if (woke - last_status >= std::chrono::milliseconds(250)) {
       refresh_status();
+      if (case_) publish_case(false);  // the clock, for a status read
       last_status = woke;
     }
     publish_state();

@@ -31,6 +31,7 @@
 #include "touchshell/app/training.h"
 #include "touchshell/core/board.h"
 #include "touchshell/core/log.h"
+#include "touchshell/patient/case.h"
 #include "touchshell/patient/patient.h"
 #include "touchshell/sim/rig.h"
 #include "touchshell/store/store.h"
@@ -84,6 +85,12 @@ class Daemon final : public web::Appliance {
   std::optional<std::string> jpeg(web::Picture picture, int index) override;
   void sim_finger(const std::vector<web::FingerPoint>& points, bool hover) override;
   void settings_changed(const nlohmann::json& values) override { apply_settings(values); }
+  // Cases and the instructor's words (daemon_case.cpp).
+  void say(const std::string& text) override;
+  nlohmann::json cases() override;
+  nlohmann::json case_control(const std::string& action, const nlohmann::json& body) override;
+  nlohmann::json case_state() override;
+  std::optional<int64_t> running_session() override;
 
  private:
   Nanoseconds rig_now() { return board_devices_ ? board_devices_->clock().now() : SteadyClock().now(); }
@@ -119,6 +126,16 @@ class Daemon final : public web::Appliance {
   void begin_recalibration(const std::string& by, const std::filesystem::path& cameras, bool live = false);
   bool finish_calibration();
   void recalibrate_on_button();
+
+  // The findings in force, from the panel or a case: the patient's, the status and the stream.
+  Status apply_findings(const patient::Findings& findings, std::optional<double> blend_s = std::nullopt);
+
+  // The running case, on the main loop (daemon_case.cpp).
+  void start_case_run(patient::Case c, double speed);
+  void step_case();  // its triggers and its clock, after each training step
+  void apply_case_actions(const std::vector<patient::CaseAction>& actions);
+  void end_case(const std::string& why);
+  void publish_case(bool to_stream = true);  // the web's snapshot, and the stream's "case" event
 
   // The accuracy test, on the main loop (daemon_accuracy.cpp).
   void show_accuracy_target();
@@ -176,6 +193,12 @@ class Daemon final : public web::Appliance {
   std::string published_state_, published_reason_;
   std::string last_error_;
   std::chrono::steady_clock::time_point last_error_at_;
+
+  std::optional<patient::CaseRun> case_;
+  std::vector<std::pair<std::string, std::string>> case_triggers_;  // (kind, what) seen in training's events, for the case
+  nlohmann::json case_notes_ = nlohmann::json::array();            // the running case's notes so far
+  std::mutex case_mutex_;
+  nlohmann::json case_json_ = nlohmann::json{{"running", false}};  // the web's snapshot
 
   std::optional<AccuracyTest> accuracy_;
   double accuracy_noise_mm_ = 0;

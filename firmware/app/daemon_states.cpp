@@ -124,6 +124,7 @@ void Daemon::stop_training() {
     accuracy_->stop();
     finish_accuracy_test();
   }
+  end_case("training stopped");
   {
     std::lock_guard lock(pictures_mutex_);
     training_view_ = nullptr;
@@ -181,7 +182,12 @@ void Daemon::on_training_event(const store::EventRecord& r) {
       speech_wav_ = std::move(speech->second);
     }
   }
-  hub_.publish(r.kind, j);
+  // A case's own records are not streamed: its "case" event is the whole state (publish_case).
+  if (r.kind != "case") hub_.publish(r.kind, j);
+  // A running case's triggers, taken after this step (its steps change the patient).
+  if (case_ && (r.kind == "touched" || r.kind == "command")) {
+    case_triggers_.emplace_back(r.kind, r.kind == "touched" ? r.region : r.detail.value("text", ""));
+  }
 }
 
 void Daemon::publish_state() {

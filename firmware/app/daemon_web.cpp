@@ -63,20 +63,26 @@ nlohmann::json Daemon::set_findings(const nlohmann::json& request) {
     if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
     // The same findings again (a form sent twice) change nothing: no event in the session.
     if (*findings == findings_) return patient::to_json(findings_);
-    if (auto s = training_->set_findings(*findings); !s) throw web::ApiError{422, s.error().message};
-    findings_ = *findings;
-    const nlohmann::json j = patient::to_json(findings_);
-    hub_.publish("findings", j);
-    daemon_log().info("findings from the panel: {}", j.dump());
-    refresh_status();  // a status read after this reply has them
-    return j;
+    if (auto s = apply_findings(*findings); !s) throw web::ApiError{422, s.error().message};
+    daemon_log().info("findings from the panel: {}", patient::to_json(findings_).dump());
+    return patient::to_json(findings_);
   });
+}
+
+Status Daemon::apply_findings(const patient::Findings& findings, std::optional<double> blend_s) {
+  if (auto s = training_->set_findings(findings, blend_s); !s) return s;
+  findings_ = findings;
+  hub_.publish("findings", patient::to_json(findings_));
+  refresh_status();  // a status read after this has them
+  return {};
 }
 
 nlohmann::json Daemon::responses() {
   const nlohmann::json actions = patient::action_names();
+  // The patient's lines now: a running case's own, else the defaults.
+  const auto named = tasks_.run([&]() -> nlohmann::json { return nlohmann::json(training_ ? training_->lines().named : patient::default_lines().named); });
   nlohmann::json lines = nlohmann::json::array();
-  for (const auto& [id, text] : patient::default_lines().named) lines.push_back({{"id", id}, {"text", text}});
+  for (const auto& [id, text] : named.items()) lines.push_back({{"id", id}, {"text", text}});
   nlohmann::json commands = nlohmann::json::array();
   for (const patient::ExamCommandInfo& c : patient::exam_commands()) commands.push_back({{"id", c.id}, {"text", c.words}});
   return {{"actions", actions}, {"lines", lines}, {"commands", commands}};
@@ -87,7 +93,7 @@ void Daemon::respond(const std::string& action, const std::string& line, const s
     if (!training_) throw web::ApiError{409, fmt::format("the patient is not running (the appliance is {})", state_name())};
     if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
     if (!action.empty() && !patient::action_from_string(action)) throw web::ApiError{422, fmt::format("no action '{}' (GET /api/responses lists them)", action), "action"};
-    if (!line.empty() && !patient::default_lines().named.contains(line)) throw web::ApiError{422, fmt::format("no line '{}' (GET /api/responses lists them)", line), "line"};
+    if (!line.empty() && !training_->lines().named.contains(line)) throw web::ApiError{422, fmt::format("no line '{}' (GET /api/responses lists them)", line), "line"};
     if (!command.empty() && !patient::exam_command_from_id(command)) {
       throw web::ApiError{422, fmt::format("no exam command '{}' (GET /api/responses lists them)", command), "command"};
     }
@@ -155,6 +161,7 @@ void Daemon::start_accuracy_test(int targets, double aim_noise_mm) {
   tasks_.run([&]() -> nlohmann::json {
     if (!training_ || !calibration_) throw web::ApiError{409, fmt::format("the accuracy test needs training mode (the appliance is {})", state_name())};
     if (accuracy_) throw web::ApiError{409, "an accuracy test is already running"};
+    if (case_) throw web::ApiError{409, fmt::format("case '{}' is running; end it first", case_->running().id)};
     auto list = accuracy_targets(*calibration_->lut, targets);
     if (list.empty()) throw web::ApiError{409, "the calibration covers no projector pixel that two cameras see"};
     accuracy_noise_mm_ = aim_noise_mm;

@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   std::optional<int> web_port;
   cli.add_option("--web-port", web_port, "Serve the panel on this port instead of the board's web.port (0: any free port; the log says which)")
       ->check(CLI::Range(0, 65535));
+  cli.add_option("--cases", options.cases_dir, "The case library's folder (default: /usr/share/touchshell/cases if installed, else the source tree's cases/)");
   cli.add_option("--web-root", options.web_root, "The panel's files (default: /usr/share/touchshell/web if installed, else the source tree's web/)");
   bool no_web = false;
   cli.add_flag("--no-web", no_web, "Run without the web panel and API");

@@ -389,9 +389,9 @@ void TrainingMode::Impl::record_now(const std::string& kind, nlohmann::json deta
   unsaved.push_back(std::move(r));  // stored with the next step's
 }
 
-Status TrainingMode::set_findings(const patient::Findings& findings) {
+Status TrainingMode::set_findings(const patient::Findings& findings, std::optional<double> blend_s) {
   Impl& m = *impl_;
-  if (auto s = m.patient->set_findings(findings, m.clock.now()); !s) return s;
+  if (auto s = m.patient->set_findings(findings, m.clock.now(), blend_s); !s) return s;
   m.record_now("mode_change", {{"findings", patient::to_json(findings)}});
   return {};
 }
@@ -420,6 +420,18 @@ Status TrainingMode::respond_command(const std::string& name) {
   if (!command) return make_error(fmt::format("no exam command '{}'", name));
   return m.patient->command(*command, m.clock.now());  // the patient's command event is the session's record
 }
+
+Status TrainingMode::say_text(const std::string& text, const std::string& by) {
+  Impl& m = *impl_;
+  if (auto s = m.patient->say_text(text, by, m.clock.now()); !s) return s;
+  m.record_now("say", {{"text", text}, {"by", by}});
+  return {};
+}
+
+void TrainingMode::set_lines(patient::PatientLines lines) { impl_->patient->set_lines(std::move(lines)); }
+const patient::PatientLines& TrainingMode::lines() const { return impl_->patient->lines(); }
+void TrainingMode::record(const std::string& kind, nlohmann::json detail) { impl_->record_now(kind, std::move(detail)); }
+int64_t TrainingMode::session() const { return impl_->session; }
 
 void TrainingMode::set_idle_life(bool on) { impl_->patient->set_idle_life(on); }
 

@@ -546,6 +546,65 @@ TEST(Api, EveryRouteOnATrainingAppliance) {
   EXPECT_EQ(a.call("GET", "/api/sessions/" + session + "/export?format=json").j().size(), session_events.size());
   EXPECT_EQ(a.call("GET", "/api/sessions/" + session + "/export?format=xml").status, 422);
 
+  // Cases: the library, a bad start named, the hypoglycaemia case at 60 times real time, its
+  // note, the instructor's "Give glucose" (next), the step a minute after it; the
+  // instructor's words; the trainee's NIHSS scored in the debrief and its exports.
+  const json library = a.call("GET", "/api/cases").j();
+  EXPECT_EQ(library["cases"].size(), 6u) << library.dump();
+  EXPECT_TRUE(library["problems"].empty()) << library.dump();
+  EXPECT_EQ(a.call("POST", "/api/case/pause", "{}").status, 409);
+  EXPECT_EQ(a.call("POST", "/api/case/start", R"({"id": "nope"})").j()["field"], "id");
+  EXPECT_EQ(a.call("POST", "/api/case/start", R"({"id": "worsening", "speed": 500})").j()["field"], "speed");
+  EXPECT_EQ(a.call("POST", "/api/case/jump", "{}").status, 404);
+  r = a.call("POST", "/api/case/start", R"({"id": "hypoglycaemia", "speed": 60})");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.j()["running"], true);
+  EXPECT_EQ(r.j()["steps_done"], 1);
+  EXPECT_NE(r.j()["notes"][0]["text"].get<std::string>().find("2.1 mmol/L"), std::string::npos) << r.body;
+  EXPECT_EQ(a.call("POST", "/api/case/start", R"({"id": "worsening"})").status, 409);
+  EXPECT_EQ(a.status()["findings"]["facial_palsy"], 2) << "the case's findings at its start";
+  EXPECT_TRUE(events.wait_for("event: case", 5s));
+  r = a.call("POST", "/api/case/pause", "{}");
+  EXPECT_EQ(r.j()["paused"], true);
+  const double paused_at = r.j()["clock_s"];
+  std::this_thread::sleep_for(300ms);
+  EXPECT_EQ(a.call("GET", "/api/case").j()["clock_s"], paused_at) << "a paused case's clock stands";
+  ASSERT_EQ(a.call("POST", "/api/case/resume", "{}").status, 200);
+  r = a.call("POST", "/api/case/next", "{}");  // "Give glucose"
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.j()["steps_done"], 2);
+  EXPECT_EQ(a.status()["findings"]["mode"], "normal");
+  ASSERT_TRUE(events.wait_for("better. What happened", 10s)) << events.text();  // 60 s on the case's clock later
+  EXPECT_EQ(a.call("GET", "/api/case").j()["finished"], true);
+  EXPECT_EQ(a.call("POST", "/api/case/next", "{}").status, 409);
+  EXPECT_EQ(a.call("POST", "/api/say", R"({"text": "  "})").j()["field"], "text");
+  EXPECT_EQ(a.call("POST", "/api/say", R"({"text": "The nurse is here now."})").status, 202);
+  ASSERT_TRUE(events.wait_for("The nurse is here now.", 10s)) << events.text();
+  EXPECT_TRUE(events.wait_for("event: say", 5s));
+  r = a.call("POST", "/api/case/end", "{}");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.j()["running"], false);
+  const int64_t case_session = r.j()["last"]["session"];
+  const std::string debrief = "/api/sessions/" + std::to_string(case_session);
+  EXPECT_EQ(a.call("PUT", debrief + "/nihss", R"({"items": {"4": 9}})").j()["field"], "items");
+  EXPECT_EQ(a.call("PUT", "/api/sessions/999/nihss", R"({"items": {}})").status, 404);
+  r = a.call("PUT", debrief + "/nihss", R"({"trainee": "A. Student", "items": {"4": 0, "1a": 0}})");
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.j()["case_id"], "hypoglycaemia");
+  EXPECT_EQ(r.j()["trainee"], "A. Student");
+  EXPECT_EQ(r.j()["score"]["expected_total"], 0) << "after glucose the patient is normal";
+  EXPECT_EQ(r.j()["score"]["missed"].size(), 8u) << r.body;  // the eight items left blank
+  EXPECT_EQ(a.call("GET", debrief + "/debrief").j()["score"]["entered_total"], 0);
+  r = a.call("GET", debrief + "/debrief.csv");
+  EXPECT_EQ(r.body.rfind("section,id,name,expected,entered,correct_or_done,time_s\r\n", 0), 0u) << r.body.substr(0, 100);
+  EXPECT_NE(r.header("Content-Disposition").find("debrief-" + std::to_string(case_session) + ".csv"), std::string::npos);
+  EXPECT_EQ(r.header("Cache-Control"), "no-store");
+  r = a.call("GET", debrief + "/debrief.html");
+  EXPECT_EQ(r.header("Content-Type"), "text/html; charset=utf-8");
+  EXPECT_NE(r.body.find("A. Student"), std::string::npos);
+  EXPECT_EQ(a.call("GET", debrief + "/debrief.pdf").status, 404);
+  EXPECT_EQ(a.call("DELETE", debrief).status, 409) << "the session training writes cannot be deleted";
+
   // Calibrations, their pictures, a recalibration with progress, accept and roll back.
   json calibrations = a.call("GET", "/api/calibrations").j();
   ASSERT_EQ(calibrations.size(), 1u);
@@ -583,6 +642,12 @@ TEST(Api, EveryRouteOnATrainingAppliance) {
   EXPECT_EQ(r.j()["active"], first_calibration);
   s = a.wait_status([&](const json& st) { return st["calibration"].is_object() && st["calibration"]["id"] == first_calibration; }, 60s,
                     "training on the calibration rolled back to");
+
+  // The case's session ended with the recalibration's restart: now it can be deleted, with
+  // its events.
+  EXPECT_EQ(a.call("DELETE", debrief).status, 200);
+  EXPECT_EQ(a.call("GET", debrief + "/events").status, 404);
+  EXPECT_EQ(a.call("DELETE", debrief).status, 404);
 
   EXPECT_EQ(a.call("GET", "/api/settings").j()["schema"].size(), 4u);  // preview_fps, jpeg_quality, blend_s, idle_life
 

@@ -12,24 +12,32 @@
 #include "touchshell/web/static_files.h"
 
 namespace touchshell::web {
+
+double seconds_of(Nanoseconds t) { return static_cast<double>(t) / 1e9; }
+
+nlohmann::json body_of(Call& c) { return json_object_body(c.request.body, c.request.get_header_value("Content-Type")); }
+
+void checked(const Status& s) {
+  if (!s) throw ApiError{500, s.error().message};
+}
+
+std::vector<store::EventRecord> events_of(Call& c) {
+  const int64_t id = id_parameter(c.params[1]);
+  const auto sessions = checked(c.state.store->sessions());
+  if (std::none_of(sessions.begin(), sessions.end(), [id](const auto& s) { return s.id == id; })) throw ApiError{404, fmt::format("no session {}", id)};
+  return checked(c.state.store->events(id));
+}
+
+nlohmann::json event_json(const store::EventRecord& e) {
+  return {{"t_s", seconds_of(e.t)}, {"kind", e.kind}, {"region", e.region}, {"mode", e.mode}, {"detail", e.detail}};
+}
+
 namespace {
 
 constexpr const char* kPasswordKey = "instructor.password_hash";
 constexpr const char* kSettingsKey = "panel.settings";
 constexpr const char* kCookie = "ts_session";
 
-double seconds_of(Nanoseconds t) { return static_cast<double>(t) / 1e9; }
-
-nlohmann::json body_of(Call& c) { return json_object_body(c.request.body, c.request.get_header_value("Content-Type")); }
-
-template <class T>
-T checked(Result<T> r) {
-  if (!r) throw ApiError{500, r.error().message};
-  return std::move(*r);
-}
-void checked(const Status& s) {
-  if (!s) throw ApiError{500, s.error().message};
-}
 
 std::optional<std::string> stored_password_hash(ServerState& s) {
   auto v = checked(s.store->setting(kPasswordKey));
@@ -265,17 +273,6 @@ void get_sessions(Call& c) {
   reply_json(c.response, list);
 }
 
-std::vector<store::EventRecord> events_of(Call& c) {
-  const int64_t id = id_parameter(c.params[1]);
-  const auto sessions = checked(c.state.store->sessions());
-  if (std::none_of(sessions.begin(), sessions.end(), [id](const auto& s) { return s.id == id; })) throw ApiError{404, fmt::format("no session {}", id)};
-  return checked(c.state.store->events(id));
-}
-
-nlohmann::json event_json(const store::EventRecord& e) {
-  return {{"t_s", seconds_of(e.t)}, {"kind", e.kind}, {"region", e.region}, {"mode", e.mode}, {"detail", e.detail}};
-}
-
 void get_session_events(Call& c) {
   nlohmann::json list = nlohmann::json::array();
   for (const auto& e : events_of(c)) list.push_back(event_json(e));
@@ -469,6 +466,7 @@ std::vector<Route> make_routes() {
       {"POST", "/api/sim/finger", Access::session, post_sim_finger, "the virtual finger (sim boards)"},
       {"GET", "/api/events", Access::session, get_events, "the live event stream (SSE)"},
   };
+  for (Route& r : training_routes()) table.push_back(std::move(r));
   for (Route& r : table) r.regex = regex_of(r.pattern);
   return table;
 }

@@ -12,6 +12,7 @@
 #include "touchshell/web/appliance.h"
 #include "touchshell/web/auth.h"
 #include "touchshell/web/event_stream.h"
+#include "touchshell/web/request.h"
 #include "touchshell/web/server.h"
 
 namespace touchshell::web {
@@ -58,5 +59,20 @@ const std::vector<Route>& api_routes();
 
 // Writes `body` as the JSON reply.
 void reply_json(httplib::Response& response, const nlohmann::json& body, int status = 200);
+
+// Shared by the handlers (routes.cpp, routes_training.cpp).
+double seconds_of(Nanoseconds t);
+nlohmann::json body_of(Call& c);  // the request's JSON object
+template <class T>
+T checked(Result<T> r) {  // the store's errors are the server's (500)
+  if (!r) throw ApiError{500, r.error().message};
+  return std::move(*r);
+}
+void checked(const Status& s);
+std::vector<store::EventRecord> events_of(Call& c);  // session {id}'s events; 404 when there is none
+nlohmann::json event_json(const store::EventRecord& e);
+
+// routes_training.cpp: cases, the instructor's words, the debriefs.
+std::vector<Route> training_routes();
 
 }  // namespace touchshell::web

@@ -30,6 +30,7 @@ struct DaemonOptions {
   bool web = true;
   std::optional<int> web_port;       // 0: any free port (tests read it from the log)
   std::filesystem::path web_root;    // the panel's files; empty: installed, else the source tree's web/
+  std::filesystem::path cases_dir;   // the case library; empty: installed, else the source tree's cases/
 };
 
 // Loads and validates the board, probes its devices, opens the store, and boots: into

@@ -19,6 +19,8 @@
 #include "touchshell/sim/rig.h"
 #include "touchshell/store/store.h"
 #include "touchshell/patient/findings.h"
+#include "touchshell/patient/patient.h"
+#include <nlohmann/json.hpp>
 #include <functional>
 #include <opencv2/core.hpp>
 #include <Eigen/Core>
@@ -100,11 +102,21 @@ class TrainingMode {
   TrainingStats stats() const;
 
   // The patient, from the main loop. Each change is stored as a session event.
-  Status set_findings(const patient::Findings& findings);
+  // `blend_s`: the face's change into them (empty: the options' blend_s).
+  Status set_findings(const patient::Findings& findings, std::optional<double> blend_s = std::nullopt);
   const patient::Findings& findings() const;
   Status respond_action(const std::string& action);  // an error names an unknown action
   Status respond_line(const std::string& line);      // an error names an unknown line
   Status respond_command(const std::string& command);  // an exam command; an error names an unknown one
+  // Words typed by the instructor (`by` "instructor") or a case's line ("case"), said as the
+  // patient says anything (dysarthria, aphasia, lip-sync).
+  Status say_text(const std::string& text, const std::string& by = "instructor");
+  // The lines the patient says from now on (a case's; the defaults otherwise).
+  void set_lines(patient::PatientLines lines);
+  const patient::PatientLines& lines() const;
+  // A record of the session that is not the patient's (a case's start, steps and end).
+  void record(const std::string& kind, nlohmann::json detail);
+  int64_t session() const;  // the store's session this run writes
   void set_idle_life(bool on);                         // blinks and eye movements between commands
   // "Follow my finger": the eyes turn to the surface point a projector pixel lights; empty:
   // back to rest. An error: the pixel lights no point of the shell.

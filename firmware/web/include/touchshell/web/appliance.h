@@ -39,6 +39,21 @@ class Appliance {
   // back to rest (empty).
   virtual void look_at(std::optional<std::pair<double, double>> pro2) = 0;
 
+  // The instructor's words: the patient says `text` as it says anything (409 when it cannot:
+  // not training, unresponsive, mute).
+  virtual void say(const std::string& text) = 0;
+
+  // Cases (docs/cases.md). The library: {"cases": [{"id", "title", "goals", "patient",
+  // "last_known_well_min", "steps"}], "problems": ["file: why", ...]}.
+  virtual nlohmann::json cases() = 0;
+  // `action`: "start" (`body`: {"id", "speed"}), "pause", "resume", "next" or "end"; 409 when
+  // the state does not allow it, 422 naming a bad field. Returns case_state().
+  virtual nlohmann::json case_control(const std::string& action, const nlohmann::json& body) = 0;
+  // {"running": false, "last": ...} or the running case's clock, steps and notes.
+  virtual nlohmann::json case_state() = 0;
+  // The session training writes now (it cannot be deleted); nullopt when none.
+  virtual std::optional<int64_t> running_session() = 0;
+
   // Calibration.
   // The scan, the projector and the table; the stored camera calibration is kept unless
   // `redo_cameras` (or none is stored). `live_cameras`: the cameras are calibrated first by
