@@ -17,6 +17,7 @@ import { enterPatient, wirePatient, fillFindings, onSpeech } from './panel/patie
 import { calib, calibStep, calibRunning, showCalibProgress, refreshCalibration, enterCalibration, wireCalibration } from './panel/calibration.js';
 import { enterAccuracy, wireAccuracy, onAccuracyEvent } from './panel/accuracy.js';
 import { enterDebrief, wireDebrief } from './panel/debrief.js';
+import { enterCase, leaveCase, wireCase, showCase } from './panel/case.js';
 import { loadSettings, wireSettings } from './panel/settings.js';
 
 // --- logging in ------------------------------------------------------------------------
@@ -159,6 +160,7 @@ const VIEWS = {
   dashboard: { enter: () => { shells.key = ''; if (session.status) renderDashboard(session.status); } },
   live: { enter: enterLive, leave: leaveLive },
   patient: { enter: enterPatient },
+  case: { enter: enterCase, leave: leaveCase },
   calibration: { enter: enterCalibration },
   accuracy: { enter: enterAccuracy },
   debrief: { enter: enterDebrief },
@@ -172,9 +174,14 @@ function leaveView() {
 
 function route() {
   if (!session.loggedIn) return;
-  let name = location.hash.replace(/^#\/?/, '') || 'dashboard';
+  // "#debrief/12": a view and what to open in it.
+  const [first, arg] = location.hash.replace(/^#\/?/, '').split('/');
+  let name = first || 'dashboard';
   if (!(name in VIEWS)) name = 'dashboard';
-  if (name === session.currentView) return;
+  if (name === session.currentView) {
+    if (arg && VIEWS[name].enter) VIEWS[name].enter(arg);
+    return;
+  }
   leaveView();
   session.currentView = name;
   for (const key of Object.keys(VIEWS)) $(`view-${key}`).hidden = key !== name;
@@ -185,7 +192,7 @@ function route() {
   document.body.dataset.view = name;
   window.scrollTo(0, 0);
   const v = VIEWS[name];
-  if (v.enter) v.enter();
+  if (v.enter) v.enter(arg);
 }
 
 // --- the event stream: each event to the views it concerns -----------------------------
@@ -249,6 +256,13 @@ function onEvent(kind, d) {
       logEvent(kind, `Accuracy target: ${d.missed ? 'missed' : `${num(d.error_mm, 2)} mm (${num(d.error_px, 1)} px)`}`);
       onAccuracyEvent(d);
       break;
+    case 'case':
+      showCase(d);
+      session.responsesLoaded = false;  // a case brings its own lines: the patient view reloads them
+      break;
+    case 'say':
+      logEvent(kind, `The instructor's words: “${d.text || ''}”`);
+      break;
     case 'error':
       logEvent(kind, `Error: ${d.message || JSON.stringify(d)}`);
       banner(`The box reports: ${d.message || 'an error'}`);
@@ -275,6 +289,7 @@ function wireApp() {
   wireCalibration();
   wireAccuracy();
   wireDebrief();
+  wireCase();
   wireSettings();
   calibStep(1);
 }

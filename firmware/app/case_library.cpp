@@ -3,8 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <fstream>
-#include <sstream>
+
+#include "touchshell/web/static_files.h"
 
 namespace touchshell::app {
 
@@ -16,13 +16,12 @@ std::filesystem::path default_cases_dir() {
 }
 
 Result<patient::Case> read_case_file(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) return make_error(fmt::format("{}: cannot open", file.string()));
-  std::stringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return make_error(fmt::format("{}: cannot read", file.string()));
-  if (text.str().size() > 1'000'000) return make_error(fmt::format("{}: larger than 1 MB; a case is a few kB", file.string()));
-  return patient::case_from_json(text.str(), file.stem().string(), file.string());
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(file, ec);
+  if (!ec && size > 1'000'000) return make_error(fmt::format("{}: larger than 1 MB; a case is a few kB", file.string()));
+  auto text = web::read_whole_file(file);
+  if (!text) return text.error();
+  return patient::case_from_json(*text, file.stem().string(), file.string());
 }
 
 Result<CaseLibrary> read_case_library(const std::filesystem::path& dir) {

@@ -1,7 +1,8 @@
 // The instructor's control panel in a real browser against touchshelld on the sim board:
 // first visit, training after the first-boot calibration, a stroke patient, the virtual
 // finger on the left cheek, a calibration from the wizard, an accuracy test, the debrief
-// with its CSV, the settings, the shell picker. The steps run in order and each needs the
+// with its CSV, a case run end to end with its scored debrief (case_steps.mjs), the
+// settings, the shell picker. The steps run in order and each needs the
 // ones before it.
 //
 // Environment: TOUCHSHELLD (the daemon binary), TOUCHSHELL_SOURCE_DIR (the source tree,
@@ -15,6 +16,8 @@ import fs from 'node:fs';
 import net from 'node:net';
 import os from 'node:os';
 import path from 'node:path';
+
+import { caseSteps } from './case_steps.mjs';
 
 const DAEMON = process.env.TOUCHSHELLD || '';
 const SOURCE = process.env.TOUCHSHELL_SOURCE_DIR || '';
@@ -623,6 +626,8 @@ step('the debrief: the session\'s timeline with the cheek touch and the answer, 
   assert.equal(download.suggestedFilename(), `session-${chosen}.csv`);
   t.diagnostic(`CSV: ${lines.length - 1} lines, saved as ${download.suggestedFilename()}`);
 }, 60 * SECOND);
+
+caseSteps(step, { page: () => page, goto, waitFor, text, pageApi, status, shot });
 
 step('settings: a value out of range is adjusted and reported', async () => {
   await goto('settings');

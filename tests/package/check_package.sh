@@ -40,6 +40,11 @@ source_web="$(cd "$(dirname "$0")/../../web" && pwd)"
 for m in $(cd "$source_web" && ls panel/*.js); do
   [ -e "$root/usr/share/touchshell/web/$m" ] || fail "missing /usr/share/touchshell/web/$m (a module of the panel)"
 done
+# The case library: every shipped case installed, and each reads as the appliance reads it.
+for c in $(cd "$source_web/../cases" && ls *.json); do
+  [ -e "$root/usr/share/touchshell/cases/$c" ] || fail "missing /usr/share/touchshell/cases/$c (a shipped case)"
+done
+"$root/usr/bin/touchshell" case check "$root"/usr/share/touchshell/cases/*.json >/dev/null || fail "an installed case does not pass case check"
 grep -q '"directory": "/var/lib/touchshell"' "$root/etc/touchshell/board.json" || fail "/etc/touchshell/board.json does not keep its store in /var/lib/touchshell"
 grep -q '"device": "/var/lib/touchshell/audio"' "$root/etc/touchshell/board.json" || fail "/etc/touchshell/board.json does not write its audio under /var/lib/touchshell (the unit lets it write nowhere else)"
 "$root/usr/bin/touchshell" board check "$root/etc/touchshell/board.json" >/dev/null || fail "the installed board does not pass board check"

@@ -102,7 +102,7 @@ export async function retryBusy(fn, messageNode, tries = 8) {
 // --- the event stream ------------------------------------------------------------------
 
 const EVENT_KINDS = ['state', 'touch', 'touched', 'response_started', 'response_finished', 'findings',
-  'mode_change', 'manual', 'command', 'progress', 'calibration_done', 'accuracy', 'accuracy_done'];
+  'mode_change', 'manual', 'command', 'case', 'say', 'progress', 'calibration_done', 'accuracy', 'accuracy_done'];
 
 let events = null;            // EventSource
 let eventsRetry = 0;

@@ -1,14 +1,17 @@
-// The debrief view: the sessions, one session's timeline and its CSV / JSON export.
+// The debrief view: the sessions, one session's timeline and its CSV / JSON export, the
+// trainee's NIHSS scored against the case, the checklist, the debrief's exports, and
+// deleting a session.
 
-import { $, el, num, duration, clock, dateTime } from './dom.js';
+import { $, el, num, duration, clock, dateTime, say } from './dom.js';
 import { api, explain } from './api.js';
-import { REGION_NAMES, TOUCH_REASONS, regionName, findingsSummary, commandText } from './vocabulary.js';
+import { NIHSS, REGION_NAMES, TOUCH_REASONS, regionName, findingsSummary, commandText } from './vocabulary.js';
 
 // --- debrief ---------------------------------------------------------------------------
 
 let debriefId = null;
 
-export async function enterDebrief() {
+// `open`: a session to open at once (from the case view's "Debrief this session").
+export async function enterDebrief(open) {
   const list = $('session-list');
   let sessions = [];
   try {
@@ -26,11 +29,14 @@ export async function enterDebrief() {
     el('span', { text: ` ${dateTime(s.started_s)}` }),
     el('span', { class: 'muted', text: ` — ${s.events !== undefined ? `${s.events} events, ` : ''}${s.ended_s ? duration(s.ended_s - s.started_s) : 'ongoing'}${s.shell ? `, ${s.shell}` : ''}` })))));
   if (!sessions.length) list.append(el('li', { class: 'muted', text: 'No sessions yet.' }));
+  const wanted = sessions.find((s) => String(s.id) === String(open));
+  if (wanted) openSession(wanted);
 }
 
 const TIMELINE_KINDS = {
   touch: 'Touch', touched: 'Named the spot', response_started: 'Patient says', response_finished: 'Finished speaking',
   mode_change: 'Findings set', mode_changed: 'Mode changed', manual: 'Manual response', response: 'Patient says', command: 'Exam command',
+  case: 'Case', say: 'Said for the patient', nihss: "Trainee's NIHSS",
 };
 
 function timelineKind(e) {
@@ -52,6 +58,12 @@ function detailText(e) {
   if (typeof d !== 'object') return String(d);
   if (d.findings) return `${d.findings.mode === 'neurological' ? 'Neurological' : 'Normal'}: ${findingsSummary(d.findings)}`;
   if (e.kind === 'command') return commandText(d);
+  if (e.kind === 'case') {
+    if (d.event === 'step') return `step ${d.step + 1}: ${d.label}${d.note ? ` — note: ${d.note}` : ''}`;
+    return `${d.event}${d.title ? `: ${d.title}` : ''}${d.event === 'started' && d.speed !== 1 ? ` (×${d.speed})` : ''}`;
+  }
+  if (e.kind === 'say') return `${d.by === 'case' ? "the case's line" : "the instructor's words"}: “${d.text}”`;
+  if (e.kind === 'nihss') return `${d.trainee || 'the trainee'}: ${Object.entries(d.items || {}).map(([k, v]) => `${k}=${v}`).join(', ')}`;
   if (e.kind === 'touched') {
     const why = d.reason && d.reason !== 'named' ? TOUCH_REASONS[d.reason] || d.reason : '';
     const side = d.side && d.side !== 'midline' ? `${d.side} side` : '';
@@ -105,8 +117,103 @@ async function openSession(s) {
   const regions = [...new Set(evs.filter((e) => e.kind === 'touch').map(timelineRegion).filter(Boolean))].map(regionName);
   const modes = [...new Set(evs.map((e) => e.mode).filter(Boolean))];
   $('debrief-summary').textContent = `${evs.length} events: ${touchesN} touches, ${answers} answers. Touched: ${regions.join(', ') || 'nothing'}. Modes: ${modes.join(', ') || '–'}.`;
+  showScoring(s.id, await api('GET', `/api/sessions/${encodeURIComponent(s.id)}/debrief`).catch((e) => ({ error: explain(e) })));
+}
+
+// --- the trainee's score ---------------------------------------------------------------
+
+function mmss(t) {
+  const s = Math.max(0, Math.floor(t));
+  return `${Math.floor(s / 60)}:${String(s % 60).padStart(2, '0')}`;
+}
+
+// The form: one choice per item the head shows, blank for "not entered".
+function buildNihssForm(items, entered) {
+  const byItem = Object.fromEntries(NIHSS.map((it) => [String(it.item), it]));
+  $('nihss-items').replaceChildren(...items.map((item) => {
+    const words = byItem[item.id] ? byItem[item.id].scores : [];
+    const select = el('select', { id: `nihss-${item.id}`, 'data-testid': `nihss-${item.id}`, dataset: { item: item.id } },
+      el('option', { value: '', text: '–' }),
+      ...Array.from({ length: item.top + 1 }, (_, k) => el('option', { value: String(k), text: words[k] ? `${k}: ${words[k]}` : String(k) })));
+    if (entered && entered[item.id] !== undefined && entered[item.id] !== null) select.value = String(entered[item.id]);
+    return el('label', { class: 'nihss-item', for: `nihss-${item.id}` }, el('span', { text: `${item.id} ${item.name}` }), select);
+  }));
+}
+
+function showScoring(id, d) {
+  const box = $('debrief-score-box');
+  box.hidden = false;
+  box.dataset.session = String(id);
+  if (d.error) {
+    $('debrief-result').replaceChildren(el('p', { class: 'error', text: d.error }));
+    return;
+  }
+  $('debrief-case').textContent = d.case_title ? `Case: ${d.case_title}` : 'No case was run in this session: a NIHSS entered here is scored against the findings set by hand.';
+  // Open for a case's session or one already scored; folded away otherwise.
+  $('nihss-details').open = !!(d.case_title || d.score);
+  $('nihss-trainee').value = d.trainee || $('nihss-trainee').value;
+  const entered = d.score ? Object.fromEntries(d.score.items.map((i) => [i.id, i.entered])) : null;
+  buildNihssForm(d.items, entered);
+  const result = $('debrief-result');
+  if (!d.score) {
+    result.replaceChildren(el('p', { class: 'muted', text: 'No NIHSS entered yet for this session.' }));
+  } else {
+    const sc = d.score;
+    result.replaceChildren(
+      el('p', { class: 'big', id: 'debrief-total', 'data-testid': 'debrief-total' }, `Entered ${sc.entered_total}, the case's ${sc.expected_total}. `,
+        el('span', { 'data-testid': 'debrief-missed', text: sc.missed.length ? `Items missed: ${sc.missed.join(', ')}` : 'Every item right.' })),
+      el('table', { class: 'score-table' }, el('thead', {}, el('tr', {}, el('th', { text: 'Item' }), el('th', { text: 'Entered' }), el('th', { text: "The case's" }))),
+        el('tbody', {}, ...sc.items.map((i) => el('tr', { class: i.correct ? 'right' : 'wrong', 'data-testid': `score-${i.id}`, dataset: { correct: String(i.correct) } },
+          el('td', { text: `${i.id} ${i.name}` }), el('td', { text: i.entered === null ? '–' : String(i.entered) }), el('td', { text: String(i.expected) }))))),
+      el('p', { class: 'muted', text: `Scored against the findings in force at ${mmss(sc.at_s)} from the case's start${d.first_correct_s !== null ? `; the first correct abnormal finding at ${mmss(d.first_correct_s)}` : ''}.` }));
+  }
+  $('debrief-checklist').replaceChildren(...d.checklist.map((c) => el('li', { class: c.done ? 'done' : 'missing', 'data-testid': `check-${c.id}` },
+    c.done ? `✓ ${c.text} (at ${mmss(c.at_s)})` : `✗ ${c.text}`)));
+  for (const [link, format] of [['debrief-csv', 'csv'], ['debrief-print', 'html']]) {
+    const a = $(link);
+    a.href = `/api/sessions/${encodeURIComponent(id)}/debrief.${format}`;
+    a.setAttribute('download', `debrief-${id}.${format}`);
+    a.hidden = false;
+  }
+}
+
+async function submitNihss(ev) {
+  ev.preventDefault();
+  const id = $('debrief-score-box').dataset.session;
+  const items = {};
+  for (const select of document.querySelectorAll('#nihss-items select')) {
+    if (select.value !== '') items[select.dataset.item] = Number(select.value);
+  }
+  const msg = $('nihss-message');
+  try {
+    const d = await api('PUT', `/api/sessions/${encodeURIComponent(id)}/nihss`, { trainee: $('nihss-trainee').value, items });
+    say(msg, 'Scored.', 'ok');
+    showScoring(id, d);
+  } catch (e) {
+    say(msg, explain(e), 'error');
+  }
+}
+
+async function deleteSession() {
+  const id = $('debrief-score-box').dataset.session;
+  if (!id || !window.confirm(`Delete session #${id} and everything recorded in it, the trainee's name and score too?`)) return;
+  try {
+    await api('DELETE', `/api/sessions/${encodeURIComponent(id)}`);
+    say($('nihss-message'), `Session #${id} deleted.`, 'ok');
+    $('debrief-score-box').hidden = true;
+    debriefId = null;
+    $('debrief-title').textContent = 'Choose a session';
+    $('debrief-timeline').tBodies[0].replaceChildren();
+    for (const a of ['debrief-export', 'debrief-export-json']) $(a).hidden = true;
+    $('debrief-summary').textContent = '';
+    enterDebrief();
+  } catch (e) {
+    say($('nihss-message'), explain(e), 'error');
+  }
 }
 
 export function wireDebrief() {
-  $('sessions-refresh').addEventListener('click', enterDebrief);
+  $('sessions-refresh').addEventListener('click', () => enterDebrief());
+  $('nihss-form').addEventListener('submit', submitNihss);
+  $('session-delete').addEventListener('click', deleteSession);
 }

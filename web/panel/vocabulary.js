@@ -124,6 +124,8 @@ export const FINDING_SILENCES = ['no_sensation', 'extinguished', 'inattention', 
 // What an answer is about: its reason is a line's name or the places touched ("cheek_left"
 // or, for touches at once, "cheek_left+cheek_right").
 export function answerAbout(reason) {
+  if (reason === 'instructor') return "the instructor's words";
+  if (reason === 'case') return "the case's line";
   const spots = String(reason || '').split('+');
   return spots.every((r) => r in REGION_NAMES) ? spots.map(regionName).join(' and ') : String(reason || '').replace(/_/g, ' ');
 }

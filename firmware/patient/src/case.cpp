@@ -286,22 +286,19 @@ std::vector<CaseAction> CaseRun::due(Nanoseconds now) {
 
 std::vector<CaseAction> CaseRun::tick(Nanoseconds now) { return due(now); }
 
-std::vector<CaseAction> CaseRun::touched(Region region, Nanoseconds now) {
-  if (paused() || finished()) return {};
-  const CaseTrigger& w = case_.steps[done_].when;
-  if (w.kind != CaseTrigger::Kind::touch || w.region != region) return {};
+std::vector<CaseAction> CaseRun::triggered(const std::function<bool(const CaseTrigger&)>& matches, Nanoseconds now) {
+  if (paused() || finished() || !matches(case_.steps[done_].when)) return {};
   std::vector<CaseAction> out{fire(now)};
   for (CaseAction& a : due(now)) out.push_back(std::move(a));
   return out;
 }
 
+std::vector<CaseAction> CaseRun::touched(Region region, Nanoseconds now) {
+  return triggered([&](const CaseTrigger& w) { return w.kind == CaseTrigger::Kind::touch && w.region == region; }, now);
+}
+
 std::vector<CaseAction> CaseRun::command_given(const std::string& command, Nanoseconds now) {
-  if (paused() || finished()) return {};
-  const CaseTrigger& w = case_.steps[done_].when;
-  if (w.kind != CaseTrigger::Kind::command || w.command != command) return {};
-  std::vector<CaseAction> out{fire(now)};
-  for (CaseAction& a : due(now)) out.push_back(std::move(a));
-  return out;
+  return triggered([&](const CaseTrigger& w) { return w.kind == CaseTrigger::Kind::command && w.command == command; }, now);
 }
 
 std::vector<CaseAction> CaseRun::next(Nanoseconds now) {

@@ -8,6 +8,7 @@
 // field's path out; a CaseRun is the timeline's state, told the time and the triggers,
 // returning what to do.
 
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -116,6 +117,8 @@ class CaseRun {
   CaseAction fire(Nanoseconds now);
   double due_at_s(size_t step) const;  // a timed step's time on the clock (once the one before has come)
   std::vector<CaseAction> due(Nanoseconds now);
+  // The waiting step, if `matches` its trigger, and the timed ones due after it.
+  std::vector<CaseAction> triggered(const std::function<bool(const CaseTrigger&)>& matches, Nanoseconds now);
 
   Case case_;
   int month_;
