@@ -144,6 +144,40 @@ TEST(Debrief, TheJsonCarriesTheScoreAndTheTimelineInWords) {
   EXPECT_TRUE(dull) << j["timeline"].dump();
 }
 
+// Two cases in one session: an entry for the first, made after the second started, is the
+// first's and is scored against the first's end; the second, unscored, has none.
+TEST(Debrief, EachCaseRunOfASessionHasItsOwnDebrief) {
+  Findings a, b;
+  a.mode = b.mode = Mode::neurological;
+  a.facial_palsy = 2;
+  b.facial_palsy = 3;
+  b.palsy = Palsy::peripheral;
+  const std::vector<SessionEntry> log = {
+      {0, "case", "none", {{"event", "started"}, {"id", "worsening"}, {"title", "A"}}},
+      {0, "mode_change", "none", {{"findings", to_json(a)}}},
+      {20, "touched", "cheek_left", {{"side", "left"}, {"stimulus", 1}}},
+      {60, "case", "none", {{"event", "ended"}}},
+      {100, "case", "none", {{"event", "started"}, {"id", "bells_palsy"}, {"title", "B"}}},
+      {100, "mode_change", "none", {{"findings", to_json(b)}}},
+      {130, "nihss", "none", {{"trainee", "first"}, {"run", 0}, {"items", {{"4", 2}}}}},
+      {140, "touched", "cheek_right", {{"side", "right"}, {"stimulus", 2}}}};
+  const auto runs = case_runs(log);
+  ASSERT_EQ(runs.size(), 2u);
+  EXPECT_EQ(runs[1].case_id, "bells_palsy");
+  const Debrief first = debrief(log, 0);
+  EXPECT_EQ(first.case_id, "worsening");
+  ASSERT_TRUE(first.score);
+  EXPECT_EQ(first.score->expected_total, 2);  // the first case's palsy, not the second's
+  EXPECT_EQ(first.score->entered_total, 2);
+  EXPECT_EQ(first.trainee, "first");
+  EXPECT_FALSE(item(first, "sensation_both_sides").done);  // the right side was touched in the second case
+  const Debrief last = debrief(log);
+  EXPECT_EQ(last.run, std::optional<size_t>(1));
+  EXPECT_EQ(last.case_id, "bells_palsy");
+  EXPECT_FALSE(last.score) << "the entry was the first case's";
+  for (const SessionEntry& e : last.timeline) EXPECT_NE(e.kind, "nihss");
+}
+
 TEST(Debrief, ASessionWithoutACaseOrAnEntry) {
   const Debrief d = debrief({{10, "touched", "chin", {{"side", "midline"}, {"stimulus", 1}}}});
   EXPECT_TRUE(d.case_id.empty());

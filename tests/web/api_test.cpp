@@ -595,6 +595,10 @@ TEST(Api, EveryRouteOnATrainingAppliance) {
   EXPECT_EQ(r.j()["score"]["expected_total"], 0) << "after glucose the patient is normal";
   EXPECT_EQ(r.j()["score"]["missed"].size(), 8u) << r.body;  // the eight items left blank
   EXPECT_EQ(a.call("GET", debrief + "/debrief").j()["score"]["entered_total"], 0);
+  EXPECT_EQ(a.call("GET", debrief + "/debrief?run=0").j()["runs"].size(), 1u);  // the session's one case
+  EXPECT_EQ(a.call("GET", debrief + "/debrief?run=1").status, 404);
+  EXPECT_EQ(a.call("GET", debrief + "/debrief?run=x").j()["field"], "run");
+  EXPECT_EQ(a.call("PUT", debrief + "/nihss", R"({"items": {}, "run": 1})").j()["field"], "run");
   r = a.call("GET", debrief + "/debrief.csv");
   EXPECT_EQ(r.body.rfind("section,id,name,expected,entered,correct_or_done,time_s\r\n", 0), 0u) << r.body.substr(0, 100);
   EXPECT_NE(r.header("Content-Disposition").find("debrief-" + std::to_string(case_session) + ".csv"), std::string::npos);

@@ -148,6 +148,13 @@ function showScoring(id, d) {
     $('debrief-result').replaceChildren(el('p', { class: 'error', text: d.error }));
     return;
   }
+  // A session may hold several cases: each has its own debrief.
+  box.dataset.run = d.run === null || d.run === undefined ? '' : String(d.run);
+  const runs = d.runs || [];
+  const pick = $('debrief-run');
+  pick.hidden = runs.length < 2;
+  pick.replaceChildren(...runs.map((r) => el('option', { value: String(r.run), text: `Case ${r.run + 1}: ${r.title} (${clock(r.started_s)})` })));
+  pick.value = box.dataset.run;
   $('debrief-case').textContent = d.case_title ? `Case: ${d.case_title}` : 'No case was run in this session: a NIHSS entered here is scored against the findings set by hand.';
   // Open for a case's session or one already scored; folded away otherwise.
   $('nihss-details').open = !!(d.case_title || d.score);
@@ -169,9 +176,10 @@ function showScoring(id, d) {
   }
   $('debrief-checklist').replaceChildren(...d.checklist.map((c) => el('li', { class: c.done ? 'done' : 'missing', 'data-testid': `check-${c.id}` },
     c.done ? `✓ ${c.text} (at ${mmss(c.at_s)})` : `✗ ${c.text}`)));
+  const query = box.dataset.run ? `?run=${box.dataset.run}` : '';
   for (const [link, format] of [['debrief-csv', 'csv'], ['debrief-print', 'html']]) {
     const a = $(link);
-    a.href = `/api/sessions/${encodeURIComponent(id)}/debrief.${format}`;
+    a.href = `/api/sessions/${encodeURIComponent(id)}/debrief.${format}${query}`;
     a.setAttribute('download', `debrief-${id}.${format}`);
     a.hidden = false;
   }
@@ -185,8 +193,10 @@ async function submitNihss(ev) {
     if (select.value !== '') items[select.dataset.item] = Number(select.value);
   }
   const msg = $('nihss-message');
+  const body = { trainee: $('nihss-trainee').value, items };
+  if ($('debrief-score-box').dataset.run) body.run = Number($('debrief-score-box').dataset.run);
   try {
-    const d = await api('PUT', `/api/sessions/${encodeURIComponent(id)}/nihss`, { trainee: $('nihss-trainee').value, items });
+    const d = await api('PUT', `/api/sessions/${encodeURIComponent(id)}/nihss`, body);
     say(msg, 'Scored.', 'ok');
     showScoring(id, d);
   } catch (e) {
@@ -212,8 +222,15 @@ async function deleteSession() {
   }
 }
 
+async function chooseRun() {
+  const id = $('debrief-score-box').dataset.session;
+  const d = await api('GET', `/api/sessions/${encodeURIComponent(id)}/debrief?run=${encodeURIComponent($('debrief-run').value)}`).catch((e) => ({ error: explain(e) }));
+  showScoring(id, d);
+}
+
 export function wireDebrief() {
   $('sessions-refresh').addEventListener('click', () => enterDebrief());
+  $('debrief-run').addEventListener('change', chooseRun);
   $('nihss-form').addEventListener('submit', submitNihss);
   $('session-delete').addEventListener('click', deleteSession);
 }

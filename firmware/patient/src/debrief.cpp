@@ -72,25 +72,44 @@ std::string side_of(const SessionEntry& e) { return e.detail.value("side", ""); 
 
 }  // namespace
 
-Debrief debrief(const std::vector<SessionEntry>& log) {
-  Debrief d;
-  // The last case's start, and its end if it ended.
-  size_t begin = 0, end_of_case = log.size();
-  for (size_t i = 0; i < log.size(); ++i) {
-    if (is_case(log[i], "started")) {
-      begin = i;
-      end_of_case = log.size();
-    } else if (is_case(log[i], "ended")) {
-      end_of_case = i;
-    }
+std::vector<CaseRunInfo> case_runs(const std::vector<SessionEntry>& log) {
+  std::vector<CaseRunInfo> runs;
+  for (const SessionEntry& e : log) {
+    if (is_case(e, "started")) runs.push_back({runs.size(), e.detail.value("id", ""), e.detail.value("title", ""), e.t_s});
   }
-  const bool has_case = !log.empty() && is_case(log[begin], "started");
+  return runs;
+}
+
+Debrief debrief(const std::vector<SessionEntry>& log, std::optional<size_t> run) {
+  Debrief d;
+  // The chosen case run's start (the last one unless told), its window (to the next run's
+  // start) and its end, if it ended.
+  std::vector<size_t> starts;
+  for (size_t i = 0; i < log.size(); ++i) {
+    if (is_case(log[i], "started")) starts.push_back(i);
+  }
+  const bool has_case = !starts.empty();
+  size_t begin = 0, window_end = log.size();
+  if (has_case) {
+    d.run = run && *run < starts.size() ? *run : starts.size() - 1;
+    begin = starts[*d.run];
+    if (*d.run + 1 < starts.size()) window_end = starts[*d.run + 1];
+  }
+  size_t end_of_case = window_end;
+  for (size_t i = begin; i < window_end && end_of_case == window_end; ++i) {
+    if (is_case(log[i], "ended")) end_of_case = i;
+  }
   const double t0 = has_case ? log[begin].t_s : (log.empty() ? 0 : log.front().t_s);
   const double case_end = end_of_case < log.size() ? log[end_of_case].t_s : 1e300;
   if (has_case) {
     d.case_id = log[begin].detail.value("id", "");
     d.case_title = log[begin].detail.value("title", "");
   }
+  // An entry is this run's when it says so, or, saying no run, when it falls in its window.
+  const auto is_ours = [&](const SessionEntry& e, bool in_window) {
+    if (!d.run || !e.detail.contains("run") || !e.detail["run"].is_number_integer()) return in_window;
+    return e.detail["run"].get<int64_t>() == static_cast<int64_t>(*d.run);
+  };
   // The findings in force at each entry: the last change before it.
   Findings in_force;
   for (size_t i = 0; i < begin; ++i) {
@@ -104,12 +123,13 @@ Debrief debrief(const std::vector<SessionEntry>& log) {
   for (size_t i = begin; i < log.size(); ++i) {
     const SessionEntry& e = log[i];
     const double t = e.t_s - t0;
-    const bool in_case = e.t_s <= case_end;
+    const bool in_window = i < window_end;
+    const bool in_case = in_window && e.t_s <= case_end;
     if (e.kind == "mode_change") {
       in_force = findings_of(e);
       if (in_case) at_case_end = in_force;
     }
-    if (e.kind == "nihss") {
+    if (e.kind == "nihss" && is_ours(e, in_window)) {
       auto entered = nihss_from_json(e.detail.value("items", nlohmann::json::object()));
       if (entered) {
         NihssResult r = score_nihss(*entered, in_case ? in_force : at_case_end);
@@ -134,7 +154,8 @@ Debrief debrief(const std::vector<SessionEntry>& log) {
     }
     if (in_case && e.kind == "command") command_at.try_emplace(e.detail.value("text", ""), t);
     if (in_case && e.kind == "manual" && e.detail.contains("line")) line_at.try_emplace(e.detail.value("line", ""), t);
-    if (e.kind != "touch" && e.kind != "response_finished") {  // the patient's view of a touch is "touched"
+    const bool on_timeline = e.kind == "nihss" ? is_ours(e, in_window) : in_window;
+    if (on_timeline && e.kind != "touch" && e.kind != "response_finished") {  // the patient's view of a touch is "touched"
       SessionEntry shown = e;
       shown.t_s = t;
       d.timeline.push_back(std::move(shown));
@@ -186,7 +207,8 @@ std::string timeline_text(const SessionEntry& e) {
 }
 
 nlohmann::json to_json(const Debrief& d) {
-  nlohmann::json j = {{"case_id", d.case_id}, {"case_title", d.case_title}, {"trainee", d.trainee}, {"first_correct_s", opt(d.first_correct_s)}};
+  nlohmann::json j = {{"case_id", d.case_id}, {"case_title", d.case_title}, {"trainee", d.trainee}, {"first_correct_s", opt(d.first_correct_s)},
+                      {"run", d.run ? nlohmann::json(*d.run) : nlohmann::json()}};
   if (d.score) {
     nlohmann::json items = nlohmann::json::array();
     for (const ItemResult& i : d.score->items) {

@@ -3,6 +3,9 @@
 // docs/api.md documents every row.
 #include <fmt/format.h>
 
+#include <charconv>
+#include <optional>
+
 // Before routes.h: Eigen's headers (which the patient's bring) do not compile after
 // httplib.h's.
 #include "touchshell/patient/debrief.h"
@@ -41,9 +44,26 @@ std::vector<patient::SessionEntry> entries_of(const std::vector<store::EventReco
   return log;
 }
 
-nlohmann::json debrief_json(Call& c) {
-  nlohmann::json j = patient::to_json(patient::debrief(entries_of(events_of(c))));
+// The case run `?run=N` names (0 the first), or none (the last); 404 past the session's runs.
+std::optional<size_t> run_asked(Call& c, const std::vector<patient::SessionEntry>& log) {
+  if (!c.request.has_param("run")) return std::nullopt;
+  const std::string text = c.request.get_param_value("run");
+  size_t run = 0;
+  const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), run);
+  if (ec != std::errc() || end != text.data() + text.size()) throw ApiError{422, fmt::format("run is '{}'; it must be a case run's number, 0 for the first", text), "run"};
+  const size_t runs = patient::case_runs(log).size();
+  if (run >= runs) throw ApiError{404, fmt::format("session {} has {} case runs; there is no run {}", c.params[1].str(), runs, run)};
+  return run;
+}
+
+nlohmann::json debrief_json(Call& c, std::optional<size_t> run = std::nullopt) {
+  const std::vector<patient::SessionEntry> log = entries_of(events_of(c));
+  if (!run) run = run_asked(c, log);
+  nlohmann::json j = patient::to_json(patient::debrief(log, run));
   j["session"] = id_parameter(c.params[1]);
+  nlohmann::json runs = nlohmann::json::array();
+  for (const patient::CaseRunInfo& r : patient::case_runs(log)) runs.push_back({{"run", r.run}, {"case_id", r.case_id}, {"title", r.title}, {"started_s", r.t_s}});
+  j["runs"] = runs;  // the session's cases, for choosing one
   nlohmann::json items = nlohmann::json::array();
   for (const patient::NihssItem& i : patient::nihss_items()) items.push_back({{"id", i.id}, {"name", i.name}, {"top", i.top}});
   j["items"] = items;  // the form's items
@@ -55,7 +75,8 @@ void get_debrief(Call& c) { reply_json(c.response, debrief_json(c)); }
 void get_debrief_export(Call& c) {
   const std::string format = c.params[2];
   const std::string id = c.params[1];
-  const patient::Debrief d = patient::debrief(entries_of(events_of(c)));
+  const std::vector<patient::SessionEntry> log = entries_of(events_of(c));
+  const patient::Debrief d = patient::debrief(log, run_asked(c, log));
   if (format == "csv") {
     c.response.set_header("Content-Disposition", fmt::format("attachment; filename=\"debrief-{}.csv\"", id));
     c.response.set_content(debrief_csv(d), "text/csv; charset=utf-8");
@@ -69,17 +90,28 @@ void get_debrief_export(Call& c) {
 
 // The trainee's own NIHSS for a session, stored as one of its events, scored at once.
 void put_nihss(Call& c) {
-  events_of(c);  // 404 for no such session, before anything is written
+  const std::vector<patient::SessionEntry> log = entries_of(events_of(c));  // 404 for no such session, before anything is written
   const nlohmann::json body = body_of(c);
-  only_keys(body, {"trainee", "items"});
+  only_keys(body, {"trainee", "items", "run"});
   const std::string trainee = string_field(body, "trainee", 80, "");
   if (!body.contains("items")) throw ApiError{422, "items is missing: the trainee's score per item ({\"1a\": 0, \"4\": 2, ...})", "items"};
   auto items = patient::nihss_from_json(body["items"]);
   if (!items) throw ApiError{422, items.error().message, "items"};
+  // The case run it is for: as asked, else the session's last (the one just run).
+  const size_t runs = patient::case_runs(log).size();
+  nlohmann::json detail = {{"trainee", trainee}, {"items", *items}};
+  std::optional<size_t> run;
+  if (body.contains("run")) {
+    if (runs == 0) throw ApiError{422, "this session ran no case; leave run out", "run"};
+    run = static_cast<size_t>(int_field(body, "run", 0, static_cast<int>(runs) - 1));
+  } else if (runs > 0) {
+    run = runs - 1;
+  }
+  if (run) detail["run"] = *run;
   const int64_t session = id_parameter(c.params[1]);
-  store::EventRecord r{0, session, store::wall_now(), "nihss", "none", "", {{"trainee", trainee}, {"items", *items}}};
+  store::EventRecord r{0, session, store::wall_now(), "nihss", "none", "", std::move(detail)};
   checked(c.state.store->add_events(session, {r}));
-  reply_json(c.response, debrief_json(c));
+  reply_json(c.response, debrief_json(c, run));
 }
 
 void delete_session(Call& c) {
@@ -98,9 +130,9 @@ std::vector<Route> training_routes() {
       {"GET", "/api/cases", Access::session, get_cases, "the case library"},
       {"GET", "/api/case", Access::session, get_case, "the running case: its clock, steps and notes"},
       {"POST", "/api/case/{action}", Access::session, post_case, "start (a case's id and speed), pause, resume, next or end the case"},
-      {"GET", "/api/sessions/{id}/debrief", Access::session, get_debrief, "a session's debrief: the trainee's score, the checklist, the timeline"},
-      {"GET", "/api/sessions/{id}/debrief.{format}", Access::session, get_debrief_export, "the debrief as CSV or a printable page (html)"},
-      {"PUT", "/api/sessions/{id}/nihss", Access::session, put_nihss, "the trainee's own NIHSS for a session"},
+      {"GET", "/api/sessions/{id}/debrief", Access::session, get_debrief, "a session's debrief (?run=N: its case run N): the trainee's score, the checklist, the timeline"},
+      {"GET", "/api/sessions/{id}/debrief.{format}", Access::session, get_debrief_export, "the debrief as CSV or a printable page (html); ?run=N"},
+      {"PUT", "/api/sessions/{id}/nihss", Access::session, put_nihss, "the trainee's own NIHSS for a session's case run"},
       {"DELETE", "/api/sessions/{id}", Access::session, delete_session, "delete a session and its events"},
   };
 }

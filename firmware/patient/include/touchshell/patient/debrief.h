@@ -63,6 +63,7 @@ struct ChecklistItem {
 
 struct Debrief {
   std::string case_id, case_title, trainee;  // case_id empty: no case was run in the session
+  std::optional<size_t> run;                 // which of the session's case runs (0 the first)
   std::optional<NihssResult> score;          // the last entry's
   std::vector<ChecklistItem> checklist;
   // When the first entry that scored an abnormal item right came, if any.
@@ -71,11 +72,23 @@ struct Debrief {
   // lines, finding changes, steps and notes.
   std::vector<SessionEntry> timeline;
 };
-// The last case run in the log, to the log's end (the entry may follow the case's end);
-// without a case, the whole log. An entry is scored against the findings in force when it
-// was entered, or at the case's end if it came after. Times are the trainee's: real seconds
-// from the case's start (a rehearsal at a faster speed runs the case's clock, not these).
-Debrief debrief(const std::vector<SessionEntry>& log);
+// The session's case runs, in order: a session is a whole run of training, and may hold
+// several cases.
+struct CaseRunInfo {
+  size_t run = 0;
+  std::string case_id, title;
+  double t_s = 0;  // its start
+};
+std::vector<CaseRunInfo> case_runs(const std::vector<SessionEntry>& log);
+
+// One case run of the log (`run`, 0 the first; empty or past the last: the last), from its
+// start to the next run's start; without a case, the whole log. A trainee's entry belongs to
+// the run its detail's "run" names, or, naming none, to the run whose window it falls in, so
+// an entry for a case may follow its end and even the next case's start. It is scored
+// against the findings in force when it was entered, or at the case's end if it came after.
+// Times are the trainee's: real seconds from the case's start (a rehearsal at a faster
+// speed runs the case's clock, not these).
+Debrief debrief(const std::vector<SessionEntry>& log, std::optional<size_t> run = std::nullopt);
 
 nlohmann::json to_json(const Debrief& d);
 // A timeline entry in words ("touched cheek_left (left): dull").
