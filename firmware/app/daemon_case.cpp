@@ -8,7 +8,6 @@
 #include <ctime>
 
 #include "daemon_impl.h"
-#include "touchshell/app/case_library.h"
 
 namespace touchshell::app {
 namespace {
@@ -41,8 +40,12 @@ void Daemon::say(const std::string& text) {
   });
 }
 
+Result<CaseLibrary> Daemon::case_library() const {
+  return read_case_library(options_.cases_dir.empty() ? default_cases_dir() : options_.cases_dir);
+}
+
 nlohmann::json Daemon::cases() {
-  auto library = read_case_library(options_.cases_dir.empty() ? default_cases_dir() : options_.cases_dir);
+  auto library = case_library();
   if (!library) throw web::ApiError{500, library.error().message};
   nlohmann::json list = nlohmann::json::array();
   for (const patient::Case& c : library->cases) list.push_back(case_summary(c));
@@ -59,23 +62,11 @@ std::optional<int64_t> Daemon::running_session() {
   return id.is_null() ? std::nullopt : std::optional<int64_t>(id.get<int64_t>());
 }
 
-nlohmann::json Daemon::case_control(const std::string& action, const nlohmann::json& body) {
+nlohmann::json Daemon::case_control(const std::string& action, const std::string& id, double speed) {
   // The library is read here, on the web's thread: the main loop does no file I/O for it.
   std::optional<patient::Case> chosen;
-  double speed = 1;
   if (action == "start") {
-    if (!body.is_object() || !body.contains("id") || !body["id"].is_string()) throw web::ApiError{422, "start needs the case's id (GET /api/cases lists them)", "id"};
-    const std::string id = body["id"];
-    for (const auto& [k, v] : body.items()) {
-      if (k != "id" && k != "speed") throw web::ApiError{422, fmt::format("unknown field '{}' (id, speed)", k), k};
-    }
-    if (body.contains("speed")) {
-      if (!body["speed"].is_number() || !(body["speed"].get<double>() >= 0.1 && body["speed"].get<double>() <= 120)) {
-        throw web::ApiError{422, "speed is the case's clock against real time, 0.1 to 120 (1: real time)", "speed"};
-      }
-      speed = body["speed"].get<double>();
-    }
-    auto library = read_case_library(options_.cases_dir.empty() ? default_cases_dir() : options_.cases_dir);
+    auto library = case_library();
     if (!library) throw web::ApiError{500, library.error().message};
     for (patient::Case& c : library->cases) {
       if (c.id == id) chosen = std::move(c);
@@ -89,7 +80,6 @@ nlohmann::json Daemon::case_control(const std::string& action, const nlohmann::j
     if (accuracy_) throw web::ApiError{409, "an accuracy test is running; stop it first"};
     if (action == "start") {
       if (case_) throw web::ApiError{409, fmt::format("case '{}' is running; end it first", case_->running().id)};
-      const std::string id = chosen->id;
       start_case_run(std::move(*chosen), speed);
       daemon_log().info("case '{}' started from the panel (speed {})", id, speed);
       return nullptr;

@@ -26,6 +26,7 @@
 #include "main_loop_tasks.h"
 #include "touchshell/app/accuracy_test.h"
 #include "touchshell/app/calibration_run.h"
+#include "touchshell/app/case_library.h"
 #include "touchshell/app/daemon.h"
 #include "touchshell/app/notify.h"
 #include "touchshell/app/training.h"
@@ -88,7 +89,7 @@ class Daemon final : public web::Appliance {
   // Cases and the instructor's words (daemon_case.cpp).
   void say(const std::string& text) override;
   nlohmann::json cases() override;
-  nlohmann::json case_control(const std::string& action, const nlohmann::json& body) override;
+  nlohmann::json case_control(const std::string& action, const std::string& id, double speed) override;
   nlohmann::json case_state() override;
   std::optional<int64_t> running_session() override;
 
@@ -131,6 +132,7 @@ class Daemon final : public web::Appliance {
   Status apply_findings(const patient::Findings& findings, std::optional<double> blend_s = std::nullopt);
 
   // The running case, on the main loop (daemon_case.cpp).
+  Result<CaseLibrary> case_library() const;  // the library's cases as their files are now
   void start_case_run(patient::Case c, double speed);
   void step_case();  // its triggers and its clock, after each training step
   void apply_case_actions(const std::vector<patient::CaseAction>& actions);

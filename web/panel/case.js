@@ -2,7 +2,7 @@
 // thrombolysis window, the case's own), its timeline and notes, its controls, and the
 // instructor's voice through the patient.
 
-import { $, el, say } from './dom.js';
+import { $, el, say, mmss } from './dom.js';
 import { api, explain } from './api.js';
 import { session } from './state.js';
 
@@ -22,10 +22,6 @@ function hms(s) {
   return `${neg ? '−' : ''}${h}:${String(m).padStart(2, '0')}:${String(sec).padStart(2, '0')}`;
 }
 
-function mmss(s) {
-  const t = Math.max(0, Math.floor(s));
-  return `${Math.floor(t / 60)}:${String(t % 60).padStart(2, '0')}`;
-}
 
 function stepWhen(s) {
   if (s.when === 'time') return s.after_s !== undefined ? `${mmss(s.after_s)} after the step before` : `at ${mmss(s.at_s)}`;

@@ -2,7 +2,7 @@
 // trainee's NIHSS scored against the case, the checklist, the debrief's exports, and
 // deleting a session.
 
-import { $, el, num, duration, clock, dateTime, say } from './dom.js';
+import { $, el, num, duration, clock, dateTime, say, mmss } from './dom.js';
 import { api, explain } from './api.js';
 import { NIHSS, REGION_NAMES, TOUCH_REASONS, regionName, findingsSummary, commandText } from './vocabulary.js';
 
@@ -122,10 +122,6 @@ async function openSession(s) {
 
 // --- the trainee's score ---------------------------------------------------------------
 
-function mmss(t) {
-  const s = Math.max(0, Math.floor(t));
-  return `${Math.floor(s / 60)}:${String(s % 60).padStart(2, '0')}`;
-}
 
 // The form: one choice per item the head shows, blank for "not entered".
 function buildNihssForm(items, entered) {

@@ -49,6 +49,12 @@ export function duration(s) {
   return `${Math.floor(s / 86400)} d ${Math.floor((s % 86400) / 3600)} h`;
 }
 
+// Seconds as m:ss (a case's clock, a debrief's times).
+export function mmss(s) {
+  const t = Math.max(0, Math.floor(s));
+  return `${Math.floor(t / 60)}:${String(t % 60).padStart(2, '0')}`;
+}
+
 export function clock(epochS) {
   if (!epochS) return '–';
   return new Date(epochS * 1000).toLocaleTimeString([], { hour12: false });

@@ -276,7 +276,7 @@ double CaseRun::due_at_s(size_t step) const {
   return w.after_previous && step > 0 ? came_at_s_[step - 1] + w.at_s : w.at_s;
 }
 
-std::vector<CaseAction> CaseRun::due(Nanoseconds now) {
+std::vector<CaseAction> CaseRun::tick(Nanoseconds now) {
   std::vector<CaseAction> out;
   while (!paused() && !finished() && case_.steps[done_].when.kind == CaseTrigger::Kind::time && clock_s(now) >= due_at_s(done_)) {
     out.push_back(fire(now));
@@ -284,12 +284,10 @@ std::vector<CaseAction> CaseRun::due(Nanoseconds now) {
   return out;
 }
 
-std::vector<CaseAction> CaseRun::tick(Nanoseconds now) { return due(now); }
-
 std::vector<CaseAction> CaseRun::triggered(const std::function<bool(const CaseTrigger&)>& matches, Nanoseconds now) {
   if (paused() || finished() || !matches(case_.steps[done_].when)) return {};
   std::vector<CaseAction> out{fire(now)};
-  for (CaseAction& a : due(now)) out.push_back(std::move(a));
+  for (CaseAction& a : tick(now)) out.push_back(std::move(a));
   return out;
 }
 
@@ -307,7 +305,7 @@ std::vector<CaseAction> CaseRun::next(Nanoseconds now) {
   // A timed step brought early moves the clock to it, so the steps after it keep their spacing.
   if (w.kind == CaseTrigger::Kind::time) skipped_s_ += std::max(0.0, due_at_s(done_) - clock_s(now));
   std::vector<CaseAction> out{fire(now)};
-  for (CaseAction& a : due(now)) out.push_back(std::move(a));
+  for (CaseAction& a : tick(now)) out.push_back(std::move(a));
   return out;
 }
 

@@ -31,9 +31,17 @@ void get_case(Call& c) { reply_json(c.response, c.state.appliance->case_state())
 
 void post_case(Call& c) {
   const std::string action = c.params[1];
-  const nlohmann::json body = action == "start" ? body_of(c) : nlohmann::json::object();
-  if (action != "start") only_keys(body_of(c), {});
-  reply_json(c.response, c.state.appliance->case_control(action, body));
+  const nlohmann::json body = body_of(c);
+  std::string id;
+  double speed = 1;
+  if (action == "start") {
+    only_keys(body, {"id", "speed"});
+    id = string_field(body, "id", 64);
+    speed = number_field(body, "speed", 0.1, 120, 1.0);  // the case's clock against real time
+  } else {
+    only_keys(body, {});
+  }
+  reply_json(c.response, c.state.appliance->case_control(action, id, speed));
 }
 
 // The session's log as the debrief reads it: times in seconds since the epoch.

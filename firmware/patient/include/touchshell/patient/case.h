@@ -116,7 +116,6 @@ class CaseRun {
  private:
   CaseAction fire(Nanoseconds now);
   double due_at_s(size_t step) const;  // a timed step's time on the clock (once the one before has come)
-  std::vector<CaseAction> due(Nanoseconds now);
   // The waiting step, if `matches` its trigger, and the timed ones due after it.
   std::vector<CaseAction> triggered(const std::function<bool(const CaseTrigger&)>& matches, Nanoseconds now);
 

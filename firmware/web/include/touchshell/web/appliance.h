@@ -46,9 +46,10 @@ class Appliance {
   // Cases (docs/cases.md). The library: {"cases": [{"id", "title", "goals", "patient",
   // "last_known_well_min", "steps"}], "problems": ["file: why", ...]}.
   virtual nlohmann::json cases() = 0;
-  // `action`: "start" (`body`: {"id", "speed"}), "pause", "resume", "next" or "end"; 409 when
-  // the state does not allow it, 422 naming a bad field. Returns case_state().
-  virtual nlohmann::json case_control(const std::string& action, const nlohmann::json& body) = 0;
+  // `action`: "start" (case `id` at `speed` times real time, both checked by the caller but
+  // for the id's existence), "pause", "resume", "next" or "end"; 409 when the state does not
+  // allow it, 422 naming an unknown id. Returns case_state().
+  virtual nlohmann::json case_control(const std::string& action, const std::string& id, double speed) = 0;
   // {"running": false, "last": ...} or the running case's clock, steps and notes.
   virtual nlohmann::json case_state() = 0;
   // The session training writes now (it cannot be deleted); nullopt when none.
