@@ -188,8 +188,14 @@ async function comparePreviews(a, b) {
 }
 
 async function goto(view) {
+  // The settings view rebuilds its fields when it loads: wait for this visit's, or a value
+  // typed into the last visit's fields is lost when they are replaced.
+  const loads = async () => Number((await page.getAttribute('#settings-form', 'data-loads')) || 0);
+  const entering = view === 'settings' && !(await visible('#view-settings'));  // shown already: no new load
+  const before = entering ? await loads() : 0;
   await page.click(`#tab-${view}`);
   await waitFor(`the ${view} view to show`, () => visible(`#view-${view}`), { timeoutMs: 5 * SECOND });
+  if (entering) await waitFor('the settings to load', async () => (await loads()) > before, { timeoutMs: 10 * SECOND });
 }
 
 // The idle_life setting, through the settings view (a change needs the panel's CSRF token).

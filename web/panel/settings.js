@@ -58,6 +58,10 @@ export async function loadSettings() {
   }));
   $('settings-adjusted').replaceChildren();
   say($('settings-message'), '', 'info');
+  // Each load rebuilds the fields: counted, so that a test (or anything) can tell the fields
+  // of this load from the last one's, which a value typed too early would be lost with.
+  const form = $('settings-form');
+  form.dataset.loads = String(Number(form.dataset.loads || 0) + 1);
 }
 
 function readSetting(input) {
