@@ -21,4 +21,6 @@ pkg_check_modules(ESPEAK_NG REQUIRED IMPORTED_TARGET espeak-ng)  # the patient's
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)  # sd_notify: READY, WATCHDOG
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3>=3.35)  # the store (partial indexes, upserts)
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)      # blobs' hashes, the instructor's password
-pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)  # the web API
+pkg_check_modules(MICROHTTPD REQUIRED IMPORTED_TARGET libmicrohttpd>=0.9.75)  # the web API's server (HTTP and TLS)
+pkg_check_modules(GNUTLS REQUIRED IMPORTED_TARGET gnutls)  # the box's own TLS certificate
+pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)  # the tests' HTTP client

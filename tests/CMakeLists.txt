@@ -68,13 +68,13 @@ add_dependencies(app_tests touchshell)
 
 touchshell_test(web_tests
   SOURCES web/auth_test.cpp web/request_test.cpp web/static_files_test.cpp web/settings_test.cpp web/event_stream_test.cpp
-          web/debrief_export_test.cpp
-  LIBS touchshell_web)
+          web/debrief_export_test.cpp web/http_front_test.cpp web/http_test.cpp
+  LIBS touchshell_web PkgConfig::CPP_HTTPLIB)
 
 # The API over real HTTP against touchshelld on the sim board (docs/api.md, every route);
 # alone, as the daemon's own tests are (its training senses in real time).
 touchshell_test(api_tests SERIAL
-  SOURCES web/api_test.cpp
+  SOURCES web/api_test.cpp web/https_test.cpp
   LIBS touchshell_store nlohmann_json::nlohmann_json PkgConfig::CPP_HTTPLIB)
 target_compile_definitions(api_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:touchshelld>")
 add_dependencies(api_tests touchshelld touchshell)

@@ -80,7 +80,8 @@ case "$command" in
       # The web panel under load (10 event streams and wrk on loopback) against sensing.
       web) shift; TOUCHSHELL_BUILD_DIR="$build" exec python3 "$root/bench/web/load_bench.py" "$@" ;;
       login-flood) shift; TOUCHSHELL_BUILD_DIR="$build" exec python3 "$root/bench/web/login_flood.py" "$@" ;;
-      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames), calib (scan, LUT), sense (per frame set), render (--calibration DIR), web (the panel under load) or login-flood (logins from many addresses)" >&2; exit 2 ;;
+      attacks) shift; TOUCHSHELL_BUILD_DIR="$build" exec python3 "$root/bench/web/attacks.py" "$@" ;;
+      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames), calib (scan, LUT), sense (per frame set), render (--calibration DIR), web (the panel under load), login-flood (logins from many addresses) or attacks (slowloris|header-flood)" >&2; exit 2 ;;
     esac
     exec "$build/bench/${which}_bench" --benchmark_format=json "$@"
     ;;

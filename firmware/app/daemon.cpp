@@ -21,6 +21,7 @@
 #include "touchshell/core/build_info.h"
 #include "touchshell/hw/alsa_output.h"
 #include "touchshell/hw/hardware_devices.h"
+#include "touchshell/web/tls_identity.h"
 
 namespace touchshell::app {
 namespace {
@@ -94,13 +95,29 @@ int Daemon::boot(std::unique_ptr<web::WebServer>& web) {
       w.host_names.push_back(name);
       w.host_names.push_back(std::string(name) + ".local");  // as mDNS names it
     }
+    if (board_.web.tls.value_or(web::tls_by_default(w.bind))) {
+      std::vector<std::string> addresses = {"127.0.0.1"};
+      if (w.bind != "0.0.0.0" && w.bind != "::") addresses.push_back(w.bind);
+      auto identity = web::load_or_make_tls_identity(state_ / "tls", w.host_names.empty() ? std::vector<std::string>{"touchshell"} : w.host_names,
+                                                     addresses);
+      if (!identity) {
+        daemon_log().error("{}", identity.error().message);
+        return kExitConfig;
+      }
+      daemon_log().warn("web: HTTPS with {} certificate; its SHA-256 fingerprint is {}", identity->made ? "a new" : "the box's",
+                        identity->fingerprint);
+      w.front.tls_certificate_pem = identity->certificate_pem;
+      w.front.tls_key_pem = identity->key_pem;
+      tls_fingerprint_ = identity->fingerprint;
+    }
     auto started = web::WebServer::start(w, *this, *store_, hub_);
     if (!started) {
       daemon_log().error("{} (the board's web address is {}:{})", started.error().message, board_.web.bind, board_.web.port);
       return kExitConfig;
     }
     web = std::move(*started);
-    daemon_log().info("web panel: http://{}:{}/", w.bind, web->port());
+    refresh_status();  // with the web's TLS
+    daemon_log().info("web panel: {}://{}:{}/", tls_fingerprint_.empty() ? "http" : "https", w.bind, web->port());
   }
   if (board_.audio.backend == AudioBackend::alsa) {
     // A speaker that will not open is reported, and the patient goes on silently: a box is

@@ -153,6 +153,7 @@ class Daemon final : public web::Appliance {
   std::optional<sim::Scenario> scenario_;
   std::filesystem::path state_, audio_folder_;
   Board mounted_board_;  // board_ with the mounted shell (a sim board's rig holds it)
+  std::string tls_fingerprint_;  // the web's certificate, when it speaks HTTPS; set at boot
   std::string shell_;  // written on the main loop, under shell_mutex_; read there without it
   std::mutex shell_mutex_;
   SystemdNotifier systemd_;

@@ -23,6 +23,9 @@ nlohmann::json event_json(const store::EventRecord& r) {
   return j;
 }
 
+// "AB:CD:...": 95 characters, wider than the screen; in two halves the picture can wrap.
+std::string split_fingerprint(const std::string& f) { return f.size() == 95 ? f.substr(0, 47) + " " + f.substr(48) : f; }
+
 }  // namespace
 
 // The shell at boot: --shell, else the one last mounted from the panel (if the board still
@@ -166,7 +169,10 @@ bool Daemon::enter() {
     decision_ = {BootState::calibration_needed, "training could not start: " + started.error().message};
     report_error(decision_.reason);
   }
-  show(render::calibration_needed_picture(board_.projectors.front().resolution, decision_.reason));
+  // The web certificate's fingerprint is here for the instructor to check once against the
+  // browser's (docs/api.md, "Security").
+  show(render::calibration_needed_picture(board_.projectors.front().resolution, decision_.reason,
+                                          tls_fingerprint_.empty() ? "" : "Panel certificate SHA-256 " + split_fingerprint(tls_fingerprint_)));
   if (!board_devices_->running()) board_devices_->start();
   daemon_log().warn("calibration needed: {}", decision_.reason);
   systemd_.ready("calibration needed: " + decision_.reason);
@@ -206,6 +212,7 @@ void Daemon::refresh_status() {
   s["reason"] = state_reason();
   s["board"] = board_.name;
   s["sim"] = board_.sim.has_value();
+  s["web"] = {{"tls", !tls_fingerprint_.empty()}, {"certificate_sha256", tls_fingerprint_}};
   s["shell"] = shell_;
   s["shells"] = nlohmann::json::array();
   for (const ShellProfile& p : board_.shells) s["shells"].push_back(p.name);

@@ -87,6 +87,7 @@ class Appliance {
   std::string csrf() const { return csrf_; }
   std::string cookie() const { return cookie_; }
   void set_csrf(std::string token) { csrf_ = std::move(token); }
+  void set_cookie(std::string cookie) { cookie_ = std::move(cookie); }
 
   json status() { return call("GET", "/api/status").j(); }
   // Polls the status until `pred` holds; fails with the last status otherwise.
@@ -150,10 +151,15 @@ class EventListener {
 // would send); closed on destruction.
 class RawConnection {
  public:
-  RawConnection(int port, const std::string& bytes) : fd_(::socket(AF_INET, SOCK_STREAM, 0)) {
+  // `from`: the loopback address to connect from (the server caps connections per address).
+  RawConnection(int port, const std::string& bytes, const char* from = "127.0.0.1") : fd_(::socket(AF_INET, SOCK_STREAM, 0)) {
     if (fd_ < 0) return;
     timeval timeout{10, 0};
     ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof(timeout));
+    sockaddr_in local{};
+    local.sin_family = AF_INET;
+    inet_pton(AF_INET, from, &local.sin_addr);
+    ::bind(fd_, reinterpret_cast<const sockaddr*>(&local), sizeof(local));
     sockaddr_in address{};
     address.sin_family = AF_INET;
     address.sin_port = htons(static_cast<uint16_t>(port));
@@ -264,7 +270,9 @@ TEST(Api, BadInputGetsTheRight4xxAndChangesNothing) {
                                                          "\r\nConnection: close\r\n\r\n");
   EXPECT_EQ(rebound.rfind("HTTP/1.1 421", 0), 0u) << rebound;
   EXPECT_NE(rebound.find("Host 'evil.example:"), std::string::npos) << rebound;
-  EXPECT_EQ(raw_exchange(a.port(), "GET /api/setup HTTP/1.1\r\nConnection: close\r\n\r\n").rfind("HTTP/1.1 421", 0), 0u);
+  EXPECT_EQ(raw_exchange(a.port(), "GET /api/setup HTTP/1.0\r\n\r\n").rfind("HTTP/1.1 421", 0), 0u);
+  EXPECT_EQ(raw_exchange(a.port(), "GET /api/setup HTTP/1.1\r\nConnection: close\r\n\r\n").rfind("HTTP/1.1 400", 0), 0u)
+      << "HTTP/1.1 without a Host is malformed (RFC 9112), refused by the server itself";
   EXPECT_EQ(raw_exchange(a.port(), "GET /api/setup HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n").rfind("HTTP/1.1 200", 0), 0u);
   // Two Content-Lengths (two readings of where the request ends): refused before anything.
   const std::string two_lengths = raw_exchange(a.port(),
@@ -364,6 +372,7 @@ TEST(Api, BadInputGetsTheRight4xxAndChangesNothing) {
 TEST(Api, AnotherShellIsMountedFromThePanelAndRememberedAtTheNextBoot) {
   testing::TempDir keep;
   const auto state = keep / "state";
+  std::string cookie, csrf;
   {
     Appliance a(false, "", state);
     ASSERT_EQ(a.call("POST", "/api/setup", R"({"password": "correct horse"})").status, 200);
@@ -388,11 +397,19 @@ TEST(Api, AnotherShellIsMountedFromThePanelAndRememberedAtTheNextBoot) {
     EXPECT_EQ(s["shells"].size(), 3u);
     EXPECT_NE(a.daemon().log().find("shell 'cartoon' mounted from the panel"), std::string::npos);
     EXPECT_EQ(a.call("GET", "/api/calibrations").j().size(), 0u) << "the cartoon shell's calibrations: none";
+    cookie = a.cookie();
+    csrf = a.csrf();
   }
   {
+    // The instructor's login outlives the restart: the same cookie and CSRF token work.
     Appliance again(false, "", state);
-    ASSERT_EQ(again.call("POST", "/api/login", R"({"password": "correct horse"})").status, 200);
+    again.set_cookie(cookie);
+    again.set_csrf(csrf);
+    EXPECT_EQ(again.call("GET", "/api/session").j()["logged_in"], true) << again.daemon().log();
     EXPECT_EQ(again.call("GET", "/api/shells").j()["mounted"], "cartoon") << again.daemon().log();
+    EXPECT_EQ(again.call("PUT", "/api/settings", R"({"preview_fps": 3})").status, 200) << "a change with the old CSRF token";
+    EXPECT_EQ(again.call("POST", "/api/logout").status, 200);
+    EXPECT_EQ(again.call("GET", "/api/shells").status, 401);
   }
   {
     Appliance flag(false, "", state, {"--shell", "plane"});
@@ -426,14 +443,16 @@ TEST(Api, EveryRouteOnATrainingAppliance) {
   EventListener events(a.port(), cookie);
   ASSERT_TRUE(events.wait_for("event: state", 10s)) << events.text();
   {
-    // Event streams: the 31 places beside this listener taken, the next is refused; once
-    // those clients close, their places are free again within a few seconds (a closed
-    // client is noticed at the next keep-alive, one a second), not after 15 s.
+    // Event streams: the 31 places beside this listener taken (from eight addresses: the
+    // server takes at most 16 connections from one), the next is refused; once those clients
+    // close, their places are free again at once (the front sees a waiting stream's client
+    // hang up), not at a keep-alive.
     const std::string request = "GET /api/events HTTP/1.1\r\nHost: 127.0.0.1\r\nCookie: " + cookie + "\r\n\r\n";
+    const std::vector<std::string> addresses = {"127.0.2.1", "127.0.2.2", "127.0.2.3", "127.0.2.4", "127.0.2.5", "127.0.2.6", "127.0.2.7", "127.0.2.8"};
     {
       std::vector<std::unique_ptr<RawConnection>> streams;
       for (int i = 0; i < 31; ++i) {
-        streams.push_back(std::make_unique<RawConnection>(a.port(), request));
+        streams.push_back(std::make_unique<RawConnection>(a.port(), request, addresses[static_cast<size_t>(i) % addresses.size()].c_str()));
         ASSERT_EQ(stream_head(*streams.back()), "HTTP/1.1 200") << "stream " << i;
       }
       RawConnection one_more(a.port(), request);
@@ -441,13 +460,13 @@ TEST(Api, EveryRouteOnATrainingAppliance) {
     }
     const auto closed = std::chrono::steady_clock::now();
     std::string head;
-    while (std::chrono::steady_clock::now() - closed < 5s) {
+    while (std::chrono::steady_clock::now() - closed < 2s) {
       RawConnection again(a.port(), request);
       head = stream_head(again);
       if (head == "HTTP/1.1 200") break;
-      std::this_thread::sleep_for(200ms);
+      std::this_thread::sleep_for(100ms);
     }
-    EXPECT_EQ(head, "HTTP/1.1 200") << "no place free 5 s after 31 streams closed";
+    EXPECT_EQ(head, "HTTP/1.1 200") << "no place free 2 s after 31 streams closed";
   }
 
   // The patient: findings, responses, speech. The same findings sent twice are one change:

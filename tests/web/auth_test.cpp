@@ -75,6 +75,42 @@ TEST(SessionTable, PastItsCapacityTheSessionClosestToExpiryGoes) {
   EXPECT_TRUE(table.find(third.token, 3));
 }
 
+TEST(SessionTable, SessionsOutliveARestartThroughTheStoreAsDigestsOnly) {
+  SessionTable before(100, 8);
+  const LoginSession kept = before.create(10), ended = before.create(11);
+  before.remove(ended.token);
+  // The monotonic clock starts again at a boot; the wall clock goes on (1000 s later here).
+  const nlohmann::json stored = before.to_json(20, 1'000'000);
+  ASSERT_EQ(stored.size(), 1u);
+  EXPECT_EQ(stored.dump().find(kept.token), std::string::npos) << "the token itself is not stored";
+  EXPECT_EQ(stored[0]["token_blake2b"], token_digest(kept.token));
+  EXPECT_DOUBLE_EQ(stored[0]["expires_unix"].get<double>(), 1'000'000 + 90);
+  SessionTable after(100, 8);
+  EXPECT_EQ(after.restore(stored, 5, 1'000'030), 1u);
+  auto found = after.find(kept.token, 5);
+  ASSERT_TRUE(found);
+  EXPECT_EQ(found->csrf, kept.csrf);
+  EXPECT_EQ(found->token, kept.token);
+  EXPECT_FALSE(after.find(ended.token, 5));
+  EXPECT_TRUE(after.find(kept.token, 5 + 59));
+  EXPECT_FALSE(after.find(kept.token, 5 + 61)) << "it ends when it would have: 60 s were left";
+}
+
+TEST(SessionTable, RestoringSkipsExpiredAndMalformedEntriesAndAClockSetBackCannotStretchOne) {
+  SessionTable table(100, 8);
+  const nlohmann::json stored = nlohmann::json::parse(R"([
+    {"token_blake2b": "aa", "csrf": "c1", "expires_unix": 500},
+    {"token_blake2b": "bb", "csrf": "c2"},
+    "not an object",
+    {"token_blake2b": "cc", "csrf": "c3", "expires_unix": 1000000}
+  ])");
+  EXPECT_EQ(table.restore(stored, 0, 1000), 1u) << "only cc: aa expired, bb has no expiry";
+  EXPECT_EQ(table.restore(nlohmann::json::object(), 0, 1000), 0u);
+  const nlohmann::json now = table.to_json(0, 1000);
+  ASSERT_EQ(now.size(), 1u);
+  EXPECT_DOUBLE_EQ(now[0]["expires_unix"].get<double>(), 1000 + 100) << "at most the lifetime, whatever the stored time";
+}
+
 TEST(LoginLimiter, FiveFailuresInAMinuteLockTheAddressUntilTheOldestAgesOut) {
   LoginLimiter limiter(5, 60);
   for (int i = 0; i < 4; ++i) {

@@ -54,5 +54,22 @@ TEST(EventHub, ClosingWakesAWaitingSubscriber) {
   EXPECT_FALSE(hub.subscribe());
 }
 
+TEST(EventHub, APublishOrACloseCallsTheWakerAndDrainTakesEverythingWaiting) {
+  EventHub hub;
+  auto s = hub.subscribe();
+  int woken = 0;
+  s->set_waker([&] { ++woken; });
+  hub.publish("touch", {{"region", "lips"}});
+  hub.publish("state", {{"state", "training"}});
+  EXPECT_EQ(woken, 2);
+  std::string out;
+  EXPECT_EQ(s->drain_into(out), 2u);
+  EXPECT_EQ(out, sse_message("touch", {{"region", "lips"}}) + sse_message("state", {{"state", "training"}}));
+  EXPECT_EQ(s->drain_into(out), 0u) << "nothing is waiting now";
+  hub.close();
+  EXPECT_EQ(woken, 3);
+  s->set_waker(nullptr);
+}
+
 }  // namespace
 }  // namespace touchshell::web

@@ -359,6 +359,7 @@ Result<Board> parse_board(const json& document, const std::filesystem::path& sou
                                    board.web.bind));
         }
         board.web.port = w.integer("port", board.web.port, 1, 65535, "TCP port");
+        if (w.has("tls")) board.web.tls = w.boolean("tls", true);
         static const std::regex kHostName(R"([A-Za-z0-9]([A-Za-z0-9-]*[A-Za-z0-9])?(\.[A-Za-z0-9]([A-Za-z0-9-]*[A-Za-z0-9])?)*)");
         const json& hosts = w.array("hosts", false, "a list of the box's host names");
         for (size_t i = 0; i < hosts.size(); ++i) {

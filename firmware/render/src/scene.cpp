@@ -42,11 +42,11 @@ std::vector<std::string> wrap(const std::string& text, double scale, int thickne
 
 }  // namespace
 
-cv::Mat calibration_needed_picture(ImageSize size, const std::string& reason) {
-  return status_picture(size, "Calibration needed", reason, "Hold the recalibrate button for 2 s, or start a calibration on the panel.");
+cv::Mat calibration_needed_picture(ImageSize size, const std::string& reason, const std::string& footer) {
+  return status_picture(size, "Calibration needed", reason, "Hold the recalibrate button for 2 s, or start a calibration on the panel.", footer);
 }
 
-cv::Mat status_picture(ImageSize size, const std::string& headline, const std::string& detail, const std::string& hint) {
+cv::Mat status_picture(ImageSize size, const std::string& headline, const std::string& detail, const std::string& hint, const std::string& footer) {
   cv::Mat picture(size.height, size.width, CV_8UC3, cv::Scalar(40, 28, 20));
   const double unit = size.height / 1080.0;
   const auto centred = [&](const std::string& text, double y, double scale, int thickness, const cv::Scalar& colour) {
@@ -61,6 +61,13 @@ cv::Mat status_picture(ImageSize size, const std::string& headline, const std::s
   }
   centred(hint, y + 40 * unit, 0.9 * unit,
           std::max(1, static_cast<int>(2 * unit)), cv::Scalar(180, 180, 180));
+  if (!footer.empty()) {
+    double fy = 0.9 * size.height;
+    for (const std::string& line : wrap(footer, 0.8 * unit, std::max(1, static_cast<int>(unit)), static_cast<int>(0.9 * size.width))) {
+      centred(line, fy, 0.8 * unit, std::max(1, static_cast<int>(unit)), cv::Scalar(170, 170, 170));
+      fy += 36 * unit;
+    }
+  }
   return picture;
 }
 
@@ -73,7 +80,7 @@ Status draw_scene(ProjectorRenderer& r, const SceneState& state) {
     case Screen::target:
       return r.draw_target(state.target_pro2, cv::Scalar(255, 255, 255));
     case Screen::calibration_needed:
-      return r.draw_image(calibration_needed_picture(r.size(), state.reason));
+      return r.draw_image(calibration_needed_picture(r.size(), state.reason, state.footer));
     case Screen::face:
       break;
   }

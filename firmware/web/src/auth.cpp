@@ -82,6 +82,15 @@ bool same_secret(std::string_view a, std::string_view b) {
   return sodium_memcmp(a.data(), b.data(), a.size()) == 0;
 }
 
+std::string token_digest(std::string_view token) {
+  (void)sodium_ready();
+  unsigned char digest[32];
+  crypto_generichash(digest, sizeof digest, reinterpret_cast<const unsigned char*>(token.data()), token.size(), nullptr, 0);
+  char hex[sizeof digest * 2 + 1];
+  sodium_bin2hex(hex, sizeof hex, digest, sizeof digest);
+  return hex;
+}
+
 LoginSession SessionTable::create(WallSeconds now) {
   LoginSession s{random_token(), random_token(), now + lifetime_s_};
   std::lock_guard lock(mutex_);
@@ -90,29 +99,61 @@ LoginSession SessionTable::create(WallSeconds now) {
     auto oldest = std::min_element(sessions_.begin(), sessions_.end(), [](const auto& a, const auto& b) { return a.second.expires < b.second.expires; });
     sessions_.erase(oldest);
   }
-  sessions_[s.token] = s;
+  sessions_[token_digest(s.token)] = {"", s.csrf, s.expires};
   return s;
 }
 
 std::optional<LoginSession> SessionTable::find(const std::string& token, WallSeconds now) {
+  const std::string digest = token_digest(token);
   std::lock_guard lock(mutex_);
-  auto it = sessions_.find(token);
+  auto it = sessions_.find(digest);
   if (it == sessions_.end()) return std::nullopt;
   if (it->second.expires <= now) {
     sessions_.erase(it);
     return std::nullopt;
   }
-  return it->second;
+  LoginSession found = it->second;
+  found.token = token;
+  return found;
 }
 
 void SessionTable::remove(const std::string& token) {
+  const std::string digest = token_digest(token);
   std::lock_guard lock(mutex_);
-  sessions_.erase(token);
+  sessions_.erase(digest);
 }
 
 void SessionTable::remove_all_but(const std::string& token) {
+  const std::string digest = token_digest(token);
   std::lock_guard lock(mutex_);
-  std::erase_if(sessions_, [&](const auto& entry) { return entry.first != token; });
+  std::erase_if(sessions_, [&](const auto& entry) { return entry.first != digest; });
+}
+
+nlohmann::json SessionTable::to_json(WallSeconds now, double unix_now) {
+  std::lock_guard lock(mutex_);
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& [digest, s] : sessions_) {
+    if (s.expires > now) list.push_back({{"token_blake2b", digest}, {"csrf", s.csrf}, {"expires_unix", unix_now + (s.expires - now)}});
+  }
+  return list;
+}
+
+size_t SessionTable::restore(const nlohmann::json& list, WallSeconds now, double unix_now) {
+  if (!list.is_array()) return 0;
+  std::lock_guard lock(mutex_);
+  size_t restored = 0;
+  for (const nlohmann::json& e : list) {
+    if (!e.is_object() || !e.contains("token_blake2b") || !e["token_blake2b"].is_string() || !e.contains("csrf") || !e["csrf"].is_string() ||
+        !e.contains("expires_unix") || !e["expires_unix"].is_number()) {
+      continue;
+    }
+    // A clock set back while the box was off must not stretch a session past its lifetime.
+    const double left = std::min(e["expires_unix"].get<double>() - unix_now, lifetime_s_);
+    if (left <= 0 || sessions_.size() >= capacity_) continue;
+    sessions_[e["token_blake2b"].get<std::string>()] = {"", e["csrf"].get<std::string>(), now + left};
+    ++restored;
+  }
+  return restored;
 }
 
 void LoginLimiter::forget_old(const std::string& address, WallSeconds now) {

@@ -18,6 +18,19 @@ std::optional<std::string> EventHub::Subscriber::next(std::chrono::milliseconds 
   return message;
 }
 
+size_t EventHub::Subscriber::drain_into(std::string& out) {
+  std::lock_guard lock(mutex_);
+  const size_t n = queue_.size();
+  for (const std::string& message : queue_) out += message;
+  queue_.clear();
+  return n;
+}
+
+void EventHub::Subscriber::set_waker(std::function<void()> waker) {
+  std::lock_guard lock(mutex_);
+  waker_ = std::move(waker);
+}
+
 bool EventHub::Subscriber::closed() const {
   std::lock_guard lock(mutex_);
   return closed_;
@@ -44,31 +57,41 @@ void EventHub::unsubscribe(const std::shared_ptr<Subscriber>& subscriber) {
 
 void EventHub::publish(const std::string& kind, const nlohmann::json& data) {
   const std::string message = sse_message(kind, data);
-  std::lock_guard lock(mutex_);
-  for (const auto& s : subscribers_) {
-    {
-      std::lock_guard slock(s->mutex_);
-      if (s->queue_.size() >= s->capacity_) {
-        s->queue_.pop_front();
-        ++s->dropped_;
+  std::vector<std::function<void()>> wakers;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& s : subscribers_) {
+      {
+        std::lock_guard slock(s->mutex_);
+        if (s->queue_.size() >= s->capacity_) {
+          s->queue_.pop_front();
+          ++s->dropped_;
+        }
+        s->queue_.push_back(message);
+        if (s->waker_) wakers.push_back(s->waker_);
       }
-      s->queue_.push_back(message);
+      s->ready_.notify_one();
     }
-    s->ready_.notify_one();
   }
+  for (const auto& wake : wakers) wake();
 }
 
 void EventHub::close() {
-  std::lock_guard lock(mutex_);
-  closed_ = true;
-  for (const auto& s : subscribers_) {
-    {
-      std::lock_guard slock(s->mutex_);
-      s->closed_ = true;
+  std::vector<std::function<void()>> wakers;
+  {
+    std::lock_guard lock(mutex_);
+    closed_ = true;
+    for (const auto& s : subscribers_) {
+      {
+        std::lock_guard slock(s->mutex_);
+        s->closed_ = true;
+        if (s->waker_) wakers.push_back(s->waker_);
+      }
+      s->ready_.notify_all();
     }
-    s->ready_.notify_all();
+    subscribers_.clear();
   }
-  subscribers_.clear();
+  for (const auto& wake : wakers) wake();
 }
 
 size_t EventHub::subscribers() const {

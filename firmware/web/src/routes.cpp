@@ -15,7 +15,7 @@ namespace touchshell::web {
 
 double seconds_of(Nanoseconds t) { return static_cast<double>(t) / 1e9; }
 
-nlohmann::json body_of(Call& c) { return json_object_body(c.request.body, c.request.get_header_value("Content-Type")); }
+nlohmann::json body_of(Call& c) { return json_object_body(c.request.body, c.request.header("Content-Type")); }
 
 void checked(const Status& s) {
   if (!s) throw ApiError{500, s.error().message};
@@ -38,6 +38,14 @@ constexpr const char* kPasswordKey = "instructor.password_hash";
 constexpr const char* kSettingsKey = "panel.settings";
 constexpr const char* kCookie = "ts_session";
 
+}  // namespace
+
+void save_login_sessions(ServerState& s) {
+  std::lock_guard lock(s.sessions_store_mutex);
+  checked(s.store->set_setting(kLoginSessionsKey, s.sessions.to_json(s.now(), static_cast<double>(store::wall_now()) / 1e9)));
+}
+
+namespace {
 
 std::optional<std::string> stored_password_hash(ServerState& s) {
   auto v = checked(s.store->setting(kPasswordKey));
@@ -47,7 +55,10 @@ std::optional<std::string> stored_password_hash(ServerState& s) {
 
 void start_session(Call& c) {
   const LoginSession session = c.state.sessions.create(c.state.now());
-  c.response.set_header("Set-Cookie", fmt::format("{}={}; HttpOnly; SameSite=Strict; Path=/; Max-Age={}", kCookie, session.token, 12 * 3600));
+  save_login_sessions(c.state);
+  // Secure under TLS: the browser then never sends it over plain HTTP.
+  const char* secure = c.state.options.front.tls_certificate_pem.empty() ? "" : "; Secure";
+  c.response.set_header("Set-Cookie", fmt::format("{}={}; HttpOnly; SameSite=Strict; Path=/; Max-Age={}{}", kCookie, session.token, 12 * 3600, secure));
   reply_json(c.response, {{"csrf", session.csrf}});
 }
 
@@ -109,6 +120,7 @@ void post_password(Call& c) {
   if (!is_the_password(c, *hash, old_password)) throw ApiError{403, "the old password is wrong", "old"};
   checked(c.state.store->set_setting(kPasswordKey, checked(hash_password(new_password))));
   c.state.sessions.remove_all_but(c.session->token);
+  save_login_sessions(c.state);
   reply_json(c.response, {{"changed", true}});
 }
 
@@ -122,6 +134,7 @@ void get_session(Call& c) {
 
 void post_logout(Call& c) {
   c.state.sessions.remove(c.session->token);
+  save_login_sessions(c.state);
   c.response.set_header("Set-Cookie", fmt::format("{}=; HttpOnly; SameSite=Strict; Path=/; Max-Age=0", kCookie));
   reply_json(c.response, nlohmann::json::object());
 }
@@ -286,7 +299,7 @@ std::string iso_time(Nanoseconds t) {
 
 void get_session_export(Call& c) {
   const auto events = events_of(c);
-  const std::string format = c.request.has_param("format") ? c.request.get_param_value("format") : "csv";
+  const std::string format = c.request.has_param("format") ? c.request.param("format") : "csv";
   if (format != "csv" && format != "json") throw ApiError{422, fmt::format("format is '{}'; it must be csv or json", format), "format"};
   const std::string id = c.params[1];
   if (format == "json") {
@@ -372,43 +385,59 @@ void post_sim_finger(Call& c) {
   reply_json(c.response, {{"accepted", true}}, 202);
 }
 
+// The live event stream of one logged-in client: a greeting with the state, then the hub's
+// events as they come, a keep-alive comment after 15 s of quiet (for proxies and the
+// browser's own timeout; the front notices a client that hangs up by itself), and the end
+// with the server or with the session (logged out, expired).
+class EventStreamReply : public ResponseStream {
+ public:
+  EventStreamReply(ServerState& state, std::shared_ptr<EventHub::Subscriber> subscriber, std::string greeting, std::string token)
+      : state_(state), subscriber_(std::move(subscriber)), greeting_(std::move(greeting)), token_(std::move(token)), last_write_(state.now()) {}
+
+  bool pull(std::string& out) override {
+    const double now = state_.now();
+    if (!greeting_.empty()) {
+      out += greeting_;
+      greeting_.clear();
+      last_write_ = now;
+      return true;
+    }
+    if (state_.stopping || !state_.sessions.find(token_, now)) return false;
+    if (subscriber_->drain_into(out) > 0) {
+      last_write_ = now;
+      return true;
+    }
+    if (subscriber_->closed()) return false;
+    if (now - last_write_ >= kKeepAliveS) {
+      out += ": keep-alive\n\n";
+      last_write_ = now;
+    }
+    return true;
+  }
+  void on_ready(std::function<void()> wake) override { subscriber_->set_waker(std::move(wake)); }
+  void closed() override {
+    subscriber_->set_waker(nullptr);
+    state_.events->unsubscribe(subscriber_);
+  }
+
+ private:
+  static constexpr double kKeepAliveS = 15;
+  ServerState& state_;
+  std::shared_ptr<EventHub::Subscriber> subscriber_;
+  std::string greeting_, token_;
+  double last_write_;
+};
+
 void get_events(Call& c) {
   const nlohmann::json first = c.state.appliance->status();
-  auto greeting = std::make_shared<std::string>(sse_message("state", {{"state", first.value("state", "")}, {"reason", first.value("reason", "")}}));
-  EventHub* hub = c.state.events;
-  ServerState* state = &c.state;
-  const std::string token = c.session->token;
-  auto subscriber = c.state.events->subscribe();  // nothing below throws: the releaser frees it
+  auto subscriber = c.state.events->subscribe();
   if (!subscriber) throw ApiError{503, "too many event-stream clients; close one"};
   c.response.set_header("Cache-Control", "no-store");
   c.response.set_header("X-Accel-Buffering", "no");
-  c.response.set_chunked_content_provider(
-      "text/event-stream",
-      [subscriber, state, greeting, token](size_t, httplib::DataSink& sink) {
-        if (!greeting->empty()) {
-          const bool ok = sink.write(greeting->data(), greeting->size());
-          greeting->clear();
-          return ok;
-        }
-        // The stream ends with the server, or with its session (logged out, expired).
-        if (state->stopping || subscriber->closed() || !state->sessions.find(token, state->now())) {
-          sink.done();
-          return true;
-        }
-        // A keep-alive after a second without events: writing to a client that has gone is
-        // how its stream ends, so a closed client frees its place within about two seconds.
-        auto message = subscriber->next(std::chrono::seconds(1));
-        if (!message) {
-          if (subscriber->closed()) {
-            sink.done();
-            return true;
-          }
-          static const std::string keep_alive = ": keep-alive\n\n";
-          return sink.write(keep_alive.data(), keep_alive.size());
-        }
-        return sink.write(message->data(), message->size());
-      },
-      [hub, subscriber](bool) { hub->unsubscribe(subscriber); });
+  c.response.set_stream(std::make_shared<EventStreamReply>(c.state, std::move(subscriber),
+                                                           sse_message("state", {{"state", first.value("state", "")}, {"reason", first.value("reason", "")}}),
+                                                           c.session->token),
+                        "text/event-stream");
 }
 
 std::regex regex_of(const std::string& pattern) {

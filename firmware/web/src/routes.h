@@ -1,8 +1,6 @@
 #pragma once
 // The API's route table (docs/api.md), shared by the server's dispatcher and GET /api/routes.
 
-#include <httplib.h>
-
 #include <functional>
 #include <regex>
 #include <string>
@@ -12,6 +10,7 @@
 #include "touchshell/web/appliance.h"
 #include "touchshell/web/auth.h"
 #include "touchshell/web/event_stream.h"
+#include "touchshell/web/http.h"
 #include "touchshell/web/request.h"
 #include "touchshell/web/server.h"
 
@@ -28,6 +27,7 @@ struct ServerState {
   std::mutex password_mutex;  // setting the first password is check-then-write
   PasswordCheckGate password_checks;
   std::mutex settings_mutex;  // a change of settings is read-modify-write
+  std::mutex sessions_store_mutex;  // the stored sessions are written whole, one writer at a time
   std::atomic<bool> stopping{false};
   double now() const;  // monotonic seconds (sessions, the limiter)
 };
@@ -37,8 +37,8 @@ struct ServerState {
 enum class Access { open, session };
 
 struct Call {
-  const httplib::Request& request;
-  httplib::Response& response;
+  const HttpRequest& request;
+  HttpResponse& response;
   ServerState& state;
   std::smatch& params;  // the pattern's groups
   const LoginSession* session = nullptr;
@@ -57,8 +57,13 @@ struct Route {
 
 const std::vector<Route>& api_routes();
 
+// The store's setting that keeps the login sessions across a restart (hashed, auth.h).
+inline constexpr const char* kLoginSessionsKey = "web.login_sessions";
+// Writes the live sessions to the store (after a login, a logout, a password change).
+void save_login_sessions(ServerState& state);
+
 // Writes `body` as the JSON reply.
-void reply_json(httplib::Response& response, const nlohmann::json& body, int status = 200);
+void reply_json(HttpResponse& response, const nlohmann::json& body, int status = 200);
 
 // Shared by the handlers (routes.cpp, routes_training.cpp).
 double seconds_of(Nanoseconds t);

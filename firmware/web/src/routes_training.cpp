@@ -6,12 +6,9 @@
 #include <charconv>
 #include <optional>
 
-// Before routes.h: Eigen's headers (which the patient's bring) do not compile after
-// httplib.h's.
+#include "routes.h"
 #include "touchshell/patient/debrief.h"
 #include "touchshell/web/debrief_export.h"
-// NOLINTNEXTLINE(llvm-include-order)
-#include "routes.h"
 
 namespace touchshell::web {
 namespace {
@@ -55,7 +52,7 @@ std::vector<patient::SessionEntry> entries_of(const std::vector<store::EventReco
 // The case run `?run=N` names (0 the first), or none (the last); 404 past the session's runs.
 std::optional<size_t> run_asked(Call& c, const std::vector<patient::SessionEntry>& log) {
   if (!c.request.has_param("run")) return std::nullopt;
-  const std::string text = c.request.get_param_value("run");
+  const std::string text = c.request.param("run");
   size_t run = 0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), run);
   if (ec != std::errc() || end != text.data() + text.size()) throw ApiError{422, fmt::format("run is '{}'; it must be a case run's number, 0 for the first", text), "run"};

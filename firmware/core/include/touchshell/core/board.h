@@ -98,6 +98,8 @@ struct WebConfig {
   // Names a DNS or mDNS gives the box, besides its host name: a request's Host must be one
   // of them, an IP address or localhost.
   std::vector<std::string> hosts;
+  // HTTPS with the box's own certificate; unset: on unless `bind` is a loopback address.
+  std::optional<bool> tls;
 };
 
 struct StorageConfig {

@@ -34,13 +34,16 @@ struct SceneState {
   cv::Mat image;                                  // image: grey or BGR, scaled to the output
   Eigen::Vector2d target_pro2 = Eigen::Vector2d::Zero();  // target: its centre in projector pixels
   std::string reason;                             // calibration_needed: why, in words
+  std::string footer;                             // calibration_needed: small print at the bottom
 };
 
 // The "calibration needed" screen at the projector's size: a calm dark screen with the
-// headline, the reason and what to do. Pure.
-cv::Mat calibration_needed_picture(ImageSize size, const std::string& reason);
+// headline, the reason and what to do; `footer`, small at the bottom (the web certificate's
+// fingerprint). Pure.
+cv::Mat calibration_needed_picture(ImageSize size, const std::string& reason, const std::string& footer = "");
 // The same kind of screen with any headline, detail and hint (e.g. "Recalibrating"). Pure.
-cv::Mat status_picture(ImageSize size, const std::string& headline, const std::string& detail, const std::string& hint);
+cv::Mat status_picture(ImageSize size, const std::string& headline, const std::string& detail, const std::string& hint,
+                       const std::string& footer = "");
 
 // Draws `state` (after clearing). The face needs set_content first.
 Status draw_scene(ProjectorRenderer& renderer, const SceneState& state);

@@ -3,8 +3,9 @@
 //
 // The password is kept only as a libsodium crypto_pwhash_str hash (Argon2id, with
 // libsodium's "interactive" limits: about 0.1 s and 64 MiB here, enough against guessing
-// on a box that rate-limits logins anyway). Sessions are random tokens held in memory: a
-// restart logs everybody out, which is what an appliance that just rebooted should do.
+// on a box that rate-limits logins anyway). Sessions are random tokens, held and stored
+// only as their BLAKE2b digests: a restart (a power cut in the middle of a class) keeps
+// everybody logged in, and a copy of the store holds no usable cookie.
 
 #include <chrono>
 #include <functional>
@@ -14,6 +15,8 @@
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include <nlohmann/json.hpp>
 
 #include "touchshell/core/result.h"
 
@@ -32,8 +35,11 @@ std::string random_token();
 
 using WallSeconds = double;  // seconds on any monotonic clock; the callers pass "now"
 
+// BLAKE2b-256 of a token, as 64 hex digits.
+std::string token_digest(std::string_view token);
+
 struct LoginSession {
-  std::string token, csrf;
+  std::string token, csrf;  // token: "" inside the table, which keys by its digest
   WallSeconds expires = 0;
 };
 
@@ -47,6 +53,10 @@ class SessionTable {
   void remove(const std::string& token);
   // Every session but `token`'s ends (the password changed: whoever knew the old one is out).
   void remove_all_but(const std::string& token);
+  // The live sessions, by digest, with wall-clock expiry (`unix_now`: seconds since 1970),
+  // for the store; restore() takes them back at the next start, and how many it kept.
+  nlohmann::json to_json(WallSeconds now, double unix_now);
+  size_t restore(const nlohmann::json& list, WallSeconds now, double unix_now);
 
  private:
   std::mutex mutex_;

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -27,6 +28,11 @@ class EventHub {
     // The next message, or nullopt after `timeout` (time for a keep-alive) or once the hub
     // has closed (then closed() is true).
     std::optional<std::string> next(std::chrono::milliseconds timeout);
+    // Appends every waiting message to `out` without waiting; how many there were.
+    size_t drain_into(std::string& out);
+    // Called, on the publisher's thread and outside the hub's locks, when a message comes or
+    // the hub closes (the HTTP front's stream wakes up); nullptr for none.
+    void set_waker(std::function<void()> waker);
     bool closed() const;
     uint64_t dropped() const;
 
@@ -38,6 +44,7 @@ class EventHub {
     size_t capacity_ = 0;
     uint64_t dropped_ = 0;
     bool closed_ = false;
+    std::function<void()> waker_;
   };
 
   explicit EventHub(size_t queue_capacity = 256, size_t max_subscribers = 32)

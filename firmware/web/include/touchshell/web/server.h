@@ -1,6 +1,6 @@
 #pragma once
 // The HTTP server inside touchshelld: the panel's static files, the JSON API of
-// docs/api.md and the event stream, on cpp-httplib's thread pool.
+// docs/api.md and the event stream, behind the HTTP front (http_front.h).
 
 #include <filesystem>
 #include <memory>
@@ -11,6 +11,7 @@
 #include "touchshell/store/store.h"
 #include "touchshell/web/appliance.h"
 #include "touchshell/web/event_stream.h"
+#include "touchshell/web/http_front.h"
 
 namespace touchshell::web {
 
@@ -19,9 +20,8 @@ struct ServerOptions {
   int port = 8080;  // 0: any free port (tests)
   std::filesystem::path panel_root;  // empty: default_panel_root()
   size_t max_body_bytes = 64 * 1024;
-  // Threads for requests; each event-stream client holds one while it listens (the hub
-  // limits how many listen).
-  int threads = 48;
+  // The front's limits and TLS; its bind, port and body limit are the ones above.
+  HttpFrontOptions front;
   // The names besides IP addresses and "localhost" a request's Host may give (the box's
   // host name, NAME.local, the board's web.hosts); any other is refused (DNS rebinding).
   std::vector<std::string> host_names;
@@ -33,6 +33,7 @@ class WebServer {
   static Result<std::unique_ptr<WebServer>> start(const ServerOptions& options, Appliance& appliance, store::Store& store, EventHub& events);
   ~WebServer();
   int port() const;
+  HttpFrontStats front_stats() const;
   // Stops listening, ends the event streams and waits for the server's threads.
   void stop();
 

@@ -1,0 +1,124 @@
+// A box on the network speaks HTTPS with its own certificate (docs/api.md, "Security"):
+// touchshelld on the sim board's devices with a board file that binds 0.0.0.0, over real
+// TLS on loopback (Debian's cpp-httplib is built with OpenSSL: its SSLClient is the client).
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <sys/stat.h>
+
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+
+#include "test_support.h"
+
+namespace touchshell {
+namespace {
+
+using nlohmann::json;
+using namespace std::chrono_literals;
+
+// The sim board's file with the web on every address, its relative paths made absolute.
+std::filesystem::path networked_board(const std::filesystem::path& dir) {
+  std::ifstream in(testing::source_dir() / "board/sim/board.json");
+  json board = json::parse(in);
+  board["web"] = {{"bind", "0.0.0.0"}, {"port", 8080}};
+  board["audio"]["device"] = (dir / "audio").string();
+  board["storage"]["directory"] = (dir / "state").string();
+  const auto file = dir / "board.json";
+  std::ofstream(file) << board.dump(2);
+  return file;
+}
+
+struct Started {
+  std::unique_ptr<testing::BackgroundProgram> daemon;
+  int port = 0;
+  std::string fingerprint;  // as the log gives it
+};
+
+Started start_daemon(const std::filesystem::path& board, const std::filesystem::path& dir, const std::string& log_name) {
+  Started s;
+  s.daemon = std::make_unique<testing::BackgroundProgram>(
+      std::vector<std::string>{TOUCHSHELLD_PATH, "--board", board.string(), "--state-dir", (dir / "state").string(), "--first-boot-calibration", "false",
+                               "--web-port", "0"},
+      dir / log_name);
+  const std::string marker = "web panel: https://0.0.0.0:";
+  if (!s.daemon->wait_for_log(marker, 60s)) throw std::runtime_error("no HTTPS web panel:\n" + s.daemon->log());
+  const std::string log = s.daemon->log();
+  s.port = std::stoi(log.substr(log.find(marker) + marker.size()));
+  std::smatch m;
+  if (std::regex_search(log, m, std::regex("fingerprint is ([0-9A-F:]{95})"))) s.fingerprint = m[1];
+  return s;
+}
+
+std::string openssl_fingerprint(const std::filesystem::path& certificate) {
+  const std::string command = "openssl x509 -noout -fingerprint -sha256 -in '" + certificate.string() + "'";
+  FILE* p = popen(command.c_str(), "r");
+  if (!p) return "";
+  char line[256] = {};
+  const bool read = fgets(line, sizeof line, p) != nullptr;
+  pclose(p);
+  const std::string text = read ? line : "";
+  const auto eq = text.find('=');
+  return eq == std::string::npos ? "" : text.substr(eq + 1, 95);
+}
+
+TEST(Https, ABoxOnTheNetworkServesHttpsWithItsOwnCertificateAndKeepsIt) {
+  testing::TempDir dir;
+  const auto board = networked_board(dir.path());
+  Started first = start_daemon(board, dir.path(), "first.log");
+  const auto tls = dir.path() / "state/tls";
+  ASSERT_TRUE(std::filesystem::exists(tls / "certificate.pem")) << first.daemon->log();
+  struct stat folder {};
+  ASSERT_EQ(stat(tls.c_str(), &folder), 0);
+  EXPECT_EQ(folder.st_mode & 0777, 0700u) << "the key's folder is the daemon's alone";
+  ASSERT_EQ(first.fingerprint.size(), 95u) << first.daemon->log();
+  EXPECT_EQ(first.fingerprint, openssl_fingerprint(tls / "certificate.pem")) << "the log's fingerprint is the certificate's";
+
+  // A client that trusts only this certificate, checking it names 127.0.0.1.
+  httplib::SSLClient client("127.0.0.1", first.port);
+  client.set_ca_cert_path((tls / "certificate.pem").c_str());
+  client.enable_server_certificate_verification(true);
+  client.set_read_timeout(30, 0);
+  auto r = client.Get("/api/setup");
+  ASSERT_TRUE(r) << httplib::to_string(r.error());
+  EXPECT_EQ(r->status, 200);
+  r = client.Post("/api/setup", R"({"password": "a long instructor password"})", "application/json");
+  ASSERT_TRUE(r) << httplib::to_string(r.error());
+  ASSERT_EQ(r->status, 200) << r->body;
+  const std::string cookie = r->get_header_value("Set-Cookie");
+  EXPECT_NE(cookie.find("; Secure"), std::string::npos) << cookie;
+  r = client.Get("/api/status", {{"Cookie", cookie.substr(0, cookie.find(';'))}});
+  ASSERT_TRUE(r);
+  const json status = json::parse(r->body);
+  EXPECT_EQ(status["web"]["tls"], true);
+  EXPECT_EQ(status["web"]["certificate_sha256"], first.fingerprint);
+
+  // Plain HTTP on the same port gets no page.
+  httplib::Client plain("127.0.0.1", first.port);
+  plain.set_read_timeout(5, 0);
+  auto p = plain.Get("/api/setup");
+  EXPECT_TRUE(!p || p->status != 200);
+
+  // The next boot keeps the certificate: the instructor checks its fingerprint once.
+  first.daemon->signal(SIGTERM);
+  EXPECT_EQ(first.daemon->wait_exit(30s), 0);
+  Started second = start_daemon(board, dir.path(), "second.log");
+  EXPECT_EQ(second.fingerprint, first.fingerprint);
+  EXPECT_NE(second.daemon->log().find("the box's certificate"), std::string::npos);
+}
+
+TEST(Https, AKeyWithoutItsCertificateIsAnErrorNamingIt) {
+  testing::TempDir dir;
+  const auto board = networked_board(dir.path());
+  std::filesystem::create_directories(dir.path() / "state/tls");
+  std::ofstream(dir.path() / "state/tls/key.pem") << "-----BEGIN PRIVATE KEY-----\n";
+  testing::BackgroundProgram daemon({TOUCHSHELLD_PATH, "--board", board.string(), "--state-dir", (dir.path() / "state").string(), "--first-boot-calibration",
+                                     "false", "--web-port", "0"},
+                                    dir.path() / "daemon.log");
+  EXPECT_NE(daemon.wait_exit(60s), 0);
+  EXPECT_NE(daemon.log().find("key.pem is there without"), std::string::npos) << daemon.log();
+}
+
+}  // namespace
+}  // namespace touchshell
