@@ -81,7 +81,7 @@ case "$command" in
       web) shift; TOUCHSHELL_BUILD_DIR="$build" exec python3 "$root/bench/web/load_bench.py" "$@" ;;
       login-flood) shift; TOUCHSHELL_BUILD_DIR="$build" exec python3 "$root/bench/web/login_flood.py" "$@" ;;
       attacks) shift; TOUCHSHELL_BUILD_DIR="$build" exec python3 "$root/bench/web/attacks.py" "$@" ;;
-      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames), calib (scan, LUT), sense (per frame set), render (--calibration DIR), web (the panel under load), login-flood (logins from many addresses) or attacks (slowloris|header-flood)" >&2; exit 2 ;;
+      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames), calib (scan, LUT), sense (per frame set), render (--calibration DIR), web (the panel under load), login-flood (logins from many addresses) or attacks (slowloris|header-flood|none)" >&2; exit 2 ;;
     esac
     exec "$build/bench/${which}_bench" --benchmark_format=json "$@"
     ;;

@@ -9,10 +9,12 @@ resident memory before, at its peak and after, and what the attacker's connectio
   slowloris     --connections (200) from --addresses loopback addresses (127.0.X.Y), each
                 sending a request head one header line every --interval s (4), never ending
                 it, for --seconds (30)
-  header-flood  --connections (8) each sending one request head of --headers small headers
-                (1,000,000, about 14 MB) as fast as the daemon reads them
+  header-flood  --connections (8) each sending a request head of --headers small headers
+                (1,000,000, about 14 MB) as fast as the daemon reads them, and again once
+                the daemon cuts it, for --seconds
+  none          no attack: the same reads and samples, the baseline for memory
 
-    toolchain/dev.sh bench attacks slowloris|header-flood [options]
+    toolchain/dev.sh bench attacks slowloris|header-flood|none [options]
 """
 import argparse
 import http.client
@@ -23,6 +25,8 @@ import threading
 import time
 
 from daemon import resident_mb, running_daemon
+
+LOCK = threading.Lock()
 
 
 def source_of(i, addresses):
@@ -64,27 +68,28 @@ def header_flood(port, args, outcome, stop):
     chunk = b"".join(f"X-H{i:07d}: v\r\n".encode() for i in range(10000))
 
     def one(i):
-        s = socket.socket()
-        s.settimeout(30)
-        sent = 0
-        try:
-            s.bind((source_of(i, args.addresses), 0))
-            s.connect(("127.0.0.1", port))
-            s.sendall(b"GET /api/status HTTP/1.1\r\nHost: 127.0.0.1\r\n")
-            for _ in range(args.headers // 10000):
-                if stop.is_set():
-                    break
-                s.sendall(chunk)
-                sent += len(chunk)
-            s.sendall(b"\r\n")
-            reply = s.recv(200).split(b"\r\n")[0].decode(errors="replace")
-            key = f"reply {reply}" if reply else "closed_by_daemon"
-        except OSError as e:
-            key = "closed_by_daemon" if isinstance(e, (ConnectionResetError, BrokenPipeError)) else type(e).__name__
-        finally:
-            s.close()
-        outcome[key] = outcome.get(key, 0) + 1
-        outcome["mb_sent"] = outcome.get("mb_sent", 0) + sent / 1e6
+        # Again and again until the attack's time is up: a connection the daemon cuts is
+        # followed by the next.
+        while not stop.is_set():
+            s = socket.socket()
+            s.settimeout(30)
+            try:
+                s.bind((source_of(i, args.addresses), 0))
+                s.connect(("127.0.0.1", port))
+                s.sendall(b"GET /api/status HTTP/1.1\r\nHost: 127.0.0.1\r\n")
+                for _ in range(args.headers // 10000):
+                    if stop.is_set():
+                        break
+                    s.sendall(chunk)
+                s.sendall(b"\r\n")
+                reply = s.recv(200).split(b"\r\n")[0].decode(errors="replace")
+                key = f"reply {reply}" if reply else "closed_by_daemon"
+            except OSError as e:
+                key = "closed_by_daemon" if isinstance(e, (ConnectionResetError, BrokenPipeError)) else type(e).__name__
+            finally:
+                s.close()
+            with LOCK:
+                outcome[key] = outcome.get(key, 0) + 1
 
     threads = [threading.Thread(target=one, args=(i,)) for i in range(args.connections)]
     for t in threads:
@@ -93,9 +98,13 @@ def header_flood(port, args, outcome, stop):
         t.join()
 
 
+def nothing(port, args, outcome, stop):
+    stop.wait()
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("attack", choices=["slowloris", "header-flood"])
+    parser.add_argument("attack", choices=["slowloris", "header-flood", "none"])
     parser.add_argument("--connections", type=int)
     parser.add_argument("--addresses", type=int, default=20)
     parser.add_argument("--interval", type=float, default=4)
@@ -108,7 +117,7 @@ def main():
         rss_before = resident_mb(daemon.pid)
         outcome = {"connected": 0, "closed_by_daemon": 0} if args.attack == "slowloris" else {}
         stop = threading.Event()
-        attack = threading.Thread(target=slowloris if args.attack == "slowloris" else header_flood, args=(port, args, outcome, stop))
+        attack = threading.Thread(target={"slowloris": slowloris, "header-flood": header_flood, "none": nothing}[args.attack], args=(port, args, outcome, stop))
         started = time.time()
         attack.start()
         reads, failed, rss_peak = [], 0, rss_before

@@ -119,6 +119,18 @@ TEST(Scene, CalibrationNeededAndTargetScreens) {
   EXPECT_GT(cv::countNonZero(grey > 150), 2000);  // words
   EXPECT_LT(cv::mean(grey)[0], 60);               // on a dark screen
   EXPECT_EQ(calibration_needed_picture({640, 360}, "x").size(), cv::Size(640, 360));
+  // The web certificate's fingerprint in small print at the bottom, whole on the screen
+  // (wrapped if it must be), and nothing else moved.
+  const std::string fingerprint = "Panel certificate SHA-256 9C:6E:4C:E2:2E:C2:18:3F:FE:F5:0D:7C:F6:19:03:16 CB:58:31:5D:11:0E:5C:0A:3C:D9:D1:C6:C4:8B:EA:BB";
+  const cv::Mat plain = calibration_needed_picture({1920, 1080}, "x"), printed = calibration_needed_picture({1920, 1080}, "x", fingerprint);
+  cv::Mat difference, changed;
+  cv::absdiff(plain, printed, difference);
+  cv::cvtColor(difference, changed, cv::COLOR_BGR2GRAY);
+  const cv::Rect print = cv::boundingRect(changed > 0);
+  EXPECT_GT(print.y, 900) << "only the bottom changed";
+  EXPECT_GT(print.x, 40) << "not cut at the left";
+  EXPECT_LT(print.x + print.width, 1880) << "not cut at the right";
+  EXPECT_GT(print.width, 1000) << "the whole fingerprint, not a part of it";
   scene.screen = Screen::target;
   scene.target_pro2 = {700, 400};
   ASSERT_TRUE(draw_scene(*f.renderer, scene));
