@@ -3,7 +3,8 @@
 
 Starts touchshelld on the sim board (a fresh store calibrates first, about 30 s; or
 --state-dir with a calibrated one), logs in, and alternates unloaded and loaded windows:
-loaded is 10 event-stream clients plus a bounded wrk run on GET /api/status, all on
+loaded is 10 event-stream clients (each from an address of its own) plus a bounded wrk run
+(12 connections) on GET /api/status, all on
 loopback. After each window it reads the daemon's own sensing figures over the last 10 s
 (frame sets a second, capture-to-touches latency p50/p99) from the status. Prints JSON with
 the medians of each condition and the loaded/unloaded ratios.
@@ -99,14 +100,16 @@ class Daemon:
 class EventClient(threading.Thread):
     """One event-stream client: reads /api/events until stopped, counting events."""
 
-    def __init__(self, port, cookie):
+    def __init__(self, port, cookie, source):
         super().__init__(daemon=True)
-        self.port, self.cookie = port, cookie
+        self.port, self.cookie, self.source = port, cookie, source
         self.events = 0
         self.stop = threading.Event()
 
     def run(self):
-        connection = http.client.HTTPConnection("127.0.0.1", self.port, timeout=30)
+        # From an address of its own: the daemon takes at most 16 connections from one, and
+        # wrk's 12 come from 127.0.0.1.
+        connection = http.client.HTTPConnection("127.0.0.1", self.port, timeout=30, source_address=(self.source, 0))
         connection.request("GET", "/api/events", headers={"Cookie": self.cookie})
         reply = connection.getresponse()
         while not self.stop.is_set():
@@ -125,7 +128,7 @@ def sensing(daemon):
 
 
 def wrk_run(port, cookie, seconds):
-    out = subprocess.run(["wrk", "-t2", "-c16", f"-d{seconds}s", "--latency", "-H", f"Cookie: {cookie}",
+    out = subprocess.run(["wrk", "-t2", "-c12", f"-d{seconds}s", "--latency", "-H", f"Cookie: {cookie}",
                           f"http://127.0.0.1:{port}/api/status"], capture_output=True, text=True, check=True).stdout
     rate = re.search(r"Requests/sec:\s+([0-9.]+)", out)
     p99 = re.search(r"99%\s+([0-9.]+)(us|ms|s)", out)
@@ -160,7 +163,7 @@ def main():
         for round_ in range(args.rounds):
             time.sleep(args.window)
             unloaded.append(sensing(daemon))
-            clients = [EventClient(daemon.port, daemon.cookie) for _ in range(args.clients)]
+            clients = [EventClient(daemon.port, daemon.cookie, f"127.0.4.{1 + i}") for i in range(args.clients)]
             for c in clients:
                 c.start()
             wrk.append(wrk_run(daemon.port, daemon.cookie, args.window))
