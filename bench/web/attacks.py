@@ -34,20 +34,28 @@ def source_of(i, addresses):
     return f"127.0.{1 + k // 250}.{1 + k % 250}"
 
 
+def open_head(port, source, timeout):
+    """A connection from `source` with a request head begun and not ended."""
+    s = socket.socket()
+    s.settimeout(timeout)
+    try:
+        s.bind((source, 0))
+        s.connect(("127.0.0.1", port))
+        s.sendall(b"GET /api/status HTTP/1.1\r\nHost: 127.0.0.1\r\n")
+    except OSError:
+        s.close()
+        raise
+    return s
+
+
 def slowloris(port, args, outcome, stop):
     sockets = []
     for i in range(args.connections):
-        s = socket.socket()
-        s.settimeout(2)
         try:
-            s.bind((source_of(i, args.addresses), 0))
-            s.connect(("127.0.0.1", port))
-            s.sendall(b"GET /api/status HTTP/1.1\r\nHost: 127.0.0.1\r\n")
-            sockets.append(s)
+            sockets.append(open_head(port, source_of(i, args.addresses), 2))
             outcome["connected"] += 1
         except OSError as e:
             outcome[type(e).__name__] = outcome.get(type(e).__name__, 0) + 1
-            s.close()
     line = 0
     while not stop.is_set():
         stop.wait(args.interval)
@@ -71,12 +79,9 @@ def header_flood(port, args, outcome, stop):
         # Again and again until the attack's time is up: a connection the daemon cuts is
         # followed by the next.
         while not stop.is_set():
-            s = socket.socket()
-            s.settimeout(30)
+            s = None
             try:
-                s.bind((source_of(i, args.addresses), 0))
-                s.connect(("127.0.0.1", port))
-                s.sendall(b"GET /api/status HTTP/1.1\r\nHost: 127.0.0.1\r\n")
+                s = open_head(port, source_of(i, args.addresses), 30)
                 for _ in range(args.headers // 10000):
                     if stop.is_set():
                         break
@@ -87,7 +92,8 @@ def header_flood(port, args, outcome, stop):
             except OSError as e:
                 key = "closed_by_daemon" if isinstance(e, (ConnectionResetError, BrokenPipeError)) else type(e).__name__
             finally:
-                s.close()
+                if s:
+                    s.close()
             with LOCK:
                 outcome[key] = outcome.get(key, 0) + 1
 
