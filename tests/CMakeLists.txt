@@ -123,7 +123,12 @@ add_dependencies(store_tests touchshell)
 # tests/browser/package-lock.json) drives Debian's chromium headless against touchshelld on
 # the sim board.
 add_test(NAME Browser.Panel COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh")
-set_tests_properties(Browser.Panel PROPERTIES TIMEOUT 600
+# RESOURCE_LOCK: the two share tests/browser's node_modules, which run.sh may install.
+set_tests_properties(Browser.Panel PROPERTIES TIMEOUT 600 RESOURCE_LOCK browser
+  ENVIRONMENT "TOUCHSHELLD=$<TARGET_FILE:touchshelld>;TOUCHSHELL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+# The panel over HTTPS as on a networked box: the certificate pinned, a restart survived.
+add_test(NAME Browser.Https COMMAND "${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh" https.test.mjs)
+set_tests_properties(Browser.Https PROPERTIES TIMEOUT 300 RESOURCE_LOCK browser
   ENVIRONMENT "TOUCHSHELLD=$<TARGET_FILE:touchshelld>;TOUCHSHELL_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 
 # The Debian package (CPack): its layout, the installed board, and the installed unit

@@ -1,5 +1,6 @@
 #!/bin/sh
-# Runs the control panel's browser tests (panel.test.mjs) with node's test runner.
+# Runs one of the control panel's browser tests with node's test runner: panel.test.mjs
+# (the default) or the one named (https.test.mjs).
 # Needs TOUCHSHELLD and TOUCHSHELL_SOURCE_DIR (see panel.test.mjs), node, npm and chromium.
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
@@ -9,4 +10,4 @@ if [ ! -f node_modules/playwright-core/package.json ] || [ ! -f node_modules/.pa
    || [ package-lock.json -nt node_modules/.package-lock.json ]; then
   npm ci --no-audit --no-fund
 fi
-exec node --test --test-reporter=spec panel.test.mjs
+exec node --test --test-reporter=spec "${1:-panel.test.mjs}"

@@ -137,7 +137,7 @@ TEST(HttpFront, ADeclaredBodyOverTheLimitIs413WithoutReadingIt) {
 
 TEST(HttpFront, ARequestThatTakesLongerThanTheDeadlineIsCut) {
   auto options = test_options();
-  options.head_deadline_s = 1;
+  options.request_deadline_s = 1;
   auto front = start(options, answer_ok);
   RawClient slow(front->port(), "127.0.0.2");
   ASSERT_TRUE(slow.send_text("GET / HTTP/1.1\r\nHost: 127.0.0.1\r\n"));

@@ -324,6 +324,9 @@ void work(Impl& front) {
     } catch (const std::exception& e) {
       logger().error("{} {}: {}", x->request.method, x->request.path, e.what());
       x->response = json_refusal(500, std::string("internal error: ") + e.what());
+    } catch (...) {
+      logger().error("{} {}: an exception that is not a std::exception", x->request.method, x->request.path);
+      x->response = json_refusal(500, "internal error");
     }
     {
       std::lock_guard lock(x->mutex);
@@ -348,7 +351,7 @@ void tick(Impl& front) {
     {
       std::lock_guard lock(front.watch_mutex);
       for (SocketWatch* w : front.sockets) {
-        if (w->request_done || w->cut || w->fd < 0 || now - w->request_since <= front.options.head_deadline_s) continue;
+        if (w->request_done || w->cut || w->fd < 0 || now - w->request_since <= front.options.request_deadline_s) continue;
         shutdown(w->fd, SHUT_RDWR);
         w->cut = true;
         ++cut;
@@ -360,7 +363,7 @@ void tick(Impl& front) {
     }
     if (cut > 0) {
       front.heads_cut += cut;
-      logger().warn("web: closed {} connection(s) whose request took over {:.0f} s to arrive", cut, front.options.head_deadline_s);
+      logger().warn("web: closed {} connection(s) whose request took over {:.0f} s to arrive", cut, front.options.request_deadline_s);
     }
     const bool round = now - last_round >= 1.0;
     if (round) last_round = now;

@@ -143,7 +143,6 @@ struct WebServer::Impl {
 WebServer::WebServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 WebServer::~WebServer() { stop(); }
 int WebServer::port() const { return impl_->front->port(); }
-HttpFrontStats WebServer::front_stats() const { return impl_->front->stats(); }
 
 Result<std::unique_ptr<WebServer>> WebServer::start(const ServerOptions& options, Appliance& appliance, store::Store& store, EventHub& events) {
   auto impl = std::make_unique<Impl>();

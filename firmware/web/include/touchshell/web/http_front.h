@@ -22,7 +22,7 @@ struct HttpFrontOptions {
   size_t max_waiting = 64;         // requests waiting for a worker; more are 503
   unsigned max_connections = 256;
   unsigned max_connections_per_address = 16;
-  double head_deadline_s = 10;     // from a connection's start, or its last reply, to a whole head
+  double request_deadline_s = 10;  // from a connection's start, or its last reply, to a whole request (head and body)
   unsigned idle_timeout_s = 10;    // a connection with nothing to read or write
   // Per connection, for the request head and buffers: a larger head is refused as it is read
   // (431), however many headers it has.

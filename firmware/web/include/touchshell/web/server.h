@@ -33,7 +33,6 @@ class WebServer {
   static Result<std::unique_ptr<WebServer>> start(const ServerOptions& options, Appliance& appliance, store::Store& store, EventHub& events);
   ~WebServer();
   int port() const;
-  HttpFrontStats front_stats() const;
   // Stops listening, ends the event streams and waits for the server's threads.
   void stop();
 
