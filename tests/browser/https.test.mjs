@@ -130,5 +130,7 @@ test('the panel over HTTPS with the box\'s own certificate: refused untrusted, s
   const status = await page.evaluate(async () => (await fetch('/api/status')).json());
   assert.equal(status.web.tls, true);
   assert.match(status.web.certificate_sha256, /^([0-9A-F]{2}:){31}[0-9A-F]{2}$/);
+  await waitFor('the dashboard showing the certificate\'s fingerprint',
+                async () => (await page.locator('#dash-web').textContent()).includes(status.web.certificate_sha256));
   await page.screenshot({ path: path.join(shots, 'panel-https-after-restart.png') });
 });

@@ -74,6 +74,11 @@ export function renderDashboard(s) {
   $('dash-shell').textContent = s.shell || '–';
   $('dash-uptime').textContent = duration(s.uptime_s);
   $('dash-speaking').textContent = s.speaking ? 'yes' : 'no';
+  // Under TLS, the certificate's fingerprint, to check once against the browser's and the
+  // projector's "calibration needed" screen.
+  const web = s.web || {};
+  $('dash-web').textContent = web.tls ? `HTTPS, certificate SHA-256 ${web.certificate_sha256}` : 'HTTP';
+  $('dash-web').classList.toggle('fingerprint', Boolean(web.tls));
 
   const f = s.findings || {};
   const mode = $('dash-mode');
