@@ -56,7 +56,11 @@ async function showAuth(message = '') {
         $('login-password').focus();
       } else {
         $('setup-form').hidden = false;
-        say($('setup-error'), message, 'info');
+        // A box on the network asks for the code its projector shows (whoever sets the
+        // password must be at the box).
+        $('setup-code-field').hidden = !s.code_needed;
+        const wait = s.code_needed && !s.code_shown ? 'The box is starting or calibrating; its setup code shows on the projector when it is done.' : '';
+        say($('setup-error'), message || wait, 'info');
         $('setup-password').focus();
       }
       return;
@@ -96,10 +100,13 @@ function wireAuth() {
     if (p1 !== p2) return say($('setup-error'), 'The two passwords differ.', 'error');
     $('setup-submit').disabled = true;
     try {
-      const r = await api('POST', '/api/setup', { password: p1 }, { auth: true });
+      const body = { password: p1 };
+      if (!$('setup-code-field').hidden) body.code = $('setup-code').value;
+      const r = await api('POST', '/api/setup', body, { auth: true });
       setCsrf(r.csrf || '');
       $('setup-password').value = '';
       $('setup-password2').value = '';
+      $('setup-code').value = '';
       say($('setup-error'), '', 'info');
       enterApp();
     } catch (e) {

@@ -95,7 +95,9 @@ int Daemon::boot(std::unique_ptr<web::WebServer>& web) {
       w.host_names.push_back(name);
       w.host_names.push_back(std::string(name) + ".local");  // as mDNS names it
     }
-    if (board_.web.tls.value_or(web::tls_by_default(w.bind))) {
+    const bool networked = web::reachable_from_network(w.bind);
+    w.setup_needs_code = networked;
+    if (board_.web.tls.value_or(networked)) {
       std::vector<std::string> addresses = {"127.0.0.1"};
       if (w.bind != "0.0.0.0" && w.bind != "::") addresses.push_back(w.bind);
       auto identity = web::load_or_make_tls_identity(state_ / "tls", w.host_names.empty() ? std::vector<std::string>{"touchshell"} : w.host_names,
@@ -116,8 +118,14 @@ int Daemon::boot(std::unique_ptr<web::WebServer>& web) {
       return kExitConfig;
     }
     web = std::move(*started);
+    const char* scheme = tls_fingerprint_.empty() ? "http" : "https";
+    panel_address_ = fmt::format("{}://{}:{}/", scheme, w.host_names.empty() ? w.bind : w.host_names.back(), web->port());
+    setup_code_ = web->setup_code();
+    if (!setup_code_.empty()) {
+      daemon_log().warn("web: the first instructor password needs the setup code {} (on the projector too); open {}", setup_code_, panel_address_);
+    }
     refresh_status();  // with the web's TLS
-    daemon_log().info("web panel: {}://{}:{}/", tls_fingerprint_.empty() ? "http" : "https", w.bind, web->port());
+    daemon_log().info("web panel: {}://{}:{}/", scheme, w.bind, web->port());
   }
   if (board_.audio.backend == AudioBackend::alsa) {
     // A speaker that will not open is reported, and the patient goes on silently: a box is

@@ -86,6 +86,8 @@ class Daemon final : public web::Appliance {
   std::optional<std::string> jpeg(web::Picture picture, int index) override;
   void sim_finger(const std::vector<web::FingerPoint>& points, bool hover) override;
   void settings_changed(const nlohmann::json& values) override { apply_settings(values); }
+  bool setup_code_shown() override { return setup_code_shown_; }
+  void setup_code_used() override;
   // Cases and the instructor's words (daemon_case.cpp).
   void say(const std::string& text) override;
   nlohmann::json cases() override;
@@ -110,6 +112,9 @@ class Daemon final : public web::Appliance {
   std::string state_name() const;
   std::string state_reason() const;
   void show(const cv::Mat& picture);
+  std::string certificate_footer() const;
+  cv::Mat calibration_needed_picture() const;
+  cv::Mat setup_picture() const;
   void report_error(const std::string& message);
   bool open_devices();
   void release_devices();
@@ -154,6 +159,9 @@ class Daemon final : public web::Appliance {
   std::filesystem::path state_, audio_folder_;
   Board mounted_board_;  // board_ with the mounted shell (a sim board's rig holds it)
   std::string tls_fingerprint_;  // the web's certificate, when it speaks HTTPS; set at boot
+  std::string panel_address_;    // "https://NAME:PORT/", for the setup screen; set at boot
+  std::string setup_code_;       // the first password's setup code while one is needed; main loop
+  std::atomic<bool> setup_code_shown_{false};  // the projector shows it now (refresh_status)
   std::string shell_;  // written on the main loop, under shell_mutex_; read there without it
   std::mutex shell_mutex_;
   SystemdNotifier systemd_;

@@ -79,6 +79,24 @@ std::string Daemon::state_reason() const {
   return "";
 }
 
+// The web certificate's fingerprint is on both screens for the instructor to check once
+// against the browser's (docs/api.md, "Security").
+std::string Daemon::certificate_footer() const {
+  return tls_fingerprint_.empty() ? "" : "Panel certificate SHA-256 " + split_fingerprint(tls_fingerprint_);
+}
+
+cv::Mat Daemon::calibration_needed_picture() const {
+  return render::calibration_needed_picture(board_.projectors.front().resolution, decision_.reason, certificate_footer());
+}
+
+// Until the first password is set on a box on the network, this is on the projector
+// instead of the face or the "calibration needed" screen.
+cv::Mat Daemon::setup_picture() const {
+  return render::status_picture(board_.projectors.front().resolution, "Set up this box",
+                                fmt::format("Open the control panel at {} and enter the setup code {}", panel_address_, setup_code_),
+                                "The code is for the first instructor password; a new one comes at every start.", certificate_footer());
+}
+
 void Daemon::show(const cv::Mat& picture) {
   if (board_devices_) board_devices_->show(picture);
 }
@@ -162,6 +180,7 @@ bool Daemon::enter() {
         std::lock_guard lock(pictures_mutex_);
         training_view_ = training_.get();
       }
+      if (!setup_code_.empty()) training_->show_cover(setup_picture());
       systemd_.ready(fmt::format("training on shell '{}' with calibration {}", shell_, calibration_->id));
       publish_state();
       return true;
@@ -169,10 +188,7 @@ bool Daemon::enter() {
     decision_ = {BootState::calibration_needed, "training could not start: " + started.error().message};
     report_error(decision_.reason);
   }
-  // The web certificate's fingerprint is here for the instructor to check once against the
-  // browser's (docs/api.md, "Security").
-  show(render::calibration_needed_picture(board_.projectors.front().resolution, decision_.reason,
-                                          tls_fingerprint_.empty() ? "" : "Panel certificate SHA-256 " + split_fingerprint(tls_fingerprint_)));
+  show(setup_code_.empty() ? calibration_needed_picture() : setup_picture());
   if (!board_devices_->running()) board_devices_->start();
   daemon_log().warn("calibration needed: {}", decision_.reason);
   systemd_.ready("calibration needed: " + decision_.reason);
@@ -212,7 +228,11 @@ void Daemon::refresh_status() {
   s["reason"] = state_reason();
   s["board"] = board_.name;
   s["sim"] = board_.sim.has_value();
-  s["web"] = {{"tls", !tls_fingerprint_.empty()}, {"certificate_sha256", tls_fingerprint_}};
+  s["web"] = {{"tls", !tls_fingerprint_.empty()}, {"certificate_sha256", tls_fingerprint_}, {"setup_code_needed", !setup_code_.empty()}};
+  {
+    const std::string st = state_name();
+    setup_code_shown_ = !setup_code_.empty() && (st == "training" || st == "degraded" || st == "calibration_needed");
+  }
   s["shell"] = shell_;
   s["shells"] = nlohmann::json::array();
   for (const ShellProfile& p : board_.shells) s["shells"].push_back(p.name);

@@ -54,6 +54,20 @@ nlohmann::json Daemon::mount_shell(const std::string& name) {
   }, std::chrono::seconds(60));  // training restarts: the head is fitted anew
 }
 
+void Daemon::setup_code_used() {
+  tasks_.run([&]() -> nlohmann::json {
+    setup_code_.clear();
+    daemon_log().info("the first instructor password is set; the projector shows the patient again");
+    if (training_) {
+      training_->show_cover(cv::Mat());
+    } else if (state_name() == "calibration_needed") {
+      show(calibration_needed_picture());
+    }
+    refresh_status();
+    return nullptr;
+  });
+}
+
 nlohmann::json Daemon::set_findings(const nlohmann::json& request) {
   return tasks_.run([&]() -> nlohmann::json {
     std::string key;

@@ -105,6 +105,7 @@ struct TrainingMode::Impl {
   std::function<void(const store::EventRecord&)> on_event;
   // The accuracy test's target, and the touches seen while it is shown.
   std::optional<Eigen::Vector2d> target;
+  cv::Mat cover;  // shown instead of the face and the target when set (the setup code)
   std::vector<ProbeTouch> probes;
   // The panel's pictures and the cameras' rates, written by the render and capture threads.
   mutable std::mutex pictures_mutex;
@@ -332,6 +333,10 @@ Status TrainingMode::step() {
     scene.screen = render::Screen::target;
     scene.target_pro2 = *m.target;
   }
+  if (!m.cover.empty()) {
+    scene.screen = render::Screen::image;
+    scene.image = m.cover;
+  }
   m.scene.set(std::move(scene));
   const render::RenderCounters rc = m.render->counters();
   m.stats.rendered = rc.frames;
@@ -454,6 +459,8 @@ std::optional<std::pair<uint64_t, std::string>> TrainingMode::latest_speech() co
   if (impl_->speech_count == 0) return std::nullopt;
   return std::pair{impl_->speech_count, impl_->speech_wav};
 }
+
+void TrainingMode::show_cover(cv::Mat picture) { impl_->cover = std::move(picture); }
 
 void TrainingMode::show_target(std::optional<Eigen::Vector2d> pro2) {
   impl_->target = pro2;

@@ -2,7 +2,8 @@
 // with a board file that binds 0.0.0.0 (so it makes its own certificate and speaks TLS).
 // Chromium trusts that certificate's key for the test alone (a pin, as an instructor who
 // checked the fingerprint once would accept it); without the pin it refuses the page. The
-// instructor sets the password, the daemon restarts, and the panel is still logged in.
+// instructor sets the password with the setup code the box shows, the daemon restarts, and
+// the panel is still logged in.
 //
 // Environment: TOUCHSHELLD, TOUCHSHELL_SOURCE_DIR, optional TOUCHSHELL_CHROMIUM and
 // TOUCHSHELL_SCREENSHOT_DIR (as panel.test.mjs).
@@ -109,8 +110,18 @@ test('the panel over HTTPS with the box\'s own certificate: refused untrusted, s
   page.setDefaultTimeout(15 * SECOND);
   await page.goto(`${base}/`);
   await waitFor('the "set the instructor password" form', () => page.locator('#setup-form').isVisible());
+  // The box is on the network: the first password needs the code on its projector (read
+  // here from its journal, where it is printed too).
+  await waitFor('the setup code field', () => page.locator('#setup-code').isVisible());
+  await waitFor('the projector to show the setup code', async () => (await page.evaluate(async () => (await fetch('/api/setup')).json())).code_shown, 60 * SECOND);
+  const code = fs.readFileSync(path.join(work, 'first.log'), 'utf8').match(/setup code (\d{3} \d{3})/);
+  assert.ok(code, 'the setup code in the journal');
   await page.fill('#setup-password', PASSWORD);
   await page.fill('#setup-password2', PASSWORD);
+  await page.fill('#setup-code', '000 00');
+  await page.click('#setup-submit');
+  await waitFor('"wrong setup code"', async () => /wrong setup code/.test(await page.locator('#setup-error').textContent()));
+  await page.fill('#setup-code', code[1]);
   await page.click('#setup-submit');
   await waitFor('the panel after setting the password', () => page.locator('#app').isVisible());
   await waitFor('the event stream', async () => (await page.getAttribute('#stream-status', 'data-connected')) === 'true');

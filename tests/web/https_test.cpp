@@ -9,6 +9,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <thread>
 
 #include "test_support.h"
 
@@ -83,9 +84,28 @@ TEST(Https, ABoxOnTheNetworkServesHttpsWithItsOwnCertificateAndKeepsIt) {
   auto r = client.Get("/api/setup");
   ASSERT_TRUE(r) << httplib::to_string(r.error());
   EXPECT_EQ(r->status, 200);
+  EXPECT_EQ(json::parse(r->body)["code_needed"], true) << "a box on the network asks for its setup code";
+
+  // The first password needs the code the box shows on its projector and in its journal:
+  // without it, or with a wrong one, nothing is set.
+  for (int i = 0; i < 300 && !json::parse(client.Get("/api/setup")->body)["code_shown"].get<bool>(); ++i) std::this_thread::sleep_for(100ms);
+  ASSERT_EQ(json::parse(client.Get("/api/setup")->body)["code_shown"], true) << "the projector shows the code once the box has booted";
+  std::smatch code;
+  const std::string log = first.daemon->log();
+  ASSERT_TRUE(std::regex_search(log, code, std::regex("setup code ([0-9]{3} [0-9]{3})"))) << log;
   r = client.Post("/api/setup", R"({"password": "a long instructor password"})", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 403) << r->body;
+  EXPECT_EQ(json::parse(r->body)["field"], "code");
+  const std::string wrong = code[1].str() == "000 000" ? "000 001" : "000 000";
+  r = client.Post("/api/setup", json{{"password", "a long instructor password"}, {"code", wrong}}.dump(), "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 403) << r->body;
+  EXPECT_EQ(json::parse(client.Get("/api/setup")->body)["password_set"], false) << "nothing was set";
+  r = client.Post("/api/setup", json{{"password", "a long instructor password"}, {"code", code[1].str()}}.dump(), "application/json");
   ASSERT_TRUE(r) << httplib::to_string(r.error());
   ASSERT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(json::parse(client.Get("/api/setup")->body)["code_needed"], false) << "the code is used up";
   const std::string cookie = r->get_header_value("Set-Cookie");
   EXPECT_NE(cookie.find("; Secure"), std::string::npos) << cookie;
   r = client.Get("/api/status", {{"Cookie", cookie.substr(0, cookie.find(';'))}});
@@ -93,6 +113,7 @@ TEST(Https, ABoxOnTheNetworkServesHttpsWithItsOwnCertificateAndKeepsIt) {
   const json status = json::parse(r->body);
   EXPECT_EQ(status["web"]["tls"], true);
   EXPECT_EQ(status["web"]["certificate_sha256"], first.fingerprint);
+  EXPECT_EQ(status["web"]["setup_code_needed"], false);
 
   // Plain HTTP on the same port gets no page.
   httplib::Client plain("127.0.0.1", first.port);
@@ -106,6 +127,7 @@ TEST(Https, ABoxOnTheNetworkServesHttpsWithItsOwnCertificateAndKeepsIt) {
   Started second = start_daemon(board, dir.path(), "second.log");
   EXPECT_EQ(second.fingerprint, first.fingerprint);
   EXPECT_NE(second.daemon->log().find("the box's certificate"), std::string::npos);
+  EXPECT_EQ(second.daemon->log().find("setup code"), std::string::npos) << "a password is set: no setup code";
 }
 
 TEST(Https, AKeyWithoutItsCertificateIsAnErrorNamingIt) {

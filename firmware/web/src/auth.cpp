@@ -76,6 +76,12 @@ std::string random_token() {
   return hex;
 }
 
+std::string make_setup_code() {
+  (void)sodium_ready();
+  const uint32_t n = randombytes_uniform(1000000);
+  return fmt::format("{:03} {:03}", n / 1000, n % 1000);
+}
+
 bool same_secret(std::string_view a, std::string_view b) {
   if (a.size() != b.size() || a.empty()) return false;
   (void)sodium_ready();

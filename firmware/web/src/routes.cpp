@@ -34,7 +34,6 @@ nlohmann::json event_json(const store::EventRecord& e) {
 
 namespace {
 
-constexpr const char* kPasswordKey = "instructor.password_hash";
 constexpr const char* kSettingsKey = "panel.settings";
 constexpr const char* kCookie = "ts_session";
 
@@ -68,15 +67,57 @@ std::string password_of(Call& c) {
   return string_field(body, "password", 1024);
 }
 
-void get_setup(Call& c) { reply_json(c.response, {{"password_set", stored_password_hash(c.state).has_value()}}); }
+void get_setup(Call& c) {
+  std::lock_guard lock(c.state.password_mutex);
+  const bool needed = !c.state.setup_code.empty();
+  reply_json(c.response, {{"password_set", stored_password_hash(c.state).has_value()},
+                          {"code_needed", needed},
+                          {"code_shown", needed && c.state.appliance->setup_code_shown()}});
+}
+
+// Only the digits: "123 456" and "123456" are the same code.
+std::string digits_of(const std::string& text) {
+  std::string d;
+  for (char ch : text) {
+    if (ch >= '0' && ch <= '9') d += ch;
+  }
+  return d;
+}
+
+// On a box on the network, whoever sets the first password must be at the box: the setup
+// code is on its projector (and in its journal), and only while the projector shows it.
+// Called with the password mutex held.
+void check_setup_code(Call& c, const nlohmann::json& body) {
+  if (c.state.setup_code.empty()) return;
+  if (!body.contains("code")) throw ApiError{403, "this box needs its setup code: it is on the projector", "code"};
+  const std::string code = string_field(body, "code", 64);
+  if (!c.state.appliance->setup_code_shown()) {
+    c.response.set_header("Retry-After", "10");
+    throw ApiError{503, "the setup code is not on the projector now (it is calibrating); set the password once it shows again"};
+  }
+  const std::string address = c.request.remote_addr;
+  if (auto wait = c.state.limiter.attempt(address, c.state.now())) {
+    c.response.set_header("Retry-After", fmt::format("{}", static_cast<int>(std::ceil(*wait))));
+    throw ApiError{429, fmt::format("too many wrong setup codes; try again in {:.0f} s", std::ceil(*wait))};
+  }
+  if (!same_secret(digits_of(code), digits_of(c.state.setup_code))) throw ApiError{403, "wrong setup code; it is on the projector", "code"};
+  c.state.limiter.succeeded(address);
+}
 
 void post_setup(Call& c) {
-  const std::string password = password_of(c);
+  const nlohmann::json body = body_of(c);
+  only_keys(body, {"password", "code"});
+  const std::string password = string_field(body, "password", 1024);
   if (auto v = validate_new_password(password); !v) throw ApiError{422, v.error().message, "password"};
   std::lock_guard lock(c.state.password_mutex);
   if (stored_password_hash(c.state)) throw ApiError{409, "the instructor password is already set; log in instead"};
+  check_setup_code(c, body);
   const std::string hash = checked(hash_password(password));
   checked(c.state.store->set_setting(kPasswordKey, hash));
+  if (!c.state.setup_code.empty()) {
+    c.state.setup_code.clear();
+    c.state.appliance->setup_code_used();
+  }
   start_session(c);
 }
 

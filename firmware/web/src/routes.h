@@ -24,7 +24,8 @@ struct ServerState {
   EventHub* events = nullptr;
   SessionTable sessions;
   LoginLimiter limiter;
-  std::mutex password_mutex;  // setting the first password is check-then-write
+  std::mutex password_mutex;  // setting the first password is check-then-write; guards setup_code
+  std::string setup_code;     // "123 456" until the first password is set on a box that needs one
   PasswordCheckGate password_checks;
   std::mutex settings_mutex;  // a change of settings is read-modify-write
   std::mutex sessions_store_mutex;  // the stored sessions are written whole, one writer at a time
@@ -57,6 +58,8 @@ struct Route {
 
 const std::vector<Route>& api_routes();
 
+// The store's setting that holds the instructor's password hash.
+inline constexpr const char* kPasswordKey = "instructor.password_hash";
 // The store's setting that keeps the login sessions across a restart (hashed, auth.h).
 inline constexpr const char* kLoginSessionsKey = "web.login_sessions";
 // Writes the live sessions to the store (after a login, a logout, a password change).

@@ -144,6 +144,11 @@ WebServer::WebServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 WebServer::~WebServer() { stop(); }
 int WebServer::port() const { return impl_->front->port(); }
 
+std::string WebServer::setup_code() const {
+  std::lock_guard lock(impl_->state.password_mutex);
+  return impl_->state.setup_code;
+}
+
 Result<std::unique_ptr<WebServer>> WebServer::start(const ServerOptions& options, Appliance& appliance, store::Store& store, EventHub& events) {
   auto impl = std::make_unique<Impl>();
   impl->state.options = options;
@@ -156,6 +161,11 @@ Result<std::unique_ptr<WebServer>> WebServer::start(const ServerOptions& options
   if (auto stored = store.setting(kLoginSessionsKey); stored && *stored) {
     const size_t kept = state->sessions.restore(**stored, state->now(), static_cast<double>(store::wall_now()) / 1e9);
     if (kept > 0) logger().info("web: {} login session(s) kept from before the restart", kept);
+  }
+  if (options.setup_needs_code) {
+    auto hash = store.setting(kPasswordKey);
+    if (!hash) return hash.error();
+    if (!*hash) state->setup_code = make_setup_code();
   }
   HttpFrontOptions front = options.front;
   front.bind = options.bind;

@@ -107,7 +107,7 @@ Result<TlsIdentity> make_identity(const std::vector<std::string>& names, const s
 
 }  // namespace
 
-bool tls_by_default(const std::string& bind) {
+bool reachable_from_network(const std::string& bind) {
   unsigned char bytes[16];
   if (inet_pton(AF_INET, bind.c_str(), bytes) == 1) return bytes[0] != 127;
   if (inet_pton(AF_INET6, bind.c_str(), bytes) == 1) return bind != "::1";

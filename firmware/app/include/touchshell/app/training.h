@@ -129,6 +129,9 @@ class TrainingMode {
   // While one is shown, touches go to take_probe_touches() instead of the patient.
   void show_target(std::optional<Eigen::Vector2d> pro2);
   std::vector<ProbeTouch> take_probe_touches();
+  // Shows `picture` instead of the face (and any target) while it is not empty; sensing and
+  // the patient go on. On the main loop, like show_target.
+  void show_cover(cv::Mat picture);
 
   // The newest pictures (thread-safe, shared, not copied): what the projector shows, and
   // each camera's newest frame; empty before the first.

@@ -86,6 +86,12 @@ class Appliance {
   virtual nlohmann::json mount_shell(const std::string& name) = 0;
   // The panel's settings changed (all of them, with defaults).
   virtual void settings_changed(const nlohmann::json& values) = 0;
+
+  // The first password on a box on the network needs the setup code (WebServer::
+  // setup_code()): whether the projector shows it now (not while it calibrates), and that
+  // it was used (the projector shows the face again).
+  virtual bool setup_code_shown() = 0;
+  virtual void setup_code_used() = 0;
 };
 
 }  // namespace touchshell::web

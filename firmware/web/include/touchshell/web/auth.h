@@ -32,6 +32,8 @@ bool verify_password(const std::string& hash, std::string_view password);
 
 // 32 random bytes, as 64 hex digits.
 std::string random_token();
+// Six random digits as "123 456": the setup code a box on the network shows on its projector.
+std::string make_setup_code();
 
 using WallSeconds = double;  // seconds on any monotonic clock; the callers pass "now"
 

@@ -20,6 +20,9 @@ struct ServerOptions {
   int port = 8080;  // 0: any free port (tests)
   std::filesystem::path panel_root;  // empty: default_panel_root()
   size_t max_body_bytes = 64 * 1024;
+  // Whether the first password needs the setup code (docs/api.md, "Security"): on a box
+  // that the network reaches. A new code is made at each start while no password is set.
+  bool setup_needs_code = false;
   // The front's limits and TLS; its bind, port and body limit are the ones above.
   HttpFrontOptions front;
   // The names besides IP addresses and "localhost" a request's Host may give (the box's
@@ -33,6 +36,9 @@ class WebServer {
   static Result<std::unique_ptr<WebServer>> start(const ServerOptions& options, Appliance& appliance, store::Store& store, EventHub& events);
   ~WebServer();
   int port() const;
+  // The setup code the first password needs ("123 456"), or "" when none is needed (a
+  // password is set, or the box is not on the network). For the projector and the journal.
+  std::string setup_code() const;
   // Stops listening, ends the event streams and waits for the server's threads.
   void stop();
 

@@ -18,9 +18,10 @@ struct TlsIdentity {
   bool made = false;        // made now, not read
 };
 
-// Whether a server bound to `bind` speaks TLS when the board does not say: yes, unless only
-// this machine can reach it (a loopback address).
-bool tls_by_default(const std::string& bind);
+// Whether others than this machine can reach a server bound to `bind` (not a loopback
+// address): then it speaks TLS unless the board says otherwise, and the first password
+// needs the setup code.
+bool reachable_from_network(const std::string& bind);
 
 // Reads FOLDER/certificate.pem and FOLDER/key.pem, or makes both when neither is there
 // (ECDSA P-256, valid ten years, with `names` and `addresses` as its subject's alternative
