@@ -6,7 +6,7 @@
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 
-const SECOND = 1000;
+import { SECOND } from './common.mjs';
 
 // The NIHSS items the head shows, as the findings hold them.
 const ITEMS = { '1a': 'consciousness', '1b': 'questions', '1c': 'commands', 2: 'best_gaze', 3: 'visual_fields', 4: 'facial_palsy', 8: 'sensory', 9: 'language', 10: 'dysarthria', 11: 'extinction' };

@@ -12,32 +12,16 @@ import { test, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync, spawn } from 'node:child_process';
 import fs from 'node:fs';
-import net from 'node:net';
 import os from 'node:os';
 import path from 'node:path';
 
-const DAEMON = process.env.TOUCHSHELLD || '';
-const SOURCE = process.env.TOUCHSHELL_SOURCE_DIR || '';
-const CHROMIUM = process.env.TOUCHSHELL_CHROMIUM || '/usr/bin/chromium';
-const PASSWORD = 'correct horse battery';
-const SECOND = 1000;
+import { CHROMIUM, DAEMON, PASSWORD, SECOND, SOURCE, freePort } from './common.mjs';
 
 const work = fs.mkdtempSync(path.join(os.tmpdir(), 'touchshell-https-'));
 const shots = process.env.TOUCHSHELL_SCREENSHOT_DIR || path.join(work, 'screenshots');
 fs.mkdirSync(shots, { recursive: true });
 let daemon = null;
 let browser = null;
-
-function freePort() {
-  return new Promise((resolve, reject) => {
-    const s = net.createServer();
-    s.on('error', reject);
-    s.listen(0, '127.0.0.1', () => {
-      const { port } = s.address();
-      s.close(() => resolve(port));
-    });
-  });
-}
 
 async function waitFor(what, probe, timeoutMs = 30 * SECOND) {
   const start = Date.now();

@@ -13,17 +13,11 @@ import { test, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { spawn } from 'node:child_process';
 import fs from 'node:fs';
-import net from 'node:net';
 import os from 'node:os';
 import path from 'node:path';
 
 import { caseSteps } from './case_steps.mjs';
-
-const DAEMON = process.env.TOUCHSHELLD || '';
-const SOURCE = process.env.TOUCHSHELL_SOURCE_DIR || '';
-const CHROMIUM = process.env.TOUCHSHELL_CHROMIUM || '/usr/bin/chromium';
-const PASSWORD = 'correct horse battery';
-const SECOND = 1000;
+import { CHROMIUM, DAEMON, PASSWORD, SECOND, SOURCE, freePort } from './common.mjs';
 
 const work = fs.mkdtempSync(path.join(os.tmpdir(), 'touchshell-panel-'));
 const stateDir = path.join(work, 'state');
@@ -116,17 +110,6 @@ function step(name, fn, timeoutMs, { always = false } = {}) {
       t.diagnostic(`daemon log tail:\n${daemonLogTail(25)}`);
       throw e;
     }
-  });
-}
-
-function freePort() {
-  return new Promise((resolve, reject) => {
-    const s = net.createServer();
-    s.on('error', reject);
-    s.listen(0, '127.0.0.1', () => {
-      const { port } = s.address();
-      s.close(() => resolve(port));
-    });
   });
 }
 
