@@ -55,17 +55,23 @@ nlohmann::json Daemon::mount_shell(const std::string& name) {
 }
 
 void Daemon::setup_code_used() {
-  tasks_.run([&]() -> nlohmann::json {
-    setup_code_.clear();
-    daemon_log().info("the first instructor password is set; the projector shows the patient again");
-    if (training_) {
-      training_->show_cover(cv::Mat());
-    } else if (state_name() == "calibration_needed") {
-      show(calibration_needed_picture());
-    }
-    refresh_status();
-    return nullptr;
-  });
+  // The password is stored by now: a main loop too busy to take this down only leaves the
+  // setup screen up until the next start, and must not fail the setup.
+  try {
+    tasks_.run([&]() -> nlohmann::json {
+      setup_code_.clear();
+      daemon_log().info("the first instructor password is set; the projector shows the patient again");
+      if (training_) {
+        training_->show_cover(cv::Mat());
+      } else if (state_name() == "calibration_needed") {
+        show(calibration_needed_picture());
+      }
+      refresh_status();
+      return nullptr;
+    });
+  } catch (const web::ApiError& e) {
+    daemon_log().warn("the setup screen stays on the projector until the next start: {}", e.message);
+  }
 }
 
 nlohmann::json Daemon::set_findings(const nlohmann::json& request) {
