@@ -82,10 +82,17 @@ add_dependencies(app_tests touchshelld touchshell)  # the daemon calibrates thro
 
 touchshell_test(cli_tests
   SOURCES cli/touchshell_test.cpp cli/calibrate_test.cpp cli/calibrate_live_test.cpp cli/lut_command_test.cpp cli/scan_test.cpp cli/sim_snapshot_test.cpp
-          cli/sense_command_test.cpp
   LIBS touchshell_core touchshell_calib touchshell_sim touchshell_eval opencv_imgcodecs)
 target_compile_definitions(cli_tests PRIVATE TOUCHSHELL_TOOL_PATH="$<TARGET_FILE:touchshell>")
 add_dependencies(cli_tests touchshell)
+# `touchshell sense` senses the sim cameras in real time: alone, like the daemon's tests.
+# Beside a calibration test on a 2-core machine it saw a drag in 5 frames instead of more
+# than 10, and missed a recording's touch (CI, 2026-12-21).
+touchshell_test(sense_command_tests SERIAL
+  SOURCES cli/sense_command_test.cpp
+  LIBS touchshell_core touchshell_calib touchshell_sim touchshell_eval opencv_imgcodecs)
+target_compile_definitions(sense_command_tests PRIVATE TOUCHSHELL_TOOL_PATH="$<TARGET_FILE:touchshell>")
+add_dependencies(sense_command_tests touchshell)
 
 # The layer rules of cmake/TouchshellLayers.cmake are enforced at configure time; this test
 # configures a small project that breaks one and checks that CMake refuses it.

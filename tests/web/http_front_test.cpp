@@ -60,6 +60,13 @@ class RawClient {
     return got;
   }
   bool closed() const { return closed_; }
+  // Whether the front has closed this connection by now, without waiting or reading.
+  bool closed_by_peer() const {
+    pollfd p{fd_, POLLIN | POLLRDHUP, 0};
+    if (poll(&p, 1, 0) <= 0) return false;
+    char byte;
+    return (p.revents & (POLLRDHUP | POLLHUP)) != 0 || recv(fd_, &byte, 1, MSG_PEEK | MSG_DONTWAIT) == 0;
+  }
 
  private:
   int fd_ = -1;
@@ -174,7 +181,7 @@ TEST(HttpFront, SlowHeadsHoldNoThreadAndEachAddressHasItsCap) {
   auto r = client.Get("/");
   ASSERT_TRUE(r) << httplib::to_string(r.error());
   EXPECT_EQ(r->body, "ok");
-  for (const auto& s : slow) EXPECT_FALSE(s->closed());
+  for (const auto& s : slow) EXPECT_FALSE(s->closed_by_peer()) << "a slow head within its deadline stays open";
 }
 
 TEST(HttpFront, AHeadLargerThanTheConnectionsMemoryIsRefusedAsItIsRead) {
@@ -211,7 +218,8 @@ TEST(HttpFront, AFullQueueIs503WithRetryAfter) {
   for (int i = 0; i < 200 && started == 0; ++i) std::this_thread::sleep_for(10ms);
   ASSERT_EQ(started, 1);
   waiting.send_text("GET / HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
-  std::this_thread::sleep_for(200ms);
+  for (int i = 0; i < 500 && front->stats().waiting == 0; ++i) std::this_thread::sleep_for(10ms);
+  ASSERT_EQ(front->stats().waiting, 1u);
   refused.send_text("GET / HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
   const std::string reply = refused.receive(5s);
   EXPECT_EQ(reply.rfind("HTTP/1.1 503", 0), 0u) << reply;
@@ -263,10 +271,10 @@ TEST(HttpFront, AStreamSendsWhatIsPushedAndEndsWhenItsClientHangsUp) {
   {
     RawClient c(front->port(), "127.0.0.7");
     c.send_text("GET /events HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
-    std::string got = c.receive(500ms);
+    std::string got = c.receive(3s);  // a stream's head: receive() waits the whole time
     EXPECT_EQ(got.rfind("HTTP/1.1 200", 0), 0u) << got;
     stream->push("event: one\n\n");
-    got += c.receive(1s);
+    got += c.receive(3s);
     EXPECT_NE(got.find("event: one"), std::string::npos) << got;
   }
   // The client has gone: the front sees it while the stream waits, not at its next write.
@@ -277,9 +285,15 @@ TEST(HttpFront, AStreamSendsWhatIsPushedAndEndsWhenItsClientHangsUp) {
 
 TEST(HttpFront, StopsWithAStreamWaiting) {
   auto stream = std::make_shared<PushedStream>();
-  auto front = start(test_options(), [&](const HttpRequest&, HttpResponse& response) { response.set_stream(stream, "text/event-stream"); });
+  std::atomic<bool> handled{false};
+  auto front = start(test_options(), [&](const HttpRequest&, HttpResponse& response) {
+    response.set_stream(stream, "text/event-stream");
+    handled = true;
+  });
   RawClient c(front->port(), "127.0.0.8");
   c.send_text("GET /events HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
+  for (int i = 0; i < 500 && !handled; ++i) std::this_thread::sleep_for(10ms);
+  ASSERT_TRUE(handled);
   c.receive(500ms);
   front->stop();
   EXPECT_EQ(stream->closed_, 1);

@@ -352,6 +352,7 @@ void tick(Impl& front) {
       std::lock_guard lock(front.watch_mutex);
       for (SocketWatch* w : front.sockets) {
         if (w->request_done || w->cut || w->fd < 0 || now - w->request_since <= front.options.request_deadline_s) continue;
+        ++front.heads_cut;  // counted before the client can see its connection end
         shutdown(w->fd, SHUT_RDWR);
         w->cut = true;
         ++cut;
@@ -362,7 +363,6 @@ void tick(Impl& front) {
       }
     }
     if (cut > 0) {
-      front.heads_cut += cut;
       logger().warn("web: closed {} connection(s) whose request took over {:.0f} s to arrive", cut, front.options.request_deadline_s);
     }
     const bool round = now - last_round >= 1.0;
@@ -408,7 +408,12 @@ HttpFront::HttpFront(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 HttpFront::~HttpFront() { stop(); }
 int HttpFront::port() const { return impl_->port; }
 
-HttpFrontStats HttpFront::stats() const { return {impl_->heads_cut.load(), impl_->busy_refusals.load(), impl_->streams_hung_up.load()}; }
+HttpFrontStats HttpFront::stats() const {
+  HttpFrontStats s{impl_->heads_cut.load(), impl_->busy_refusals.load(), impl_->streams_hung_up.load(), 0};
+  std::lock_guard lock(impl_->jobs_mutex);
+  s.waiting = impl_->jobs.size();
+  return s;
+}
 
 Result<std::unique_ptr<HttpFront>> HttpFront::start(const HttpFrontOptions& options, HeadCheck check, Handler handler) {
   auto impl = std::make_unique<Impl>();

@@ -38,6 +38,7 @@ struct HttpFrontStats {
   uint64_t heads_cut = 0;        // connections closed at the head deadline
   uint64_t busy_refusals = 0;    // 503s for a full queue
   uint64_t streams_hung_up = 0;  // streams whose client hung up while they waited
+  uint64_t waiting = 0;          // requests waiting for a worker now
 };
 
 class HttpFront {
