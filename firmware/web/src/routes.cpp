@@ -75,6 +75,17 @@ void get_setup(Call& c) {
                           {"code_shown", needed && c.state.appliance->setup_code_shown()}});
 }
 
+// Counts a guess (a password or a setup code) against the caller's address under the login
+// limit, or refuses it with 429 and Retry-After; the address, for succeeded().
+std::string count_attempt(Call& c, const char* what) {
+  const std::string address = c.request.remote_addr;
+  if (auto wait = c.state.limiter.attempt(address, c.state.now())) {
+    c.response.set_header("Retry-After", fmt::format("{}", static_cast<int>(std::ceil(*wait))));
+    throw ApiError{429, fmt::format("too many {}; try again in {:.0f} s", what, std::ceil(*wait))};
+  }
+  return address;
+}
+
 // Only the digits: "123 456" and "123456" are the same code.
 std::string digits_of(const std::string& text) {
   std::string d;
@@ -95,11 +106,7 @@ void check_setup_code(Call& c, const nlohmann::json& body) {
     c.response.set_header("Retry-After", "10");
     throw ApiError{503, "the setup code is not on the projector now (it is calibrating); set the password once it shows again"};
   }
-  const std::string address = c.request.remote_addr;
-  if (auto wait = c.state.limiter.attempt(address, c.state.now())) {
-    c.response.set_header("Retry-After", fmt::format("{}", static_cast<int>(std::ceil(*wait))));
-    throw ApiError{429, fmt::format("too many wrong setup codes; try again in {:.0f} s", std::ceil(*wait))};
-  }
+  const std::string address = count_attempt(c, "wrong setup codes");
   if (!same_secret(digits_of(code), digits_of(c.state.setup_code))) throw ApiError{403, "wrong setup code; it is on the projector", "code"};
   c.state.limiter.succeeded(address);
 }
@@ -124,11 +131,7 @@ void post_setup(Call& c) {
 // Whether `password` is the instructor's, under the login limit of the caller's address
 // and the password-check queue (429 or 503 otherwise); a right one forgets the address.
 bool is_the_password(Call& c, const std::string& hash, const std::string& password) {
-  const std::string address = c.request.remote_addr;
-  if (auto wait = c.state.limiter.attempt(address, c.state.now())) {
-    c.response.set_header("Retry-After", fmt::format("{}", static_cast<int>(std::ceil(*wait))));
-    throw ApiError{429, fmt::format("too many failed logins; try again in {:.0f} s", std::ceil(*wait))};
-  }
+  const std::string address = count_attempt(c, "failed logins");
   const std::optional<bool> right = c.state.password_checks.run([&] { return verify_password(hash, password); });
   if (!right) {
     // The attempt still counts against this address (it was counted when it started).
