@@ -228,6 +228,32 @@ TEST(SensingPipeline, LearnsTheBackgroundThenPublishesTouchesWithTheirLatency) {
   EXPECT_EQ(pipeline.counters().processing_errors, 0u);
 }
 
+// Cameras that drop frames unevenly: at each frame time one camera, a different one each
+// time, has none, so no set is ever whole. Each camera's frames still count towards the
+// background (a recording made on a busy machine looks like this).
+TEST(SensingPipeline, LearnsTheBackgroundWhenNoSetIsWhole) {
+  SteppedClock clock;
+  SensingOptions options;
+  options.background_frames = 4;
+  auto engine = SensingEngine::create(bench().lut, options);
+  ASSERT_TRUE(engine);
+  SensingPipeline pipeline(std::move(*engine), [&clock] { return clock.now(); });
+  ASSERT_TRUE(pipeline.start({}));
+  ASSERT_TRUE(bench().rig->set_scenario(sim::Scenario{}, 0));
+  const auto empty = frame_set(0, 900);
+  const size_t cameras = empty.size();
+  for (size_t k = 0; k < 40 && pipeline.learning_background(); ++k) {
+    clock.advance(kFrame);
+    auto frames = empty;
+    frames[k % cameras] = cv::Mat();
+    push_frames(pipeline, clock, frames);
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  EXPECT_TRUE(wait_for([&] { return !pipeline.learning_background(); })) << pipeline.last_error();
+  EXPECT_EQ(pipeline.counters().processing_errors, 0u) << pipeline.last_error();
+  pipeline.stop();
+}
+
 TEST(SensingPipeline, ACameraThatStopsDeliveringIsLeftOutAndTheRestStillSense) {
   LearntPipeline p;
   ASSERT_NO_FATAL_FAILURE(start_learnt(p));

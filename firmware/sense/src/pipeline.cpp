@@ -162,8 +162,8 @@ void SensingPipeline::fusion_loop() {
       std::unique_lock lock(mutex_);
       // A frame set needs a frame of every camera. A camera that has delivered nothing for
       // kMissingCameraAfter while another has (unplugged, or stalled) is left out, with an
-      // empty image, so that sensing goes on with the rest; the background is learnt from
-      // whole sets only.
+      // empty image, so that sensing goes on with the rest; the background waits for every
+      // camera.
       for (;;) {
         if (stopping_) return;
         counters_.frames_dropped += queues_.drop_late();
@@ -189,9 +189,14 @@ void SensingPipeline::fusion_loop() {
       }
       learn = learning_;
       if (learn) {
-        if (!set.whole()) continue;
-        for (size_t c = 0; c < images.size(); ++c) learning_frames_[c].push_back(images[c]);
-        if (learning_frames_.front().size() >= static_cast<size_t>(engine_.options().background_frames)) {
+        // Each camera's frames count wherever it joins a set. Cameras that drop frames
+        // unevenly (a busy capture thread, a recording of one) seldom give whole sets, and
+        // learning from those alone took seconds, by when a finger could be in view.
+        const auto wanted = static_cast<size_t>(engine_.options().background_frames);
+        for (size_t c = 0; c < images.size(); ++c) {
+          if (!images[c].empty() && learning_frames_[c].size() < wanted) learning_frames_[c].push_back(images[c]);
+        }
+        if (std::all_of(learning_frames_.begin(), learning_frames_.end(), [&](const auto& f) { return f.size() >= wanted; })) {
           to_learn = std::exchange(learning_frames_, std::vector<std::vector<cv::Mat>>(images.size()));
           generation = learning_generation_;
         }
