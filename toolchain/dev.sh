@@ -11,7 +11,8 @@
 #
 # Environment:
 #   TOUCHSHELL_BUILD_DIR   build folder (default: build/ in the checkout)
-#   TOUCHSHELL_BUILD_TYPE  CMake build type (default: RelWithDebInfo)
+#   TOUCHSHELL_BUILD_TYPE  CMake build type (default: Release, at -O2; RelWithDebInfo adds
+#                          debug information, and up to twice the build time)
 #   TOUCHSHELL_SANITIZE    "address,undefined" or a subset: builds with the sanitizers
 #   CI=true                warnings become errors, and tests that cannot run fail
 set -euo pipefail
@@ -23,7 +24,7 @@ command=${1:-}
 case "$command" in
   run|test|build|bench|fuzz) ;;
   *)
-    sed -n '2,16p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
+    sed -n '2,17p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
     exit 2
     ;;
 esac
@@ -50,7 +51,7 @@ if [ "$command" = fuzz ]; then
 fi
 
 build=${TOUCHSHELL_BUILD_DIR:-$root/build}
-config=(-G Ninja -DCMAKE_BUILD_TYPE="${TOUCHSHELL_BUILD_TYPE:-RelWithDebInfo}")
+config=(-G Ninja -DCMAKE_BUILD_TYPE="${TOUCHSHELL_BUILD_TYPE:-Release}")
 [ "${CI:-}" = "true" ] && config+=(-DTOUCHSHELL_WERROR=ON)
 if [ -n "${TOUCHSHELL_SANITIZE:-}" ]; then
   config+=(-DTOUCHSHELL_SANITIZE="${TOUCHSHELL_SANITIZE}")
