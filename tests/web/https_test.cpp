@@ -11,6 +11,7 @@
 #include <regex>
 #include <thread>
 
+#include "raw_client.h"
 #include "test_support.h"
 
 namespace touchshell {
@@ -20,10 +21,11 @@ using nlohmann::json;
 using namespace std::chrono_literals;
 
 // The sim board's file with the web on every address, its relative paths made absolute.
-std::filesystem::path networked_board(const std::filesystem::path& dir) {
+std::filesystem::path networked_board(const std::filesystem::path& dir, bool tls = true) {
   std::ifstream in(testing::source_dir() / "board/sim/board.json");
   json board = json::parse(in);
   board["web"] = {{"bind", "0.0.0.0"}, {"port", 8080}};
+  if (!tls) board["web"]["tls"] = false;
   board["audio"]["device"] = (dir / "audio").string();
   board["storage"]["directory"] = (dir / "state").string();
   const auto file = dir / "board.json";
@@ -37,14 +39,15 @@ struct Started {
   std::string fingerprint;  // as the log gives it
 };
 
-Started start_daemon(const std::filesystem::path& board, const std::filesystem::path& dir, const std::string& log_name) {
+Started start_daemon(const std::filesystem::path& board, const std::filesystem::path& dir, const std::string& log_name,
+                     const std::string& scheme = "https") {
   Started s;
   s.daemon = std::make_unique<testing::BackgroundProgram>(
       std::vector<std::string>{TOUCHSHELLD_PATH, "--board", board.string(), "--state-dir", (dir / "state").string(), "--first-boot-calibration", "false",
                                "--web-port", "0"},
       dir / log_name);
-  const std::string marker = "web panel: https://0.0.0.0:";
-  if (!s.daemon->wait_for_log(marker, 60s)) throw std::runtime_error("no HTTPS web panel:\n" + s.daemon->log());
+  const std::string marker = "web panel: " + scheme + "://0.0.0.0:";
+  if (!s.daemon->wait_for_log(marker, 60s)) throw std::runtime_error("no " + scheme + " web panel:\n" + s.daemon->log());
   const std::string log = s.daemon->log();
   s.port = std::stoi(log.substr(log.find(marker) + marker.size()));
   std::smatch m;
@@ -114,6 +117,9 @@ TEST(Https, ABoxOnTheNetworkServesHttpsWithItsOwnCertificateAndKeepsIt) {
   EXPECT_EQ(status["web"]["tls"], true);
   EXPECT_EQ(status["web"]["certificate_sha256"], first.fingerprint);
   EXPECT_EQ(status["web"]["setup_code_needed"], false);
+  EXPECT_GT(status["process"]["resident_mb"].get<double>(), 10.0) << status.dump();
+  EXPECT_GT(status["process"]["threads"].get<int>(), 4);
+  EXPECT_GT(status["process"]["open_files"].get<int>(), 3);
 
   // Plain HTTP on the same port gets no page.
   httplib::Client plain("127.0.0.1", first.port);
@@ -128,6 +134,35 @@ TEST(Https, ABoxOnTheNetworkServesHttpsWithItsOwnCertificateAndKeepsIt) {
   EXPECT_EQ(second.fingerprint, first.fingerprint);
   EXPECT_NE(second.daemon->log().find("the box's certificate"), std::string::npos);
   EXPECT_EQ(second.daemon->log().find("setup code"), std::string::npos) << "a password is set: no setup code";
+}
+
+// The status code of one POST /api/setup from `from` (a loopback address of its own).
+int post_setup_from(int port, const std::string& from, const std::string& code) {
+  testing::RawClient c(port, from);
+  const std::string body = json{{"password", "a long instructor password"}, {"code", code}}.dump();
+  c.send_text("POST /api/setup HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: " +
+              std::to_string(body.size()) + "\r\nConnection: close\r\n\r\n" + body);
+  const std::string reply = c.receive(10s);
+  return reply.rfind("HTTP/1.1 ", 0) == 0 ? std::stoi(reply.substr(9, 3)) : -1;
+}
+
+// Many addresses each under the limit of 5 a minute still guess the code 10 times a minute
+// at most, in all (plain HTTP here, so that raw sockets can come from addresses of their own).
+TEST(Https, WrongSetupCodesFromManyAddressesAreLimitedInAll) {
+  testing::TempDir dir;
+  Started box = start_daemon(networked_board(dir.path(), false), dir.path(), "box.log", "http");
+  httplib::Client client("127.0.0.1", box.port);
+  client.set_read_timeout(30, 0);
+  for (int i = 0; i < 300 && !json::parse(client.Get("/api/setup")->body)["code_shown"].get<bool>(); ++i) std::this_thread::sleep_for(100ms);
+  std::smatch code;
+  const std::string log = box.daemon->log();
+  ASSERT_TRUE(std::regex_search(log, code, std::regex("setup code ([0-9]{3} [0-9]{3})"))) << log;
+  const std::string wrong = code[1].str() == "000 000" ? "000 001" : "000 000";
+  for (int k = 0; k < 10; ++k) {
+    EXPECT_EQ(post_setup_from(box.port, "127.0.2." + std::to_string(1 + k / 4), wrong), 403) << "guess " << k;  // 4 from each address
+  }
+  EXPECT_EQ(post_setup_from(box.port, "127.0.2.9", code[1].str()), 429) << "the eleventh guess in a minute, even a right one, waits";
+  EXPECT_EQ(json::parse(client.Get("/api/setup")->body)["password_set"], false);
 }
 
 TEST(Https, AKeyWithoutItsCertificateIsAnErrorNamingIt) {

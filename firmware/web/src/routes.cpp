@@ -95,6 +95,8 @@ std::string digits_of(const std::string& text) {
   return d;
 }
 
+constexpr const char* kEveryAddress = "every address";  // setup_code_guesses' one key
+
 // On a box on the network, whoever sets the first password must be at the box: the setup
 // code is on its projector (and in its journal), and only while the projector shows it.
 // Called with the password mutex held.
@@ -107,8 +109,13 @@ void check_setup_code(Call& c, const nlohmann::json& body) {
     throw ApiError{503, "the setup code is not on the projector now (it is calibrating); set the password once it shows again"};
   }
   const std::string address = count_attempt(c, "wrong setup codes");
+  if (auto wait = c.state.setup_code_guesses.attempt(kEveryAddress, c.state.now())) {
+    c.response.set_header("Retry-After", fmt::format("{}", static_cast<int>(std::ceil(*wait))));
+    throw ApiError{429, fmt::format("too many wrong setup codes from the network; try again in {:.0f} s", std::ceil(*wait))};
+  }
   if (!same_secret(digits_of(code), digits_of(c.state.setup_code))) throw ApiError{403, "wrong setup code; it is on the projector", "code"};
   c.state.limiter.succeeded(address);
+  c.state.setup_code_guesses.succeeded(kEveryAddress);
 }
 
 void post_setup(Call& c) {

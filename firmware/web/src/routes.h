@@ -26,6 +26,10 @@ struct ServerState {
   LoginLimiter limiter;
   std::mutex password_mutex;  // setting the first password is check-then-write; guards setup_code
   std::string setup_code;     // "123 456" until the first password is set on a box that needs one
+  // Wrong setup codes from every address together: the code has six digits, and a network
+  // has more addresses than the per-address limit could hold back (10 a minute in all makes
+  // guessing it take weeks; the code changes at every start too).
+  LoginLimiter setup_code_guesses{10, 60, 1};
   PasswordCheckGate password_checks;
   std::mutex settings_mutex;  // a change of settings is read-modify-write
   std::mutex sessions_store_mutex;  // the stored sessions are written whole, one writer at a time
