@@ -145,6 +145,22 @@ TEST(LoginLimiter, AFloodOfAddressesIsBounded) {
   EXPECT_TRUE(limiter.retry_after("10.0.1.1", 1));  // the newest is remembered
 }
 
+// More addresses than the table holds cannot push a locked one out: while it is full of
+// addresses that failed within the window, a new one waits until the first of them ages out.
+TEST(LoginLimiter, AFloodFromMoreAddressesThanItHoldsMakesNewOnesWaitAndForgetsNoLockedOne) {
+  LoginLimiter limiter(5, 60, 4);
+  for (int k = 0; k < 5; ++k) EXPECT_FALSE(limiter.attempt("10.0.0.1", 0));
+  ASSERT_TRUE(limiter.attempt("10.0.0.1", 1)) << "locked";
+  for (int i = 2; i <= 4; ++i) EXPECT_FALSE(limiter.attempt("10.0.0." + std::to_string(i), 10.0 * i)) << i;
+  const auto wait = limiter.attempt("10.0.9.9", 45);
+  ASSERT_TRUE(wait) << "the table is full: a new address waits";
+  EXPECT_DOUBLE_EQ(*wait, 15.0) << "until the quietest (the locked one, last failed at 0) ages out at 60";
+  for (int i = 0; i < 100; ++i) EXPECT_TRUE(limiter.attempt("10.1.0." + std::to_string(i), 46));
+  EXPECT_TRUE(limiter.retry_after("10.0.0.1", 50)) << "still locked after the flood";
+  EXPECT_FALSE(limiter.attempt("10.0.0.3", 50)) << "an address it remembers goes on";
+  EXPECT_FALSE(limiter.attempt("10.0.9.9", 61)) << "once one has aged out, a new address has room";
+}
+
 // One check runs, `max_waiting` wait behind it, and the next is refused at once without
 // running; once the queue drains, checks go through again.
 TEST(PasswordCheckGate, OneRunsSomeWaitAndTheRestAreRefusedAtOnce) {

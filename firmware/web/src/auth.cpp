@@ -183,10 +183,32 @@ std::optional<double> LoginLimiter::retry_after(const std::string& address, Wall
   return locked_for(address, now);
 }
 
+std::optional<double> LoginLimiter::full_for(const std::string& address, WallSeconds now) {
+  if (failures_.contains(address) || failures_.size() < max_addresses_) return std::nullopt;
+  std::erase_if(failures_, [&](const auto& entry) { return entry.second.back() <= now - window_s_; });
+  if (failures_.size() < max_addresses_) return std::nullopt;
+  WallSeconds soonest = now;  // the newest failure of the address that ages out first
+  bool first = true;
+  for (const auto& [a, list] : failures_) {
+    if (first || list.back() < soonest) soonest = list.back();
+    first = false;
+  }
+  return std::max(0.0, soonest + window_s_ - now);
+}
+
 void LoginLimiter::failed(const std::string& address, WallSeconds now) {
   std::lock_guard lock(mutex_);
+  record(address, now);
+}
+
+void LoginLimiter::record(const std::string& address, WallSeconds now) {
   forget_old(address, now);
-  if (!failures_.contains(address) && failures_.size() >= max_addresses_) failures_.erase(failures_.begin());  // a flood of addresses
+  if (full_for(address, now)) {
+    // Only a failure reported without attempt() gets here: it pushes out the address that
+    // has been quiet longest, not one locked a moment ago.
+    auto quietest = std::min_element(failures_.begin(), failures_.end(), [](const auto& a, const auto& b) { return a.second.back() < b.second.back(); });
+    failures_.erase(quietest);
+  }
   auto& list = failures_[address];
   list.push_back(now);
   // Only the newest max_failures matter; a flood of tries does not grow memory.
@@ -194,11 +216,12 @@ void LoginLimiter::failed(const std::string& address, WallSeconds now) {
 }
 
 std::optional<double> LoginLimiter::attempt(const std::string& address, WallSeconds now) {
-  {
-    std::lock_guard lock(mutex_);
-    if (auto wait = locked_for(address, now)) return wait;
-  }
-  failed(address, now);  // counted now; a success forgets it
+  std::lock_guard lock(mutex_);
+  if (auto wait = locked_for(address, now)) return wait;
+  // A table full of addresses that failed within the window is a flood from more addresses
+  // than it holds: a new one waits, so that none of them can push a locked one out.
+  if (auto wait = full_for(address, now)) return wait;
+  record(address, now);  // counted now; a success forgets it
   return std::nullopt;
 }
 

@@ -71,7 +71,9 @@ class SessionTable {
 // `window_s`, logins are refused until the oldest of them is older than the window. An
 // attempt counts when it starts (attempt()), so that many at once cannot slip past the
 // limit while their passwords are being checked; a success forgets the address. Pure apart
-// from its own state; thread-safe. At most `max_addresses` are remembered.
+// from its own state; thread-safe. At most `max_addresses` are remembered: while that many
+// have failed within the window, an attempt from another address waits too (a flood from
+// more addresses than that must not make the table forget a locked one).
 class LoginLimiter {
  public:
   LoginLimiter(int max_failures = 5, double window_s = 60, size_t max_addresses = 4096)
@@ -85,9 +87,12 @@ class LoginLimiter {
   void succeeded(const std::string& address);
 
  private:
+  // With mutex_ held:
   void forget_old(const std::string& address, WallSeconds now);
+  void record(const std::string& address, WallSeconds now);
+  std::optional<double> locked_for(const std::string& address, WallSeconds now);
+  std::optional<double> full_for(const std::string& address, WallSeconds now);  // the wait while the table is full of others
   std::mutex mutex_;
-  std::optional<double> locked_for(const std::string& address, WallSeconds now);  // with mutex_ held
   std::map<std::string, std::vector<WallSeconds>> failures_;
   int max_failures_;
   double window_s_;
