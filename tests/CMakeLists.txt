@@ -30,6 +30,7 @@ endfunction()
 
 touchshell_test(core_tests
   SOURCES
+    core/atomic_file_test.cpp
     core/board_test.cpp
     core/calibration_target_test.cpp
     core/camera_model_test.cpp
@@ -37,6 +38,7 @@ touchshell_test(core_tests
     core/lookup_table_test.cpp
     core/mesh_test.cpp
     core/mesh_io_test.cpp
+    core/process_usage_test.cpp
     core/ray_caster_test.cpp
     core/rigid_transform_test.cpp
   LIBS touchshell_core ${OpenCV_LIBS})
@@ -121,7 +123,7 @@ touchshell_test(patient_tests
   LIBS touchshell_patient touchshell_render touchshell_sense touchshell_sim touchshell_eval touchshell_devices touchshell_true_head_scene opencv_imgproc opencv_imgcodecs)
 
 touchshell_test(store_tests
-  SOURCES store/store_test.cpp
+  SOURCES store/store_test.cpp store/store_power_loss_test.cpp store/crash_vfs.cpp
   LIBS touchshell_store PkgConfig::SQLITE3)
 target_compile_definitions(store_tests PRIVATE TOUCHSHELL_TOOL_PATH="$<TARGET_FILE:touchshell>")
 add_dependencies(store_tests touchshell)

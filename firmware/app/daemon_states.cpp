@@ -5,6 +5,7 @@
 
 #include "daemon_impl.h"
 #include "touchshell/app/board_device_set.h"
+#include "touchshell/core/process_usage.h"
 #include "touchshell/render/scene.h"
 #include "touchshell/web/settings.h"
 
@@ -229,6 +230,10 @@ void Daemon::refresh_status() {
   s["board"] = board_.name;
   s["sim"] = board_.sim.has_value();
   s["web"] = {{"tls", !tls_fingerprint_.empty()}, {"certificate_sha256", tls_fingerprint_}, {"setup_code_needed", !setup_code_.empty()}};
+  s["process"] = nullptr;
+  if (const auto usage = process_usage()) {
+    s["process"] = {{"resident_mb", usage->resident_mb}, {"threads", usage->threads}, {"open_files", usage->open_files}};
+  }
   {
     const std::string st = state_name();
     setup_code_shown_ = !setup_code_.empty() && (st == "training" || st == "degraded" || st == "calibration_needed");

@@ -19,6 +19,7 @@ touchshell_library(touchshell_core LAYER core
     src/mesh.cpp
     src/mesh_io.cpp
     src/ply_format.cpp
+    src/process_usage.cpp
     src/ray_caster.cpp
     src/rigid_transform.cpp
     "${CMAKE_CURRENT_BINARY_DIR}/build_info.cpp"
