@@ -4,7 +4,7 @@
 #   toolchain/dev.sh run   [daemon options]   the appliance on the simulated board
 #   toolchain/dev.sh test  [ctest options]    the whole test suite
 #   toolchain/dev.sh build                    only install and build
-#   toolchain/dev.sh bench core|sim|calib|sense|render|web [args]  a benchmark, printing JSON
+#   toolchain/dev.sh bench core|sim|calib|sense|render|web|soak [args]  a benchmark, printing JSON
 #                                                 (render needs --calibration DIR)
 #   toolchain/dev.sh fuzz  [seconds]          the LUT loader under libFuzzer (a clang build
 #                                             in build-fuzz/, seeded with a small table)
@@ -82,7 +82,9 @@ case "$command" in
       web) shift; TOUCHSHELL_BUILD_DIR="$build" exec python3 "$root/bench/web/load_bench.py" "$@" ;;
       login-flood) shift; TOUCHSHELL_BUILD_DIR="$build" exec python3 "$root/bench/web/login_flood.py" "$@" ;;
       attacks) shift; TOUCHSHELL_BUILD_DIR="$build" exec python3 "$root/bench/web/attacks.py" "$@" ;;
-      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames), calib (scan, LUT), sense (per frame set), render (--calibration DIR), web (the panel under load), login-flood (logins from many addresses) or attacks (slowloris|header-flood|none)" >&2; exit 2 ;;
+      # A day's use sped up (taps, mode switches, recalibrations, panel clients), sampled.
+      soak) shift; TOUCHSHELL_BUILD_DIR="$build" exec python3 "$root/bench/soak/soak.py" "$@" ;;
+      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames), calib (scan, LUT), sense (per frame set), render (--calibration DIR), web (the panel under load), login-flood (logins from many addresses), attacks (slowloris|header-flood|none) or soak (--minutes N)" >&2; exit 2 ;;
     esac
     exec "$build/bench/${which}_bench" --benchmark_format=json "$@"
     ;;
