@@ -187,13 +187,11 @@ std::optional<double> LoginLimiter::full_for(const std::string& address, WallSec
   if (failures_.contains(address) || failures_.size() < max_addresses_) return std::nullopt;
   std::erase_if(failures_, [&](const auto& entry) { return entry.second.back() <= now - window_s_; });
   if (failures_.size() < max_addresses_) return std::nullopt;
-  WallSeconds soonest = now;  // the newest failure of the address that ages out first
-  bool first = true;
-  for (const auto& [a, list] : failures_) {
-    if (first || list.back() < soonest) soonest = list.back();
-    first = false;
-  }
-  return std::max(0.0, soonest + window_s_ - now);
+  return std::max(0.0, quietest()->second.back() + window_s_ - now);  // until the first of them ages out
+}
+
+std::map<std::string, std::vector<WallSeconds>>::iterator LoginLimiter::quietest() {
+  return std::min_element(failures_.begin(), failures_.end(), [](const auto& a, const auto& b) { return a.second.back() < b.second.back(); });
 }
 
 void LoginLimiter::failed(const std::string& address, WallSeconds now) {
@@ -206,8 +204,7 @@ void LoginLimiter::record(const std::string& address, WallSeconds now) {
   if (full_for(address, now)) {
     // Only a failure reported without attempt() gets here: it pushes out the address that
     // has been quiet longest, not one locked a moment ago.
-    auto quietest = std::min_element(failures_.begin(), failures_.end(), [](const auto& a, const auto& b) { return a.second.back() < b.second.back(); });
-    failures_.erase(quietest);
+    failures_.erase(quietest());
   }
   auto& list = failures_[address];
   list.push_back(now);

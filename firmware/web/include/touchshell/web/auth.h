@@ -92,6 +92,7 @@ class LoginLimiter {
   void record(const std::string& address, WallSeconds now);
   std::optional<double> locked_for(const std::string& address, WallSeconds now);
   std::optional<double> full_for(const std::string& address, WallSeconds now);  // the wait while the table is full of others
+  std::map<std::string, std::vector<WallSeconds>>::iterator quietest();  // the address whose newest failure is oldest; not empty
   std::mutex mutex_;
   std::map<std::string, std::vector<WallSeconds>> failures_;
   int max_failures_;
