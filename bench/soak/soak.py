@@ -33,7 +33,7 @@ import threading
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "../web"))
-from load_bench import Daemon  # noqa: E402  (the web benchmark's daemon helper)
+from load_bench import Daemon, EventClient  # noqa: E402  (the web benchmark's helpers)
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "../..")
 SPOTS = [(900, 520), (1010, 540), (960, 460), (930, 610), (990, 600)]  # projector pixels on the default head's face
@@ -65,7 +65,8 @@ def folder_mb(path):
 
 
 class PanelClient(threading.Thread):
-    """An event stream that opens, reads for a while and closes, again and again."""
+    """A panel that comes and goes: the web benchmark's event-stream client, opened every 10 s
+    and closed 5 to 15 s later. A stream that ended before it was closed counts as failed."""
 
     def __init__(self, daemon, stop):
         super().__init__(daemon=True)
@@ -75,21 +76,14 @@ class PanelClient(threading.Thread):
     def run(self):
         rng = random.Random(7)
         while not self.stop.is_set():
-            try:
-                connection = http.client.HTTPConnection("127.0.0.1", self.port, timeout=30, source_address=("127.0.3.1", 0))
-                connection.request("GET", "/api/events", headers={"Cookie": self.cookie})
-                reply = connection.getresponse()
-                self.opened += 1
-                until = time.time() + rng.uniform(5, 15)
-                while time.time() < until and not self.stop.is_set():
-                    line = reply.fp.readline()
-                    if not line:
-                        break
-                    if line.startswith(b"event:"):
-                        self.events += 1
-                connection.close()
-            except OSError:
-                self.failures += 1
+            client = EventClient(self.port, self.cookie, "127.0.3.1")
+            client.start()
+            self.opened += 1
+            self.stop.wait(rng.uniform(5, 15))
+            self.failures += not client.is_alive()
+            client.stop.set()
+            client.join(timeout=20)
+            self.events += client.events
             self.stop.wait(10)
 
 
