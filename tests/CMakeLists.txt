@@ -63,7 +63,7 @@ touchshell_test(sense_tests
 # test on a 2-core machine it missed a scenario's touch (CI, 2026-12-21; the #26 note).
 touchshell_test(app_tests SERIAL
   SOURCES app/device_probe_test.cpp app/touchshelld_test.cpp app/systemd_test.cpp app/lifecycle_test.cpp app/button_test.cpp app/accuracy_test_test.cpp
-          app/board_device_set_test.cpp app/test_hooks_test.cpp
+          app/board_device_set_test.cpp app/test_hooks_test.cpp app/calibration_run_test.cpp
   LIBS touchshell_app touchshell_store)
 target_compile_definitions(app_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:touchshelld>" TOUCHSHELL_TOOL_PATH="$<TARGET_FILE:touchshell>")
 add_dependencies(app_tests touchshell)

@@ -37,8 +37,8 @@ from load_bench import Daemon, EventClient  # noqa: E402  (the web benchmark's h
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "../..")
 SPOTS = [(900, 520), (1010, 540), (960, 460), (930, 610), (990, 600)]  # projector pixels on the default head's face
-QUANTITIES = [("resident_mb", "resident memory (MB)"), ("open_files", "open files"), ("threads", "threads"),
-              ("store_mb", "store on disk (MB)")]
+QUANTITIES = [("resident_mb", "resident memory (MB)"), ("heap_in_use_mb", "malloc: held (MB)"), ("open_files", "open files"),
+              ("threads", "threads"), ("store_mb", "store on disk (MB)")]
 
 
 def proc_sample(pid):
@@ -54,13 +54,16 @@ def proc_sample(pid):
 
 
 def folder_mb(path):
-    total = 0
+    total, seen = 0, set()
     for folder, _, files in os.walk(path):
         for name in files:
             try:
-                total += os.path.getsize(os.path.join(folder, name))
+                st = os.stat(os.path.join(folder, name))
             except OSError:
-                pass  # a temporary file gone between the listing and the size
+                continue  # a temporary file gone between the listing and the size
+            if (st.st_dev, st.st_ino) not in seen:  # a hard link (a table and its blob) is one copy
+                seen.add((st.st_dev, st.st_ino))
+                total += st.st_size
     return total / 1e6
 
 
@@ -101,7 +104,7 @@ def summary(samples):
     out = {}
     n = len(samples)
     for key, _ in QUANTITIES:
-        series = [(s["t_s"], s[key]) for s in samples if key in s]
+        series = [(s["t_s"], s[key]) for s in samples if s.get(key) is not None]
         if len(series) < 8:
             continue
         q = len(series) // 4
@@ -122,7 +125,7 @@ def svg_plot(samples, marks, path):
              f'<rect width="{width}" height="{height}" fill="white"/>',
              f'<text x="{left}" y="18" font-size="14">touchshelld on the sim board: {end_min:.0f} min of soak (grey: recalibrations)</text>']
     for i, (key, label) in enumerate(QUANTITIES):
-        series = [(s["t_s"] / 60, s[key]) for s in samples if key in s]
+        series = [(s["t_s"] / 60, s[key]) for s in samples if s.get(key) is not None]
         y0 = top + i * panel
         plot_h = panel - 40
         parts.append(f'<text x="{left}" y="{y0 + 12}">{label}</text>')
@@ -182,9 +185,13 @@ def main():
                 if code == 200 and status and status.get("training"):
                     s["sensing_fps"] = status["training"].get("sensing_fps")
                 s["state"] = status.get("state") if status else None
+                for key in ("heap_in_use_mb", "heap_free_mb", "resident_anon_mb", "resident_file_mb"):
+                    if status and status.get("process"):
+                        s[key] = status["process"].get(key)
                 samples.append(s)
                 print(f"soak: {s['t_s'] / 60:5.1f} min  {s['resident_mb']:6.1f} MB  {s['open_files']} files  {s['threads']} threads  "
-                      f"store {s['store_mb']:.2f} MB  {s['state']}", file=sys.stderr)
+                      f"store {s['store_mb']:.2f} MB  heap {s.get('heap_in_use_mb') or 0:.0f} held {s.get('heap_free_mb') or 0:.0f} free  "
+                      f"{s['state']}", file=sys.stderr)
                 next_sample += 10
             if now >= next_tap:
                 u, v = rng.choice(SPOTS)

@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cerrno>
 #include <cstring>
@@ -172,6 +173,71 @@ std::optional<std::filesystem::path> stored_camera_calibration(store::Store& sto
   if (newest) return std::filesystem::path(newest->folder);
   if (has_cameras(state / "cameras")) return state / "cameras";
   return std::nullopt;
+}
+
+std::vector<std::filesystem::path> unrecorded_folders_to_remove(std::vector<WrittenFolder> folders,
+                                                                const std::set<std::filesystem::path>& recorded, int keep) {
+  std::erase_if(folders, [&](const WrittenFolder& f) { return recorded.contains(f.path); });
+  std::sort(folders.begin(), folders.end(), [](const WrittenFolder& a, const WrittenFolder& b) { return a.written > b.written; });
+  std::vector<std::filesystem::path> out;
+  for (size_t i = static_cast<size_t>(std::max(keep, 0)); i < folders.size(); ++i) out.push_back(folders[i].path);
+  return out;
+}
+
+std::vector<std::filesystem::path> prune_calibrations(store::Store& store, const std::string& shell,
+                                                      const std::filesystem::path& calibrations_folder) {
+  const auto normal = [](const std::filesystem::path& p) {
+    std::error_code ec;
+    auto c = std::filesystem::weakly_canonical(p, ec);
+    return ec ? p.lexically_normal() : c;
+  };
+  const std::filesystem::path here = normal(calibrations_folder);
+  std::vector<std::filesystem::path> removed;
+  const auto remove = [&](const std::filesystem::path& path) {
+    std::error_code e;
+    std::filesystem::remove_all(path, e);
+    if (e) {
+      logger().warn("{}: the old calibration's folder could not be removed: {}", path.string(), e.message());
+    } else {
+      removed.push_back(path);
+    }
+  };
+  auto pruned = store.prune_calibrations(shell, kKeptCalibrations);
+  if (!pruned) {
+    logger().warn("the old calibrations could not be deleted: {}", pruned.error().message);
+    return {};  // their records stand: their folders stay too
+  }
+  if (!pruned->empty()) logger().info("{} old calibrations of shell \"{}\" deleted; {} kept besides the active one", pruned->size(), shell, kKeptCalibrations);
+  for (const auto& r : *pruned) {
+    if (const auto folder = normal(r.folder); folder.parent_path() == here) remove(folder);
+  }
+  // What is left and no record names: failed runs. Every shell's records name folders here
+  // (a recalibration keeps another shell's cameras).
+  std::set<std::filesystem::path> recorded;
+  auto shells = store.shells();
+  if (!shells) {
+    logger().warn("the calibration folders are left as they are: {}", shells.error().message);
+    return removed;
+  }
+  for (const auto& s : *shells) {
+    auto list = store.calibrations(s);
+    if (!list) {
+      logger().warn("the calibration folders are left as they are: {}", list.error().message);
+      return removed;
+    }
+    for (const auto& c : *list) recorded.insert(normal(c.folder));
+  }
+  std::vector<WrittenFolder> folders;
+  std::error_code ec;
+  for (std::filesystem::directory_iterator it(calibrations_folder, ec), end; !ec && it != end; it.increment(ec)) {
+    std::error_code e;
+    if (!it->is_directory(e) || e) continue;
+    const auto written = it->last_write_time(e);
+    if (!e) folders.push_back({normal(it->path()), written});
+  }
+  for (const auto& path : unrecorded_folders_to_remove(std::move(folders), recorded, kKeptUnrecordedRuns)) remove(path);
+  if (!removed.empty()) logger().info("{}: {} folders of old or failed calibrations removed", calibrations_folder.string(), removed.size());
+  return removed;
 }
 
 std::optional<CalibrationProgressLine> parse_calibration_progress(const std::string& line) {

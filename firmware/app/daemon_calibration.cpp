@@ -5,6 +5,7 @@
 
 #include "daemon_impl.h"
 #include "touchshell/app/board_device_set.h"
+#include "touchshell/core/process_usage.h"
 #include "touchshell/render/scene.h"
 
 namespace touchshell::app {
@@ -65,7 +66,7 @@ void Daemon::start_calibration_child(const std::filesystem::path& cameras, bool 
   calibrating_ = std::async(std::launch::async, [this, request] {
     std::string last_step;
     int last_percent = -1;
-    return calibrate_into_store(request, *store_, [&](const std::string& line) {
+    const Status done = calibrate_into_store(request, *store_, [&](const std::string& line) {
       const auto p = parse_calibration_progress(line);
       if (!p) {
         daemon_log().info("calibration: {}", line);
@@ -86,6 +87,9 @@ void Daemon::start_calibration_child(const std::filesystem::path& cameras, bool 
       }
       hub_.publish("progress", {{"percent", percent}, {"step", p->step}});
     }, &cancel_calibration_);
+    // Each run adds tens of MB: the store and the folder keep only the last few.
+    prune_calibrations(*store_, request.shell, request.out.parent_path());
+    return done;
   });
 }
 
@@ -130,7 +134,11 @@ bool Daemon::finish_calibration() {
     progress_["result"] = result;
   }
   hub_.publish("calibration_done", result);
-  return enter();
+  const bool entered = enter();
+  // The old table, its training and the child's pipes are freed now: without this, glibc
+  // keeps their pages (tens of MB a recalibration, seen in the soak).
+  return_free_memory();
+  return entered;
 }
 
 // The recalibrate button was held: the scan, the projector and the table again. Cameras do

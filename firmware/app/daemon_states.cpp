@@ -232,7 +232,9 @@ void Daemon::refresh_status() {
   s["web"] = {{"tls", !tls_fingerprint_.empty()}, {"certificate_sha256", tls_fingerprint_}, {"setup_code_needed", !setup_code_.empty()}};
   s["process"] = nullptr;
   if (const auto usage = process_usage()) {
-    s["process"] = {{"resident_mb", usage->resident_mb}, {"threads", usage->threads}, {"open_files", usage->open_files}};
+    s["process"] = {{"resident_mb", usage->resident_mb}, {"resident_anon_mb", usage->resident_anon_mb},
+                    {"resident_file_mb", usage->resident_file_mb}, {"heap_in_use_mb", usage->heap_in_use_mb},
+                    {"heap_free_mb", usage->heap_free_mb}, {"threads", usage->threads}, {"open_files", usage->open_files}};
   }
   {
     const std::string st = state_name();

@@ -3,6 +3,7 @@
 // with SIGKILL at 50 random points, the store whole and consistent every time.
 #include "touchshell/store/store.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sqlite3.h>
@@ -81,6 +82,79 @@ TEST(Store, BlobsAreNamedByTheirHashAndDamageIsFound) {
   EXPECT_FALSE(s->check_blob(std::string(64, 'a')));
   ASSERT_TRUE(s->put_blob("lookup table bytes"));  // a damaged blob is rewritten
   EXPECT_TRUE(s->check_blob(*hash));
+}
+
+TEST(Store, AFileBecomesABlobByAHardLinkThatSharesItsCopy) {
+  testing::TempDir dir;
+  auto s = open_store(dir / "store");
+  const std::filesystem::path table = dir / "calibration" / "lut.bin";
+  std::filesystem::create_directories(table.parent_path());
+  testing::write_file(table, std::string(300000, 'x') + "end");  // over one read's piece
+  const auto hash = s->put_blob_file(table);
+  ASSERT_TRUE(hash) << hash.error().message;
+  EXPECT_EQ(*hash, content_hash(std::string(300000, 'x') + "end"));
+  EXPECT_EQ(*file_content_hash(table), *hash);
+  EXPECT_TRUE(s->check_blob(*hash));
+  EXPECT_TRUE(std::filesystem::equivalent(table, s->blob_path(*hash)));  // one copy on disk
+  EXPECT_EQ(std::filesystem::hard_link_count(table), 2u);
+  for (const auto& e : std::filesystem::directory_iterator(dir / "store" / "blobs")) {
+    EXPECT_FALSE(e.path().filename().string().starts_with(".")) << "a temporary was left: " << e.path();
+  }
+  EXPECT_EQ(*s->put_blob_file(table), *hash);  // again: the blob is there already
+  EXPECT_FALSE(s->put_blob_file(dir / "none.bin"));
+  EXPECT_FALSE(file_content_hash(dir / "none.bin"));
+}
+
+TEST(Store, PruningKeepsTheActiveAndTheNewestOthersAndDeletesTheRestWithTheirBlobs) {
+  testing::TempDir dir;
+  auto s = open_store(dir.path());
+  std::vector<int64_t> human;
+  std::vector<std::string> blobs;
+  for (int i = 0; i < 6; ++i) {
+    blobs.push_back(*s->put_blob(fmt::format("table {}", i)));
+    human.push_back(*s->add_calibration("human", blobs.back(), fmt::format("cal/{}", i), {}, 100 + i));
+    ASSERT_TRUE(s->activate_calibration(human.back()));
+  }
+  ASSERT_TRUE(s->roll_back("human"));  // 4 active now: 5 is the newest retired
+  const int64_t cartoon = *s->add_calibration("cartoon", blobs[0], "cal/c", {}, 50);  // shares table 0
+  ASSERT_TRUE(s->activate_calibration(cartoon));
+  const std::string stray = *s->put_blob("a blob no calibration names");
+  const int64_t run = *s->add_accuracy_run(human[0], 300, {{"median_mm", 1.5}});
+  // A power cut's temporary: an old one goes, a new one (being written) stays.
+  const auto old_temporary = s->blob_path("x").parent_path() / ".abc.XXXXXX";
+  const auto new_temporary = s->blob_path("x").parent_path() / ".def.XXXXXX";
+  testing::write_file(old_temporary, "torn");
+  testing::write_file(new_temporary, "being written");
+  std::filesystem::last_write_time(old_temporary, std::filesystem::file_time_type::clock::now() - std::chrono::hours(1));
+
+  const auto pruned = s->prune_calibrations("human", 2);
+  ASSERT_TRUE(pruned) << pruned.error().message;
+  std::vector<int64_t> ids;
+  for (const auto& r : *pruned) ids.push_back(r.id);
+  EXPECT_EQ(ids, (std::vector<int64_t>{human[2], human[1], human[0]}));  // newest first; 5 and 3 kept
+  std::vector<int64_t> left;
+  const auto kept = *s->calibrations("human");
+  for (const auto& r : kept) left.push_back(r.id);
+  EXPECT_EQ(left, (std::vector<int64_t>{human[5], human[4], human[3]}));
+  EXPECT_EQ((*s->active_calibration("human"))->id, human[4]);
+  EXPECT_EQ((*s->active_calibration("cartoon"))->id, cartoon);
+  EXPECT_TRUE(s->check_blob(blobs[0]));  // the cartoon's calibration still names it
+  EXPECT_FALSE(s->check_blob(blobs[1]));
+  EXPECT_FALSE(s->check_blob(blobs[2]));
+  for (int i = 3; i < 6; ++i) EXPECT_TRUE(s->check_blob(blobs[static_cast<size_t>(i)])) << i;
+  EXPECT_FALSE(s->check_blob(stray));
+  EXPECT_FALSE(std::filesystem::exists(old_temporary));
+  EXPECT_TRUE(std::filesystem::exists(new_temporary));
+  const auto runs = *s->accuracy_runs();
+  ASSERT_EQ(runs.size(), 1u);  // the run's results stay, without the calibration
+  EXPECT_EQ(runs[0].at("id"), run);
+  EXPECT_TRUE(runs[0].at("calibration").is_null());
+  EXPECT_EQ(runs[0].at("results").at("median_mm"), 1.5);
+  EXPECT_EQ(*s->integrity_check(), "ok");
+  // Rolling back still works within what is kept; pruning again deletes nothing more.
+  ASSERT_TRUE(s->roll_back("human"));
+  EXPECT_TRUE(s->prune_calibrations("human", 2)->empty());
+  EXPECT_FALSE(s->prune_calibrations("human", -1));
 }
 
 TEST(Store, SessionsEventsSettingsAndAccuracyRuns) {

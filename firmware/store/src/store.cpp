@@ -4,7 +4,14 @@
 #include <sodium.h>
 #include <sqlite3.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "touchshell/core/atomic_file.h"
@@ -138,12 +145,67 @@ const char* to_string(CalibrationStatus s) {
   return "?";
 }
 
+namespace {
+
+std::string hex_of(const unsigned char* h, size_t n) {
+  std::string hex;
+  for (size_t i = 0; i < n; ++i) hex += fmt::format("{:02x}", h[i]);
+  return hex;
+}
+
+Status os_error(const std::filesystem::path& path, const char* what) {
+  return make_error(fmt::format("store: {}: {}: {}", path.string(), what, std::strerror(errno)));
+}
+
+// `file` under the name `target` too, durably: the file's data synced, a link made beside
+// the target under a temporary name, renamed over it, and the folder synced (as
+// write_file_atomically does for a copy).
+Status link_into_place(const std::filesystem::path& file, const std::filesystem::path& target) {
+  static std::atomic<unsigned> counter{0};
+  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return os_error(file, "cannot open");
+  const bool synced = ::fsync(fd) == 0;
+  ::close(fd);
+  if (!synced) return os_error(file, "cannot sync");
+  const std::filesystem::path temporary =
+      target.parent_path() / fmt::format(".{}.link{}-{}", target.filename().string(), ::getpid(), counter++);
+  if (::link(file.c_str(), temporary.c_str()) != 0) return os_error(temporary, "cannot link");
+  if (::rename(temporary.c_str(), target.c_str()) != 0) {
+    const Status failed = os_error(target, "cannot rename into place");
+    ::unlink(temporary.c_str());
+    return failed;
+  }
+  const int folder = ::open(target.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (folder < 0) return os_error(target.parent_path(), "cannot open the folder");
+  const bool folder_synced = ::fsync(folder) == 0;
+  ::close(folder);
+  if (!folder_synced) return os_error(target.parent_path(), "cannot sync the folder");
+  return {};
+}
+
+}  // namespace
+
 std::string content_hash(std::string_view bytes) {
   unsigned char h[crypto_generichash_BYTES];
   crypto_generichash(h, sizeof h, reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), nullptr, 0);
-  std::string hex;
-  for (unsigned char c : h) hex += fmt::format("{:02x}", c);
-  return hex;
+  return hex_of(h, sizeof h);
+}
+
+Result<std::string> file_content_hash(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return make_error(fmt::format("store: {}: cannot read", file.string()));
+  crypto_generichash_state state;
+  crypto_generichash_init(&state, nullptr, 0, crypto_generichash_BYTES);
+  std::vector<char> piece(1 << 16);
+  while (in) {
+    in.read(piece.data(), static_cast<std::streamsize>(piece.size()));
+    const auto n = in.gcount();
+    if (n > 0) crypto_generichash_update(&state, reinterpret_cast<const unsigned char*>(piece.data()), static_cast<unsigned long long>(n));
+  }
+  if (in.bad()) return make_error(fmt::format("store: {}: a read failed", file.string()));
+  unsigned char h[crypto_generichash_BYTES];
+  crypto_generichash_final(&state, h, sizeof h);
+  return hex_of(h, sizeof h);
 }
 
 Status Store::exec(const char* sql) {
@@ -218,6 +280,13 @@ Result<std::string> Store::put_blob(std::string_view bytes) {
 }
 
 Result<std::string> Store::put_blob_file(const std::filesystem::path& file) {
+  auto hash = file_content_hash(file);
+  if (!hash) return hash.error();
+  if (check_blob(*hash)) return *hash;  // already there, whole
+  const Status linked = link_into_place(file, blob_path(*hash));
+  if (linked) return *hash;
+  // Another file system, or one without hard links: a copy.
+  log::category("store").debug("{} (copying it instead)", linked.error().message);
   std::ifstream in(file, std::ios::binary);
   if (!in) return make_error(fmt::format("store: {}: cannot read", file.string()));
   std::ostringstream bytes;
@@ -226,11 +295,12 @@ Result<std::string> Store::put_blob_file(const std::filesystem::path& file) {
 }
 
 Status Store::check_blob(const std::string& hash) const {
-  std::ifstream in(blob_path(hash), std::ios::binary);
-  if (!in) return make_error(fmt::format("store: blob {} is missing", hash));
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  if (content_hash(bytes.str()) != hash) return make_error(fmt::format("store: blob {} is damaged (its content has another hash)", hash));
+  const std::filesystem::path path = blob_path(hash);
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) return make_error(fmt::format("store: blob {} is missing", hash));
+  auto content = file_content_hash(path);
+  if (!content) return make_error(fmt::format("store: blob {} cannot be read: {}", hash, content.error().message));
+  if (*content != hash) return make_error(fmt::format("store: blob {} is damaged (its content has another hash)", hash));
   return {};
 }
 
@@ -305,6 +375,72 @@ Result<std::vector<std::string>> Store::shells() {
   std::vector<std::string> out;
   while (s.step() == SQLITE_ROW) out.push_back(s.text(0));
   return out;
+}
+
+Result<std::vector<CalibrationRecord>> Store::prune_calibrations(const std::string& shell, int keep) {
+  std::lock_guard lock(mutex_);
+  if (keep < 0) return make_error(fmt::format("store: cannot keep {} calibrations", keep));
+  std::vector<CalibrationRecord> pruned;
+  {
+    Transaction t(db_);
+    if (auto s = t.begun(); !s) return s.error();
+    {
+      Statement old(db_, fmt::format("SELECT {} FROM calibrations WHERE shell = ? AND status != 'active' "
+                                     "ORDER BY created_ns DESC, id DESC LIMIT -1 OFFSET ?",
+                                     kCalibrationColumns).c_str());
+      old.bind(1, shell).bind(2, static_cast<int64_t>(keep));
+      if (auto st = old.ok("finding the calibrations to delete"); !st) return st.error();
+      while (old.step() == SQLITE_ROW) {
+        auto r = calibration_from(old);
+        if (!r) return r.error();
+        pruned.push_back(std::move(*r));
+      }
+    }
+    for (const CalibrationRecord& r : pruned) {
+      Statement runs(db_, "UPDATE accuracy_runs SET calibration_id = NULL WHERE calibration_id = ?");
+      runs.bind(1, r.id);
+      if (auto st = runs.run("unlinking a calibration's accuracy runs"); !st) return st.error();
+      Statement row(db_, "DELETE FROM calibrations WHERE id = ?");
+      row.bind(1, r.id);
+      if (auto st = row.run("deleting a calibration"); !st) return st.error();
+    }
+    if (auto st = t.commit(); !st) return st.error();
+  }
+  // The rows are gone: a blob left by a failure from here on is swept the next time.
+  if (auto swept = sweep_blobs(); !swept) log::category("store").warn("{}", swept.error().message);
+  return pruned;
+}
+
+Result<int> Store::sweep_blobs() {
+  std::lock_guard lock(mutex_);
+  std::set<std::string> named;
+  {
+    Statement s(db_, "SELECT DISTINCT lut_hash FROM calibrations");
+    if (auto st = s.ok("listing the blobs named"); !st) return st.error();
+    while (s.step() == SQLITE_ROW) named.insert(s.text(0));
+  }
+  const std::filesystem::path folder = folder_ / "blobs";
+  const auto now = std::filesystem::file_time_type::clock::now();
+  int removed = 0;
+  std::error_code ec;
+  for (std::filesystem::directory_iterator it(folder, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    std::error_code e;
+    if (name.starts_with(".")) {
+      const auto written = it->last_write_time(e);
+      if (e || now - written < std::chrono::minutes(10)) continue;
+    } else if (named.contains(name)) {
+      continue;
+    }
+    if (std::filesystem::remove(it->path(), e)) {
+      ++removed;
+    } else if (e) {
+      log::category("store").warn("{}: cannot delete: {}", it->path().string(), e.message());
+    }
+  }
+  if (ec) return make_error(fmt::format("store: {}: cannot list: {}", folder.string(), ec.message()));
+  if (removed > 0) log::category("store").info("{}: {} blobs no calibration names deleted", folder.string(), removed);
+  return removed;
 }
 
 Result<int64_t> Store::begin_session(const std::string& shell, Nanoseconds started) {

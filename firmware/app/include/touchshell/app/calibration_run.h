@@ -9,7 +9,9 @@
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "touchshell/core/result.h"
 #include "touchshell/store/store.h"
@@ -43,6 +45,27 @@ Status calibrate_into_store(const CalibrationRequest& request, store::Store& sto
 // technician's `touchshell calibrate cameras --out <state>/cameras`. nullopt: none.
 std::optional<std::filesystem::path> stored_camera_calibration(store::Store& store, const std::string& shell,
                                                                const std::filesystem::path& state);
+
+// How many calibrations a shell keeps besides its active one (to roll back to or accept),
+// and how many folders of runs with no record (failed ones: their pictures say why).
+inline constexpr int kKeptCalibrations = 3;
+inline constexpr int kKeptUnrecordedRuns = 2;
+
+// After a calibration run, passed or not: the store deletes the shell's calibrations past
+// kKeptCalibrations (and their blobs), and `calibrations_folder` loses the folders no
+// calibration record names, but the kKeptUnrecordedRuns newest. Nothing outside that
+// folder is removed. Returns the folders removed; a failure to remove one is logged.
+std::vector<std::filesystem::path> prune_calibrations(store::Store& store, const std::string& shell,
+                                                      const std::filesystem::path& calibrations_folder);
+
+// Which of `folders` to remove: those not in `recorded`, but the `keep` last written of
+// them. Pure.
+struct WrittenFolder {
+  std::filesystem::path path;
+  std::filesystem::file_time_type written;
+};
+std::vector<std::filesystem::path> unrecorded_folders_to_remove(std::vector<WrittenFolder> folders,
+                                                                const std::set<std::filesystem::path>& recorded, int keep);
 
 // One progress line of `touchshell calibrate` ("[ 12.3 s]  42% decoding camera 2"): the
 // percent of the whole job and the step. nullopt for any other line. Pure.

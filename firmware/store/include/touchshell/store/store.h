@@ -84,6 +84,9 @@ class Store {
 
   // Blobs: written atomically, named by their hash (64 hex digits); the hash is returned.
   Result<std::string> put_blob(std::string_view bytes);
+  // A file becomes a blob by a hard link where it can (a lookup table is tens of MB: the
+  // calibration's folder and the store then share one copy), else by a copy. The file must
+  // not be written in place afterwards (the blob's check would find it damaged).
   Result<std::string> put_blob_file(const std::filesystem::path& file);
   std::filesystem::path blob_path(const std::string& hash) const;
   // The blob exists and its content has its hash.
@@ -100,6 +103,15 @@ class Store {
   Result<std::optional<CalibrationRecord>> active_calibration(const std::string& shell);
   Result<std::vector<CalibrationRecord>> calibrations(const std::string& shell);  // newest first
   Result<std::vector<std::string>> shells();
+  // Keeps the shell's active calibration and its `keep` newest others (to roll back to or
+  // accept) and deletes the rest in one transaction; an accuracy run of a deleted one keeps
+  // its results, without the link. Then sweeps the blobs (sweep_blobs). Returns the deleted
+  // calibrations: their folders are their maker's to remove.
+  Result<std::vector<CalibrationRecord>> prune_calibrations(const std::string& shell, int keep);
+  // Deletes every blob no calibration names, and the temporaries a power cut left (older
+  // than ten minutes, so that none being written goes); returns how many. Not while a blob
+  // put by another thread waits for its add_calibration.
+  Result<int> sweep_blobs();
 
   Result<int64_t> begin_session(const std::string& shell, Nanoseconds started);
   Status end_session(int64_t session, Nanoseconds ended);
@@ -126,5 +138,7 @@ class Store {
 
 // The BLAKE2b-256 of bytes as 64 hex digits (libsodium). Pure.
 std::string content_hash(std::string_view bytes);
+// The same of a file's content, read in pieces (a table is never all in memory for it).
+Result<std::string> file_content_hash(const std::filesystem::path& file);
 
 }  // namespace touchshell::store
