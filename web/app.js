@@ -59,7 +59,8 @@ async function showAuth(message = '') {
         // A box on the network asks for the code its projector shows (whoever sets the
         // password must be at the box).
         $('setup-code-field').hidden = !s.code_needed;
-        const wait = s.code_needed && !s.code_shown ? 'The box is starting or calibrating; its setup code shows on the projector when it is done.' : '';
+        const wait = s.button_pressed ? 'The box\'s button was held: no code is needed for a minute.'
+          : s.code_needed && !s.code_shown ? 'The box is starting or calibrating; its setup code shows on the projector when it is done.' : '';
         say($('setup-error'), message || wait, 'info');
         $('setup-password').focus();
       }

@@ -118,6 +118,7 @@ int Daemon::boot(std::unique_ptr<web::WebServer>& web) {
       return kExitConfig;
     }
     web = std::move(*started);
+    web_ = web.get();
     const char* scheme = tls_fingerprint_.empty() ? "http" : "https";
     panel_address_ = fmt::format("{}://{}:{}/", scheme, w.host_names.empty() ? w.bind : w.host_names.back(), web->port());
     setup_code_ = web->setup_code();
@@ -165,10 +166,15 @@ int Daemon::main_loop() {
     stall_after_s = std::atof(stall->c_str());
     daemon_log().warn("TOUCHSHELL_TEST_STALL_AFTER_S={}: the main loop will hang on purpose", *stall_after_s);
   }
-  // The recalibrate button: a long press starts a field recalibration.
-  LongPressButton long_press;
-  double press_at_s = -1;  // a test hook: the sim button is held for 2.5 s from this time (negative: never)
+  // The recalibrate button: a long press starts a field recalibration (or proves presence
+  // for the first password); held through the start, it resets the password.
+  ButtonGestures gestures;
+  bool button_level_read = false;  // a line with edge events: its level is read once first
+  // Test hooks: the sim button is held from this time (negative: never) for 2.5 s, or for
+  // TOUCHSHELL_TEST_HOLD_BUTTON_S.
+  double press_at_s = -1, hold_s = 2.5;
   if (const auto press = sim_test_hook("TOUCHSHELL_TEST_PRESS_BUTTON_AT_S", board_.sim.has_value())) press_at_s = std::atof(press->c_str());
+  if (const auto hold = sim_test_hook("TOUCHSHELL_TEST_HOLD_BUTTON_S", board_.sim.has_value())) hold_s = std::atof(hold->c_str());
   const auto button = [&]() -> GpioLine* {
     if (!board_devices_) return nullptr;
     return find_gpio_line(board_devices_->devices(), "recalibrate_button");
@@ -195,20 +201,22 @@ int Daemon::main_loop() {
     }
     if (GpioLine* line = button(); line != nullptr) {
       const double since = std::chrono::duration<double>(woke - loop_started).count();
-      if (press_at_s >= 0 && since >= press_at_s && since < press_at_s + 2.5) (void)line->set_active(true);
-      if (press_at_s >= 0 && since >= press_at_s + 2.5) {
+      if (press_at_s >= 0 && since >= press_at_s && since < press_at_s + hold_s) (void)line->set_active(true);
+      if (press_at_s >= 0 && since >= press_at_s + hold_s) {
         (void)line->set_active(false);
         press_at_s = -1;
       }
       // Edge events carry the kernel's times (a libgpiod input); other lines are sampled.
       const Nanoseconds t = std::chrono::duration_cast<std::chrono::nanoseconds>(woke.time_since_epoch()).count();
-      bool fired = false;
-      if (line->has_edge_events()) {
-        fired = long_press.edges(line->take_edges(), t);
+      ButtonAction action = ButtonAction::none;
+      if (line->has_edge_events() && button_level_read) {
+        action = gestures.edges(line->take_edges(), t);
       } else if (const auto level = line->is_active(); level) {
-        fired = long_press.sample(*level, t);
+        action = gestures.sample(*level, t);
+        button_level_read = true;
       }
-      if (fired) recalibrate_on_button();
+      if (action == ButtonAction::long_press) button_long_press();
+      if (action == ButtonAction::reset) reset_password_on_button();
     }
     if (training_) {
       training_->set_idle_life(idle_life_.load());  // a setting, changed from the web's threads
@@ -279,6 +287,7 @@ void Daemon::check_camera_health(std::chrono::steady_clock::time_point now, std:
 void Daemon::shut_down(web::WebServer* web) {
   systemd_.stopping();
   tasks_.stop();
+  web_ = nullptr;
   if (web) web->stop();
   if (calibrating_.valid()) {
     daemon_log().warn("stopping during a calibration: cancelling it (the old calibration stays active)");

@@ -88,6 +88,7 @@ class Daemon final : public web::Appliance {
   void settings_changed(const nlohmann::json& values) override { apply_settings(values); }
   bool setup_code_shown() override { return setup_code_shown_; }
   void setup_code_used() override;
+  bool button_pressed_for_setup() override { return std::chrono::steady_clock::now().time_since_epoch().count() < button_presence_until_.load(); }
   // Cases and the instructor's words (daemon_case.cpp).
   void say(const std::string& text) override;
   nlohmann::json cases() override;
@@ -132,6 +133,11 @@ class Daemon final : public web::Appliance {
   void begin_recalibration(const std::string& by, const std::filesystem::path& cameras, bool live = false);
   bool finish_calibration();
   void recalibrate_on_button();
+  // The button (daemon_web.cpp): held 2 s, it proves presence for the first password while
+  // the setup code waits, and recalibrates otherwise; held through the start, it resets the
+  // instructor password.
+  void button_long_press();
+  void reset_password_on_button();
 
   // The findings in force, from the panel or a case: the patient's, the status and the stream.
   Status apply_findings(const patient::Findings& findings, std::optional<double> blend_s = std::nullopt);
@@ -162,6 +168,8 @@ class Daemon final : public web::Appliance {
   std::string panel_address_;    // "https://NAME:PORT/", for the setup screen; set at boot
   std::string setup_code_;       // the first password's setup code while one is needed; main loop
   std::atomic<bool> setup_code_shown_{false};  // the projector shows it now (refresh_status)
+  std::atomic<int64_t> button_presence_until_{0};  // steady-clock ns: the button was held for the first password
+  web::WebServer* web_ = nullptr;  // the web panel, between boot and shut_down (none: not started)
   std::string shell_;  // written on the main loop, under shell_mutex_; read there without it
   std::mutex shell_mutex_;
   SystemdNotifier systemd_;

@@ -95,7 +95,8 @@ cv::Mat Daemon::calibration_needed_picture() const {
 cv::Mat Daemon::setup_picture() const {
   return render::status_picture(board_.projectors.front().resolution, "Set up this box",
                                 fmt::format("Open the control panel at {} and enter the setup code {}", panel_address_, setup_code_),
-                                "The code is for the first instructor password; a new one comes at every start.", certificate_footer());
+                                "Or hold the box's button for 2 s, then set the password within a minute. A new code comes at every start.",
+                                certificate_footer());
 }
 
 void Daemon::show(const cv::Mat& picture) {

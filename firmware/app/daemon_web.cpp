@@ -74,6 +74,40 @@ void Daemon::setup_code_used() {
   }
 }
 
+void Daemon::button_long_press() {
+  if (setup_code_.empty()) {
+    recalibrate_on_button();
+    return;
+  }
+  const auto until = std::chrono::steady_clock::now() + std::chrono::minutes(1);
+  button_presence_until_ = until.time_since_epoch().count();
+  daemon_log().warn("the button was held: for a minute, the first instructor password needs no setup code");
+  refresh_status();
+}
+
+void Daemon::reset_password_on_button() {
+  if (web_ == nullptr) {
+    daemon_log().warn("the button was held through the start, but this box serves no panel: there is no password to reset");
+    return;
+  }
+  auto code = web_->reset_instructor_password();
+  if (!code) {
+    report_error("the button was held through the start, but the instructor password could not be reset: " + code.error().message);
+    return;
+  }
+  setup_code_ = *code;
+  daemon_log().warn("the button was held through the start: the instructor password is reset{}",
+                    code->empty() ? "; the panel asks for a new one" : fmt::format("; the new one needs the setup code {} (on the projector too)", *code));
+  if (!setup_code_.empty()) {
+    if (training_) {
+      training_->show_cover(setup_picture());
+    } else if (state_name() == "calibration_needed") {
+      show(setup_picture());
+    }  // calibrating: shown when it ends (enter())
+  }
+  refresh_status();
+}
+
 nlohmann::json Daemon::set_findings(const nlohmann::json& request) {
   return tasks_.run([&]() -> nlohmann::json {
     std::string key;

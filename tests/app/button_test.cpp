@@ -72,3 +72,63 @@ TEST(LongPressButton, EdgeEventsWithKernelTimesFireAtTwoSecondsAfterTheBouncesSe
 
 }  // namespace
 }  // namespace touchshell::app
+
+namespace touchshell::app {
+namespace {
+
+constexpr Nanoseconds kGestureMs = 1'000'000;
+
+// Feeds a level every millisecond from `from` to `to`; the actions and their times.
+std::vector<std::pair<ButtonAction, Nanoseconds>> feed(ButtonGestures& g, bool level, Nanoseconds from, Nanoseconds to) {
+  std::vector<std::pair<ButtonAction, Nanoseconds>> out;
+  for (Nanoseconds t = from; t < to; t += kGestureMs) {
+    if (const ButtonAction a = g.sample(level, t); a != ButtonAction::none) out.emplace_back(a, t);
+  }
+  return out;
+}
+
+using Actions = std::vector<std::pair<ButtonAction, Nanoseconds>>;
+
+TEST(ButtonGestures, APressAfterTheStartIsALongPressAtTwoSecondsAsBefore) {
+  ButtonGestures g;
+  EXPECT_TRUE(feed(g, false, 0, 500 * kGestureMs).empty());
+  EXPECT_EQ(feed(g, true, 500 * kGestureMs, 12000 * kGestureMs), (Actions{{ButtonAction::long_press, 2500 * kGestureMs}}));  // never a reset
+  EXPECT_TRUE(feed(g, false, 12000 * kGestureMs, 12100 * kGestureMs).empty());
+}
+
+TEST(ButtonGestures, HeldThroughTheStartForTenSecondsIsAResetAndNothingElse) {
+  ButtonGestures g;
+  EXPECT_EQ(feed(g, true, 0, 15000 * kGestureMs), (Actions{{ButtonAction::reset, 10000 * kGestureMs}}));
+  EXPECT_TRUE(feed(g, false, 15000 * kGestureMs, 15100 * kGestureMs).empty());  // letting go after: nothing more
+  EXPECT_EQ(feed(g, true, 15100 * kGestureMs, 17200 * kGestureMs).size(), 1u);  // the next press is a long press again
+}
+
+TEST(ButtonGestures, HeldThroughTheStartAndLetGoEarlierIsALongPressAtTheRelease) {
+  ButtonGestures g;
+  EXPECT_TRUE(feed(g, true, 0, 4000 * kGestureMs).empty());  // past 2 s it waits: it may become a reset
+  EXPECT_EQ(feed(g, false, 4000 * kGestureMs, 4100 * kGestureMs), (Actions{{ButtonAction::long_press, 4030 * kGestureMs}}));
+  ButtonGestures short_one;
+  EXPECT_TRUE(feed(short_one, true, 0, 1000 * kGestureMs).empty());
+  EXPECT_TRUE(feed(short_one, false, 1000 * kGestureMs, 2000 * kGestureMs).empty());  // too short for anything
+  ButtonGestures bounce;
+  EXPECT_TRUE(feed(bounce, true, 0, 5 * kGestureMs).empty());  // a bounce at the start: not held
+  EXPECT_TRUE(feed(bounce, false, 5 * kGestureMs, 100 * kGestureMs).empty());
+  EXPECT_EQ(feed(bounce, true, 100 * kGestureMs, 2200 * kGestureMs), (Actions{{ButtonAction::long_press, 2100 * kGestureMs}}));  // a later press acts at 2 s
+}
+
+TEST(ButtonGestures, EdgeEventsAfterTheStartingLevel) {
+  ButtonGestures g;
+  EXPECT_EQ(g.sample(true, 0), ButtonAction::none);  // the level read once when the line opened
+  const std::vector<GpioEdge> none;
+  EXPECT_EQ(g.edges(none, 5000 * kGestureMs), ButtonAction::none);
+  EXPECT_EQ(g.edges(none, 10000 * kGestureMs), ButtonAction::reset);
+  ButtonGestures later;
+  EXPECT_EQ(later.sample(false, 0), ButtonAction::none);
+  const std::vector<GpioEdge> press{{1000 * kGestureMs, true}};
+  EXPECT_EQ(later.edges(press, 1100 * kGestureMs), ButtonAction::none);
+  EXPECT_EQ(later.edges(none, 3000 * kGestureMs), ButtonAction::long_press);
+  EXPECT_STREQ(to_string(ButtonAction::reset), "reset");
+}
+
+}  // namespace
+}  // namespace touchshell::app

@@ -39,13 +39,17 @@ struct Started {
   std::string fingerprint;  // as the log gives it
 };
 
+// `environment`: NAME=VALUE settings for the daemon (its test hooks).
 Started start_daemon(const std::filesystem::path& board, const std::filesystem::path& dir, const std::string& log_name,
-                     const std::string& scheme = "https") {
+                     const std::string& scheme = "https", const std::vector<std::string>& environment = {}) {
   Started s;
-  s.daemon = std::make_unique<testing::BackgroundProgram>(
-      std::vector<std::string>{TOUCHSHELLD_PATH, "--board", board.string(), "--state-dir", (dir / "state").string(), "--first-boot-calibration", "false",
-                               "--web-port", "0"},
-      dir / log_name);
+  std::vector<std::string> argv{TOUCHSHELLD_PATH, "--board", board.string(), "--state-dir", (dir / "state").string(), "--first-boot-calibration", "false",
+                                "--web-port", "0"};
+  if (!environment.empty()) {
+    argv.insert(argv.begin(), environment.begin(), environment.end());
+    argv.insert(argv.begin(), "/usr/bin/env");
+  }
+  s.daemon = std::make_unique<testing::BackgroundProgram>(argv, dir / log_name);
   const std::string marker = "web panel: " + scheme + "://0.0.0.0:";
   if (!s.daemon->wait_for_log(marker, 60s)) throw std::runtime_error("no " + scheme + " web panel:\n" + s.daemon->log());
   const std::string log = s.daemon->log();
@@ -163,6 +167,74 @@ TEST(Https, WrongSetupCodesFromManyAddressesAreLimitedInAll) {
   }
   EXPECT_EQ(post_setup_from(box.port, "127.0.2.9", code[1].str()), 429) << "the eleventh guess in a minute, even a right one, waits";
   EXPECT_EQ(json::parse(client.Get("/api/setup")->body)["password_set"], false);
+}
+
+// Waits until the projector shows the setup code; the code, from the journal.
+std::string shown_setup_code(httplib::Client& client, testing::BackgroundProgram& daemon, const char* pattern = "setup code ([0-9]{3} [0-9]{3})") {
+  for (int i = 0; i < 300 && !json::parse(client.Get("/api/setup")->body)["code_shown"].get<bool>(); ++i) std::this_thread::sleep_for(100ms);
+  std::smatch code;
+  const std::string log = daemon.log();
+  return std::regex_search(log, code, std::regex(pattern)) ? code[1].str() : std::string();
+}
+
+// The button held for 2 s proves presence as the code does, for a minute; before it, no
+// code is no setup.
+TEST(Https, TheButtonHeldProvesPresenceForTheFirstPassword) {
+  testing::TempDir dir;
+  Started box = start_daemon(networked_board(dir.path(), false), dir.path(), "box.log", "http", {"TOUCHSHELL_TEST_PRESS_BUTTON_AT_S=6"});
+  httplib::Client client("127.0.0.1", box.port);
+  client.set_read_timeout(30, 0);
+  ASSERT_FALSE(shown_setup_code(client, *box.daemon).empty()) << box.daemon->log();
+  EXPECT_EQ(json::parse(client.Get("/api/setup")->body)["button_pressed"], false);
+  auto r = client.Post("/api/setup", json{{"password", "a long instructor password"}, {"code", ""}}.dump(), "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 403) << "no code and no button: no setup; " << r->body;
+  ASSERT_TRUE(box.daemon->wait_for_log("the button was held: for a minute", 60s)) << box.daemon->log();
+  EXPECT_EQ(box.daemon->log().find("recalibration requested by the button"), std::string::npos) << "the press was for the setup";
+  EXPECT_EQ(json::parse(client.Get("/api/setup")->body)["button_pressed"], true);
+  r = client.Post("/api/setup", json{{"password", "a long instructor password"}, {"code", ""}}.dump(), "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200) << r->body;
+  EXPECT_EQ(json::parse(client.Get("/api/setup")->body)["password_set"], true);
+}
+
+// Held through the start for 10 s, the button resets the instructor password: every session
+// ends, and the next password needs a new setup code.
+TEST(Https, TheButtonHeldThroughTheStartResetsThePasswordAndEndsEverySession) {
+  testing::TempDir dir;
+  const auto board = networked_board(dir.path(), false);
+  std::string cookie;
+  {
+    Started first = start_daemon(board, dir.path(), "first.log", "http");
+    httplib::Client client("127.0.0.1", first.port);
+    client.set_read_timeout(30, 0);
+    const std::string code = shown_setup_code(client, *first.daemon);
+    ASSERT_FALSE(code.empty()) << first.daemon->log();
+    auto r = client.Post("/api/setup", json{{"password", "a long instructor password"}, {"code", code}}.dump(), "application/json");
+    ASSERT_TRUE(r && r->status == 200);
+    cookie = r->get_header_value("Set-Cookie");
+    cookie = cookie.substr(0, cookie.find(';'));
+    first.daemon->signal(SIGTERM);
+    ASSERT_EQ(first.daemon->wait_exit(30s), 0);
+  }
+  Started second = start_daemon(board, dir.path(), "second.log", "http", {"TOUCHSHELL_TEST_PRESS_BUTTON_AT_S=0", "TOUCHSHELL_TEST_HOLD_BUTTON_S=11"});
+  httplib::Client client("127.0.0.1", second.port);
+  client.set_read_timeout(30, 0);
+  EXPECT_EQ(client.Get("/api/status", {{"Cookie", cookie}})->status, 200) << "the session survived the restart";
+  ASSERT_TRUE(second.daemon->wait_for_log("the instructor password is reset", 60s)) << second.daemon->log();
+  EXPECT_EQ(second.daemon->log().find("recalibration requested by the button"), std::string::npos) << "a reset is not also a recalibration";
+  EXPECT_EQ(client.Get("/api/status", {{"Cookie", cookie}})->status, 401) << "the reset ended the session";
+  const json setup = json::parse(client.Get("/api/setup")->body);
+  EXPECT_EQ(setup["password_set"], false);
+  EXPECT_EQ(setup["code_needed"], true);
+  auto r = client.Post("/api/login", R"({"password": "a long instructor password"})", "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 409) << "the old password is gone: " << r->body;
+  const std::string code = shown_setup_code(client, *second.daemon, "needs the setup code ([0-9]{3} [0-9]{3})");
+  ASSERT_FALSE(code.empty()) << second.daemon->log();
+  r = client.Post("/api/setup", json{{"password", "another long password"}, {"code", code}}.dump(), "application/json");
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->status, 200) << r->body;
 }
 
 TEST(Https, AKeyWithoutItsCertificateIsAnErrorNamingIt) {

@@ -72,7 +72,8 @@ void get_setup(Call& c) {
   const bool needed = !c.state.setup_code.empty();
   reply_json(c.response, {{"password_set", stored_password_hash(c.state).has_value()},
                           {"code_needed", needed},
-                          {"code_shown", needed && c.state.appliance->setup_code_shown()}});
+                          {"code_shown", needed && c.state.appliance->setup_code_shown()},
+                          {"button_pressed", needed && c.state.appliance->button_pressed_for_setup()}});
 }
 
 // Counts a guess (a password or a setup code) against the caller's address under the login
@@ -98,11 +99,15 @@ std::string digits_of(const std::string& text) {
 constexpr const char* kEveryAddress = "every address";  // setup_code_guesses' one key
 
 // On a box on the network, whoever sets the first password must be at the box: the setup
-// code is on its projector (and in its journal), and only while the projector shows it.
+// code is on its projector (and in its journal), and only while the projector shows it; or
+// they held the box's button within the last minute (then any code, or none, will do).
 // Called with the password mutex held.
 void check_setup_code(Call& c, const nlohmann::json& body) {
   if (c.state.setup_code.empty()) return;
-  if (!body.contains("code")) throw ApiError{403, "this box needs its setup code: it is on the projector", "code"};
+  if (c.state.appliance->button_pressed_for_setup()) return;
+  if (!body.contains("code")) {
+    throw ApiError{403, "this box needs its setup code (it is on the projector), or hold its button for 2 s first", "code"};
+  }
   const std::string code = string_field(body, "code", 64);
   if (!c.state.appliance->setup_code_shown()) {
     c.response.set_header("Retry-After", "10");

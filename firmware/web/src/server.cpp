@@ -149,6 +149,17 @@ std::string WebServer::setup_code() const {
   return impl_->state.setup_code;
 }
 
+Result<std::string> WebServer::reset_instructor_password() {
+  ServerState& state = impl_->state;
+  std::lock_guard lock(state.password_mutex);
+  if (auto s = state.store->set_setting(kPasswordKey, nullptr); !s) return s.error();
+  state.sessions.remove_all_but("");
+  save_login_sessions(state);
+  state.setup_code = state.options.setup_needs_code ? make_setup_code() : std::string();
+  logger().warn("web: the instructor password was reset; every login session has ended");
+  return state.setup_code;
+}
+
 Result<std::unique_ptr<WebServer>> WebServer::start(const ServerOptions& options, Appliance& appliance, store::Store& store, EventHub& events) {
   auto impl = std::make_unique<Impl>();
   impl->state.options = options;

@@ -26,11 +26,37 @@ class LongPressButton {
   // until `now`. True when the press fired on the way.
   bool edges(std::span<const GpioEdge> edges, Nanoseconds now);
   bool pressed() const { return stable_; }  // debounced
+  Nanoseconds pressed_since() const { return pressed_since_; }  // while pressed()
 
  private:
   ButtonOptions options_;
   bool raw_ = false, stable_ = false, fired_ = false;
   Nanoseconds raw_since_ = 0, pressed_since_ = 0;
+};
+
+// What a press of the button asks for. A long press: a recalibration, or, while a first
+// password waits for its setup code, the proof that someone is at the box. A press held
+// through the start (someone holding the button while switching the box on) for
+// reset_hold: the instructor password's reset. Such a press waits: let go between
+// long_press and reset_hold, it is a long press. Pure, like LongPressButton.
+enum class ButtonAction { none, long_press, reset };
+const char* to_string(ButtonAction action);
+
+class ButtonGestures {
+ public:
+  explicit ButtonGestures(ButtonOptions options = {}, Nanoseconds reset_hold = 10'000'000'000) : button_(options), options_(options), reset_hold_(reset_hold) {}
+  // The first sample is the start: pressed then, it is a press held through the start (a
+  // line with edge events: sample its level once first, as no edge tells of a press
+  // begun before it was opened).
+  ButtonAction sample(bool pressed, Nanoseconds t);
+  ButtonAction edges(std::span<const GpioEdge> edges, Nanoseconds now);
+
+ private:
+  LongPressButton button_;
+  ButtonOptions options_;
+  Nanoseconds reset_hold_;
+  bool started_ = false, held_at_start_ = false, held_ = false, waiting_ = false, raw_ = false;
+  Nanoseconds start_ = 0;
 };
 
 }  // namespace touchshell::app

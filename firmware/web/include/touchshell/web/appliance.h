@@ -92,6 +92,9 @@ class Appliance {
   // it was used (the projector shows the face again).
   virtual bool setup_code_shown() = 0;
   virtual void setup_code_used() = 0;
+  // Whether someone held the box's button within the last minute while the first password
+  // waited: that proves presence as the code does.
+  virtual bool button_pressed_for_setup() = 0;
 };
 
 }  // namespace touchshell::web

@@ -39,6 +39,11 @@ class WebServer {
   // The setup code the first password needs ("123 456"), or "" when none is needed (a
   // password is set, or the box is not on the network). For the projector and the journal.
   std::string setup_code() const;
+  // The instructor password's reset (the button held through the box's start): the password
+  // and every login session are gone, and the next password is set as the first one was
+  // (with a new setup code on a box on the network: the one returned). Bad storage leaves
+  // the password as it was and says so.
+  Result<std::string> reset_instructor_password();
   // Stops listening, ends the event streams and waits for the server's threads.
   void stop();
 
