@@ -162,6 +162,9 @@ bool Daemon::enter() {
   entered_ = true;
   degraded_.clear();
   if (!open_devices()) return false;
+  if (decision_.state == BootState::training && calibration_ && !calibration_->lut) {
+    std::tie(decision_, calibration_) = decide(false);  // its table was let go when training last started
+  }
   if (decision_.state == BootState::training && calibration_) {
     board_devices_->stop_cameras();  // training's threads read them now
     TrainingOptions training_options;
@@ -175,6 +178,10 @@ bool Daemon::enter() {
     auto started = TrainingMode::start(mounted_board_, board_devices_->devices(), *calibration_, *store_, shell_, training_options);
     if (started) {
       training_ = std::move(*started);
+      // Training holds its own table (the regions baked in) and has fitted the head: the
+      // loaded table (37 MB on the sim board) and surface wait for nobody until the next load.
+      calibration_->lut.reset();
+      calibration_->surface = TriangleMesh();
       if (findings_ != patient::Findings{}) {
         if (auto s = training_->set_findings(findings_); !s) report_error(s.error().message);
       }

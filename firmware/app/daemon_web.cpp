@@ -216,7 +216,7 @@ void Daemon::start_accuracy_test(int targets, double aim_noise_mm) {
     if (!training_ || !calibration_) throw web::ApiError{409, fmt::format("the accuracy test needs training mode (the appliance is {})", state_name())};
     if (accuracy_) throw web::ApiError{409, "an accuracy test is already running"};
     if (case_) throw web::ApiError{409, fmt::format("case '{}' is running; end it first", case_->running().id)};
-    auto list = accuracy_targets(*calibration_->lut, targets);
+    auto list = accuracy_targets(training_->lookup_table(), targets);
     if (list.empty()) throw web::ApiError{409, "the calibration covers no projector pixel that two cameras see"};
     accuracy_noise_mm_ = aim_noise_mm;
     accuracy_started_ = store::wall_now();

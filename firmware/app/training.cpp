@@ -437,6 +437,7 @@ void TrainingMode::set_lines(patient::PatientLines lines) { impl_->patient->set_
 const patient::PatientLines& TrainingMode::lines() const { return impl_->patient->lines(); }
 void TrainingMode::record(const std::string& kind, nlohmann::json detail) { impl_->record_now(kind, std::move(detail)); }
 int64_t TrainingMode::session() const { return impl_->session; }
+const LookupTable& TrainingMode::lookup_table() const { return *impl_->lut; }
 
 void TrainingMode::set_idle_life(bool on) { impl_->patient->set_idle_life(on); }
 

@@ -117,6 +117,8 @@ class TrainingMode {
   // A record of the session that is not the patient's (a case's start, steps and end).
   void record(const std::string& kind, nlohmann::json detail);
   int64_t session() const;  // the store's session this run writes
+  // Its lookup table: the calibration's, with the face's regions baked in.
+  const LookupTable& lookup_table() const;
   void set_idle_life(bool on);                         // blinks and eye movements between commands
   // "Follow my finger": the eyes turn to the surface point a projector pixel lights; empty:
   // back to rest. An error: the pixel lights no point of the shell.
