@@ -73,6 +73,12 @@ touchshell_test(web_tests
           web/debrief_export_test.cpp web/http_front_test.cpp web/http_test.cpp
   LIBS touchshell_web PkgConfig::CPP_HTTPLIB)
 
+# The parsers' fuzz corpora replayed (tests/fuzz/parser_targets.h): CI runs every saved input.
+touchshell_test(fuzz_corpus_tests
+  SOURCES fuzz/corpus_replay_test.cpp fuzz/parser_targets.cpp
+  LIBS touchshell_core touchshell_patient touchshell_hw touchshell_web)
+target_include_directories(fuzz_corpus_tests PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/fuzz")
+
 # The API over real HTTP against touchshelld on the sim board (docs/api.md, every route);
 # alone, as the daemon's own tests are (its training senses in real time).
 touchshell_test(api_tests SERIAL

@@ -8,6 +8,8 @@
 #                                                 (render needs --calibration DIR)
 #   toolchain/dev.sh fuzz  [seconds]          the LUT loader under libFuzzer (a clang build
 #                                             in build-fuzz/, seeded with a small table)
+#   toolchain/dev.sh fuzz  NAME [seconds]     a parser under libFuzzer: board, mesh, case,
+#                                             findings, settings or frame_index
 #
 # Environment:
 #   TOUCHSHELL_BUILD_DIR   build folder (default: build/ in the checkout)
@@ -36,12 +38,28 @@ else
 fi
 
 if [ "$command" = fuzz ]; then
-  # A separate clang build with libFuzzer, ASan and UBSan instrumentation, of the loader's
-  # libraries only; seeded with a table built from the simulated rig.
-  seconds=${1:-60}
+  # A separate clang build with libFuzzer, ASan and UBSan instrumentation, of the fuzzed
+  # parsers' libraries only. `fuzz [seconds]`: the LUT loader, seeded with a table built from
+  # the simulated rig. `fuzz NAME [seconds] [libFuzzer options]`: one parser of
+  # tests/fuzz/parser_targets.h (board, mesh, case, findings, settings, frame_index), from
+  # its corpus in tests/fuzz/corpus/NAME; what it finds new is kept in build-fuzz/NAME-corpus
+  # (merge it into the repository's with -merge=1 when it is worth keeping).
   fuzz_build=${TOUCHSHELL_FUZZ_BUILD_DIR:-$root/build-fuzz}
   CC=clang CXX=clang++ cmake -S "$root" -B "$fuzz_build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DTOUCHSHELL_FUZZ=ON -DBUILD_TESTING=OFF -DTOUCHSHELL_BENCHMARKS=OFF >/dev/null
+  case "${1:-}" in
+    board|mesh|case|findings|settings|frame_index)
+      name=$1
+      seconds=${2:-60}
+      shift $(( $# < 2 ? $# : 2 ))
+      cmake --build "$fuzz_build" --target "${name}_fuzzer"
+      mkdir -p "$fuzz_build/$name-corpus"
+      echo "dev: fuzzing the $name parser for $seconds s"
+      exec "$fuzz_build/tests/fuzz/${name}_fuzzer" -max_total_time="$seconds" -max_len=65536 "$@" \
+        "$fuzz_build/$name-corpus" "$root/tests/fuzz/corpus/$name"
+      ;;
+  esac
+  seconds=${1:-60}
   cmake --build "$fuzz_build" --target lut_fuzzer lut_seed
   corpus="$fuzz_build/lut-corpus"
   mkdir -p "$corpus"

@@ -32,7 +32,8 @@ struct CaseError {
 
 void only_keys(const nlohmann::json& j, const std::string& path, std::initializer_list<const char*> keys) {
   for (const auto& [k, v] : j.items()) {
-    if (std::find_if(keys.begin(), keys.end(), [&](const char* known) { return k == known; }) == keys.end()) {
+    // An init-capture: clang 14 (the fuzzer build's) cannot capture a structured binding.
+    if (std::find_if(keys.begin(), keys.end(), [&name = k](const char* known) { return name == known; }) == keys.end()) {
       throw CaseError{path.empty() ? k : path + "." + k, fmt::format("unknown key (the keys are {})", fmt::join(keys, ", "))};
     }
   }

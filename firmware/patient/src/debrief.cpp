@@ -26,7 +26,8 @@ Result<NihssScores> nihss_from_json(const nlohmann::json& j) {
   NihssScores out;
   const auto& items = nihss_items();
   for (const auto& [k, v] : j.items()) {
-    const auto item = std::find_if(items.begin(), items.end(), [&](const NihssItem& i) { return k == i.id; });
+    // An init-capture: clang 14 (the fuzzer build's) cannot capture a structured binding.
+    const auto item = std::find_if(items.begin(), items.end(), [&name = k](const NihssItem& i) { return name == i.id; });
     if (item == items.end()) {
       std::vector<std::string> ids;
       for (const NihssItem& i : items) ids.emplace_back(i.id);

@@ -89,7 +89,10 @@ Result<Findings> findings_from_json(const nlohmann::json& j, const Findings& bas
   };
   if (!j.is_object()) return refuse("", "findings: expected a JSON object");
   Findings f = base;
-  for (const auto& [key, value] : j.items()) {
+  for (const auto& entry : j.items()) {
+    // Named, not a structured binding: clang 14 (the fuzzer's build) cannot capture one.
+    const std::string& key = entry.key();
+    const nlohmann::json& value = entry.value();
     const auto graded = std::find_if(std::begin(kGradedItems), std::end(kGradedItems), [&](const GradedItem& item) { return key == item.name; });
     const auto flag = std::find_if(std::begin(kFlagItems), std::end(kFlagItems), [&](const FlagItem& item) { return key == item.name; });
     if (key == "mode" || key == "affected") {

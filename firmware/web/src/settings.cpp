@@ -46,14 +46,15 @@ SettingsChange apply_settings(const nlohmann::json& current, const nlohmann::jso
   SettingsChange change{settings_with_defaults(current), nlohmann::json::array()};
   // Everything is checked before anything is changed.
   for (const auto& [key, value] : patch.items()) {
-    const auto spec = std::find_if(setting_specs().begin(), setting_specs().end(), [&](const SettingSpec& s) { return s.key == key; });
+    // An init-capture: clang 14 (the fuzzer build's) cannot capture a structured binding.
+    const auto spec = std::find_if(setting_specs().begin(), setting_specs().end(), [&name = key](const SettingSpec& s) { return s.key == name; });
     if (spec == setting_specs().end()) throw ApiError{422, fmt::format("unknown setting '{}'", key), key};
     if (spec->integer ? !value.is_number_integer() : !value.is_number()) {
       throw ApiError{422, fmt::format("{} must be {} from {} to {}", key, spec->integer ? "an integer" : "a number", spec->min, spec->max), key};
     }
   }
   for (const auto& [key, value] : patch.items()) {
-    const auto& spec = *std::find_if(setting_specs().begin(), setting_specs().end(), [&](const SettingSpec& s) { return s.key == key; });
+    const auto& spec = *std::find_if(setting_specs().begin(), setting_specs().end(), [&name = key](const SettingSpec& s) { return s.key == name; });
     const double asked = value.get<double>();
     const double kept = std::clamp(asked, spec.min, spec.max);
     if (kept != asked) {
