@@ -71,6 +71,15 @@ std::string openssl_fingerprint(const std::filesystem::path& certificate) {
   return eq == std::string::npos ? "" : text.substr(eq + 1, 95);
 }
 
+// Waits until the projector shows the setup code; the code, from the journal.
+template <typename Client>
+std::string shown_setup_code(Client& client, testing::BackgroundProgram& daemon, const char* pattern = "setup code ([0-9]{3} [0-9]{3})") {
+  for (int i = 0; i < 300 && json::parse(client.Get("/api/setup")->body)["code_shown"] != true; ++i) std::this_thread::sleep_for(100ms);
+  std::smatch code;
+  const std::string log = daemon.log();
+  return std::regex_search(log, code, std::regex(pattern)) ? code[1].str() : std::string();
+}
+
 TEST(Https, ABoxOnTheNetworkServesHttpsWithItsOwnCertificateAndKeepsIt) {
   testing::TempDir dir;
   const auto board = networked_board(dir.path());
@@ -95,21 +104,19 @@ TEST(Https, ABoxOnTheNetworkServesHttpsWithItsOwnCertificateAndKeepsIt) {
 
   // The first password needs the code the box shows on its projector and in its journal:
   // without it, or with a wrong one, nothing is set.
-  for (int i = 0; i < 300 && !json::parse(client.Get("/api/setup")->body)["code_shown"].get<bool>(); ++i) std::this_thread::sleep_for(100ms);
+  const std::string code = shown_setup_code(client, *first.daemon);
   ASSERT_EQ(json::parse(client.Get("/api/setup")->body)["code_shown"], true) << "the projector shows the code once the box has booted";
-  std::smatch code;
-  const std::string log = first.daemon->log();
-  ASSERT_TRUE(std::regex_search(log, code, std::regex("setup code ([0-9]{3} [0-9]{3})"))) << log;
+  ASSERT_FALSE(code.empty()) << first.daemon->log();
   r = client.Post("/api/setup", R"({"password": "a long instructor password"})", "application/json");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 403) << r->body;
   EXPECT_EQ(json::parse(r->body)["field"], "code");
-  const std::string wrong = code[1].str() == "000 000" ? "000 001" : "000 000";
+  const std::string wrong = code == "000 000" ? "000 001" : "000 000";
   r = client.Post("/api/setup", json{{"password", "a long instructor password"}, {"code", wrong}}.dump(), "application/json");
   ASSERT_TRUE(r);
   EXPECT_EQ(r->status, 403) << r->body;
   EXPECT_EQ(json::parse(client.Get("/api/setup")->body)["password_set"], false) << "nothing was set";
-  r = client.Post("/api/setup", json{{"password", "a long instructor password"}, {"code", code[1].str()}}.dump(), "application/json");
+  r = client.Post("/api/setup", json{{"password", "a long instructor password"}, {"code", code}}.dump(), "application/json");
   ASSERT_TRUE(r) << httplib::to_string(r.error());
   ASSERT_EQ(r->status, 200) << r->body;
   EXPECT_EQ(json::parse(client.Get("/api/setup")->body)["code_needed"], false) << "the code is used up";
@@ -157,24 +164,14 @@ TEST(Https, WrongSetupCodesFromManyAddressesAreLimitedInAll) {
   Started box = start_daemon(networked_board(dir.path(), false), dir.path(), "box.log", "http");
   httplib::Client client("127.0.0.1", box.port);
   client.set_read_timeout(30, 0);
-  for (int i = 0; i < 300 && !json::parse(client.Get("/api/setup")->body)["code_shown"].get<bool>(); ++i) std::this_thread::sleep_for(100ms);
-  std::smatch code;
-  const std::string log = box.daemon->log();
-  ASSERT_TRUE(std::regex_search(log, code, std::regex("setup code ([0-9]{3} [0-9]{3})"))) << log;
-  const std::string wrong = code[1].str() == "000 000" ? "000 001" : "000 000";
+  const std::string code = shown_setup_code(client, *box.daemon);
+  ASSERT_FALSE(code.empty()) << box.daemon->log();
+  const std::string wrong = code == "000 000" ? "000 001" : "000 000";
   for (int k = 0; k < 10; ++k) {
     EXPECT_EQ(post_setup_from(box.port, "127.0.2." + std::to_string(1 + k / 4), wrong), 403) << "guess " << k;  // 4 from each address
   }
-  EXPECT_EQ(post_setup_from(box.port, "127.0.2.9", code[1].str()), 429) << "the eleventh guess in a minute, even a right one, waits";
+  EXPECT_EQ(post_setup_from(box.port, "127.0.2.9", code), 429) << "the eleventh guess in a minute, even a right one, waits";
   EXPECT_EQ(json::parse(client.Get("/api/setup")->body)["password_set"], false);
-}
-
-// Waits until the projector shows the setup code; the code, from the journal.
-std::string shown_setup_code(httplib::Client& client, testing::BackgroundProgram& daemon, const char* pattern = "setup code ([0-9]{3} [0-9]{3})") {
-  for (int i = 0; i < 300 && !json::parse(client.Get("/api/setup")->body)["code_shown"].get<bool>(); ++i) std::this_thread::sleep_for(100ms);
-  std::smatch code;
-  const std::string log = daemon.log();
-  return std::regex_search(log, code, std::regex(pattern)) ? code[1].str() : std::string();
 }
 
 // The button held for 2 s proves presence as the code does, for a minute; before it, no
