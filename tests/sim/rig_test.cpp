@@ -339,6 +339,32 @@ TEST(Rig, CameraControlsSetExposureAndGain) {
   EXPECT_DOUBLE_EQ(*clamped->gain, 64);
 }
 
+// The projector's pictures as cameras rendering behind the clock see them: each time sees
+// the picture that showed then, also once newer pictures were lit and the older ones' light
+// let go (the rig keeps only the newest few lit).
+TEST(Rig, ACameraRenderingBehindTheClockSeesThePictureThatShowedThen) {
+  SteppedClock clock;
+  auto rig = make_rig(sim_board(), clock);
+  set_ir_mode(*rig, false);
+  constexpr Nanoseconds kFrame = 16'666'667;  // board/sim: 60 Hz, pictures on the shell 2 frames late
+  const Nanoseconds latency = 2 * kFrame;
+  std::vector<Nanoseconds> on_shell;
+  uint64_t sequence = 0;
+  auto seen = [&](size_t picture) { return cv::mean(rig->render(0, on_shell[picture] + kFrame / 2, ++sequence))[0]; };
+  for (int i = 0; i < 12; ++i) {
+    on_shell.push_back(clock.now() + latency);
+    ASSERT_TRUE(rig->projector().show(cv::Mat(1080, 1920, CV_8UC1, cv::Scalar(i % 2 ? 230 : 30))));
+    clock.advance(kFrame);
+    if (i >= 2) seen(static_cast<size_t>(i - 2));  // lit as they reach the shell, as in training
+  }
+  const double dark = seen(10), bright = seen(11);
+  ASSERT_GT(bright, dark + 20) << "the two pictures look alike to camera 0";
+  for (int picture = 11; picture >= 0; --picture) {  // newest first: the older ones are lit again
+    EXPECT_NEAR(seen(static_cast<size_t>(picture)), picture % 2 ? bright : dark, 0.1 * (bright - dark))
+        << "picture " << picture << ", shown " << 11 - picture << " frames before the last";
+  }
+}
+
 TEST(Rig, ProjectorRejectsAnImageOfTheWrongSize) {
   SteppedClock clock;
   auto rig = make_rig(sim_board(), clock);

@@ -99,27 +99,65 @@ Status SimProjector::show(const cv::Mat& image) {
   return rig_.accept_image(image);
 }
 
+std::shared_ptr<const cv::Mat> Displayed::light(const std::vector<float>& gamma_lut, double blur_px) {
+  std::lock_guard lock(mutex_);
+  if (light_) return light_;
+  auto light = std::make_shared<cv::Mat>(grey_.size(), CV_32F);
+  for (int y = 0; y < grey_.rows; ++y) {
+    const uint8_t* in = grey_.ptr<uint8_t>(y);
+    float* out = light->ptr<float>(y);
+    for (int x = 0; x < grey_.cols; ++x) out[x] = gamma_lut[in[x]];
+  }
+  if (blur_px > 0) cv::GaussianBlur(*light, *light, cv::Size(0, 0), blur_px);
+  light_ = std::move(light);
+  lit_ = true;
+  return light_;
+}
+
+void Displayed::let_light_go() {
+  std::lock_guard lock(mutex_);
+  lit_ = false;
+  light_.reset();  // a camera rendering from it holds its own reference
+}
+
 Status RigImpl::accept_image(const cv::Mat& image) {
   cv::Mat grey;
   if (image.channels() == 3) {
     cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
   } else {
-    grey = image;
+    grey = image.clone();  // the caller may draw its next picture into the same image
   }
-  auto light = std::make_shared<cv::Mat>(grey.size(), CV_32F);
-  for (int y = 0; y < grey.rows; ++y) {
-    const uint8_t* in = grey.ptr<uint8_t>(y);
-    float* out = light->ptr<float>(y);
-    for (int x = 0; x < grey.cols; ++x) out[x] = gamma_lut_[in[x]];
-  }
-  if (pattern_blur_px_ > 0) cv::GaussianBlur(*light, *light, cv::Size(0, 0), pattern_blur_px_);
   const Nanoseconds latency = sim_.projector.latency_frames * projector_period();
   const Nanoseconds now = clock_.now();
+  auto shown = std::make_shared<Displayed>(now + latency, std::move(grey));
   std::lock_guard lock(mutex_);
-  displayed_.push_back({now + latency, std::move(light)});
-  // Keep a second of history for cameras that render slightly behind the clock.
-  while (displayed_.size() > 2 && displayed_[1].from < now - kNanosecondsPerSecond) displayed_.pop_front();
+  displayed_.push_back(std::move(shown));
+  // Keep what cameras rendering behind the clock may still ask for: every picture shown
+  // since the history's start, and the one showing at its start.
+  while (displayed_.size() > 2 && displayed_[1]->from() < now - projector_history_) displayed_.pop_front();
   return {};
+}
+
+std::shared_ptr<const cv::Mat> RigImpl::projected_light(Nanoseconds t) const {
+  std::shared_ptr<Displayed> shown;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& d : displayed_) {
+      if (d->from() <= t) shown = d;
+    }
+  }
+  if (!shown) return nullptr;
+  const bool was_lit = shown->lit();
+  auto light = shown->light(gamma_lut_, pattern_blur_px_);
+  if (!was_lit) {
+    // Newly lit: let the light of older pictures go, past the newest few.
+    std::lock_guard lock(mutex_);
+    size_t lit = 0;
+    for (auto it = displayed_.rbegin(); it != displayed_.rend(); ++it) {
+      if ((*it)->lit() && ++lit > kLitPictures) (*it)->let_light_go();
+    }
+  }
+  return light;
 }
 
 std::optional<RayHit> RigImpl::surface_along(const Eigen::Vector3d& origin,
@@ -299,6 +337,12 @@ Status RigImpl::build() {
   const double scatter_px = sim_.material.scatter_mm * p.lens.focal_px.x() / mean_depth;
   pattern_blur_px_ = std::sqrt(p.blur_px * p.blur_px + scatter_px * scatter_px);
 
+  double camera_lag_s = 0;
+  for (const auto& c : board_.cameras) camera_lag_s = std::max(camera_lag_s, 1.0 / c.fps);
+  const auto& timing = sim_.camera_timing;
+  camera_lag_s += (timing.delivery_skew_ms + timing.delivery_jitter_ms + 2e-3 * timing.trigger_jitter_us) / 1e3;
+  projector_history_ = static_cast<Nanoseconds>(std::llround((2 * camera_lag_s + 0.2) * 1e9));
+
   gamma_lut_.resize(256);
   for (int v = 0; v < 256; ++v) {
     gamma_lut_[v] = static_cast<float>(p.black_level + (1 - p.black_level) * std::pow(v / 255.0, p.gamma));
@@ -365,10 +409,9 @@ Status RigImpl::build() {
   jig_script_ = std::make_unique<JigScript>(jig_.rig_from_board);
 
   // Nothing shown yet: the projector shows black.
-  displayed_.push_back({std::numeric_limits<Nanoseconds>::min(),
-                        std::make_shared<cv::Mat>(board_.projectors[0].resolution.height,
-                                                  board_.projectors[0].resolution.width, CV_32F,
-                                                  cv::Scalar(gamma_lut_[0]))});
+  displayed_.push_back(std::make_shared<Displayed>(
+      std::numeric_limits<Nanoseconds>::min(),
+      cv::Mat(board_.projectors[0].resolution.height, board_.projectors[0].resolution.width, CV_8UC1, cv::Scalar(0))));
   logger().info("simulated rig: {} shell, {} triangles, {} cameras, wall at z = {:.0f} mm",
                 to_string(sim_.shell.kind), shell_.triangles.size(), views_.size(), wall_z_);
   return {};

@@ -221,9 +221,26 @@ struct PlacedActor {
   std::vector<PlacedKey> keys;
 };
 
-struct Displayed {
-  Nanoseconds from = 0;  // when its light reaches the shell
-  std::shared_ptr<const cv::Mat> light;  // CV_32F linear light 0..1, blurred; projector size
+// A picture the projector shows from a time on. The 8-bit picture is kept (2 MB at 1080p);
+// its linear, blurred light (four times that, as floats) is made when a camera first needs it
+// and let go once newer pictures are lit. At the projector's 60 frames a second, keeping the
+// light of every picture for as long as cameras may look back took about 500 MB.
+class Displayed {
+ public:
+  Displayed(Nanoseconds from, cv::Mat grey) : from_(from), grey_(std::move(grey)) {}
+  Nanoseconds from() const { return from_; }  // when its light reaches the shell
+  // CV_32F linear light 0..1, blurred; projector size. Made once, under this picture's lock,
+  // so that cameras asking together wait for one another.
+  std::shared_ptr<const cv::Mat> light(const std::vector<float>& gamma_lut, double blur_px);
+  bool lit() const { return lit_.load(); }
+  void let_light_go();
+
+ private:
+  const Nanoseconds from_;
+  const cv::Mat grey_;
+  std::mutex mutex_;
+  std::shared_ptr<const cv::Mat> light_;
+  std::atomic<bool> lit_{false};
 };
 
 class RigImpl final : public Rig, public Truth {
@@ -269,6 +286,9 @@ class RigImpl final : public Rig, public Truth {
 
   // For the devices.
   Status accept_image(const cv::Mat& image);
+  // The projector's light on the shell at t (its picture's, made if no camera has yet); null
+  // if nothing was shown by then.
+  std::shared_ptr<const cv::Mat> projected_light(Nanoseconds t) const;
   const SimTrigger* sim_trigger() const { return trigger_.get(); }
   // A camera's exposure and gain from now on (clamped to what the board's sim cameras
   // accept); returns what was set.
@@ -320,13 +340,17 @@ class RigImpl final : public Rig, public Truth {
   std::vector<float> sigma_lut_;    // noise sigma by signal, 0.25 DN steps
   std::vector<float> gamma_lut_;    // 8-bit pattern value -> linear light
   double pattern_blur_px_ = 0;
+  // How far back from the clock a camera may render: its frame period and delivery, with room
+  // for a busy machine. The projector's pictures are kept that long.
+  Nanoseconds projector_history_ = 0;
+  static constexpr size_t kLitPictures = 3;  // pictures whose light is kept made
   JigTruth jig_;
   std::unique_ptr<PrintedBoard> printed_board_;
   std::unique_ptr<SimJig> sim_jig_;
   std::unique_ptr<JigScript> jig_script_;
 
   mutable std::mutex mutex_;  // guards what follows
-  std::deque<Displayed> displayed_;
+  std::deque<std::shared_ptr<Displayed>> displayed_;  // oldest first
   std::vector<PlacedActor> actors_;
   std::optional<int> jig_view_;
   std::optional<Nanoseconds> jig_script_start_;  // when the scripted person took the board

@@ -175,17 +175,17 @@ void RigImpl::render_jig(const CameraView& view, const Rigid3d& rig_from_board, 
 
 cv::Mat RigImpl::render(size_t index, Nanoseconds t, uint64_t sequence) const {
   const CameraView& view = views_.at(index);
-  cv::Mat signal(view.map_u.size(), CV_32F, cv::Scalar(0));
-  std::shared_ptr<const cv::Mat> light;
+  // Each capture thread draws into its own buffer, kept from frame to frame: a frame set
+  // otherwise allocated and freed a few MB, and glibc's heap fragments under it.
+  thread_local cv::Mat signal_buffer;
+  signal_buffer.create(view.map_u.size(), CV_32F);
+  cv::Mat& signal = signal_buffer;
   std::vector<ActorState> actors;
   std::optional<Rigid3d> rig_from_board;
   {
     std::lock_guard lock(mutex_);
     if (jig_view_) rig_from_board = jig_.rig_from_board[static_cast<size_t>(*jig_view_)];
     if (jig_script_start_) rig_from_board = jig_script_->at(t - *jig_script_start_).rig_from_board;
-    for (const auto& d : displayed_) {
-      if (d.from <= t) light = d.light;
-    }
     for (const auto& a : actors_) {
       if (auto state = state_of(a, t)) actors.push_back(*state);
     }
@@ -194,15 +194,18 @@ cv::Mat RigImpl::render(size_t index, Nanoseconds t, uint64_t sequence) const {
   // background maps are stored blurred and the IR spots are added blurred, so that IR frames
   // (training, real time) skip this pass. Light leaking through the IR-pass filter (2 %) is
   // left unblurred for the same reason.
+  const std::shared_ptr<const cv::Mat> light = rig_from_board ? nullptr : projected_light(t);
   if (rig_from_board) {
-    render_jig(view, *rig_from_board, signal);
+    render_jig(view, *rig_from_board, signal);  // every pixel
     cv::GaussianBlur(signal, signal, cv::Size(0, 0), kCameraBlurPx);
   } else {
     if (light) {
       cv::remap(*light, signal, view.map_u, view.map_v, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
       const bool filtered = filter_in(index);
-      signal = signal.mul(view.visible_gain, filtered ? kVisibleLeak : 1.0);
+      cv::multiply(signal, view.visible_gain, signal, filtered ? kVisibleLeak : 1.0);
       if (!filtered) cv::GaussianBlur(signal, signal, cv::Size(0, 0), kCameraBlurPx);
+    } else {
+      signal.setTo(0);
     }
     const std::vector<bool> on = lights_on();
     for (size_t l = 0; l < on.size(); ++l) {
