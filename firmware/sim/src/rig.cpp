@@ -131,11 +131,44 @@ Status RigImpl::accept_image(const cv::Mat& image) {
   const Nanoseconds now = clock_.now();
   auto shown = std::make_shared<Displayed>(now + latency, std::move(grey));
   std::lock_guard lock(mutex_);
-  displayed_.push_back(std::move(shown));
+  displayed_.push_back(shown);
   // Keep what cameras rendering behind the clock may still ask for: every picture shown
   // since the history's start, and the one showing at its start.
   while (displayed_.size() > 2 && displayed_[1]->from() < now - projector_history_) displayed_.pop_front();
+  to_light_ = std::move(shown);  // one the lighter has not reached yet is left to the cameras
+  if (!lighter_.joinable()) lighter_ = std::thread([this] { light_pictures(); });
+  picture_shown_.notify_one();
   return {};
+}
+
+RigImpl::~RigImpl() {
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  picture_shown_.notify_one();
+  if (lighter_.joinable()) lighter_.join();
+}
+
+void RigImpl::light_pictures() {
+  std::unique_lock lock(mutex_);
+  while (true) {
+    picture_shown_.wait(lock, [this] { return stopping_ || to_light_; });
+    if (stopping_) return;
+    const std::shared_ptr<Displayed> picture = std::move(to_light_);
+    to_light_.reset();
+    lock.unlock();
+    picture->light(gamma_lut_, pattern_blur_px_);
+    lock.lock();
+    let_older_light_go();
+  }
+}
+
+void RigImpl::let_older_light_go() const {
+  size_t lit = 0;
+  for (auto it = displayed_.rbegin(); it != displayed_.rend(); ++it) {
+    if ((*it)->lit() && ++lit > kLitPictures) (*it)->let_light_go();
+  }
 }
 
 std::shared_ptr<const cv::Mat> RigImpl::projected_light(Nanoseconds t) const {
@@ -150,12 +183,8 @@ std::shared_ptr<const cv::Mat> RigImpl::projected_light(Nanoseconds t) const {
   const bool was_lit = shown->lit();
   auto light = shown->light(gamma_lut_, pattern_blur_px_);
   if (!was_lit) {
-    // Newly lit: let the light of older pictures go, past the newest few.
     std::lock_guard lock(mutex_);
-    size_t lit = 0;
-    for (auto it = displayed_.rbegin(); it != displayed_.rend(); ++it) {
-      if ((*it)->lit() && ++lit > kLitPictures) (*it)->let_light_go();
-    }
+    let_older_light_go();
   }
   return light;
 }

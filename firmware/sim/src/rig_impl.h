@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <condition_variable>
 #include <deque>
 #include <limits>
 #include <map>
@@ -246,6 +247,9 @@ class Displayed {
 class RigImpl final : public Rig, public Truth {
  public:
   RigImpl(const Board& board, Clock& clock) : board_(board), sim_(*board.sim), clock_(clock) {}
+  ~RigImpl() override;
+  RigImpl(const RigImpl&) = delete;
+  RigImpl& operator=(const RigImpl&) = delete;
 
   Status build();
 
@@ -289,6 +293,12 @@ class RigImpl final : public Rig, public Truth {
   // The projector's light on the shell at t (its picture's, made if no camera has yet); null
   // if nothing was shown by then.
   std::shared_ptr<const cv::Mat> projected_light(Nanoseconds t) const;
+  // Lights the newest picture shown, on a thread of its own: pictures reach the shell a few
+  // frames after they are shown, so a camera seldom waits, and neither the projector's
+  // caller (the render loop) nor the capture threads pay for it.
+  void light_pictures();
+  // Lets the light of all but the newest kLitPictures lit pictures go. Under mutex_.
+  void let_older_light_go() const;
   const SimTrigger* sim_trigger() const { return trigger_.get(); }
   // A camera's exposure and gain from now on (clamped to what the board's sim cameras
   // accept); returns what was set.
@@ -351,6 +361,10 @@ class RigImpl final : public Rig, public Truth {
 
   mutable std::mutex mutex_;  // guards what follows
   std::deque<std::shared_ptr<Displayed>> displayed_;  // oldest first
+  std::shared_ptr<Displayed> to_light_;  // the newest picture, until light_pictures() takes it
+  bool stopping_ = false;
+  std::condition_variable picture_shown_;
+  std::thread lighter_;  // light_pictures(); started at the first picture
   std::vector<PlacedActor> actors_;
   std::optional<int> jig_view_;
   std::optional<Nanoseconds> jig_script_start_;  // when the scripted person took the board
