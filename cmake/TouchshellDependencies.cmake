@@ -23,4 +23,5 @@ pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3>=3.35)  # the store (
 pkg_check_modules(SODIUM REQUIRED IMPORTED_TARGET libsodium)      # blobs' hashes, the instructor's password
 pkg_check_modules(MICROHTTPD REQUIRED IMPORTED_TARGET libmicrohttpd>=0.9.75)  # the web API's server (HTTP and TLS)
 pkg_check_modules(GNUTLS REQUIRED IMPORTED_TARGET gnutls)  # the box's own TLS certificate
+pkg_check_modules(JEMALLOC REQUIRED IMPORTED_TARGET jemalloc>=5)  # the daemon's malloc: little fragmentation (docs/appliance.md#memory)
 pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib>=0.11)  # the tests' HTTP client

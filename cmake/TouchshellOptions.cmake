@@ -35,6 +35,14 @@ if(TOUCHSHELL_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# The daemon's malloc: jemalloc (docs/appliance.md#memory), but glibc's under a sanitizer,
+# which brings its own malloc. The tests that read the daemon's status check which.
+if(TOUCHSHELL_SANITIZE OR TOUCHSHELL_FUZZ)
+  set(TOUCHSHELL_DAEMON_ALLOCATOR glibc)
+else()
+  set(TOUCHSHELL_DAEMON_ALLOCATOR jemalloc)
+endif()
+
 # Hardware backends. Each defaults to ON when its library is found, and can be switched
 # off; switching one ON without its library is a configure error, not a silent skip.
 find_package(PkgConfig REQUIRED)

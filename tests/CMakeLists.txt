@@ -42,6 +42,13 @@ touchshell_test(core_tests
     core/ray_caster_test.cpp
     core/rigid_transform_test.cpp
   LIBS touchshell_core ${OpenCV_LIBS})
+target_compile_definitions(core_tests PRIVATE TOUCHSHELL_TEST_ALLOCATOR="glibc")
+
+# The process's count of its memory again, under jemalloc, as the daemon links it.
+if(TOUCHSHELL_DAEMON_ALLOCATOR STREQUAL "jemalloc")
+  touchshell_test(jemalloc_tests SOURCES core/process_usage_test.cpp LIBS touchshell_core PkgConfig::JEMALLOC)
+  target_compile_definitions(jemalloc_tests PRIVATE TOUCHSHELL_TEST_ALLOCATOR="jemalloc")
+endif()
 
 touchshell_test(sim_tests
   SOURCES sim/jig_script_test.cpp sim/rig_test.cpp sim/scenario_test.cpp sim/shells_test.cpp sim/camera_clock_test.cpp
@@ -84,7 +91,7 @@ target_include_directories(fuzz_corpus_tests PRIVATE "${CMAKE_CURRENT_SOURCE_DIR
 touchshell_test(api_tests SERIAL
   SOURCES web/api_test.cpp web/https_test.cpp
   LIBS touchshell_store nlohmann_json::nlohmann_json PkgConfig::CPP_HTTPLIB)
-target_compile_definitions(api_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:touchshelld>")
+target_compile_definitions(api_tests PRIVATE TOUCHSHELLD_PATH="$<TARGET_FILE:touchshelld>" TOUCHSHELLD_ALLOCATOR="${TOUCHSHELL_DAEMON_ALLOCATOR}")
 add_dependencies(api_tests touchshelld touchshell)
 add_dependencies(app_tests touchshelld touchshell)  # the daemon calibrates through the tool
 

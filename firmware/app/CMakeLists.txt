@@ -8,3 +8,9 @@ target_compile_definitions(touchshell_app PRIVATE TOUCHSHELL_SOURCE_CASES_DIR="$
 
 add_executable(touchshelld touchshelld.cpp)
 target_link_libraries(touchshelld PRIVATE touchshell_app CLI11::CLI11 touchshell_warnings)
+# The daemon allocates and frees camera and projector images at every frame, from many
+# threads; glibc's heap fragmented under that (190 MB held free in training), jemalloc's does
+# not. A sanitizer brings its own malloc, so such a build keeps glibc's (TouchshellOptions.cmake).
+if(TOUCHSHELL_DAEMON_ALLOCATOR STREQUAL "jemalloc")
+  target_link_libraries(touchshelld PRIVATE PkgConfig::JEMALLOC)
+endif()

@@ -242,7 +242,7 @@ void Daemon::refresh_status() {
   if (const auto usage = process_usage()) {
     s["process"] = {{"resident_mb", usage->resident_mb}, {"resident_anon_mb", usage->resident_anon_mb},
                     {"resident_file_mb", usage->resident_file_mb}, {"heap_in_use_mb", usage->heap_in_use_mb},
-                    {"heap_free_mb", usage->heap_free_mb}, {"threads", usage->threads}, {"open_files", usage->open_files}};
+                    {"heap_free_mb", usage->heap_free_mb}, {"allocator", usage->allocator}, {"threads", usage->threads}, {"open_files", usage->open_files}};
   }
   {
     const std::string st = state_name();

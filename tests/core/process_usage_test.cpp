@@ -45,11 +45,19 @@ TEST(ProcessUsage, MallocCountsWhatIsHeldAndTrimmingGivesBackWhatIsFree) {
   blocks.clear();
   const auto freed = process_usage();
   EXPECT_LT(freed->heap_in_use_mb, held->heap_in_use_mb - 30.0);
-  EXPECT_GT(freed->heap_free_mb, 30.0) << "the freed blocks below the last one stay malloc's";
+  EXPECT_GT(freed->heap_free_mb, 30.0) << "malloc keeps the freed blocks (glibc: those below the last one; jemalloc: until they decay)";
   const double resident_before_trim = freed->resident_anon_mb;
   return_free_memory();
   const auto trimmed = process_usage();
   EXPECT_LT(trimmed->resident_anon_mb, resident_before_trim - 20.0) << "malloc_trim gives the free pages back";
+}
+
+// core_tests runs under glibc's malloc; jemalloc_tests runs this file again under jemalloc,
+// as the daemon does, and the counts above must hold for both.
+TEST(ProcessUsage, NamesTheMallocItCounts) {
+  const auto usage = process_usage();
+  ASSERT_TRUE(usage) << usage.error().message;
+  EXPECT_EQ(usage->allocator, TOUCHSHELL_TEST_ALLOCATOR);
 }
 
 TEST(ProcessUsage, ReadsThisProcessAndSeesAThreadAndAFileMore) {

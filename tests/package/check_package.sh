@@ -18,7 +18,7 @@ info=$(dpkg-deb --info "$deb")
 arch=$(dpkg --print-architecture)
 grep -q "Architecture: $arch" <<<"$info" || fail "not built for $arch:\n$info"
 depends=$(sed -n 's/^ Depends: //p' <<<"$info")
-for needed in libopencv libsqlite3 libsodium libmicrohttpd libespeak-ng libsystemd espeak-ng-data; do
+for needed in libopencv libsqlite3 libsodium libmicrohttpd libjemalloc libespeak-ng libsystemd espeak-ng-data; do
   grep -q "$needed" <<<"$depends" || fail "Depends lacks $needed: $depends"
 done
 # The listing first: `grep -q` stops reading early, and under pipefail tar's SIGPIPE would

@@ -129,6 +129,7 @@ TEST(Https, ABoxOnTheNetworkServesHttpsWithItsOwnCertificateAndKeepsIt) {
   EXPECT_EQ(status["web"]["certificate_sha256"], first.fingerprint);
   EXPECT_EQ(status["web"]["setup_code_needed"], false);
   EXPECT_GT(status["process"]["resident_mb"].get<double>(), 10.0) << status.dump();
+  EXPECT_EQ(status["process"]["allocator"], TOUCHSHELLD_ALLOCATOR) << "the daemon's malloc (firmware/app/CMakeLists.txt)";
   EXPECT_GT(status["process"]["threads"].get<int>(), 4);
   EXPECT_GT(status["process"]["open_files"].get<int>(), 3);
 

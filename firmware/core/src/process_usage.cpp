@@ -41,6 +41,34 @@ Result<ProcessUsage> parse_proc_status(std::string_view text) {
   return u;
 }
 
+// jemalloc's control call: defined where the program links jemalloc (touchshelld does,
+// firmware/app/CMakeLists.txt), null under glibc's malloc.
+extern "C" int mallctl(const char* name, void* old_value, size_t* old_size, void* new_value, size_t new_size)
+    __attribute__((weak));
+
+namespace {
+
+constexpr double kMb = 1024.0 * 1024.0;
+constexpr unsigned kAllJemallocArenas = 4096;  // MALLCTL_ARENAS_ALL
+
+// jemalloc's allocated and resident bytes, as of now (a new epoch refreshes its statistics).
+bool jemalloc_counts(ProcessUsage& usage) {
+  uint64_t epoch = 1;
+  size_t epoch_size = sizeof epoch;
+  if (mallctl("epoch", &epoch, &epoch_size, &epoch, sizeof epoch) != 0) return false;
+  size_t allocated = 0, resident = 0, size = sizeof(size_t);
+  if (mallctl("stats.allocated", &allocated, &size, nullptr, 0) != 0 ||
+      mallctl("stats.resident", &resident, &size, nullptr, 0) != 0) {
+    return false;
+  }
+  usage.allocator = "jemalloc";
+  usage.heap_in_use_mb = static_cast<double>(allocated) / kMb;
+  usage.heap_free_mb = static_cast<double>(resident > allocated ? resident - allocated : 0) / kMb;
+  return true;
+}
+
+}  // namespace
+
 Result<ProcessUsage> process_usage() {
   std::ifstream in("/proc/self/status");
   if (!in) return make_error("/proc/self/status: cannot read");
@@ -53,12 +81,20 @@ Result<ProcessUsage> process_usage() {
   for (auto it = std::filesystem::directory_iterator("/proc/self/fd", ec); !ec && it != std::filesystem::directory_iterator(); it.increment(ec)) ++files;
   if (ec) return make_error(fmt::format("/proc/self/fd: cannot list: {}", ec.message()));
   usage->open_files = files - 1;  // less the one listing it
+  if (mallctl != nullptr && jemalloc_counts(*usage)) return usage;
   const struct mallinfo2 heap = mallinfo2();
-  usage->heap_in_use_mb = static_cast<double>(heap.uordblks + heap.hblkhd) / (1024.0 * 1024.0);
-  usage->heap_free_mb = static_cast<double>(heap.fordblks) / (1024.0 * 1024.0);
+  usage->allocator = "glibc";
+  usage->heap_in_use_mb = static_cast<double>(heap.uordblks + heap.hblkhd) / kMb;
+  usage->heap_free_mb = static_cast<double>(heap.fordblks) / kMb;
   return usage;
 }
 
-void return_free_memory() { malloc_trim(0); }
+void return_free_memory() {
+  if (mallctl != nullptr) {
+    const std::string purge = fmt::format("arena.{}.purge", kAllJemallocArenas);
+    if (mallctl(purge.c_str(), nullptr, nullptr, nullptr, 0) == 0) return;
+  }
+  malloc_trim(0);
+}
 
 }  // namespace touchshell

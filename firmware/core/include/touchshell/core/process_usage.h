@@ -14,8 +14,10 @@ struct ProcessUsage {
   double resident_file_mb = 0;  // RssFile: mapped files, most of it the libraries' code
   int threads = 0;
   int open_files = 0;           // file descriptors
-  // malloc's own count (mallinfo2): what the program holds, and what malloc keeps free
-  // without giving it back (fragmentation shows here).
+  // malloc's own count: what the program holds, and what malloc keeps resident beyond that
+  // without giving it back (fragmentation shows here). From jemalloc's statistics where the
+  // program links it (the daemon does), else from glibc's mallinfo2.
+  std::string_view allocator;  // "jemalloc" or "glibc"
   double heap_in_use_mb = 0;
   double heap_free_mb = 0;
 };
@@ -27,8 +29,9 @@ Result<ProcessUsage> parse_proc_status(std::string_view text);
 // This process's, from /proc/self and malloc.
 Result<ProcessUsage> process_usage();
 
-// Gives back to the system the memory malloc holds free in every arena (malloc_trim): after
-// a big table is replaced, glibc keeps the freed pages of a thread's arena otherwise.
+// Gives back to the system the memory malloc holds free in every arena: after a big table is
+// replaced, malloc keeps the freed pages otherwise (glibc for good, jemalloc for some
+// seconds). glibc: malloc_trim; jemalloc: a purge of every arena.
 void return_free_memory();
 
 }  // namespace touchshell
