@@ -1,7 +1,8 @@
-// write_file_atomically on this machine's disk, and on a disk that loses power: cut at each
-// of its calls, with every change that was not synced either reaching the disk or not (any
-// order, any prefix of the data), the file is the old one or the new one, whole. A writer
-// that renames before it syncs fails the same check, so the check can fail.
+// write_file_atomically and link_file_atomically on this machine's disk, and on a disk that
+// loses power: cut at each of their calls, with every change that was not synced either
+// reaching the disk or not (any order, any prefix of the data), the file is the old one or
+// the new one, whole. A writer that renames before it syncs, and a link made before the
+// file is synced, fail the same check, so the check can fail.
 #include "touchshell/core/atomic_file.h"
 
 #include <gtest/gtest.h>
@@ -29,6 +30,11 @@ class PowerCutDisk final : public FileSystemCalls {
   // A file there from before, durable.
   void put(const std::string& path, const std::string& data) {
     inodes_.push_back({data, data});
+    names_[path] = durable_names_[path] = inodes_.size() - 1;
+  }
+  // A file just written: its name durable, its data not yet synced.
+  void put_unsynced(const std::string& path, const std::string& data) {
+    inodes_.push_back({data, ""});
     names_[path] = durable_names_[path] = inodes_.size() - 1;
   }
 
@@ -99,6 +105,19 @@ class PowerCutDisk final : public FileSystemCalls {
     if (!step()) return -1;
     return names_.erase(path) > 0 ? 0 : (errno = ENOENT, -1);
   }
+  int open_file(const std::string& path) override {
+    if (!step()) return -1;
+    const auto it = names_.find(path);
+    return it == names_.end() ? (errno = ENOENT, -1) : open_fd(it->second);
+  }
+  int link(const std::string& from, const std::string& to) override {
+    if (!step()) return -1;
+    const auto it = names_.find(from);
+    if (it == names_.end()) return errno = ENOENT, -1;
+    if (names_.count(to)) return errno = EEXIST, -1;
+    names_[to] = it->second;
+    return 0;
+  }
 
  private:
   struct Inode {
@@ -133,15 +152,19 @@ const std::string kNew = "the new lookup table, longer than the old one";
 
 // Cuts `writer` at each of its calls, with `reboots` random outcomes each; returns the first
 // outcome where the target is neither the old file nor the new one, whole (empty: none).
-std::string first_torn_outcome(const std::function<Status(FileSystemCalls&)>& writer, int reboots, int* points = nullptr) {
+// `prepare` puts what else the writer needs on each disk first.
+std::string first_torn_outcome(const std::function<Status(FileSystemCalls&)>& writer, int reboots, int* points = nullptr,
+                               const std::function<void(PowerCutDisk&)>& prepare = [](PowerCutDisk&) {}) {
   PowerCutDisk whole(std::numeric_limits<uint64_t>::max());
   whole.put(kTarget, kOld);
+  prepare(whole);
   if (!writer(whole)) return "the write fails without a cut";
   std::mt19937 rng(7);
   int count = 0;
   for (uint64_t cut = 1; cut <= whole.steps() + 1; ++cut) {
     PowerCutDisk disk(cut);
     disk.put(kTarget, kOld);
+    prepare(disk);
     const bool returned = static_cast<bool>(writer(disk));
     for (int k = 0; k < reboots; ++k, ++count) {
       const auto files = disk.after_reboot(rng);
@@ -177,6 +200,50 @@ TEST(AtomicFile, TheCheckCatchesAWriterThatRenamesBeforeItSyncs) {
     return {};
   };
   EXPECT_NE(first_torn_outcome(careless, 200), "");
+}
+
+// The store takes a calibration's table as a blob by a second name for the file the
+// calibration wrote (not yet synced when it is taken).
+constexpr const char* kWritten = "/box/state/calibrations/7/lut.bin";
+void table_just_written(PowerCutDisk& disk) { disk.put_unsynced(kWritten, kNew); }
+
+TEST(AtomicFile, CutAtEveryCallOfALinkThePowerLeavesTheOldFileOrTheLinkedOneWhole) {
+  int points = 0;
+  EXPECT_EQ(first_torn_outcome([](FileSystemCalls& fs) { return link_file_atomically(kWritten, kTarget, fs); }, 300, &points,
+                               table_just_written),
+            "");
+  EXPECT_GE(points, 1000);
+}
+
+TEST(AtomicFile, TheCheckCatchesALinkMadeBeforeTheFileIsSynced) {
+  auto careless = [](FileSystemCalls& fs) -> Status {
+    if (fs.link(kWritten, std::string(kTarget) + ".new") != 0 || fs.rename(std::string(kTarget) + ".new", kTarget) != 0) {
+      return make_error("link");
+    }
+    const int folder = fs.open_folder("/box/state/blobs");
+    const int file = fs.open_file(kTarget);
+    if (fs.sync(folder) != 0 || fs.sync(file) != 0) return make_error("sync");
+    return {};
+  };
+  EXPECT_NE(first_torn_outcome(careless, 300, nullptr, table_just_written), "");
+}
+
+TEST(AtomicFile, LinksAFileIntoPlaceSharingItsDataAndNamesWhatFailed) {
+  testing::TempDir dir;
+  std::filesystem::create_directories(dir / "blobs");
+  const auto written = dir / "lut.bin", target = dir / "blobs" / "table";
+  testing::write_file(written, "the table");
+  testing::write_file(target, "an older table");
+  ASSERT_TRUE(link_file_atomically(written, target));
+  EXPECT_EQ(testing::read_file(target), "the table");
+  EXPECT_EQ(std::filesystem::hard_link_count(written), 2u);
+  for (const auto& entry : std::filesystem::directory_iterator(dir / "blobs")) {
+    EXPECT_EQ(entry.path().filename(), "table") << "no temporary name is left beside it";
+  }
+  const Status missing = link_file_atomically(dir / "no such file", target);
+  ASSERT_FALSE(missing);
+  EXPECT_NE(missing.error().message.find("no such file"), std::string::npos) << missing.error().message;
+  EXPECT_EQ(testing::read_file(target), "the table") << "a failed link leaves the target as it was";
 }
 
 TEST(AtomicFile, WritesOverTheFileWithItsModeAndNamesWhatFailed) {

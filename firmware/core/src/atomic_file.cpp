@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <utility>
@@ -22,6 +23,8 @@ class PosixFileSystem final : public FileSystemCalls {
   int rename(const std::string& from, const std::string& to) override { return ::rename(from.c_str(), to.c_str()); }
   int open_folder(const std::string& folder) override { return ::open(folder.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC); }
   int remove(const std::string& path) override { return ::unlink(path.c_str()); }
+  int open_file(const std::string& path) override { return ::open(path.c_str(), O_RDONLY | O_CLOEXEC); }
+  int link(const std::string& from, const std::string& to) override { return ::link(from.c_str(), to.c_str()); }
 };
 
 Error os_error(const std::filesystem::path& path, const char* what) {
@@ -68,6 +71,28 @@ Status write_file_atomically(const std::filesystem::path& path, std::string_view
   const int fd = std::exchange(file.fd, -1);
   if (fs.close(fd) != 0) return fail("cannot close");
   if (fs.rename(temporary, path.string()) != 0) return fail("cannot rename into place");
+  Fd dir{fs, fs.open_folder(folder.string())};
+  if (dir.fd < 0 || fs.sync(dir.fd) != 0) return os_error(folder, "cannot flush the folder");
+  return {};
+}
+
+Status link_file_atomically(const std::filesystem::path& file, const std::filesystem::path& target, FileSystemCalls& fs) {
+  static std::atomic<unsigned> counter{0};
+  {
+    // The data is on the disk before the new name is, as for a written file.
+    Fd source{fs, fs.open_file(file.string())};
+    if (source.fd < 0) return os_error(file, "cannot open");
+    if (fs.sync(source.fd) != 0) return os_error(file, "cannot flush to disk");
+  }
+  const std::filesystem::path folder = target.parent_path().empty() ? "." : target.parent_path();
+  const std::string temporary =
+      (folder / fmt::format(".{}.link{}-{}", target.filename().string(), ::getpid(), counter++)).string();
+  if (fs.link(file.string(), temporary) != 0) return os_error(temporary, "cannot link");
+  if (fs.rename(temporary, target.string()) != 0) {
+    Error error = os_error(target, "cannot rename into place");
+    fs.remove(temporary);
+    return error;
+  }
   Fd dir{fs, fs.open_folder(folder.string())};
   if (dir.fd < 0 || fs.sync(dir.fd) != 0) return os_error(folder, "cannot flush the folder");
   return {};

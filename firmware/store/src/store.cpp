@@ -4,12 +4,6 @@
 #include <sodium.h>
 #include <sqlite3.h>
 
-#include <fcntl.h>
-#include <unistd.h>
-
-#include <atomic>
-#include <cerrno>
-#include <cstring>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -153,36 +147,6 @@ std::string hex_of(const unsigned char* h, size_t n) {
   return hex;
 }
 
-Status os_error(const std::filesystem::path& path, const char* what) {
-  return make_error(fmt::format("store: {}: {}: {}", path.string(), what, std::strerror(errno)));
-}
-
-// `file` under the name `target` too, durably: the file's data synced, a link made beside
-// the target under a temporary name, renamed over it, and the folder synced (as
-// write_file_atomically does for a copy).
-Status link_into_place(const std::filesystem::path& file, const std::filesystem::path& target) {
-  static std::atomic<unsigned> counter{0};
-  const int fd = ::open(file.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return os_error(file, "cannot open");
-  const bool synced = ::fsync(fd) == 0;
-  ::close(fd);
-  if (!synced) return os_error(file, "cannot sync");
-  const std::filesystem::path temporary =
-      target.parent_path() / fmt::format(".{}.link{}-{}", target.filename().string(), ::getpid(), counter++);
-  if (::link(file.c_str(), temporary.c_str()) != 0) return os_error(temporary, "cannot link");
-  if (::rename(temporary.c_str(), target.c_str()) != 0) {
-    const Status failed = os_error(target, "cannot rename into place");
-    ::unlink(temporary.c_str());
-    return failed;
-  }
-  const int folder = ::open(target.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (folder < 0) return os_error(target.parent_path(), "cannot open the folder");
-  const bool folder_synced = ::fsync(folder) == 0;
-  ::close(folder);
-  if (!folder_synced) return os_error(target.parent_path(), "cannot sync the folder");
-  return {};
-}
-
 }  // namespace
 
 std::string content_hash(std::string_view bytes) {
@@ -283,7 +247,7 @@ Result<std::string> Store::put_blob_file(const std::filesystem::path& file) {
   auto hash = file_content_hash(file);
   if (!hash) return hash.error();
   if (check_blob(*hash)) return *hash;  // already there, whole
-  const Status linked = link_into_place(file, blob_path(*hash));
+  const Status linked = link_file_atomically(file, blob_path(*hash));
   if (linked) return *hash;
   // Another file system, or one without hard links: a copy.
   log::category("store").debug("{} (copying it instead)", linked.error().message);

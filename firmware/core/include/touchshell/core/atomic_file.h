@@ -27,11 +27,21 @@ class FileSystemCalls {
   virtual int rename(const std::string& from, const std::string& to) = 0;
   virtual int open_folder(const std::string& folder) = 0;  // open(O_RDONLY | O_DIRECTORY)
   virtual int remove(const std::string& path) = 0;         // unlink
+  virtual int open_file(const std::string& path) = 0;      // open(O_RDONLY)
+  virtual int link(const std::string& from, const std::string& to) = 0;  // link: a second name for from's file
 };
 
 // The machine's own.
 FileSystemCalls& posix_file_system();
 
 Status write_file_atomically(const std::filesystem::path& path, std::string_view content, FileSystemCalls& fs = posix_file_system());
+
+// Gives an existing file a second name, target, that a power cut leaves naming the old
+// file there or this one whole: the file is synced, linked under a temporary name beside
+// target, renamed over it, and target's folder synced. The two share the data, so nothing is
+// copied. Fails, leaving target as it was, where the file system has no hard links or
+// target is on another one (the caller copies then).
+Status link_file_atomically(const std::filesystem::path& file, const std::filesystem::path& target,
+                            FileSystemCalls& fs = posix_file_system());
 
 }  // namespace touchshell
