@@ -4,7 +4,7 @@
 #   toolchain/dev.sh run   [daemon options]   the appliance on the simulated board
 #   toolchain/dev.sh test  [ctest options]    the whole test suite
 #   toolchain/dev.sh build                    only install and build
-#   toolchain/dev.sh bench core|sim|calib|sense|render|web|soak [args]  a benchmark, printing JSON
+#   toolchain/dev.sh bench core|sim|calib|sense|render|web|login-flood|attacks|soak|memory [args]  a benchmark, printing JSON
 #                                                 (render needs --calibration DIR)
 #   toolchain/dev.sh fuzz  [seconds]          the LUT loader under libFuzzer (a clang build
 #                                             in build-fuzz/, seeded with a small table)
@@ -102,7 +102,9 @@ case "$command" in
       attacks) shift; TOUCHSHELL_BUILD_DIR="$build" exec python3 "$root/bench/web/attacks.py" "$@" ;;
       # A day's use sped up (taps, mode switches, recalibrations, panel clients), sampled.
       soak) shift; TOUCHSHELL_BUILD_DIR="$build" exec python3 "$root/bench/soak/soak.py" "$@" ;;
-      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames), calib (scan, LUT), sense (per frame set), render (--calibration DIR), web (the panel under load), login-flood (logins from many addresses), attacks (slowloris|header-flood|none) or soak (--minutes N)" >&2; exit 2 ;;
+      # The daemon's memory in training, against a baseline build in the same run.
+      memory) shift; TOUCHSHELL_BUILD_DIR="$build" exec python3 "$root/bench/memory/training_memory.py" "$@" ;;
+      *) echo "dev: bench needs a program: core (ray casting), sim (simulated frames), calib (scan, LUT), sense (per frame set), render (--calibration DIR), web (the panel under load), login-flood (logins from many addresses), attacks (slowloris|header-flood|none), soak (--minutes N) or memory (--state-dir DIR)" >&2; exit 2 ;;
     esac
     exec "$build/bench/${which}_bench" --benchmark_format=json "$@"
     ;;

@@ -29,11 +29,11 @@ PASSWORD = "bench password"
 
 
 class Daemon:
-    def __init__(self, binary, board, state_dir, log_path):
+    def __init__(self, binary, board, state_dir, log_path, extra_args=()):
         self.log_path = log_path
         self.log = open(log_path, "w")
         self.process = subprocess.Popen(
-            [binary, "--board", board, "--state-dir", state_dir, "--web-port", "0"],
+            [binary, "--board", board, "--state-dir", state_dir, "--web-port", "0", *extra_args],
             stdout=subprocess.DEVNULL, stderr=self.log)
         self.port = None
         deadline = time.time() + 60
