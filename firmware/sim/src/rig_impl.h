@@ -223,8 +223,9 @@ struct PlacedActor {
 };
 
 // A picture the projector shows from a time on. The 8-bit picture is kept (2 MB at 1080p);
-// its linear, blurred light (four times that, as floats) is made when a camera first needs it
-// and let go once newer pictures are lit. At the projector's 60 frames a second, keeping the
+// its linear, blurred light (four times that, as floats) is made by the rig's lighter thread
+// once it is shown (or by a camera that needs it first) and let go once newer pictures are
+// lit. At the projector's 60 frames a second, keeping the
 // light of every picture for as long as cameras may look back took about 500 MB.
 class Displayed {
  public:
