@@ -176,7 +176,7 @@ void RigImpl::render_jig(const CameraView& view, const Rigid3d& rig_from_board, 
 cv::Mat RigImpl::render(size_t index, Nanoseconds t, uint64_t sequence) const {
   const CameraView& view = views_.at(index);
   // Each capture thread draws into its own buffer, kept from frame to frame: a frame set
-  // otherwise allocated and freed a few MB, and glibc's heap fragments under it.
+  // otherwise allocated and freed a few MB, for malloc to fragment or give back and take again.
   thread_local cv::Mat signal_buffer;
   signal_buffer.create(view.map_u.size(), CV_32F);
   cv::Mat& signal = signal_buffer;
@@ -194,12 +194,11 @@ cv::Mat RigImpl::render(size_t index, Nanoseconds t, uint64_t sequence) const {
   // background maps are stored blurred and the IR spots are added blurred, so that IR frames
   // (training, real time) skip this pass. Light leaking through the IR-pass filter (2 %) is
   // left unblurred for the same reason.
-  const std::shared_ptr<const cv::Mat> light = rig_from_board ? nullptr : projected_light(t);
   if (rig_from_board) {
     render_jig(view, *rig_from_board, signal);  // every pixel
     cv::GaussianBlur(signal, signal, cv::Size(0, 0), kCameraBlurPx);
   } else {
-    if (light) {
+    if (const std::shared_ptr<const cv::Mat> light = projected_light(t)) {
       cv::remap(*light, signal, view.map_u, view.map_v, cv::INTER_LINEAR, cv::BORDER_CONSTANT, 0);
       const bool filtered = filter_in(index);
       cv::multiply(signal, view.visible_gain, signal, filtered ? kVisibleLeak : 1.0);
