@@ -61,7 +61,7 @@ touchshell_test(calib_tests
   LIBS touchshell_calib touchshell_sim opencv_structured_light opencv_aruco)
 
 touchshell_test(sense_tests
-  SOURCES sense/segmentation_test.cpp sense/fusion_test.cpp sense/tracking_test.cpp sense/pipeline_test.cpp sense/frame_pairing_test.cpp
+  SOURCES sense/segmentation_test.cpp sense/camera_to_projector_test.cpp sense/fusion_test.cpp sense/tracking_test.cpp sense/pipeline_test.cpp sense/frame_pairing_test.cpp
           eval/frame_set_timing_test.cpp
   LIBS touchshell_sense touchshell_eval opencv_imgproc)
 

@@ -60,7 +60,27 @@ TEST(Segment, FindsBrightSpotsWithTheirCentroidsAndNothingInTheNoise) {
   EXPECT_NEAR(found->blobs[1].centroid.x(), 40, 0.3);
   EXPECT_NEAR(found->blobs[1].centroid.y(), 31, 0.3);
   EXPECT_GT(found->blobs[1].peak_dn, 20);
-  EXPECT_EQ(cv::countNonZero(found->foreground) >= static_cast<int>(found->blobs[0].area_px + found->blobs[1].area_px), true);
+  EXPECT_GE(cv::countNonZero(foreground_mask(with, m)), static_cast<int>(found->blobs[0].area_px + found->blobs[1].area_px) + 1);
+}
+
+// The scan tests 64 pixels at a time: spots on either side of those blocks' edges, across
+// them, and in the short block at the end of a 160-pixel row are each found whole.
+TEST(Segment, FindsEveryBrightPixelWhereverItLiesInTheRow) {
+  const BackgroundModel m = learnt();
+  cv::Mat frame;
+  m.mean().convertTo(frame, CV_8U);  // the background itself: nothing above the limit
+  const int starts[] = {0, 20, 61, 64, 126, 150, 157};
+  for (int k = 0; k < 7; ++k) {
+    for (int y = 10 + 12 * k; y < 12 + 12 * k; ++y) {
+      for (int x = starts[k]; x < starts[k] + 3; ++x) frame.at<uint8_t>(y, x) = 220;
+    }
+  }
+  auto found = segment(frame, m, {});
+  ASSERT_TRUE(found);
+  ASSERT_EQ(found->blobs.size(), 7u);
+  for (const Blob& b : found->blobs) EXPECT_EQ(b.area_px, 6);
+  EXPECT_EQ(cv::countNonZero(foreground_mask(frame, m)), 42);
+  EXPECT_EQ(found->rejected_small + found->rejected_large, 0);
 }
 
 TEST(Segment, JoinsDiagonalNeighboursAndSeparatesGaps) {

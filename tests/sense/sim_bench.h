@@ -19,6 +19,7 @@ struct Bench {
   std::shared_ptr<const LookupTable> lut;
   std::vector<BackgroundModel> backgrounds;
   ProjectorGrid grid;
+  std::vector<CameraToProjector> pixels;  // per camera
 
   Bench() {
     auto board = load_board(testing::source_dir() / "board/sim");
@@ -31,6 +32,7 @@ struct Bench {
     if (!built) throw std::runtime_error(built.error().message);
     lut = std::make_shared<const LookupTable>(std::move(*built));
     grid = ProjectorGrid::for_table(*lut, 4);
+    for (int c = 0; c < lut->camera_count(); ++c) pixels.push_back(CameraToProjector::of(*lut, c));
     for (size_t c = 0; c < rig->camera_count(); ++c) {
       std::vector<cv::Mat> frames;
       for (uint64_t k = 0; k < 6; ++k) frames.push_back(rig->render(c, 0, 1000 + k));
@@ -48,7 +50,7 @@ struct Bench {
       auto seg = segment(frame, backgrounds[c], {});
       EXPECT_TRUE(seg) << seg.error().message;
       for (const Blob& b : seg->blobs) {
-        if (auto p = project_blob(b, static_cast<int>(c), *lut, grid)) blobs.push_back(*p);
+        if (auto p = project_blob(b, static_cast<int>(c), pixels[c], *lut, grid)) blobs.push_back(*p);
       }
     }
     auto fused = fuse(blobs, *lut, grid, {});

@@ -498,6 +498,7 @@ Status LookupTable::write(const std::filesystem::path& file) const {
 
 std::span<const uint8_t> LookupTable::bytes() const { return {impl_->data, impl_->size}; }
 int LookupTable::camera_count() const { return static_cast<int>(impl_->header.camera_count); }
+uint32_t LookupTable::pro2_subpixel_bits() const { return impl_->header.pro2_subpixel_bits; }
 ImageSize LookupTable::camera_size(int c) const {
   if (c < 0 || c >= camera_count()) return {};
   return {impl_->sections[static_cast<size_t>(c)].width, impl_->sections[static_cast<size_t>(c)].height};

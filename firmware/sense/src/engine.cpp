@@ -113,7 +113,9 @@ Result<SensingOptions> sensing_options_from_json(const nlohmann::json& settings,
 }
 
 SensingEngine::SensingEngine(std::shared_ptr<const LookupTable> lut, const SensingOptions& options)
-    : lut_(std::move(lut)), options_(options), grid_(ProjectorGrid::for_table(*lut_, options.grid_scale)), tracker_(options.tracking) {}
+    : lut_(std::move(lut)), options_(options), grid_(ProjectorGrid::for_table(*lut_, options.grid_scale)), tracker_(options.tracking) {
+  for (int c = 0; c < lut_->camera_count(); ++c) pixels_.push_back(CameraToProjector::of(*lut_, c));
+}
 
 Result<SensingEngine> SensingEngine::create(std::shared_ptr<const LookupTable> lut, const SensingOptions& options) {
   if (!lut) return make_error("sensing: no lookup table");
@@ -153,12 +155,13 @@ Result<FrameSetResult> SensingEngine::process(std::span<const cv::Mat> frames, N
     auto seg = segment(frames[c], backgrounds_[c], options_.blobs);
     if (!seg) return make_error(fmt::format("camera {}: {}", c, seg.error().message));
     for (const Blob& b : seg->blobs) {
-      if (auto p = project_blob(b, static_cast<int>(c), *lut_, grid_)) blobs.push_back(std::move(*p));
+      if (auto p = project_blob(b, static_cast<int>(c), pixels_[c], *lut_, grid_)) blobs.push_back(std::move(*p));
     }
     if (adapt_now) {
-      // The faint rim around a touch stays out of the background too.
+      // The faint rim around a touch, 4 pixels each way, stays out of the background too
+      // (one 9 x 9 square, which OpenCV runs as a row and a column pass).
       cv::Mat guarded;
-      cv::dilate(seg->foreground, guarded, cv::Mat(), cv::Point(-1, -1), 4);
+      cv::dilate(foreground_mask(frames[c], backgrounds_[c]), guarded, cv::getStructuringElement(cv::MORPH_RECT, {9, 9}));
       if (auto s = backgrounds_[c].adapt(frames[c], guarded); !s) return s.error();
     }
   }

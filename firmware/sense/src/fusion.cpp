@@ -36,7 +36,8 @@ Status FusionOptions::check() const {
   return {};
 }
 
-std::optional<ProjectedBlob> project_blob(const Blob& blob, int camera, const LookupTable& lut, const ProjectorGrid& grid) {
+std::optional<ProjectedBlob> project_blob(const Blob& blob, int camera, const CameraToProjector& pixels, const LookupTable& lut,
+                                          const ProjectorGrid& grid) {
   ProjectedBlob out;
   out.camera = camera;
   out.area_px = blob.area_px;
@@ -51,6 +52,7 @@ std::optional<ProjectedBlob> project_blob(const Blob& blob, int camera, const Lo
     bx0 = std::min(bx0, p.x), by0 = std::min(by0, p.y), bx1 = std::max(bx1, p.x), by1 = std::max(by1, p.y);
   }
   const int bw = bx1 - bx0 + 2, bh = by1 - by0 + 2;  // one spare column and row: no bounds tests below
+  for (int y = by0; y <= by1; ++y) pixels.prefetch(y, bx0, bx1);
   constexpr float kNone = -1e9f;
   std::vector<Eigen::Vector2f> pro2_at(static_cast<size_t>(bw) * static_cast<size_t>(bh), Eigen::Vector2f(kNone, kNone));
   double w_sum = 0;
@@ -58,7 +60,7 @@ std::optional<ProjectedBlob> project_blob(const Blob& blob, int camera, const Lo
   float cx0 = std::numeric_limits<float>::max(), cy0 = cx0, cx1 = -cx0, cy1 = -cx0;
   for (size_t k = 0; k < blob.pixels.size(); ++k) {
     const cv::Point p = blob.pixels[k];
-    const auto sample = lut.camera_pro2(camera, p.x, p.y);
+    const auto sample = pixels.at(p.x, p.y);
     if (!sample) {
       ++out.pixels_unmapped;
       continue;
@@ -92,7 +94,9 @@ std::optional<ProjectedBlob> project_blob(const Blob& blob, int camera, const Lo
   // The cells, marked in a map of their own bounding box, then read out in row order
   // (sorted, without a sort).
   const float inv_scale = 1.0f / static_cast<float>(grid.scale);
-  auto cell_of = [&](float v) { return static_cast<int>(std::floor((v + 0.5f) * inv_scale)); };
+  // PRO2 and the midpoints between them are at least -0.5 (the table's fixed point starts
+  // there), so truncation is the floor: std::floor is a library call without SSE4.1.
+  auto cell_of = [&](float v) { return static_cast<int>(std::max(0.0f, (v + 0.5f) * inv_scale)); };
   const int gx0 = std::max(0, cell_of(cx0)), gy0 = std::max(0, cell_of(cy0));
   const int gx1 = std::min(grid.width - 1, cell_of(cx1)), gy1 = std::min(grid.height - 1, cell_of(cy1));
   if (gx1 < gx0 || gy1 < gy0) return out;

@@ -3,8 +3,9 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cstring>
+#include <bit>
 #include <numeric>
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace touchshell::sense {
@@ -16,6 +17,28 @@ Status check_frame(const cv::Mat& frame, cv::Size size, const char* what) {
     return make_error(fmt::format("{}: frame is {}x{}, the background {}x{}", what, frame.cols, frame.rows, size.width, size.height));
   }
   return {};
+}
+
+// Pixels tested at a time by the scan for bright pixels: one bit each in a 64-bit word.
+constexpr int kScanBlock = 64;
+
+// Bit i set where frame pixel f[i] is brighter than its limit l[i], for the n <= kScanBlock
+// pixels at f; the bits from n up are clear. A whole block is four 16-byte compares through
+// OpenCV's universal intrinsics (SSE2 here, NEON on arm64 boards).
+uint64_t bright_bits(const uint8_t* f, const uint8_t* l, int n) {
+  uint64_t bits = 0;
+#if CV_SIMD128
+  static_assert(kScanBlock == 64);
+  if (n == kScanBlock) {
+    for (int k = 0; k < 4; ++k) {
+      const auto lanes = static_cast<uint16_t>(cv::v_signmask(cv::v_load(f + 16 * k) > cv::v_load(l + 16 * k)));
+      bits |= uint64_t{lanes} << (16 * k);
+    }
+    return bits;
+  }
+#endif
+  for (int i = 0; i < n; ++i) bits |= uint64_t{f[i] > l[i]} << i;
+  return bits;
 }
 
 int find_root(std::vector<int>& parent, int i) {
@@ -110,6 +133,32 @@ std::vector<int> watershed(const Blob& blob, const BlobOptions& options, int& re
   return label;
 }
 
+// Whether only one of the bins is at least as bright as each of its neighbours, by whole DN
+// as the watershed orders them. The flood starts a region only at a bin whose neighbours
+// all come after it, none brighter: with one such bin it makes one region, and most
+// fingertips' glows are one smooth hill. `index` maps the bins' w x h box to the bins.
+bool single_top(const Blob& bins, const std::vector<int>& index, int x0, int y0, int w, int h) {
+  const auto level = [&](size_t i) { return std::clamp(static_cast<int>(bins.weights[i]), 0, 255); };
+  int tops = 0;
+  for (size_t i = 0; i < bins.pixels.size(); ++i) {
+    const int bx = bins.pixels[i].x - x0, by = bins.pixels[i].y - y0, own = level(i);
+    bool top = true;
+    for (int dy = -1; dy <= 1 && top; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int x = bx + dx, y = by + dy;
+        if (x < 0 || y < 0 || x >= w || y >= h) continue;
+        const int j = index[static_cast<size_t>(y * w + x)];
+        if (j >= 0 && level(static_cast<size_t>(j)) > own) {
+          top = false;
+          break;
+        }
+      }
+    }
+    if (top && ++tops > 1) return false;
+  }
+  return true;
+}
+
 // The watershed on 2 x 2 bins of the blob (each the brightest of its pixels), then each pixel
 // takes its bin's region: a fingertip's glow is tens of pixels across, so the bins lose no
 // saddle, and the flood costs a quarter.
@@ -132,7 +181,7 @@ std::vector<int> split_regions(const Blob& blob, const BlobOptions& options, int
     }
     bin_of[k] = i;
   }
-  if (bins.pixels.size() < 2) {
+  if (bins.pixels.size() < 2 || single_top(bins, index, x0, y0, w, y1 - y0 + 1)) {
     regions = 1;
     return std::vector<int>(blob.pixels.size(), 0);
   }
@@ -189,9 +238,12 @@ Result<BackgroundModel> BackgroundModel::learn(std::span<const cv::Mat> frames, 
 }
 
 void BackgroundModel::update_limit() {
-  cv::Mat threshold = noise_ * options_.sigma_factor;
-  cv::max(threshold, options_.min_threshold_dn, threshold);
-  cv::Mat limit = mean_ + threshold;
+  if (threshold_.empty()) {
+    threshold_ = noise_ * options_.sigma_factor;
+    cv::max(threshold_, options_.min_threshold_dn, threshold_);
+  }
+  cv::Mat limit;
+  cv::add(mean_, threshold_, limit);
   limit.convertTo(limit_, CV_8U);  // saturates at 255: such a pixel cannot be foreground
 }
 
@@ -209,42 +261,55 @@ Status BackgroundModel::adapt(const cv::Mat& frame, const cv::Mat& foreground) {
   return {};
 }
 
+cv::Mat foreground_mask(const cv::Mat& frame, const BackgroundModel& background) {
+  cv::Mat mask;
+  cv::compare(frame, background.limit(), mask, cv::CMP_GT);
+  return mask;
+}
+
 Result<Segmentation> segment(const cv::Mat& frame, const BackgroundModel& background, const BlobOptions& options) {
   if (auto s = options.check(); !s) return s.error();
   if (auto s = check_frame(frame, background.size(), "segmentation"); !s) return s.error();
   Segmentation out;
-  cv::compare(frame, background.limit(), out.foreground, cv::CMP_GT);
-  // Runs of bright pixels, row by row. Sixty-four mask bytes are tested at a time: a frame is
-  // almost all dark, so this scan is the cost of an empty frame.
+  // Runs of bright pixels, row by row, straight from the frame and the limit: a frame is
+  // almost all dark, so the cost of an empty frame is this scan, and sixty-four pixels are
+  // tested at a time (no mask is written; foreground_mask() makes one when one is needed).
   struct Run {
     int y, x0, x1;  // [x0, x1)
   };
   std::vector<Run> runs;
   std::vector<size_t> row_first(static_cast<size_t>(frame.rows) + 1);
+  const cv::Mat& limit = background.limit();
   for (int y = 0; y < frame.rows; ++y) {
     row_first[static_cast<size_t>(y)] = runs.size();
-    const uint8_t* m = out.foreground.ptr<uint8_t>(y);
+    const uint8_t* f = frame.ptr<uint8_t>(y);
+    const uint8_t* l = limit.ptr<uint8_t>(y);
+    const float* mean = background.mean().ptr<float>(y);
     const int w = frame.cols;
-    int x = 0;
-    while (x < w) {
-      if (x % 64 == 0 && x + 64 <= w) {
-        uint64_t words[8];
-        std::memcpy(words, m + x, sizeof words);
-        uint64_t any = 0;
-        for (uint64_t word : words) any |= word;
-        if (any == 0) {
-          x += 64;
-          continue;
+    int open = -1;  // where the run being read began, in an earlier block or this one
+    // The background's mean under each run is read when the blob is gathered, after the
+    // whole frame: asked for now, it is in the cache by then.
+    const auto close_run = [&](int end) {
+      runs.push_back({y, open, end});
+      for (int p = open; p < end; p += 16) __builtin_prefetch(mean + p);
+      open = -1;
+    };
+    for (int x = 0; x < w; x += kScanBlock) {
+      const int n = std::min(kScanBlock, w - x);
+      const uint64_t bits = bright_bits(f + x, l + x, n);
+      for (int i = 0; i < n;) {
+        if (open < 0) {
+          if ((bits >> i) == 0) break;
+          i += std::countr_zero(bits >> i);
+          open = x + i;
         }
+        const uint64_t dark = ~bits >> i;  // ones past n: a run ends by the block's end
+        if (dark == 0) break;              // bright to the end of a whole block: it runs on
+        i += std::countr_zero(dark);
+        close_run(x + i);
       }
-      if (m[x] == 0) {
-        ++x;
-        continue;
-      }
-      const int x0 = x;
-      while (x < w && m[x] != 0) ++x;
-      runs.push_back({y, x0, x});
     }
+    if (open >= 0) close_run(w);
   }
   row_first[static_cast<size_t>(frame.rows)] = runs.size();
   if (runs.empty()) return out;

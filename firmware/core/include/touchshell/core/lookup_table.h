@@ -102,6 +102,8 @@ class LookupTable {
   std::string calibration_id() const;
   size_t camera_entries(int camera) const;  // pixels with an entry
   size_t projector_entries() const;
+  // PRO2's fixed point in the file: (pixel + 0.5) * 2^bits as 16 bits (docs/lut.md).
+  uint32_t pro2_subpixel_bits() const;
 
   // Whole pixels; empty where the table has no entry (or outside the image).
   std::optional<CameraSample> camera(int camera, int x, int y) const;

@@ -64,6 +64,7 @@ class SensingEngine {
   std::shared_ptr<const LookupTable> lut_;
   SensingOptions options_;
   ProjectorGrid grid_;
+  std::vector<CameraToProjector> pixels_;  // per camera: the table's camera pixels as grids
   std::vector<BackgroundModel> backgrounds_;
   TouchTracker tracker_;
   uint64_t frame_sets_ = 0;

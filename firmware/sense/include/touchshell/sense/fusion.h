@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "touchshell/core/lookup_table.h"
+#include "touchshell/sense/camera_to_projector.h"
 #include "touchshell/sense/segmentation.h"
 
 namespace touchshell::sense {
@@ -32,8 +33,10 @@ struct ProjectedBlob {
   int pixels_mapped = 0, pixels_unmapped = 0;
 };
 
-// Empty when none of the blob's pixels has a table entry.
-std::optional<ProjectedBlob> project_blob(const Blob& blob, int camera, const LookupTable& lut, const ProjectorGrid& grid);
+// Empty when none of the blob's pixels has a table entry. `pixels` is the table's camera
+// `camera` as a grid (CameraToProjector::of(lut, camera)).
+std::optional<ProjectedBlob> project_blob(const Blob& blob, int camera, const CameraToProjector& pixels, const LookupTable& lut,
+                                          const ProjectorGrid& grid);
 
 struct FusionOptions {
   // agreement_weight[c]: what an area where c cameras agree counts for (index 0 unused).

@@ -2,8 +2,9 @@
 // Per camera: the background model and the segmentation of IR frames into blobs. Pure
 // functions and a small value type; no threads, no I/O.
 //
-// Touches are sparse: one comparison against a precomputed 8-bit limit image finds the
-// bright pixels (OpenCV vectorises it), and only those pixels are labelled and measured.
+// Touches are sparse: one pass comparing each frame against a precomputed 8-bit limit image
+// finds the bright pixels (64 at a time, through OpenCV's universal intrinsics), and only
+// those pixels are labelled and measured.
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
@@ -44,6 +45,7 @@ class BackgroundModel {
   void update_limit();
   BackgroundOptions options_;
   cv::Mat mean_, noise_, limit_;
+  cv::Mat threshold_;  // CV_32F: max(min_threshold_dn, sigma_factor * noise), fixed once learnt
 };
 
 struct BlobOptions {
@@ -70,11 +72,13 @@ struct Blob {
 
 struct Segmentation {
   std::vector<Blob> blobs;     // within the area limits, largest first
-  cv::Mat foreground;          // CV_8U, 255 where any foreground pixel is
   int rejected_small = 0, rejected_large = 0;
 };
 
 // The frame must match the background's size and be 8-bit single channel.
 Result<Segmentation> segment(const cv::Mat& frame, const BackgroundModel& background, const BlobOptions& options);
+// CV_8U, 255 at every pixel of `frame` brighter than the background's limit: every blob's
+// pixels, those outside the area limits too. The frame must be as segment() asks.
+cv::Mat foreground_mask(const cv::Mat& frame, const BackgroundModel& background);
 
 }  // namespace touchshell::sense
