@@ -162,5 +162,34 @@ TEST(BackgroundModel, AdaptsWhereNoTouchIsAndNotUnderOne) {
   EXPECT_FALSE(m.adapt(brighter, cv::Mat()));  // a mask of the wrong size is an error
 }
 
+// The one-pass adaptation does what OpenCV's calls for it do: accumulateWeighted where no
+// touch is, then the limit as the mean plus the threshold, rounded to 8 bits and saturated.
+TEST(BackgroundModel, AdaptsAsAccumulateWeightedAndTheLimitAsTheMeanPlusTheThreshold) {
+  BackgroundOptions options;
+  options.adapt_rate = 0.3;  // large, so that one step moves the mean well past rounding
+  std::vector<cv::Mat> frames;
+  for (uint32_t i = 0; i < 8; ++i) frames.push_back(noisy_background(i));
+  auto learnt_model = BackgroundModel::learn(frames, options);
+  ASSERT_TRUE(learnt_model);
+  BackgroundModel& m = *learnt_model;
+  cv::Mat expected_mean = m.mean().clone();
+  // Bright enough in places that mean plus threshold passes 255 and saturates.
+  cv::Mat frame = noisy_background(9);
+  frame(cv::Rect(100, 0, 60, 30)).setTo(255);
+  cv::Mat foreground(frame.size(), CV_8UC1, cv::Scalar(0));
+  foreground(cv::Rect(3, 5, 37, 21)).setTo(255);  // across the 16-pixel blocks' edges
+  for (int step = 0; step < 10; ++step) {
+    cv::Mat f;
+    frame.convertTo(f, CV_32F);
+    cv::accumulateWeighted(f, expected_mean, options.adapt_rate, foreground == 0);
+    ASSERT_TRUE(m.adapt(frame, foreground));
+  }
+  cv::Mat threshold = cv::max(m.noise() * options.sigma_factor, options.min_threshold_dn), expected_limit;
+  cv::Mat(expected_mean + threshold).convertTo(expected_limit, CV_8U);
+  EXPECT_LT(cv::norm(m.mean(), expected_mean, cv::NORM_INF), 1e-4);
+  EXPECT_EQ(cv::norm(m.limit(), expected_limit, cv::NORM_INF), 0);
+  EXPECT_EQ(m.limit().at<uint8_t>(10, 130), 255);
+}
+
 }  // namespace
 }  // namespace touchshell::sense

@@ -41,6 +41,40 @@ uint64_t bright_bits(const uint8_t* f, const uint8_t* l, int n) {
   return bits;
 }
 
+// One row of the background's adaptation, in one pass: where `guard` is 0 the mean becomes
+// (1 - rate) * mean + rate * frame, as cv::accumulateWeighted does, and the limit is the
+// mean plus the threshold, rounded and saturated as convertTo does. OpenCV's own calls took
+// five passes over the frame's floats (about 1 ms a VGA camera here, on the frame set that
+// adapts).
+void blend_row(const uint8_t* frame, const uint8_t* guard, float* mean, const float* threshold, uint8_t* limit, int w, float rate) {
+  int x = 0;
+#if CV_SIMD128
+  const cv::v_float32x4 gain = cv::v_setall_f32(rate), keep = cv::v_setall_f32(1 - rate);
+  const cv::v_uint32x4 zero = cv::v_setzero_u32();
+  for (; x + 16 <= w; x += 16) {
+    cv::v_uint16x8 f16[2], g16[2];
+    cv::v_expand(cv::v_load(frame + x), f16[0], f16[1]);
+    cv::v_expand(cv::v_load(guard + x), g16[0], g16[1]);
+    cv::v_int32x4 rounded[4];
+    for (int k = 0; k < 4; ++k) {
+      cv::v_uint32x4 f32[2], g32[2];
+      cv::v_expand(f16[k / 2], f32[0], f32[1]);
+      cv::v_expand(g16[k / 2], g32[0], g32[1]);
+      const cv::v_float32x4 old = cv::v_load(mean + x + 4 * k);
+      const cv::v_float32x4 blended = old * keep + cv::v_cvt_f32(cv::v_reinterpret_as_s32(f32[k % 2])) * gain;
+      const cv::v_float32x4 kept = cv::v_select(cv::v_reinterpret_as_f32(g32[k % 2] == zero), blended, old);
+      cv::v_store(mean + x + 4 * k, kept);
+      rounded[k] = cv::v_round(kept + cv::v_load(threshold + x + 4 * k));
+    }
+    cv::v_store(limit + x, cv::v_pack_u(cv::v_pack(rounded[0], rounded[1]), cv::v_pack(rounded[2], rounded[3])));
+  }
+#endif
+  for (; x < w; ++x) {
+    if (guard[x] == 0) mean[x] = mean[x] * (1 - rate) + static_cast<float>(frame[x]) * rate;
+    limit[x] = cv::saturate_cast<uint8_t>(mean[x] + threshold[x]);
+  }
+}
+
 int find_root(std::vector<int>& parent, int i) {
   while (parent[static_cast<size_t>(i)] != i) {
     parent[static_cast<size_t>(i)] = parent[static_cast<size_t>(parent[static_cast<size_t>(i)])];
@@ -253,11 +287,10 @@ Status BackgroundModel::adapt(const cv::Mat& frame, const cv::Mat& foreground) {
     return make_error("background: the foreground mask must be 8-bit and the frame's size");
   }
   if (options_.adapt_rate <= 0) return {};
-  cv::Mat f;
-  frame.convertTo(f, CV_32F);
-  cv::Mat background_only = foreground == 0;
-  cv::accumulateWeighted(f, mean_, options_.adapt_rate, background_only);
-  update_limit();
+  for (int y = 0; y < frame.rows; ++y) {
+    blend_row(frame.ptr<uint8_t>(y), foreground.ptr<uint8_t>(y), mean_.ptr<float>(y), threshold_.ptr<float>(y), limit_.ptr<uint8_t>(y),
+              frame.cols, static_cast<float>(options_.adapt_rate));
+  }
   return {};
 }
 
