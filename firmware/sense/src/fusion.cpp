@@ -52,7 +52,6 @@ std::optional<ProjectedBlob> project_blob(const Blob& blob, int camera, const Ca
     bx0 = std::min(bx0, p.x), by0 = std::min(by0, p.y), bx1 = std::max(bx1, p.x), by1 = std::max(by1, p.y);
   }
   const int bw = bx1 - bx0 + 2, bh = by1 - by0 + 2;  // one spare column and row: no bounds tests below
-  for (int y = by0; y <= by1; ++y) pixels.prefetch(y, bx0, bx1);
   constexpr float kNone = -1e9f;
   std::vector<Eigen::Vector2f> pro2_at(static_cast<size_t>(bw) * static_cast<size_t>(bh), Eigen::Vector2f(kNone, kNone));
   double w_sum = 0;

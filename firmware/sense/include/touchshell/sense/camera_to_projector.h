@@ -8,7 +8,6 @@
 // from its first entry to its last, three 16-bit numbers a pixel in the table's own fixed
 // point, and answers exactly what LookupTable::camera_pro2 answers.
 
-#include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -31,16 +30,6 @@ class CameraToProjector {
     const Packed& p = packed_[row.first + i];
     if (p.x == kNone) return std::nullopt;
     return CameraPro2{{static_cast<float>(p.x) * step_ - 0.5f, static_cast<float>(p.y) * step_ - 0.5f}, static_cast<float>(p.confidence) / 65535.0f};
-  }
-
-  // Asks the cache for row y's pixels from x0 to x1 (clipped to the row's span), so that a
-  // blob's rows, asked for at once, arrive together rather than one row's wait after another.
-  void prefetch(int y, int x0, int x1) const {
-    if (y < 0 || y >= height_) return;
-    const Row& row = rows_[static_cast<size_t>(y)];
-    const int from = std::max(x0, row.x0), to = std::min(x1, row.x0 + static_cast<int>(row.count) - 1);
-    for (int x = from; x <= to; x += 10) __builtin_prefetch(&packed_[row.first + static_cast<uint32_t>(x - row.x0)]);  // 10 pixels a 64-byte line
-    if (from <= to) __builtin_prefetch(&packed_[row.first + static_cast<uint32_t>(to - row.x0)]);
   }
 
   ImageSize size() const { return {width_, height_}; }
