@@ -2,6 +2,8 @@
 // round trip and the loader's errors, and fitting content to a scanned surface.
 #include <gtest/gtest.h>
 
+#include <fmt/format.h>
+
 #include <Eigen/Geometry>
 #include <fstream>
 
@@ -190,6 +192,37 @@ TEST(Gltf, ErrorsNameTheFileAndWhatIsWrong) {
   auto dup = validate_content(twice);
   ASSERT_FALSE(dup);
   EXPECT_NE(dup.error().message.find("two parts"), std::string::npos);
+}
+
+// A glTF binary holding only `json` (its JSON chunk, padded with spaces).
+std::string glb_of(std::string json) {
+  while (json.size() % 4 != 0) json += ' ';
+  std::string out;
+  const auto u32 = [&out](uint32_t v) { out.append(reinterpret_cast<const char*>(&v), 4); };
+  u32(0x46546C67);  // "glTF"
+  u32(2);
+  u32(static_cast<uint32_t>(12 + 8 + json.size()));
+  u32(static_cast<uint32_t>(json.size()));
+  u32(0x4E4F534A);  // "JSON"
+  return out + json;
+}
+
+// Sixty nodes, each naming the next twice as its child: walked as a tree that is 2^60 visits.
+// glTF's nodes form trees, so the second parent is the error, at once.
+TEST(Gltf, ANodeWithTwoParentsIsRefusedNotWalkedOnceForEachPath) {
+  testing::TempDir dir;
+  std::string nodes;
+  for (int i = 0; i < 60; ++i) nodes += fmt::format("{}{{\"children\":[{},{}]}}", i == 0 ? "" : ",", i + 1, i + 1);
+  nodes += ",{\"name\":\"leaf\"}";
+  testing::write_file(dir / "dag.glb", glb_of(fmt::format("{{\"asset\":{{\"version\":\"2.0\"}},\"scenes\":[{{\"nodes\":[0]}}],\"nodes\":[{}]}}", nodes)));
+  auto dag = read_head_glb(dir / "dag.glb");
+  ASSERT_FALSE(dag);
+  EXPECT_NE(dag.error().message.find("has two parents"), std::string::npos) << dag.error().message;
+  // A cycle is still named as one.
+  testing::write_file(dir / "cycle.glb", glb_of(R"({"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"nodes":[{"children":[1]},{"children":[0]}]})"));
+  auto cycle = read_head_glb(dir / "cycle.glb");
+  ASSERT_FALSE(cycle);
+  EXPECT_NE(cycle.error().message.find("its own ancestor"), std::string::npos) << cycle.error().message;
 }
 
 // A "scan": the content's own skin, front part only, moved by a known similarity.

@@ -282,11 +282,14 @@ Result<HeadContent> read_head_glb(const std::filesystem::path& file) {
   const Reader reader{model, file.string()};
   HeadContent content;
   bool centre = false, nose = false;
-  std::vector<char> on_path(model.nodes.size(), 0);  // a node that is its own ancestor is a cycle, not a tree
+  // glTF's nodes form trees. A node that is its own ancestor is a cycle; a node reached a
+  // second time has two parents, and a chain of such nodes would be walked 2^depth times.
+  std::vector<char> on_path(model.nodes.size(), 0), visited(model.nodes.size(), 0);
   std::function<Status(int, const Eigen::Affine3f&)> visit = [&](int index, const Eigen::Affine3f& parent) -> Status {
     if (index < 0 || static_cast<size_t>(index) >= model.nodes.size()) return reader.fail(fmt::format("node {} does not exist", index));
     if (on_path[static_cast<size_t>(index)]) return reader.fail(fmt::format("node {} is its own ancestor", index));
-    on_path[static_cast<size_t>(index)] = 1;
+    if (visited[static_cast<size_t>(index)]) return reader.fail(fmt::format("node {} has two parents (glTF's nodes form trees)", index));
+    on_path[static_cast<size_t>(index)] = visited[static_cast<size_t>(index)] = 1;
     const tinygltf::Node& node = model.nodes[static_cast<size_t>(index)];
     const Eigen::Affine3f world = parent * node_transform(node);
     if (node.name == kLandmarkCentre) { content.landmarks.centre = world.translation(); centre = true; }
@@ -314,7 +317,16 @@ Result<HeadContent> read_head_glb(const std::filesystem::path& file) {
     const int scene = model.defaultScene >= 0 && static_cast<size_t>(model.defaultScene) < model.scenes.size() ? model.defaultScene : 0;
     roots = model.scenes[static_cast<size_t>(scene)].nodes;
   } else {
-    for (size_t i = 0; i < model.nodes.size(); ++i) roots.push_back(static_cast<int>(i));
+    // No scene: the roots are the nodes that are nobody's child.
+    std::vector<char> child(model.nodes.size(), 0);
+    for (const tinygltf::Node& node : model.nodes) {
+      for (int c : node.children) {
+        if (c >= 0 && static_cast<size_t>(c) < child.size()) child[static_cast<size_t>(c)] = 1;
+      }
+    }
+    for (size_t i = 0; i < model.nodes.size(); ++i) {
+      if (!child[i]) roots.push_back(static_cast<int>(i));
+    }
   }
   for (int root : roots) {
     if (auto s = visit(root, Eigen::Affine3f::Identity()); !s) return s.error();
