@@ -83,7 +83,7 @@ touchshell_test(web_tests
 # The parsers' fuzz corpora replayed (tests/fuzz/parser_targets.h): CI runs every saved input.
 touchshell_test(fuzz_corpus_tests
   SOURCES fuzz/corpus_replay_test.cpp fuzz/parser_targets.cpp
-  LIBS touchshell_core touchshell_patient touchshell_hw touchshell_web)
+  LIBS touchshell_core touchshell_patient touchshell_hw touchshell_web touchshell_sim touchshell_render)
 target_include_directories(fuzz_corpus_tests PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/fuzz")
 
 # The API over real HTTP against touchshelld on the sim board (docs/api.md, every route);

@@ -9,7 +9,8 @@
 #   toolchain/dev.sh fuzz  [seconds]          the LUT loader under libFuzzer (a clang build
 #                                             in build-fuzz/, seeded with a small table)
 #   toolchain/dev.sh fuzz  NAME [seconds]     a parser under libFuzzer: board, mesh, case,
-#                                             findings, settings or frame_index
+#                                             findings, settings, frame_index, scenario
+#                                             or gltf
 #
 # Environment:
 #   TOUCHSHELL_BUILD_DIR   build folder (default: build/ in the checkout)
@@ -26,7 +27,7 @@ command=${1:-}
 case "$command" in
   run|test|build|bench|fuzz) ;;
   *)
-    sed -n '2,17p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
+    sed -n '2,20p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
     exit 2
     ;;
 esac
@@ -41,14 +42,15 @@ if [ "$command" = fuzz ]; then
   # A separate clang build with libFuzzer, ASan and UBSan instrumentation, of the fuzzed
   # parsers' libraries only. `fuzz [seconds]`: the LUT loader, seeded with a table built from
   # the simulated rig. `fuzz NAME [seconds] [libFuzzer options]`: one parser of
-  # tests/fuzz/parser_targets.h (board, mesh, case, findings, settings, frame_index), from
-  # its corpus in tests/fuzz/corpus/NAME; what it finds new is kept in build-fuzz/NAME-corpus
-  # (merge it into the repository's with -merge=1 when it is worth keeping).
+  # tests/fuzz/parser_targets.h (board, mesh, case, findings, settings, frame_index, scenario,
+  # gltf), from its corpus in tests/fuzz/corpus/NAME; what it finds new is kept in
+  # build-fuzz/NAME-corpus (merge it into the repository's with -merge=1 when it is worth
+  # keeping).
   fuzz_build=${TOUCHSHELL_FUZZ_BUILD_DIR:-$root/build-fuzz}
   CC=clang CXX=clang++ cmake -S "$root" -B "$fuzz_build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
     -DTOUCHSHELL_FUZZ=ON -DBUILD_TESTING=OFF -DTOUCHSHELL_BENCHMARKS=OFF >/dev/null
   case "${1:-}" in
-    board|mesh|case|findings|settings|frame_index)
+    board|mesh|case|findings|settings|frame_index|scenario|gltf)
       name=$1
       seconds=${2:-60}
       shift $(( $# < 2 ? $# : 2 ))

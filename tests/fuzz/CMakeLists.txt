@@ -9,10 +9,11 @@ target_include_directories(lut_seed PRIVATE "${PROJECT_SOURCE_DIR}/tests/support
 
 # The parsers (parser_targets.h): one program each, <name>_fuzzer.
 add_library(touchshell_parser_targets STATIC parser_targets.cpp)
-target_link_libraries(touchshell_parser_targets PUBLIC touchshell_core touchshell_patient touchshell_hw touchshell_web touchshell_warnings)
-foreach(target board mesh case findings settings frame_index)
+target_link_libraries(touchshell_parser_targets PUBLIC touchshell_core touchshell_patient touchshell_hw touchshell_web touchshell_sim touchshell_render
+  touchshell_warnings)
+foreach(target board mesh case findings settings frame_index scenario gltf)
   set(entry "${target}")
-  if(target STREQUAL "board" OR target STREQUAL "mesh" OR target STREQUAL "case")
+  if(target STREQUAL "board" OR target STREQUAL "mesh" OR target STREQUAL "case" OR target STREQUAL "scenario" OR target STREQUAL "gltf")
     set(entry "${target}_file")
   elseif(target STREQUAL "findings" OR target STREQUAL "settings")
     set(entry "${target}_body")

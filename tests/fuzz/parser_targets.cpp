@@ -12,6 +12,8 @@
 #include "touchshell/hw/replay_camera.h"
 #include "touchshell/patient/case.h"
 #include "touchshell/patient/findings.h"
+#include "touchshell/render/gltf_content.h"
+#include "touchshell/sim/scenario.h"
 #include "touchshell/web/request.h"
 #include "touchshell/web/settings.h"
 
@@ -71,9 +73,23 @@ bool settings_body(const uint8_t* data, size_t size) {
 
 bool frame_index(const uint8_t* data, size_t size) { return static_cast<bool>(hw::parse_frame_index(text_of(data, size), "/fuzz/recording/cam0")); }
 
+bool scenario_file(const uint8_t* data, size_t size) {
+  const nlohmann::json document = json_of(data, size);
+  if (document.is_discarded()) return false;
+  return static_cast<bool>(sim::parse_scenario(document, "/fuzz/scenario.json"));
+}
+
+bool gltf_file(const uint8_t* data, size_t size) {
+  const auto path = scratch_file(".glb", data, size);
+  const bool read = static_cast<bool>(render::read_head_glb(path));
+  std::filesystem::remove(path);
+  return read;
+}
+
 std::span<const Target> targets() {
   static const Target all[] = {{"board", board_file},       {"mesh", mesh_file},         {"case", case_file},
-                               {"findings", findings_body}, {"settings", settings_body}, {"frame_index", frame_index}};
+                               {"findings", findings_body}, {"settings", settings_body}, {"frame_index", frame_index},
+                               {"scenario", scenario_file}, {"gltf", gltf_file}};
   return all;
 }
 

@@ -18,6 +18,8 @@ bool case_file(const uint8_t* data, size_t size);    // a case file (JSON)
 bool findings_body(const uint8_t* data, size_t size);  // PUT /api/findings's body
 bool settings_body(const uint8_t* data, size_t size);  // PUT /api/settings's body
 bool frame_index(const uint8_t* data, size_t size);  // a recording's frames.csv
+bool scenario_file(const uint8_t* data, size_t size);  // a sim scenario (JSON)
+bool gltf_file(const uint8_t* data, size_t size);      // a head as a glTF binary (.glb)
 
 struct Target {
   const char* name;
