@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <fstream>
+#include <iterator>
 
 #include "test_support.h"
 #include "touchshell/render/content_fit.h"
@@ -194,17 +195,73 @@ TEST(Gltf, ErrorsNameTheFileAndWhatIsWrong) {
   EXPECT_NE(dup.error().message.find("two parts"), std::string::npos);
 }
 
-// A glTF binary holding only `json` (its JSON chunk, padded with spaces).
-std::string glb_of(std::string json) {
+// A glTF binary of `json` (its JSON chunk, padded with spaces) and, when given, `binary`
+// (its BIN chunk, padded with zeros).
+std::string glb_of(std::string json, std::string binary = {}) {
   while (json.size() % 4 != 0) json += ' ';
+  while (binary.size() % 4 != 0) binary += '\0';
   std::string out;
   const auto u32 = [&out](uint32_t v) { out.append(reinterpret_cast<const char*>(&v), 4); };
   u32(0x46546C67);  // "glTF"
   u32(2);
-  u32(static_cast<uint32_t>(12 + 8 + json.size()));
+  u32(static_cast<uint32_t>(12 + 8 + json.size() + (binary.empty() ? 0 : 8 + binary.size())));
   u32(static_cast<uint32_t>(json.size()));
   u32(0x4E4F534A);  // "JSON"
-  return out + json;
+  out += json;
+  if (!binary.empty()) {
+    u32(static_cast<uint32_t>(binary.size()));
+    u32(0x004E4942);  // "BIN\0"
+    out += binary;
+  }
+  return out;
+}
+
+// A one-triangle head with a 2 x 2 texture, as a .glb's bytes, and where its PNG starts.
+std::pair<std::string, size_t> tiny_textured_head(const std::filesystem::path& dir) {
+  HeadContent c;
+  ContentPart skin;
+  skin.name = kSkinPart;
+  skin.positions = {{0, 0, 100}, {20, 0, 100}, {0, 20, 100}};
+  skin.uvs = {{0, 0}, {1, 0}, {0, 1}};
+  skin.triangles = {{0, 1, 2}};
+  skin.texture = cv::Mat(2, 2, CV_8UC4, cv::Scalar(120, 150, 200, 255));
+  c.parts.push_back(skin);
+  c.landmarks.centre = {5, 5, 0};
+  c.landmarks.nose_tip = {5, 5, 120};
+  if (!write_head_glb(c, dir / "tiny.glb")) throw std::runtime_error("cannot write the tiny head");
+  std::ifstream in(dir / "tiny.glb", std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const size_t png = bytes.find("\x89PNG\r\n\x1a\n");
+  if (png == std::string::npos) throw std::runtime_error("the tiny head has no PNG");
+  return {bytes, png};
+}
+
+// Textures are decoded by OpenCV (libpng, libjpeg-turbo) from a buffer view the reader has
+// bounds-checked, not by tinygltf's stb_image, which read past a buffer under the fuzzer
+// (docs/fuzzing.md): PNG and JPEG only, their sizes read from their headers and bounded
+// before anything is decoded. The round trip above decodes PNGs through the same path.
+TEST(Gltf, TexturesThatAreNotPngOrJpegOrAreHugeAreRefusedByName) {
+  testing::TempDir dir;
+  const auto [head_bytes, png] = tiny_textured_head(dir.path());
+  ASSERT_TRUE(read_head_glb(dir / "tiny.glb")) << read_head_glb(dir / "tiny.glb").error().message;
+  const auto with = [&](const std::string& name, const std::string& replacement) {
+    std::string bytes = head_bytes;
+    bytes.replace(png, replacement.size(), replacement);  // the same length: the views stay right
+    testing::write_file(dir / name, bytes);
+    return read_head_glb(dir / name);
+  };
+  auto gif = with("gif.glb", std::string("GIF89a\x02\x00\x02\x00", 10));
+  ASSERT_FALSE(gif);
+  EXPECT_NE(gif.error().message.find("part \"skin\": image 0"), std::string::npos) << gif.error().message;
+  EXPECT_NE(gif.error().message.find("not a PNG or JPEG"), std::string::npos) << gif.error().message;
+  // The PNG's header claiming 100000 x 100000 pixels (40 GB as BGRA).
+  auto huge = with("huge.glb", std::string("\x89PNG\r\n\x1a\n\x00\x00\x00\x0dIHDR\x00\x01\x86\xa0\x00\x01\x86\xa0", 24));
+  ASSERT_FALSE(huge);
+  EXPECT_NE(huge.error().message.find("100000 x 100000 pixels; a texture is 1 to 8192"), std::string::npos) << huge.error().message;
+  // A JPEG's frame header is found past the markers before it: 20000 wide is refused.
+  auto wide = with("jpeg.glb", std::string("\xff\xd8\xff\xe0\x00\x04\x00\x00\xff\xc0\x00\x0b\x08\x00\x10\x4e\x20\x03", 18));
+  ASSERT_FALSE(wide);
+  EXPECT_NE(wide.error().message.find("20000 x 16 pixels; a texture"), std::string::npos) << wide.error().message;
 }
 
 // Sixty nodes, each naming the next twice as its child: walked as a tree that is 2^60 visits.

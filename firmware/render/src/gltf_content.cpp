@@ -5,7 +5,9 @@
 
 #include <Eigen/Geometry>
 #include <cstring>
+#include <fstream>
 #include <functional>
+#include <iterator>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
@@ -13,6 +15,7 @@
 #include "touchshell/core/atomic_file.h"
 #include "touchshell/core/log.h"
 #include "touchshell/render/head_generator.h"
+#include "gltf_image.h"
 
 namespace touchshell::render {
 namespace {
@@ -103,19 +106,17 @@ struct Reader {
     const int source = model.textures[static_cast<size_t>(t)].source;
     if (source < 0 || static_cast<size_t>(source) >= model.images.size()) return fail(fmt::format("part \"{}\": texture {} has no image", part.name, t));
     const tinygltf::Image& image = model.images[static_cast<size_t>(source)];
-    if (image.bits != 8 || image.image.empty() || image.component < 1 || image.component > 4) {
-      return fail(fmt::format("part \"{}\": image \"{}\" is not an 8-bit image tinygltf could decode", part.name, image.name));
+    const std::string what = fmt::format("part \"{}\": image {} \"{}\"", part.name, source, image.name);
+    if (image.bufferView < 0 || static_cast<size_t>(image.bufferView) >= model.bufferViews.size()) {
+      return fail(fmt::format("{} is not in a buffer view of the .glb (embed the textures)", what));
     }
-    const int types[] = {CV_8UC1, CV_8UC2, CV_8UC3, CV_8UC4};
-    cv::Mat raw(image.height, image.width, types[image.component - 1], const_cast<unsigned char*>(image.image.data()));
-    const int codes[] = {cv::COLOR_GRAY2BGRA, -1, cv::COLOR_RGB2BGRA, cv::COLOR_RGBA2BGRA};
-    if (image.component == 2) {
-      std::vector<cv::Mat> ga;
-      cv::split(raw, ga);
-      cv::merge(std::vector<cv::Mat>{ga[0], ga[0], ga[0], ga[1]}, part.texture);
-    } else {
-      cv::cvtColor(raw, part.texture, codes[image.component - 1]);
-    }
+    const tinygltf::BufferView& v = model.bufferViews[static_cast<size_t>(image.bufferView)];
+    if (v.buffer < 0 || static_cast<size_t>(v.buffer) >= model.buffers.size()) return fail(fmt::format("{}: buffer {} does not exist", what, v.buffer));
+    const tinygltf::Buffer& b = model.buffers[static_cast<size_t>(v.buffer)];
+    if (v.byteOffset > b.data.size() || v.byteLength > b.data.size() - v.byteOffset) return fail(fmt::format("{}: its buffer view runs past its buffer", what));
+    auto texture = decode_texture(std::span<const uint8_t>(b.data.data() + v.byteOffset, v.byteLength), what);
+    if (!texture) return fail(texture.error().message);
+    part.texture = std::move(*texture);
     return {};
   }
 
@@ -271,10 +272,17 @@ struct Writer {
 }  // namespace
 
 Result<HeadContent> read_head_glb(const std::filesystem::path& file) {
+  // Read here, so that tinygltf itself opens no file (no_files()).
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return make_error(fmt::format("content: {}: cannot be read", file.string()));
+  const std::vector<unsigned char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (bytes.size() > (size_t{1} << 30)) return make_error(fmt::format("content: {}: over 1 GB", file.string()));
   tinygltf::TinyGLTF loader;
+  loader.SetImageLoader(skip_image_decoding, nullptr);
+  loader.SetFsCallbacks(no_files());
   tinygltf::Model model;
   std::string error, warning;
-  if (!loader.LoadBinaryFromFile(&model, &error, &warning, file.string())) {
+  if (!loader.LoadBinaryFromMemory(&model, &error, &warning, bytes.data(), static_cast<unsigned int>(bytes.size()), "")) {
     return make_error(fmt::format("content: {}: not a readable glTF binary: {}", file.string(), error.empty() ? "unknown error" : error));
   }
   auto& log = log::category("render");
