@@ -18,14 +18,14 @@ uint32_t big_endian(std::span<const uint8_t> b, size_t at, int bytes) {
 
 }  // namespace
 
-std::optional<EncodedImage> encoded_image_header(std::span<const uint8_t> b) {
+std::optional<cv::Size> encoded_image_size(std::span<const uint8_t> b) {
   static constexpr uint8_t kPng[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
   if (b.size() >= 24 && std::equal(kPng, kPng + 8, b.begin())) {
     // The first chunk is IHDR: width and height, 4 bytes each, big-endian.
     if (b[12] != 'I' || b[13] != 'H' || b[14] != 'D' || b[15] != 'R') return std::nullopt;
     const uint32_t w = big_endian(b, 16, 4), h = big_endian(b, 20, 4);
     if (w > INT32_MAX || h > INT32_MAX) return std::nullopt;
-    return EncodedImage{EncodedImage::Format::png, static_cast<int>(w), static_cast<int>(h)};
+    return cv::Size(static_cast<int>(w), static_cast<int>(h));
   }
   if (b.size() >= 4 && b[0] == 0xFF && b[1] == 0xD8) {
     // Markers after SOI, each FF xx and (but for the standalone ones) a 2-byte length, up to
@@ -47,7 +47,7 @@ std::optional<EncodedImage> encoded_image_header(std::span<const uint8_t> b) {
       const bool frame = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
       if (frame) {
         if (at + 9 > b.size()) return std::nullopt;
-        return EncodedImage{EncodedImage::Format::jpeg, static_cast<int>(big_endian(b, at + 7, 2)), static_cast<int>(big_endian(b, at + 5, 2))};
+        return cv::Size(static_cast<int>(big_endian(b, at + 7, 2)), static_cast<int>(big_endian(b, at + 5, 2)));
       }
       if (marker == 0xD9 || marker == 0xDA) return std::nullopt;  // end, or scan data before any frame
       at += 2 + length;
@@ -58,10 +58,10 @@ std::optional<EncodedImage> encoded_image_header(std::span<const uint8_t> b) {
 
 Result<cv::Mat> decode_texture(std::span<const uint8_t> data, const std::string& what) {
   const auto fail = [&](const std::string& why) { return make_error(fmt::format("{}: {}", what, why)); };
-  const auto header = encoded_image_header(data);
-  if (!header) return fail("not a PNG or JPEG (the two formats glTF allows), or its header is cut short");
-  if (header->width < 1 || header->height < 1 || header->width > kMaxTextureSide || header->height > kMaxTextureSide) {
-    return fail(fmt::format("{} x {} pixels; a texture is 1 to {} pixels a side", header->width, header->height, kMaxTextureSide));
+  const auto pixels = encoded_image_size(data);
+  if (!pixels) return fail("not a PNG or JPEG (the two formats glTF allows), or its header is cut short");
+  if (pixels->width < 1 || pixels->height < 1 || pixels->width > kMaxTextureSide || pixels->height > kMaxTextureSide) {
+    return fail(fmt::format("{} x {} pixels; a texture is 1 to {} pixels a side", pixels->width, pixels->height, kMaxTextureSide));
   }
   cv::Mat decoded;
   try {

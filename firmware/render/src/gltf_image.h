@@ -24,14 +24,9 @@ namespace touchshell::render {
 
 inline constexpr int kMaxTextureSide = 8192;
 
-struct EncodedImage {
-  enum class Format { png, jpeg } format;
-  int width = 0, height = 0;
-};
-
-// The format and size from a PNG's IHDR or a JPEG's frame header; empty for anything else,
-// or a header cut short.
-std::optional<EncodedImage> encoded_image_header(std::span<const uint8_t> bytes);
+// The size from a PNG's IHDR or a JPEG's frame header; empty for anything else, or a header
+// cut short.
+std::optional<cv::Size> encoded_image_size(std::span<const uint8_t> bytes);
 
 // The image as 8-bit BGRA; the error names `what` and what is wrong.
 Result<cv::Mat> decode_texture(std::span<const uint8_t> bytes, const std::string& what);

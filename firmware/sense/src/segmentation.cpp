@@ -267,18 +267,11 @@ Result<BackgroundModel> BackgroundModel::learn(std::span<const cv::Mat> frames, 
   cv::sqrt(variance * (n / (n - 1)), sd);
   mean.convertTo(m.mean_, CV_32F);
   sd.convertTo(m.noise_, CV_32F);
-  m.update_limit();
+  m.threshold_ = m.noise_ * options.sigma_factor;
+  cv::max(m.threshold_, options.min_threshold_dn, m.threshold_);
+  cv::Mat limit = m.mean_ + m.threshold_;
+  limit.convertTo(m.limit_, CV_8U);  // saturates at 255: such a pixel cannot be foreground
   return m;
-}
-
-void BackgroundModel::update_limit() {
-  if (threshold_.empty()) {
-    threshold_ = noise_ * options_.sigma_factor;
-    cv::max(threshold_, options_.min_threshold_dn, threshold_);
-  }
-  cv::Mat limit;
-  cv::add(mean_, threshold_, limit);
-  limit.convertTo(limit_, CV_8U);  // saturates at 255: such a pixel cannot be foreground
 }
 
 Status BackgroundModel::adapt(const cv::Mat& frame, const cv::Mat& foreground) {

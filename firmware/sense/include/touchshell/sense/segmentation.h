@@ -42,7 +42,6 @@ class BackgroundModel {
   Status adapt(const cv::Mat& frame, const cv::Mat& foreground);
 
  private:
-  void update_limit();
   BackgroundOptions options_;
   cv::Mat mean_, noise_, limit_;
   cv::Mat threshold_;  // CV_32F: max(min_threshold_dn, sigma_factor * noise), fixed once learnt
