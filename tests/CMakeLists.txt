@@ -126,8 +126,8 @@ add_test(NAME layers.truth_isolation_refuses_each_breach
 
 touchshell_test(render_tests
   SOURCES render/projector_renderer_test.cpp render/render_loop_test.cpp render/display_mode_test.cpp render/kms_output_test.cpp
-          render/head_content_test.cpp render/head_render_test.cpp
-  LIBS touchshell_render touchshell_eval touchshell_true_head_scene opencv_imgproc opencv_imgcodecs PkgConfig::LIBDRM)
+          render/head_content_test.cpp render/head_render_test.cpp render/face_landmarks_test.cpp render/content_fit_test.cpp
+  LIBS touchshell_render touchshell_sim touchshell_eval touchshell_true_head_scene opencv_imgproc opencv_imgcodecs PkgConfig::LIBDRM)
 
 touchshell_test(patient_tests
   SOURCES patient/regions_test.cpp patient/findings_test.cpp patient/exam_test.cpp patient/case_test.cpp patient/debrief_test.cpp patient/speech_test.cpp patient/patient_test.cpp

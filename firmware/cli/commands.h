@@ -38,6 +38,7 @@ void add_calibrate_commands(CLI::App& app, int& result);  // calibrate ..., and 
 void add_eval_calibration_command(CLI::App& app, int& result);
 void add_lut_commands(CLI::App& app, int& result);  // lut info|export, export
 void add_render_commands(CLI::App& app, int& result);  // render snapshot, bench render (after add_sense_commands)
+void add_landmark_commands(CLI::App& app, int& result);  // content landmarks (after add_render_commands)
 void add_sense_commands(CLI::App& app, int& result);
 void add_patient_commands(CLI::App& app, int& result);  // patient say|regions|demo|exam
 void add_patient_exam_command(CLI::App& patient, int& result);  // patient exam, under the patient group

@@ -18,6 +18,7 @@
 #include "touchshell/calib/calibration_stage2.h"
 #include "touchshell/core/board.h"
 #include "touchshell/core/mesh_io.h"
+#include "touchshell/devices/clock.h"
 #include "touchshell/devices/ir_mode.h"
 #include "touchshell/eval/render_eval.h"
 #include "touchshell/render/content_fit.h"
@@ -27,6 +28,8 @@
 #include "touchshell/render/projector_renderer.h"
 #include "touchshell/render/scene.h"
 #include "touchshell/sim/rig.h"
+#include "touchshell/sim/shells.h"
+#include "touchshell/sim/truth.h"
 
 namespace touchshell::cli {
 namespace {
@@ -80,7 +83,10 @@ nlohmann::json fit_json(const render::FitReport& r) {
           {"icp_pairs", r.icp_pairs},
           {"skin_vertices", r.skin_vertices},
           {"skin_on_scan", r.skin_on_scan},
-          {"nose_tip_gfx3", {r.nose_tip_scan.x(), r.nose_tip_scan.y(), r.nose_tip_scan.z()}}};
+          {"nose_tip_gfx3", {r.nose_tip_scan.x(), r.nose_tip_scan.y(), r.nose_tip_scan.z()}},
+          {"landmarks_pinned", r.landmarks_pinned},
+          {"landmark_rms_mm", r.landmark_rms_mm},
+          {"landmarks_left_out", r.landmarks_left_out}};
 }
 
 // "name=value" pairs onto a pose.
@@ -322,8 +328,40 @@ int eval_render(const EvalRenderOptions& o) {
 }
 
 struct ContentOptions {
-  std::string out, calibration, content;
+  std::string out, calibration, content, board;
+  bool nose_only = false;
 };
+
+// With a sim board: how far each landmark of the fitted face lies from the shell's own
+// (the sim's truth, through the true GFX3), by name, with the median and the worst.
+Result<nlohmann::json> fitted_landmark_errors(const std::string& board_path, const render::HeadContent& fitted) {
+  auto board = load_board(board_path);
+  if (!board) return board.error();
+  if (!board->sim) return make_error(fmt::format("{}: --board needs a sim board (its true shell)", board_path));
+  const auto truth = sim::shell_landmarks(board->sim->shell);
+  if (truth.empty()) return nlohmann::json(fmt::format("the sim has no landmarks for a {} shell", to_string(board->sim->shell.kind)));
+  SteppedClock clock;
+  auto rig = sim::Rig::create(*board, clock);
+  if (!rig) return rig.error();
+  const Rigid3d gfx3_from_rig = (*rig)->truth().gfx3_from_rig();
+  nlohmann::json errors = nlohmann::json::object();
+  std::vector<double> all;
+  for (const sim::ShellLandmark& t : truth) {
+    const auto it = fitted.landmarks.face.find(t.name);
+    const bool nose = t.name == "nose_tip";
+    if (!nose && it == fitted.landmarks.face.end()) {
+      errors[t.name] = nullptr;  // the content does not have it
+      continue;
+    }
+    const Eigen::Vector3d at = (nose ? fitted.landmarks.nose_tip : it->second).cast<double>();
+    const double e = (at - gfx3_from_rig * t.position_mm).norm();
+    errors[t.name] = e;
+    all.push_back(e);
+  }
+  nlohmann::json out = {{"error_mm", errors}, {"measures", "the fitted face's landmarks against the sim shell's true ones (mm)"}};
+  if (!all.empty()) out["median_mm"] = median_of(all), out["worst_mm"] = *std::max_element(all.begin(), all.end());
+  return out;
+}
 
 int content_generate(const ContentOptions& o) {
   const render::HeadContent head = render::generate_default_head();
@@ -345,10 +383,18 @@ int content_fit(const ContentOptions& o) {
   if (!projector) return fail(projector.error().message + " (run touchshell calibrate first)");
   auto surface = read_mesh(dir / "surface.ply");
   if (!surface) return fail(surface.error().message);
-  auto fitted = render::fit_to_surface(*content, *surface, render::face_frame_from_projector(projector->projector_from_gfx3));
+  render::FitOptions options;
+  options.pin_landmarks = !o.nose_only;
+  auto fitted = render::fit_to_surface(*content, *surface, render::face_frame_from_projector(projector->projector_from_gfx3), options);
   if (!fitted) return fail(fitted.error().message);
   if (auto s = render::write_head_glb(fitted->content, o.out); !s) return fail(s.error().message);
-  fmt::print("{}\n", nlohmann::json{{"out", o.out}, {"fit", fit_json(fitted->report)}}.dump(2));
+  nlohmann::json out = {{"out", o.out}, {"fit", fit_json(fitted->report)}};
+  if (!o.board.empty()) {
+    auto errors = fitted_landmark_errors(o.board, fitted->content);
+    if (!errors) return fail(errors.error().message);
+    out["landmarks_against_the_shell"] = *errors;
+  }
+  fmt::print("{}\n", out.dump(2));
   return kExitOk;
 }
 
@@ -365,6 +411,8 @@ void add_render_commands(CLI::App& app, int& result) {
   fit->add_option("--calibration", c->calibration, "the calibration folder (calibration.json, surface.ply)")->required();
   fit->add_option("--content", c->content, "the head as .glb (default: the generated default head)");
   fit->add_option("--out", c->out, "the fitted .glb to write")->required();
+  fit->add_option("--board", c->board, "a sim board: also how far the fitted face's landmarks lie from the shell's true ones");
+  fit->add_flag("--nose-only", c->nose_only, "place the face by its nose tip alone, as before landmarks (for comparison)");
   fit->callback([c, &result] { result = content_fit(*c); });
 
   CLI::App* render = app.add_subcommand("render", "Drawing through the virtual projector");

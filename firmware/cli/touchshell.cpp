@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   touchshell::cli::add_lut_commands(app, result);
   touchshell::cli::add_sense_commands(app, result);
   touchshell::cli::add_render_commands(app, result);
+  touchshell::cli::add_landmark_commands(app, result);
   touchshell::cli::add_patient_commands(app, result);
   touchshell::cli::add_case_commands(app, result);
   touchshell::cli::add_store_commands(app, result);

@@ -69,21 +69,32 @@ void expect_touch_within(const std::string& board, const std::filesystem::path& 
 // `touchshell content fit` on a calibration: the ICP's residual within `rms_mm` and at
 // least `min_skin_fraction` of the skin's rays meeting the scan, each about 1.5 times what
 // the shell measures on seeds 1 to 3 of its board (docs/rendering.md has the figures).
+// With `board` (a sim shell whose landmarks the sim knows), also the fitted face's landmarks
+// against the shell's: the median within `landmark_median_mm`, the worst within
+// `landmark_worst_mm`.
 struct FitBounds {
   double rms_mm;
   double min_skin_fraction;
+  std::string board;
+  double landmark_median_mm = 0, landmark_worst_mm = 0;
 };
 
 void expect_fit_within(const std::filesystem::path& calibration, const std::string& content, const FitBounds& bounds) {
   std::vector<std::string> args = {TOUCHSHELL_TOOL_PATH, "content", "fit", "--calibration", calibration.string(), "--out",
                                    (calibration / "fitted.glb").string()};
   if (!content.empty()) args.insert(args.end(), {"--content", content});
+  if (!bounds.board.empty()) args.insert(args.end(), {"--board", bounds.board});
   auto fit = run_program(args);
   ASSERT_EQ(fit.exit_code, 0) << fit.err;
-  const json f = json::parse(fit.out).at("fit");
+  const json out = json::parse(fit.out), f = out.at("fit");
   EXPECT_LE(f.at("icp_rms_mm").get<double>(), bounds.rms_mm) << fit.out;
   EXPECT_GE(f.at("skin_on_scan").get<double>(), bounds.min_skin_fraction * f.at("skin_vertices").get<double>()) << fit.out;
   EXPECT_TRUE(std::filesystem::exists(calibration / "fitted.glb"));
+  if (!bounds.board.empty()) {
+    const json& l = out.at("landmarks_against_the_shell");
+    EXPECT_LE(l.at("median_mm").get<double>(), bounds.landmark_median_mm) << fit.out;
+    EXPECT_LE(l.at("worst_mm").get<double>(), bounds.landmark_worst_mm) << fit.out;
+  }
 }
 
 // touchshell eval render on a calibration folder: drawing through the calibrated projector
@@ -210,8 +221,11 @@ TEST(Calibrate, TheWholeCalibrationOnTheSimBenchMeetsTheBounds) {
   // The head content fits the scan: generated, written, read back and fitted.
   auto generate = run_program({TOUCHSHELL_TOOL_PATH, "content", "generate", "--out", (dir / "head.glb").string()});
   ASSERT_EQ(generate.exit_code, 0) << generate.err;
-  // Seeds 1 to 3: residual 2.15 to 2.16 mm, 70 to 71 % of the skin on the scan.
-  expect_fit_within(dir.path(), (dir / "head.glb").string(), {3.0, 0.47});
+  // Seeds 1 to 3: residual 2.15 to 2.16 mm, 70 to 71 % of the skin on the scan (before
+  // landmarks). With them, seed 1: residual 2.18 mm, the face's twelve landmarks 1.79 mm
+  // from the shell's (median), 2.34 mm at worst; by the nose tip alone they were 16.8 and
+  // 27.1 mm (2026-12-25, `content fit --board ... [--nose-only]`).
+  expect_fit_within(dir.path(), (dir / "head.glb").string(), {3.0, 0.47, board, 2.7, 3.5});
 
   // The patient on this calibration: regions baked into its table, then a touch on the left
   // cheek, felt through the calibrated table, is named.
@@ -295,13 +309,14 @@ ShellBounds shell_bounds(const std::string& board) {
   // Igea: projector RMS 0.51 to 0.53 px; table 0.374 to 0.380 px, 0.22 to 0.24 mm; surface
   // 0.23 to 0.25 mm, p95 0.64 to 0.66 mm; projector focal 0.37 to 0.45 %, position 1.38 to
   // 1.78 mm, principal point 6.5 to 7.0 px; fit residual 2.46 to 2.52 mm with 51 % of the
-  // skin on the scan.
-  if (board == "sim-igea") return {0.79, 0.57, 0.37, 0.37, 0.98, 0.67, 2.7, 10.5, kIgeaTouch, {3.5, 0.34}};
+  // skin on the scan before landmarks; with them 3.54 mm on seed 1 (2026-12-25), the
+  // landmarks pulling the face off the surface's own best (her marks are not in the sim).
+  if (board == "sim-igea") return {0.79, 0.57, 0.37, 0.37, 0.98, 0.67, 2.7, 10.5, kIgeaTouch, {5.0, 0.34, {}, 0, 0}};
   // Suzanne: projector RMS 0.57 to 0.58 px; table 0.339 to 0.353 px, 0.23 to 0.25 mm;
   // surface 0.24 to 0.26 mm, p95 0.80 to 0.93 mm; projector focal 0.30 to 0.40 %, position
   // 1.54 to 1.74 mm, principal point 1.3 to 1.8 px; the human template, only run through
   // her, 4.8 to 4.9 mm with 28 % of the skin on the scan.
-  return {0.87, 0.53, 0.38, 0.39, 1.4, 0.6, 2.6, 2.7, kSuzanneTouch, {7.4, 0.19}};
+  return {0.87, 0.53, 0.38, 0.39, 1.4, 0.6, 2.6, 2.7, kSuzanneTouch, {7.4, 0.19, {}, 0, 0}};
 }
 
 class CalibrateShell : public ::testing::TestWithParam<std::string> {};

@@ -317,7 +317,12 @@ TEST(ContentFit, RecoversAKnownPlacementAndPutsTheSkinOnTheScan) {
   frame.up = k.rotation * Eigen::Vector3d::UnitY();
   // Start the fit a little off, as a real projector's axis would be.
   frame.forward = (Eigen::AngleAxisd(0.08, Eigen::Vector3d::UnitX()) * frame.forward).eval();
-  auto fitted = fit_to_surface(head(), k.mesh, frame);
+  // The surface fit alone: this scan is the content's own skin, a smooth egg with the face
+  // painted on (its mouth a closed slit, no hollows at the eyes' corners), so the landmarks
+  // found on it are not the painted ones. ContentFit.PutsTheFacesLandmarks... fits to shells.
+  FitOptions surface_only;
+  surface_only.pin_landmarks = false;
+  auto fitted = fit_to_surface(head(), k.mesh, frame, surface_only);
   ASSERT_TRUE(fitted) << fitted.error().message;
   EXPECT_NEAR(fitted->report.scale, k.scale, 0.01);
   EXPECT_LT(fitted->report.icp_rms_mm, 0.1);

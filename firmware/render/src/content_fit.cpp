@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <optional>
 #include <algorithm>
 #include <cmath>
 
@@ -29,41 +31,110 @@ std::optional<Eigen::Vector3f> first_hit(const RayCaster& caster, const Eigen::V
   return origin + hit.distance * direction;
 }
 
-// The nose's tip: the scan point near the middle of the face (within 45 mm of the scan's
-// centroid, across the forward direction) that stands out furthest forward from its
-// surroundings (its forward coordinate less the mean within 35 mm). The most forward point
-// alone is often the forehead or the chin when the projector looks up or down at the face;
-// the middle keeps out ears.
-Eigen::Vector3d nose_tip_of(const TriangleMesh& surface, const Eigen::Vector3d& forward) {
-  constexpr size_t kSamples = 3000;
-  constexpr double kAround = 35;
-  const size_t step = std::max<size_t>(1, surface.positions.size() / kSamples);
-  std::vector<Eigen::Vector3d> s;
-  for (size_t i = 0; i < surface.positions.size(); i += step) s.push_back(surface.positions[i].cast<double>());
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3d& p : s) centroid += p;
-  centroid /= static_cast<double>(s.size());
-  const auto lateral = [&](const Eigen::Vector3d& p) {
-    const Eigen::Vector3d d = p - centroid;
-    return (d - d.dot(forward) * forward).norm();
-  };
-  double best = -std::numeric_limits<double>::infinity();
-  Eigen::Vector3d tip = s.front();
-  for (const Eigen::Vector3d& p : s) {
-    if (lateral(p) > 45) continue;
-    double sum = 0;
-    size_t n = 0;
-    for (const Eigen::Vector3d& q : s) {
-      if ((q - p).squaredNorm() > kAround * kAround) continue;
-      sum += q.dot(forward);
-      ++n;
-    }
-    // Points at the scan's rim have half a neighbourhood; ask for most of one.
-    if (n < 20) continue;
-    const double protrusion = p.dot(forward) - sum / static_cast<double>(n);
-    if (protrusion > best) best = protrusion, tip = p;
+// A content landmark and where the scan has it.
+struct Pin {
+  std::string name;
+  Eigen::Vector3d content, scan;
+  double confidence = 1;
+};
+
+// The landmarks the content has and the scan shows clearly enough, the nose tip first.
+std::vector<Pin> pins_of(const HeadContent& content, const ScanLandmarks& found, double min_confidence) {
+  std::vector<Pin> pins;
+  const FoundLandmark& nose = found[FaceLandmark::nose_tip];
+  if (nose.found && nose.confidence >= min_confidence) pins.push_back({"nose_tip", content.landmarks.nose_tip.cast<double>(), nose.position, nose.confidence});
+  for (const auto& [name, at] : content.landmarks.face) {
+    const auto which = face_landmark_from_name(name);
+    if (!which) continue;
+    const FoundLandmark& l = found[*which];
+    if (l.found && l.confidence >= min_confidence) pins.push_back({name, at.cast<double>(), l.position, l.confidence});
   }
-  return tip;
+  return pins;
+}
+
+// A smooth displacement of space that moves each of a few points exactly onto its target
+// and fades to nothing 100 mm from all of them: radial basis functions with Wendland's
+// compactly supported kernel (C2, positive definite in 3D), so that the back of the head is
+// not dragged by what the face needed. Written here, as an n-square solve, because OpenCV's
+// thin-plate spline is 2D only and Eigen has none.
+struct PinWarp {
+  static constexpr double kSupportMm = 100;
+  std::vector<Eigen::Vector3d> at;
+  Eigen::MatrixX3d weights;
+  static double kernel(double r) {
+    const double q = r / kSupportMm;
+    return q >= 1 ? 0.0 : std::pow(1 - q, 4) * (4 * q + 1);
+  }
+  Eigen::Vector3d operator()(const Eigen::Vector3d& x) const {
+    Eigen::Vector3d d = Eigen::Vector3d::Zero();
+    for (size_t i = 0; i < at.size(); ++i) d += kernel((x - at[i]).norm()) * weights.row(static_cast<Eigen::Index>(i)).transpose();
+    return d;
+  }
+};
+
+std::optional<PinWarp> pin_warp(const std::vector<Eigen::Vector3d>& from, const std::vector<Eigen::Vector3d>& to) {
+  const auto n = static_cast<Eigen::Index>(from.size());
+  Eigen::MatrixXd a(n, n);
+  Eigen::MatrixX3d b(n, 3);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index j = 0; j < n; ++j) a(i, j) = PinWarp::kernel((from[static_cast<size_t>(i)] - from[static_cast<size_t>(j)]).norm());
+    b.row(i) = (to[static_cast<size_t>(i)] - from[static_cast<size_t>(i)]).transpose();
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(a);
+  if (ldlt.info() != Eigen::Success) return std::nullopt;
+  const Eigen::MatrixX3d x = ldlt.solve(b);
+  if (!x.allFinite()) return std::nullopt;
+  return PinWarp{from, x};
+}
+
+// The similarity that takes content landmarks onto the scan's, fitted to the largest set
+// that agrees with one within `inlier_mm` (every four-landmark subset tried, then a refit on
+// its agreeing set): a landmark found in the wrong place (a hollow that is not a canthus) is
+// left out instead of dragging the face. Empty with fewer than `min_inliers` agreeing.
+struct LandmarkPlacement {
+  Similarity similarity;
+  std::vector<size_t> inliers;
+};
+
+Similarity umeyama_of(const std::vector<Pin>& pins, const std::vector<size_t>& use) {
+  Eigen::Matrix3Xd from(3, static_cast<Eigen::Index>(use.size())), to(3, static_cast<Eigen::Index>(use.size()));
+  for (size_t k = 0; k < use.size(); ++k) from.col(static_cast<Eigen::Index>(k)) = pins[use[k]].content, to.col(static_cast<Eigen::Index>(k)) = pins[use[k]].scan;
+  const Eigen::Matrix4d m = Eigen::umeyama(from, to, true);
+  Similarity s;
+  s.scale = m.topLeftCorner<3, 3>().col(0).norm();
+  s.rotation = m.topLeftCorner<3, 3>() / s.scale;
+  s.translation = m.topRightCorner<3, 1>();
+  return s;
+}
+
+std::optional<LandmarkPlacement> place_by_landmarks(const std::vector<Pin>& pins, double inlier_mm, size_t min_inliers) {
+  const size_t n = pins.size();
+  if (n < std::max<size_t>(min_inliers, 4)) return std::nullopt;
+  const auto agreeing = [&](const Similarity& s) {
+    std::vector<size_t> in;
+    for (size_t i = 0; i < n; ++i) {
+      if ((s(pins[i].content) - pins[i].scan).norm() < inlier_mm) in.push_back(i);
+    }
+    return in;
+  };
+  std::vector<size_t> best;
+  for (size_t a = 0; a < n; ++a) {
+    for (size_t b = a + 1; b < n; ++b) {
+      for (size_t c = b + 1; c < n; ++c) {
+        for (size_t d = c + 1; d < n; ++d) {
+          const Similarity s = umeyama_of(pins, {a, b, c, d});
+          if (!s.rotation.allFinite() || !std::isfinite(s.scale)) continue;
+          std::vector<size_t> in = agreeing(s);
+          if (in.size() > best.size()) best = std::move(in);
+        }
+      }
+    }
+  }
+  if (best.size() < min_inliers) return std::nullopt;
+  LandmarkPlacement out{umeyama_of(pins, best), {}};
+  out.inliers = agreeing(out.similarity);
+  if (out.inliers.size() < min_inliers) return std::nullopt;
+  return out;
 }
 
 }  // namespace
@@ -82,13 +153,35 @@ Result<FittedHead> fit_to_surface(const HeadContent& content, const TriangleMesh
   up.normalize();
   const TriangleMesh template_skin = skin_mesh(content);
 
-  // 1 and 2: orientation from the projector, nose tip onto the scan's most forward point.
+  // 1 and 2: orientation from the projector, the content's landmarks onto the scan's. With
+  // five or more landmarks on both, a similarity fitted to them (Umeyama's); else the nose
+  // tip alone onto the scan's, at the projector's orientation.
+  auto found = find_face_landmarks(surface, frame);
+  if (!found) return found.error();
+  std::vector<Pin> pins = o.pin_landmarks ? pins_of(content, *found, o.min_landmark_confidence) : std::vector<Pin>{};
   Similarity t;
   t.rotation.col(0) = up.cross(forward);  // content +x, the patient's left
   t.rotation.col(1) = up;
   t.rotation.col(2) = forward;
-  const Eigen::Vector3d nose_scan = nose_tip_of(surface, forward);
+  const Eigen::Vector3d nose_scan = (*found)[FaceLandmark::nose_tip].found ? (*found)[FaceLandmark::nose_tip].position : nose_tip_of(surface, forward);
   t.translation = nose_scan - t.rotation * content.landmarks.nose_tip.cast<double>();
+  FitReport report;
+  {
+    const auto placement = place_by_landmarks(pins, o.landmark_inlier_mm, o.min_landmarks);
+    // Trusted only near the projector's orientation (the projector's frame cannot be far off)
+    // and at a plausible scale.
+    const bool plausible = placement && Eigen::AngleAxisd(placement->similarity.rotation * t.rotation.transpose()).angle() < 0.5 &&
+                           placement->similarity.scale >= o.min_scale && placement->similarity.scale <= o.max_scale;
+    std::vector<Pin> kept;
+    if (plausible) {
+      t = placement->similarity;
+      for (size_t i : placement->inliers) kept.push_back(pins[i]);
+    }
+    for (const Pin& p : pins) {
+      if (std::none_of(kept.begin(), kept.end(), [&](const Pin& k) { return k.name == p.name; })) report.landmarks_left_out.push_back(p.name);
+    }
+    pins = std::move(kept);
+  }
 
   // 3: ICP, scan points paired with their closest points on the content's skin, each round
   // a linearised point-to-plane step for the similarity (rotation, translation, scale about
@@ -102,7 +195,6 @@ Result<FittedHead> fit_to_surface(const HeadContent& content, const TriangleMesh
   size_t samples = 0;
   for (size_t i = 0; i < surface.positions.size(); i += step, ++samples) centre_of_scan += surface.positions[i].cast<double>();
   centre_of_scan /= static_cast<double>(samples);
-  FitReport report;
   for (int round = 0; round < o.icp_rounds; ++round) {
     struct Pair {
       Eigen::Vector3d placed, normal, scan;
@@ -145,10 +237,19 @@ Result<FittedHead> fit_to_surface(const HeadContent& content, const TriangleMesh
       sum2 += p.distance * p.distance;
       ++kept;
     }
-    // The landmark holds the first rounds in place, where the face is smooth and would let
-    // the fit slide: the nose's pair counts as a tenth of the rest. The later rounds are
-    // free, since the landmark is only found to within several millimetres.
-    if (round < o.icp_rounds / 3) {
+    // The landmarks hold the fit where the face is smooth and would let it slide. With only
+    // the nose, it holds the first third of the rounds (a tenth of the rest's weight), and the
+    // rest are free, since one landmark is found to within several millimetres. With more,
+    // together a tenth of the rest's weight in every round: the similarity's best compromise
+    // between them and the surface; the warp then puts each on its own.
+    if (!pins.empty()) {
+      double total = 0;
+      for (const Pin& p : pins) total += p.confidence;
+      for (const Pin& p : pins) {
+        const Eigen::Vector3d x = t(p.content);
+        for (int k = 0; k < 3; ++k) add_row(x, Eigen::Vector3d::Unit(k), x[k] - p.scan[k], static_cast<double>(kept) / 10 * p.confidence / total);
+      }
+    } else if (round < o.icp_rounds / 3) {
       const Eigen::Vector3d nose = t(content.landmarks.nose_tip.cast<double>());
       for (int k = 0; k < 3; ++k) add_row(nose, Eigen::Vector3d::Unit(k), nose[k] - nose_scan[k], static_cast<double>(kept) / 10);
     }
@@ -169,9 +270,27 @@ Result<FittedHead> fit_to_surface(const HeadContent& content, const TriangleMesh
   report.scale = t.scale;
   report.scan_from_content = Rigid3d(t.rotation, t.translation);
 
-  // 4: the warp along rays from the head's centre: skin onto scan.
+  // 4: the landmarks' warp: a smooth displacement that takes each placed content landmark
+  // onto the scan's, so the painted mouth's corners lie on the shell's and the regions with
+  // them. Then the warp along rays from the head's centre: skin onto scan.
+  std::optional<PinWarp> pin;
+  if (!pins.empty()) {
+    std::vector<Eigen::Vector3d> from, to;
+    double sum2 = 0;
+    for (const Pin& p : pins) {
+      from.push_back(t(p.content)), to.push_back(p.scan);
+      sum2 += (from.back() - to.back()).squaredNorm();
+    }
+    report.landmark_rms_mm = std::sqrt(sum2 / static_cast<double>(pins.size()));
+    pin = pin_warp(from, to);
+  }
+  report.landmarks_pinned = pin ? pins.size() : 0;
+  const auto place = [&](const Eigen::Vector3f& content_point) {
+    const Eigen::Vector3d x = t(content_point.cast<double>());
+    return Eigen::Vector3f((pin ? Eigen::Vector3d(x + (*pin)(x)) : x).cast<float>());
+  };
   TriangleMesh placed_skin;
-  for (const Eigen::Vector3f& p : template_skin.positions) placed_skin.positions.push_back(t(p.cast<double>()).cast<float>());
+  for (const Eigen::Vector3f& p : template_skin.positions) placed_skin.positions.push_back(place(p));
   placed_skin.triangles = template_skin.triangles;
   placed_skin.normals = vertex_normals(placed_skin.positions, placed_skin.triangles);
   auto placed_caster = RayCaster::create(placed_skin);
@@ -228,7 +347,7 @@ Result<FittedHead> fit_to_surface(const HeadContent& content, const TriangleMesh
   // A point of another part, or a morphed point, takes the warp on its own ray, or else the
   // field at the nearest skin vertex.
   const auto fitted = [&](const Eigen::Vector3f& content_point, const Eigen::Vector3f& fallback) {
-    const Eigen::Vector3f placed = t(content_point.cast<double>()).cast<float>();
+    const Eigen::Vector3f placed = place(content_point);
     const auto w = warp(placed);
     return Eigen::Vector3f(placed + (w ? *w : fallback));
   };
@@ -263,8 +382,13 @@ Result<FittedHead> fit_to_surface(const HeadContent& content, const TriangleMesh
     }
     out.content.parts.push_back(std::move(f));
   }
-  const Eigen::Vector3f nose = t(content.landmarks.nose_tip.cast<double>()).cast<float>();
-  out.content.landmarks.nose_tip = nose + (warp(nose) ? *warp(nose) : Eigen::Vector3f::Zero());
+  const auto fitted_point = [&](const Eigen::Vector3f& content_point) {
+    const Eigen::Vector3f placed = place(content_point);
+    const auto w = warp(placed);
+    return Eigen::Vector3f(placed + (w ? *w : Eigen::Vector3f::Zero()));
+  };
+  out.content.landmarks.nose_tip = fitted_point(content.landmarks.nose_tip);
+  for (const auto& [name, at] : content.landmarks.face) out.content.landmarks.face[name] = fitted_point(at);
   report.nose_tip_scan = nose_scan;
   out.report = report;
   return out;

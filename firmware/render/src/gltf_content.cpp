@@ -23,6 +23,7 @@ namespace {
 constexpr float kMetresToMm = 1000.0f;
 const char* const kLandmarkCentre = "landmark.centre";
 const char* const kLandmarkNose = "landmark.nose_tip";
+const char* const kLandmarkPrefix = "landmark.";
 
 // ---- reading
 
@@ -302,6 +303,9 @@ Result<HeadContent> read_head_glb(const std::filesystem::path& file) {
     const Eigen::Affine3f world = parent * node_transform(node);
     if (node.name == kLandmarkCentre) { content.landmarks.centre = world.translation(); centre = true; }
     if (node.name == kLandmarkNose) { content.landmarks.nose_tip = world.translation(); nose = true; }
+    if (node.name.starts_with(kLandmarkPrefix) && node.name != kLandmarkCentre && node.name != kLandmarkNose) {
+      content.landmarks.face[node.name.substr(std::string_view(kLandmarkPrefix).size())] = world.translation();
+    }
     if (node.mesh >= 0) {
       if (static_cast<size_t>(node.mesh) >= model.meshes.size()) return reader.fail(fmt::format("node \"{}\" uses mesh {}, which does not exist", node.name, node.mesh));
       const tinygltf::Mesh& mesh = model.meshes[static_cast<size_t>(node.mesh)];
@@ -385,7 +389,10 @@ Status write_head_glb(const HeadContent& content, const std::filesystem::path& f
     w.model.nodes.push_back(node);
     scene.nodes.push_back(static_cast<int>(w.model.nodes.size() - 1));
   }
-  for (const auto& [name, at] : {std::pair{kLandmarkCentre, content.landmarks.centre}, {kLandmarkNose, content.landmarks.nose_tip}}) {
+  std::vector<std::pair<std::string, Eigen::Vector3f>> landmarks = {{kLandmarkCentre, content.landmarks.centre},
+                                                                      {kLandmarkNose, content.landmarks.nose_tip}};
+  for (const auto& [name, at] : content.landmarks.face) landmarks.emplace_back(kLandmarkPrefix + name, at);
+  for (const auto& [name, at] : landmarks) {
     tinygltf::Node node;
     node.name = name;
     node.translation = {at.x() / kMetresToMm, at.y() / kMetresToMm, at.z() / kMetresToMm};

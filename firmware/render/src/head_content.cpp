@@ -1,5 +1,7 @@
 #include "touchshell/render/head_content.h"
 
+#include "touchshell/render/face_landmarks.h"
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -66,6 +68,16 @@ Status validate_content(const HeadContent& content) {
     if (!p.texture.empty() && p.texture.type() != CV_8UC4) return make_error(fmt::format("content: part \"{}\" has a texture that is not 8-bit BGRA", p.name));
   }
   if (!skin) return make_error(fmt::format("content: no part named \"{}\" (the face's surface)", kSkinPart));
+  for (const auto& [name, at] : content.landmarks.face) {
+    if (!face_landmark_from_name(name) || name == "nose_tip") {
+      return make_error(fmt::format("content: \"landmark.{}\" is not a face landmark the fit knows (one of: {})", name,
+                                    fmt::join(face_landmark_names().begin() + 1, face_landmark_names().end(), ", ")));
+    }
+    if (!at.allFinite()) return make_error(fmt::format("content: landmark \"{}\" is not finite", name));
+  }
+  if (!content.landmarks.centre.allFinite() || !content.landmarks.nose_tip.allFinite()) {
+    return make_error("content: the head's centre or nose tip is not finite");
+  }
   return {};
 }
 

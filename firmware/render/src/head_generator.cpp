@@ -507,6 +507,17 @@ HeadContent generate_default_head(const HeadGeneratorOptions& o) {
 
   head.landmarks.centre = Eigen::Vector3f::Zero();
   head.landmarks.nose_tip = FaceSurface::point(0, L.nose_tip_y);
+  // Where the painted face has them, in face coordinates: the eyes' openings end at eye_x
+  // +- eye_half_width, the lips' slit at +- mouth_half_width; the lips, the chin and the nose's
+  // base are the features' centres (FaceSurface::features).
+  const std::pair<const char*, Eigen::Vector2d> face[] = {
+      {"subnasale", {0, L.nose_tip_y - 9}},   {"upper_lip", {0, ym + 6}},
+      {"stomion", {0, ym}},                   {"lower_lip", {0, ym - 7}},
+      {"chin", {0, ym - 30}},                 {"mouth_corner_left", {L.mouth_half_width, ym}},
+      {"mouth_corner_right", {-L.mouth_half_width, ym}},
+      {"eye_inner_left", {L.eye_x - L.eye_half_width, 0}}, {"eye_inner_right", {-(L.eye_x - L.eye_half_width), 0}},
+      {"eye_outer_left", {L.eye_x + L.eye_half_width, 0}}, {"eye_outer_right", {-(L.eye_x + L.eye_half_width), 0}}};
+  for (const auto& [name, xy] : face) head.landmarks.face[name] = FaceSurface::point(xy.x(), xy.y());
   return head;
 }
 

@@ -3,8 +3,11 @@
 #include <fmt/format.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
+#include <random>
 
 #include "touchshell/core/mesh_io.h"
 
@@ -60,33 +63,102 @@ TriangleMesh relief_mask(double a, double b, double c, double lon_max_deg, doubl
   return m;
 }
 
-}  // namespace
 
-TriangleMesh procedural_head() {
-  // Proportions of an adult face: 144 mm wide, 190 mm chin to crown, nose 24 mm proud.
-  const std::vector<Bump> face = {
-      {0, -15, 10, 12, 22},   // nose tip
-      {0, 8, 6, 16, 9},       // nose bridge
-      {-9, -22, 5, 4, 4},     // nostril wings
-      {9, -22, 5, 4, 4},
-      {-32, 18, 14, 9, -9},   // eye sockets
-      {32, 18, 14, 9, -9},
-      {-32, 17, 8, 5, 5},     // eyes under the lids
-      {32, 17, 8, 5, 5},
-      {-30, 33, 18, 5, 4},    // brows
-      {30, 33, 18, 5, 4},
-      {-42, -22, 16, 14, 7},  // cheeks
-      {42, -22, 16, 14, 7},
-      {0, -44, 16, 4, 6},     // upper lip
-      {0, -55, 14, 4.5, 6},   // lower lip
-      {0, -49.5, 18, 1.5, -2.5},  // the line between the lips
-      {0, -78, 14, 9, 6},     // chin
-  };
-  return relief_mask(72, 95, 92, 80, -78, 80, 160, 200, face);
+// A face as the shell generator makes it: the ellipsoid's semi-axes, the relief, and where
+// the features were put (so that the truth can name them).
+struct FaceModel {
+  double a = 72, b = 95, c = 92;
+  double lat_min_deg = -78, lat_max_deg = 80;
+  int lat_steps = 200;
+  std::vector<Bump> bumps;
+  // Feature centres (x, y) in mm, for the truth.
+  double nose_tip_y = 0, upper_lip_y = 0, lower_lip_y = 0, chin_y = 0;
+  std::vector<std::pair<std::string, Eigen::Vector2d>> pits;  // canthi and commissures
+};
+
+// The surface point in front of (x, y), as relief_mask places it.
+Eigen::Vector3d surface_at(const FaceModel& f, double x, double y) {
+  const double lat = std::asin(std::clamp(y / f.b, -1.0, 1.0));
+  const double lon = std::asin(std::clamp(x / (f.a * std::cos(lat)), -1.0, 1.0));
+  const double front = std::cos(lat) * std::cos(lon);
+  return {x, y, f.c * front + relief(f.bumps, x, y) * std::min(1.0, 2.0 * front)};
 }
 
-TriangleMesh cartoon_head() {
-  const std::vector<Bump> face = {
+// The y (on the midline) in [from, to] where the surface is furthest forward (sign +1) or
+// furthest back (sign -1), searched in 0.05 mm steps.
+double extreme_y(const FaceModel& f, double from, double to, double sign) {
+  double best_y = from, best = -std::numeric_limits<double>::infinity();
+  for (double y = from; y <= to; y += 0.05) {
+    const double v = sign * surface_at(f, 0, y).z();
+    if (v > best) best = v, best_y = y;
+  }
+  return best_y;
+}
+
+TriangleMesh face_mask(const FaceModel& f) {
+  return relief_mask(f.a, f.b, f.c, 80, f.lat_min_deg, f.lat_max_deg, 160, f.lat_steps, f.bumps);
+}
+
+// The y (on the midline) in [from, to] where the surface bends most into a hollow (the
+// largest second derivative of z along y, over 1 mm): where a person marks the subnasale and
+// the stomion whether or not the profile has a local minimum there.
+double hollowest_y(const FaceModel& f, double from, double to) {
+  double best_y = from, best = -std::numeric_limits<double>::infinity();
+  for (double y = from; y <= to; y += 0.05) {
+    const double bend = surface_at(f, 0, y + 1).z() - 2 * surface_at(f, 0, y).z() + surface_at(f, 0, y - 1).z();
+    if (bend > best) best = bend, best_y = y;
+  }
+  return best_y;
+}
+
+FaceModel procedural_face(const FaceProportions& p) {
+  // Proportions of an adult face: 144 mm wide, 190 mm chin to crown, nose 24 mm proud. At
+  // the default proportions the features sit where they always have: the eyes' row at 17 mm,
+  // the nose tip at -15, the lips' line at -49.5 and the chin at -78.
+  const double l = p.face_length;
+  double to_nose = 32 * p.nose_height, to_mouth = 34.5 * p.mouth_height;
+  if (const double room = 95 - 22; to_nose + to_mouth > room) {
+    const double squeeze = room / (to_nose + to_mouth);
+    to_nose *= squeeze, to_mouth *= squeeze;
+  }
+  FaceModel f;
+  f.b = 95 * l;
+  const double eyes_y = 17 * l, ex = 32 * p.eye_spacing;
+  f.nose_tip_y = eyes_y - to_nose * l;
+  const double mouth_y = f.nose_tip_y - to_mouth * l;
+  f.upper_lip_y = mouth_y + 5.5 * l, f.lower_lip_y = mouth_y - 5.5 * l;
+  f.chin_y = eyes_y - 95 * l;
+  const double nose_y = f.nose_tip_y;
+  f.bumps = {
+      {0, nose_y, 10, 12 * l, 22},                      // nose tip
+      {0, eyes_y - 9 * l, 6, 16 * l, 9},                 // nose bridge
+      {-9, nose_y - 7 * l, 5, 4 * l, 4},                 // nostril wings
+      {9, nose_y - 7 * l, 5, 4 * l, 4},
+      {-ex, eyes_y + 1 * l, 14, 9 * l, -9},              // eye sockets
+      {ex, eyes_y + 1 * l, 14, 9 * l, -9},
+      {-ex, eyes_y, 8, 5 * l, 5},                        // eyes under the lids
+      {ex, eyes_y, 8, 5 * l, 5},
+      {-(ex - 2), eyes_y + 16 * l, 18, 5 * l, 4},        // brows
+      {ex - 2, eyes_y + 16 * l, 18, 5 * l, 4},
+      {-(ex + 10), nose_y - 7 * l, 16, 14 * l, 7},       // cheeks
+      {ex + 10, nose_y - 7 * l, 16, 14 * l, 7},
+      {0, f.upper_lip_y, 16, 4 * l, 6},                  // upper lip
+      {0, f.lower_lip_y, 14, 4.5 * l, 6},                // lower lip
+      {0, mouth_y, 18, 1.5 * l, -2.5},                   // the line between the lips
+      {0, f.chin_y, 14, 9 * l, 6},                       // chin
+  };
+  f.pits = {{"eye_inner_left", {ex - 13, eyes_y}},  {"eye_inner_right", {-(ex - 13), eyes_y}},
+            {"eye_outer_left", {ex + 13, eyes_y}},  {"eye_outer_right", {-(ex + 13), eyes_y}},
+            {"mouth_corner_left", {21, mouth_y}},   {"mouth_corner_right", {-21, mouth_y}}};
+  for (const auto& [name, xy] : f.pits) f.bumps.push_back({xy.x(), xy.y(), 2.5, 2.5, -2.5});
+  return f;
+}
+
+FaceModel cartoon_face() {
+  FaceModel f;
+  f.a = 95, f.b = 100, f.c = 90, f.lat_min_deg = -75, f.lat_steps = 180;
+  f.nose_tip_y = -5, f.upper_lip_y = -40, f.lower_lip_y = -60, f.chin_y = -82;
+  f.bumps = {
       {0, -5, 18, 18, 32},     // round nose
       {-36, 28, 15, 15, 10},   // bulging eyes
       {36, 28, 15, 15, 10},
@@ -94,10 +166,62 @@ TriangleMesh cartoon_head() {
       {34, 46, 16, 4, 5},
       {0, -48, 30, 5, -5},     // wide mouth
       {0, -60, 26, 6, 4},      // lower lip
+      {0, -40, 24, 4, 3},      // upper lip
+      {0, -82, 16, 7, 4},      // chin
       {-55, -20, 14, 14, 6},   // cheeks
       {55, -20, 14, 14, 6},
   };
-  return relief_mask(95, 100, 90, 80, -75, 80, 160, 180, face);
+  f.pits = {{"eye_inner_left", {20, 28}},  {"eye_inner_right", {-20, 28}},  {"eye_outer_left", {52, 28}},
+            {"eye_outer_right", {-52, 28}}, {"mouth_corner_left", {32, -48}}, {"mouth_corner_right", {-32, -48}}};
+  for (const auto& [name, xy] : f.pits) f.bumps.push_back({xy.x(), xy.y(), 3, 3, -3});
+  return f;
+}
+
+std::vector<ShellLandmark> landmarks_of(const FaceModel& f) {
+  const double tip = extreme_y(f, f.nose_tip_y - 8, f.nose_tip_y + 8, +1);
+  std::vector<ShellLandmark> out = {
+      {"nose_tip", surface_at(f, 0, tip)},
+      {"subnasale", surface_at(f, 0, hollowest_y(f, f.upper_lip_y, tip))},
+      {"upper_lip", surface_at(f, 0, f.upper_lip_y)},
+      {"stomion", surface_at(f, 0, hollowest_y(f, f.lower_lip_y, f.upper_lip_y))},
+      {"lower_lip", surface_at(f, 0, f.lower_lip_y)},
+      {"chin", surface_at(f, 0, f.chin_y)},
+  };
+  for (const auto& [name, xy] : f.pits) out.push_back({name, surface_at(f, xy.x(), xy.y())});
+  return out;
+}
+
+}  // namespace
+
+FaceProportions FaceProportions::varied(unsigned seed) {
+  std::mt19937 random(seed);
+  std::uniform_real_distribution<double> factor(0.8, 1.2);
+  FaceProportions p;
+  p.face_length = factor(random);
+  p.eye_spacing = factor(random);
+  p.nose_height = factor(random);
+  p.mouth_height = factor(random);
+  return p;
+}
+
+TriangleMesh procedural_head(const FaceProportions& proportions) { return face_mask(procedural_face(proportions)); }
+
+TriangleMesh cartoon_head() { return face_mask(cartoon_face()); }
+
+std::vector<ShellLandmark> procedural_head_landmarks(const FaceProportions& proportions) {
+  return landmarks_of(procedural_face(proportions));
+}
+
+std::vector<ShellLandmark> cartoon_head_landmarks() { return landmarks_of(cartoon_face()); }
+
+std::vector<ShellLandmark> shell_landmarks(const SimShellConfig& config) {
+  switch (config.kind) {
+    case ShellKind::procedural_head: return procedural_head_landmarks();
+    case ShellKind::cartoon_head: return cartoon_head_landmarks();
+    case ShellKind::plane:
+    case ShellKind::mesh: break;
+  }
+  return {};
 }
 
 TriangleMesh plane_shell() {

@@ -48,6 +48,10 @@ struct ContentPart {
 struct Landmarks {
   Eigen::Vector3f centre = Eigen::Vector3f::Zero();    // inside the head; the fit warps along rays from it
   Eigen::Vector3f nose_tip = Eigen::Vector3f::Zero();  // the face's most forward point
+  // The face's other landmarks, by the names of face_landmarks.h ("mouth_corner_left", ...;
+  // "left" is the patient's own), where the content has them: the fit puts each on the one
+  // found on the scan. In glTF, empty nodes named "landmark.<name>".
+  std::map<std::string, Eigen::Vector3f> face;
 };
 
 struct HeadContent {
