@@ -151,6 +151,19 @@ TEST(LoadBoard, SubdivisionLevelsAreAnIntegerUpToFour) {
   expect_problem(load_copy(dir, doc), "sim.shell.subdivisions: 5 is out of range");
 }
 
+TEST(LoadBoard, AFaceSeedVariesOnlyTheProceduralHead) {
+  TempDir dir;
+  json doc = sim_board_json();
+  doc["sim"]["shell"] = {{"kind", "procedural_head"}, {"face_seed", 7}};
+  auto board = load_copy(dir, doc);
+  ASSERT_TRUE(board) << board.error().message;
+  EXPECT_EQ(board->sim->shell.face_seed, 7);
+  doc["sim"]["shell"] = {{"kind", "cartoon_head"}, {"face_seed", 7}};
+  expect_problem(load_copy(dir, doc), "sim.shell.face_seed: only used when kind is \"procedural_head\"");
+  doc["sim"]["shell"] = {{"kind", "procedural_head"}, {"face_seed", -1}};
+  expect_problem(load_copy(dir, doc), "sim.shell.face_seed: -1 is out of range");
+}
+
 TEST(LoadBoard, UnreadableFileSaysSo) {
   TempDir dir;
   // A folder where the file should be: unreadable for every user, root included (a chmod

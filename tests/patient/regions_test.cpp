@@ -4,7 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <iostream>
+
+#include "../render/placed_shell.h"
+#include "touchshell/render/content_fit.h"
 #include "touchshell/render/head_generator.h"
+#include "touchshell/sim/shells.h"
 
 namespace touchshell::patient {
 namespace {
@@ -56,6 +62,44 @@ TEST(FaceLocator, FindsFaceCoordinatesOnTheContent) {
   EXPECT_GT(checked, 20);
   EXPECT_FALSE(locator->face_point(Eigen::Vector3f(0, 0, 500)));  // far off the skin
   EXPECT_EQ(locator->region(Eigen::Vector3f(0, 0, 500)), Region::none);
+}
+
+// The default head fitted to procedural heads of varied proportions (true geometry, placed
+// as a calibration would see them): the shell's own nose tip is in the nose's region, its lip
+// midpoints in the lips', its chin in the chin's. The fit by the nose tip alone, in the same
+// run, for comparison: it put the painted mouth under the nose.
+TEST(FaceLocator, TheShellsOwnFeaturesAreInTheirRegionsOnVariedHeads) {
+  const render::HeadContent head = render::generate_default_head();
+  const std::vector<std::pair<std::string, Region>> expected = {
+      {"nose_tip", Region::nose}, {"upper_lip", Region::lip_upper}, {"lower_lip", Region::lip_lower}, {"chin", Region::chin}};
+  int right = 0, right_by_nose_alone = 0, total = 0;
+  for (unsigned seed = 1; seed <= 6; ++seed) {
+    const sim::FaceProportions proportions = sim::FaceProportions::varied(seed);
+    const render::PlacedShell shell = render::placed(sim::procedural_head(proportions));
+    const auto truth = sim::procedural_head_landmarks(proportions);
+    for (const bool landmarks : {true, false}) {
+      render::FitOptions options;
+      options.pin_landmarks = landmarks;
+      auto fitted = render::fit_to_surface(head, shell.mesh, shell.frame, options);
+      ASSERT_TRUE(fitted) << fitted.error().message;
+      auto locator = FaceLocator::create(fitted->content);
+      ASSERT_TRUE(locator) << locator.error().message;
+      for (const auto& [name, region] : expected) {
+        const auto t = std::find_if(truth.begin(), truth.end(), [&](const sim::ShellLandmark& l) { return l.name == name; });
+        ASSERT_NE(t, truth.end()) << name;
+        const Region found = locator->region(shell.to_scan(t->position_mm).cast<float>());
+        if (landmarks) {
+          EXPECT_EQ(found, region) << "seed " << seed << ": the shell's " << name << " is felt as " << region_name(found);
+          right += found == region ? 1 : 0;
+          ++total;
+        } else {
+          right_by_nose_alone += found == region ? 1 : 0;
+        }
+      }
+    }
+  }
+  std::cout << right << " of " << total << " in their regions with landmarks, " << right_by_nose_alone << " by the nose tip alone\n";
+  EXPECT_LT(right_by_nose_alone, right);
 }
 
 TEST(WithRegions, SetsEveryEntrysRegionFromItsPointAndKeepsTheRest) {

@@ -41,6 +41,46 @@ TEST(ProceduralHead, HasRegionsNearlyParallelToTheProjectorAxis) {
   EXPECT_GT(grazing, head.normals.size() / 20);
 }
 
+TEST(ProceduralHead, ProportionsBySeedMoveTheFeaturesAndTheirTruthWithThem) {
+  const FaceProportions p = FaceProportions::varied(3);
+  for (double f : {p.face_length, p.eye_spacing, p.nose_height, p.mouth_height}) {
+    EXPECT_GE(f, 0.8);
+    EXPECT_LE(f, 1.2);
+  }
+  const FaceProportions again = FaceProportions::varied(3), other = FaceProportions::varied(4);
+  EXPECT_EQ(again.face_length, p.face_length);  // the same seed, the same face
+  EXPECT_NE(other.face_length, p.face_length);
+  const TriangleMesh head = procedural_head(p);
+  ASSERT_TRUE(validate_mesh(head));
+  EXPECT_EQ(check_orientation(head).inconsistent_edges, 0u);
+  // Every true landmark lies on the shell, and the eye corners sit in their pits: deeper than
+  // the surface 4 mm either side along the eyes' row.
+  auto caster = RayCaster::create(head);
+  ASSERT_TRUE(caster);
+  const auto front_z = [&](double x, double y) {
+    const RayHit hit = caster->cast(Ray{{static_cast<float>(x), static_cast<float>(y), 500}, {0, 0, -1}});
+    EXPECT_TRUE(hit.hit) << x << "," << y;
+    return 500.0 - hit.distance;
+  };
+  const auto truth = procedural_head_landmarks(p);
+  EXPECT_EQ(truth.size(), 12u);
+  for (const ShellLandmark& l : truth) {
+    EXPECT_NEAR(front_z(l.position_mm.x(), l.position_mm.y()), l.position_mm.z(), 0.3) << l.name;
+    if (l.name.starts_with("eye_") || l.name.starts_with("mouth_corner")) {
+      const double x = l.position_mm.x(), y = l.position_mm.y();
+      EXPECT_LT(l.position_mm.z(), 0.5 * (front_z(x - 4, y) + front_z(x + 4, y))) << l.name;
+    }
+  }
+  // A board's face_seed is the same face.
+  SimShellConfig config;
+  config.face_seed = 3;
+  auto from_board = make_shell(config);
+  ASSERT_TRUE(from_board);
+  EXPECT_EQ(from_board->positions.size(), head.positions.size());
+  EXPECT_EQ(from_board->positions[1000], head.positions[1000]);
+  EXPECT_EQ(shell_landmarks(config).front().position_mm, truth.front().position_mm);
+}
+
 TEST(Shells, CartoonAndPlaneAreValid) {
   for (const TriangleMesh& m : {cartoon_head(), plane_shell()}) {
     ASSERT_TRUE(validate_mesh(m));

@@ -72,6 +72,10 @@ SimShellConfig read_sim_shell(const json& value, const std::string& path, const 
   shell.translation_mm = s.vec3("translation_mm", Eigen::Vector3d::Zero(), "translation in mm");
   if (s.has("cut_z_mm")) shell.cut_z_mm = s.number("cut_z_mm", std::nullopt, -1e4, 1e4, "the cut plane's z in mm");
   shell.subdivisions = s.integer("subdivisions", 0, 0, 4, "Loop subdivision levels (each multiplies the triangles by 4)");
+  shell.face_seed = s.integer("face_seed", 0, 0, 1000000, "the procedural head's proportions by seed (0: the default face)");
+  if (shell.face_seed != 0 && shell.kind != ShellKind::procedural_head) {
+    problems.add(s.field("face_seed"), "only used when kind is \"procedural_head\"");
+  }
   return shell;
 }
 

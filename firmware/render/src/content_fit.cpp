@@ -4,9 +4,9 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
-#include <optional>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "touchshell/core/ray_caster.h"
 
@@ -154,8 +154,8 @@ Result<FittedHead> fit_to_surface(const HeadContent& content, const TriangleMesh
   const TriangleMesh template_skin = skin_mesh(content);
 
   // 1 and 2: orientation from the projector, the content's landmarks onto the scan's. With
-  // five or more landmarks on both, a similarity fitted to them (Umeyama's); else the nose
-  // tip alone onto the scan's, at the projector's orientation.
+  // six or more on both that one similarity brings together, that similarity (Umeyama's);
+  // else the nose tip alone onto the scan's, at the projector's orientation.
   auto found = find_face_landmarks(surface, frame);
   if (!found) return found.error();
   std::vector<Pin> pins = o.pin_landmarks ? pins_of(content, *found, o.min_landmark_confidence) : std::vector<Pin>{};

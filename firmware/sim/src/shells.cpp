@@ -193,6 +193,10 @@ std::vector<ShellLandmark> landmarks_of(const FaceModel& f) {
 
 }  // namespace
 
+FaceProportions proportions_of(const SimShellConfig& config) {
+  return config.face_seed == 0 ? FaceProportions{} : FaceProportions::varied(static_cast<unsigned>(config.face_seed));
+}
+
 FaceProportions FaceProportions::varied(unsigned seed) {
   std::mt19937 random(seed);
   std::uniform_real_distribution<double> factor(0.8, 1.2);
@@ -216,7 +220,7 @@ std::vector<ShellLandmark> cartoon_head_landmarks() { return landmarks_of(cartoo
 
 std::vector<ShellLandmark> shell_landmarks(const SimShellConfig& config) {
   switch (config.kind) {
-    case ShellKind::procedural_head: return procedural_head_landmarks();
+    case ShellKind::procedural_head: return procedural_head_landmarks(proportions_of(config));
     case ShellKind::cartoon_head: return cartoon_head_landmarks();
     case ShellKind::plane:
     case ShellKind::mesh: break;
@@ -247,7 +251,7 @@ TriangleMesh plane_shell() {
 
 Result<TriangleMesh> make_shell(const SimShellConfig& config) {
   switch (config.kind) {
-    case ShellKind::procedural_head: return procedural_head();
+    case ShellKind::procedural_head: return procedural_head(proportions_of(config));
     case ShellKind::cartoon_head: return cartoon_head();
     case ShellKind::plane: return plane_shell();
     case ShellKind::mesh: break;

@@ -157,6 +157,9 @@ struct SimShellConfig {
   // Loop subdivision levels applied to the mesh: a coarse, faceted model (Suzanne) made as a
   // real shell would be smooth, not creased at every facet.
   int subdivisions = 0;
+  // kind == procedural_head: its face length, eye spacing, nose and mouth height drawn by this
+  // seed (sim::FaceProportions::varied); 0: the default face.
+  int face_seed = 0;
 };
 
 // The printed checkerboard of factory camera calibration, shown to the cameras with the

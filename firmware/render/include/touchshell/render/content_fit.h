@@ -41,7 +41,7 @@ struct FitOptions {
   // every ICP round, and a warp that pins each. Off, or with fewer than five landmarks on
   // both, the nose tip alone places the face, as before.
   bool pin_landmarks = true;
-  double min_landmark_confidence = 0.3;  // scan landmarks less clear than this are not used
+  double min_landmark_confidence = 0.15;  // scan landmarks less clear than this are not used
   // The landmarks that one similarity takes to within this of the scan's are used; the rest
   // are left out as found in the wrong place. Fewer than min_landmarks: the nose tip alone.
   double landmark_inlier_mm = 35;

@@ -24,6 +24,8 @@ struct FaceProportions {
   // (times face_length) above the chin, so that the extremes still make a face.
   static FaceProportions varied(unsigned seed);
 };
+// A board's: `sim.shell.face_seed` drawn, or the default face for 0.
+FaceProportions proportions_of(const SimShellConfig& config);
 
 // A life-size face shell (chin to crown about 190 mm): an ellipsoidal mask open at the back,
 // with nose, eye sockets, brows, cheeks, lips and chin. Its rim and the sides of the nose
@@ -47,7 +49,8 @@ struct ShellLandmark {
 std::vector<ShellLandmark> procedural_head_landmarks(const FaceProportions& proportions = {});
 std::vector<ShellLandmark> cartoon_head_landmarks();
 // The landmarks of the shell a board asks for (placed as make_shell places it; the
-// generated heads are never moved), empty when the sim has no truth for them.
+// generated heads are never moved, and a procedural head has the board's face_seed), empty
+// when the sim has no truth for them.
 std::vector<ShellLandmark> shell_landmarks(const SimShellConfig& config);
 // A flat 300 x 300 mm panel at z = 80 mm.
 TriangleMesh plane_shell();
