@@ -383,7 +383,7 @@ Result<ScanLandmarks> find_face_landmarks(const TriangleMesh& surface, const Fac
   }
 
   // Down the midline: subnasale, lips, stomion, chin, as the extremes of the fine relief (the
-  // height less its smoothing), which a tilt of the face toward or away from the projector
+  // height less a local plane), which a tilt of the face toward or away from the projector
   // leaves alone: the heights themselves fall away below the nose on a face seen from below,
   // and the upper lip then stands out from nothing.
   const cv::Mat1f relief = relief_of(map->smooth, o.relief_mm / o.cell_mm);

@@ -63,7 +63,6 @@ TriangleMesh relief_mask(double a, double b, double c, double lon_max_deg, doubl
   return m;
 }
 
-
 // A face as the shell generator makes it: the ellipsoid's semi-axes, the relief, and where
 // the features were put (so that the truth can name them).
 struct FaceModel {
@@ -84,13 +83,12 @@ Eigen::Vector3d surface_at(const FaceModel& f, double x, double y) {
   return {x, y, f.c * front + relief(f.bumps, x, y) * std::min(1.0, 2.0 * front)};
 }
 
-// The y (on the midline) in [from, to] where the surface is furthest forward (sign +1) or
-// furthest back (sign -1), searched in 0.05 mm steps.
-double extreme_y(const FaceModel& f, double from, double to, double sign) {
+// The y (on the midline) in [from, to] where the surface is furthest forward, searched in
+// 0.05 mm steps.
+double most_forward_y(const FaceModel& f, double from, double to) {
   double best_y = from, best = -std::numeric_limits<double>::infinity();
   for (double y = from; y <= to; y += 0.05) {
-    const double v = sign * surface_at(f, 0, y).z();
-    if (v > best) best = v, best_y = y;
+    if (const double z = surface_at(f, 0, y).z(); z > best) best = z, best_y = y;
   }
   return best_y;
 }
@@ -178,7 +176,7 @@ FaceModel cartoon_face() {
 }
 
 std::vector<ShellLandmark> landmarks_of(const FaceModel& f) {
-  const double tip = extreme_y(f, f.nose_tip_y - 8, f.nose_tip_y + 8, +1);
+  const double tip = most_forward_y(f, f.nose_tip_y - 8, f.nose_tip_y + 8);
   std::vector<ShellLandmark> out = {
       {"nose_tip", surface_at(f, 0, tip)},
       {"subnasale", surface_at(f, 0, hollowest_y(f, f.upper_lip_y, tip))},

@@ -10,12 +10,12 @@
 // 3. The midline: the line through the nose tip about which the height map is most nearly
 //    mirror-symmetric (a left-right tilt of the head's depth is allowed for, since the
 //    projector need not look at the face square on).
-// 4. Along the midline below the nose, the profile's extremes in order: subnasale (the
-//    deepest point under the nose), upper lip (forward), stomion (back, between the lips),
+// 4. Along the midline below the nose, the fine relief's extremes in order (see 5): subnasale
+//    (the deepest point under the nose), upper lip (forward), stomion (back, between the lips),
 //    lower lip (forward), chin (forward, past the hollow under the lip).
 // 5. The eye corners and the mouth's corners are small hollows of the surface (the canthi,
-//    the commissures): minima of the fine relief (the height less its 6 mm smoothing) in
-//    windows scaled by the face's own nose-to-mouth distance.
+//    the commissures): minima of the fine relief (the height less a local plane fitted with
+//    6 mm Gaussian weights) in windows scaled by the face's own nose-to-mouth distance.
 //
 // Each landmark carries a confidence in 0..1 from how clearly the surface shows it (how deep
 // the hollow, how far the extreme stands out); a landmark the surface does not show is left
@@ -87,7 +87,7 @@ struct LandmarkOptions {
   // The height map's extent about the nose tip, across and along the face.
   double half_width_mm = 100, above_mm = 100, below_mm = 130;
   double smoothing_mm = 1.5;  // the scan's noise is smoothed away at this scale (Gaussian sigma)
-  double relief_mm = 6;       // hollows are found in the height less its smoothing at this scale
+  double relief_mm = 6;       // the fine relief: the height less a local plane fitted with Gaussian weights of this sigma
 };
 
 // The nose tip alone (step 1): the scan point within 45 mm of the scan's centre, across
