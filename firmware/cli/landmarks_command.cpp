@@ -13,15 +13,13 @@
 #include <opencv2/imgproc.hpp>
 
 #include "commands.h"
+#include "shell_truth.h"
 #include "touchshell/calib/calibration_stage2.h"
 #include "touchshell/core/board.h"
 #include "touchshell/core/mesh_io.h"
-#include "touchshell/devices/clock.h"
 #include "touchshell/render/content_fit.h"
 #include "touchshell/render/face_landmarks.h"
-#include "touchshell/sim/rig.h"
 #include "touchshell/sim/shells.h"
-#include "touchshell/sim/truth.h"
 
 namespace touchshell::cli {
 namespace {
@@ -121,10 +119,9 @@ int content_landmarks(const LandmarkOptions& o) {
     frame = render::face_frame_from_projector(projector->projector_from_gfx3);
     measured_on = "the calibration's scanned surface (calibrated geometry)";
     if (board) {
-      SteppedClock clock;
-      auto rig = sim::Rig::create(*board, clock);
-      if (!rig) return fail(rig.error().message);
-      frame_from_rig = (*rig)->truth().gfx3_from_rig();
+      auto gfx3_from_rig = true_gfx3_from_rig(*board);
+      if (!gfx3_from_rig) return fail(gfx3_from_rig.error().message);
+      frame_from_rig = *gfx3_from_rig;
     }
   } else {
     auto shell = sim::make_shell(board->sim->shell);
@@ -138,25 +135,10 @@ int content_landmarks(const LandmarkOptions& o) {
   nlohmann::json out = landmarks_json(*found);
   out["measured_on"] = measured_on;
   if (board) {
-    const auto truth = sim::shell_landmarks(board->sim->shell);
-    if (truth.empty()) {
-      out["truth"] = fmt::format("the sim has no landmarks for a {} shell", to_string(board->sim->shell.kind));
-    } else {
-      nlohmann::json errors = nlohmann::json::object();
-      std::vector<double> all;
-      for (const sim::ShellLandmark& t : truth) {
-        const auto which = render::face_landmark_from_name(t.name);
-        if (!which || !(*found)[*which].found) {
-          errors[t.name] = nullptr;
-          continue;
-        }
-        const double e = ((*found)[*which].position - frame_from_rig * t.position_mm).norm();
-        errors[t.name] = e;
-        all.push_back(e);
-      }
-      out["error_mm"] = errors;
-      if (!all.empty()) out["median_error_mm"] = median_of(all), out["worst_error_mm"] = *std::max_element(all.begin(), all.end());
-    }
+    out["landmarks_against_the_shell"] = landmarks_against_the_shell(*board, frame_from_rig, [&](const std::string& name) {
+      const auto which = render::face_landmark_from_name(name);
+      return which && (*found)[*which].found ? std::optional<Eigen::Vector3d>((*found)[*which].position) : std::nullopt;
+    });
   }
   if (!o.out.empty()) {
     if (!cv::imwrite(o.out, landmark_picture(*found))) return fail(fmt::format("{}: could not write the picture", o.out));

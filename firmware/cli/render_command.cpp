@@ -15,10 +15,10 @@
 #include <thread>
 
 #include "commands.h"
+#include "shell_truth.h"
 #include "touchshell/calib/calibration_stage2.h"
 #include "touchshell/core/board.h"
 #include "touchshell/core/mesh_io.h"
-#include "touchshell/devices/clock.h"
 #include "touchshell/devices/ir_mode.h"
 #include "touchshell/eval/render_eval.h"
 #include "touchshell/render/content_fit.h"
@@ -28,8 +28,6 @@
 #include "touchshell/render/projector_renderer.h"
 #include "touchshell/render/scene.h"
 #include "touchshell/sim/rig.h"
-#include "touchshell/sim/shells.h"
-#include "touchshell/sim/truth.h"
 
 namespace touchshell::cli {
 namespace {
@@ -332,35 +330,19 @@ struct ContentOptions {
   bool nose_only = false;
 };
 
-// With a sim board: how far each landmark of the fitted face lies from the shell's own
-// (the sim's truth, through the true GFX3), by name, with the median and the worst.
+// With a sim board: how far each landmark of the fitted face lies from the shell's own.
 Result<nlohmann::json> fitted_landmark_errors(const std::string& board_path, const render::HeadContent& fitted) {
   auto board = load_board(board_path);
   if (!board) return board.error();
   if (!board->sim) return make_error(fmt::format("{}: --board needs a sim board (its true shell)", board_path));
-  const auto truth = sim::shell_landmarks(board->sim->shell);
-  if (truth.empty()) return nlohmann::json(fmt::format("the sim has no landmarks for a {} shell", to_string(board->sim->shell.kind)));
-  SteppedClock clock;
-  auto rig = sim::Rig::create(*board, clock);
-  if (!rig) return rig.error();
-  const Rigid3d gfx3_from_rig = (*rig)->truth().gfx3_from_rig();
-  nlohmann::json errors = nlohmann::json::object();
-  std::vector<double> all;
-  for (const sim::ShellLandmark& t : truth) {
-    const auto it = fitted.landmarks.face.find(t.name);
-    const bool nose = t.name == "nose_tip";
-    if (!nose && it == fitted.landmarks.face.end()) {
-      errors[t.name] = nullptr;  // the content does not have it
-      continue;
-    }
-    const Eigen::Vector3d at = (nose ? fitted.landmarks.nose_tip : it->second).cast<double>();
-    const double e = (at - gfx3_from_rig * t.position_mm).norm();
-    errors[t.name] = e;
-    all.push_back(e);
-  }
-  nlohmann::json out = {{"error_mm", errors}, {"measures", "the fitted face's landmarks against the sim shell's true ones (mm)"}};
-  if (!all.empty()) out["median_mm"] = median_of(all), out["worst_mm"] = *std::max_element(all.begin(), all.end());
-  return out;
+  auto gfx3_from_rig = true_gfx3_from_rig(*board);
+  if (!gfx3_from_rig) return gfx3_from_rig.error();
+  return landmarks_against_the_shell(*board, *gfx3_from_rig, [&](const std::string& name) -> std::optional<Eigen::Vector3d> {
+    if (name == "nose_tip") return fitted.landmarks.nose_tip.cast<double>();
+    const auto it = fitted.landmarks.face.find(name);
+    if (it == fitted.landmarks.face.end()) return std::nullopt;  // the content does not have it
+    return it->second.cast<double>();
+  });
 }
 
 int content_generate(const ContentOptions& o) {

@@ -31,6 +31,13 @@ double relief(const std::vector<Bump>& bumps, double x, double y) {
   return z;
 }
 
+// The z of a face mask's point at (x, y), where `front` (cos lat cos lon) says how far
+// toward the ellipsoid's rim it lies. The relief fades toward the rim so that it never
+// folds the steep sides over.
+double surface_z(double c, const std::vector<Bump>& bumps, double x, double y, double front) {
+  return c * front + relief(bumps, x, y) * std::min(1.0, 2.0 * front);
+}
+
 // An ellipsoid's front, sampled on a longitude/latitude grid (so that the steep rim gets as
 // many triangles as the front), with a relief added along z.
 TriangleMesh relief_mask(double a, double b, double c, double lon_max_deg, double lat_min_deg,
@@ -43,9 +50,7 @@ TriangleMesh relief_mask(double a, double b, double c, double lon_max_deg, doubl
       const double lon = (-lon_max_deg + 2.0 * lon_max_deg * i / lon_steps) * kDeg;
       const double x = a * std::cos(lat) * std::sin(lon);
       const double y = b * std::sin(lat);
-      // The relief fades toward the rim so that it never folds the steep sides over.
-      const double front = std::cos(lat) * std::cos(lon);
-      const double z = c * front + relief(bumps, x, y) * std::min(1.0, 2.0 * front);
+      const double z = surface_z(c, bumps, x, y, std::cos(lat) * std::cos(lon));
       m.positions.emplace_back(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z));
     }
   }
@@ -79,8 +84,7 @@ struct FaceModel {
 Eigen::Vector3d surface_at(const FaceModel& f, double x, double y) {
   const double lat = std::asin(std::clamp(y / f.b, -1.0, 1.0));
   const double lon = std::asin(std::clamp(x / (f.a * std::cos(lat)), -1.0, 1.0));
-  const double front = std::cos(lat) * std::cos(lon);
-  return {x, y, f.c * front + relief(f.bumps, x, y) * std::min(1.0, 2.0 * front)};
+  return {x, y, surface_z(f.c, f.bumps, x, y, std::cos(lat) * std::cos(lon))};
 }
 
 // The y (on the midline) in [from, to] where the surface is furthest forward, searched in
